@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(arap VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ARAP_WERROR "Treat warnings as errors" OFF)
+set(ARAP_SANITIZE "" CACHE STRING "Sanitizers to build with: 'address,undefined' or 'thread'")
+
+add_compile_options(-Wall -Wextra)
+if(ARAP_WERROR)
+  add_compile_options(-Werror)
+endif()
+if(ARAP_SANITIZE)
+  add_compile_options(-fsanitize=${ARAP_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${ARAP_SANITIZE})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(tinyobjloader REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(fmt REQUIRED)
+
+# build/arap is the executable, so the library builds under build/lib/arap.
+add_subdirectory(arap lib/arap)
+add_subdirectory(engine)
+add_subdirectory(tools)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

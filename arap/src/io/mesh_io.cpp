@@ -1,0 +1,165 @@
+// Dispatch by extension, file reading, and the writers.
+#include "arap/mesh_io.h"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+#include "arap/error.h"
+#include "raw_mesh.h"
+
+namespace arap {
+
+namespace fs = std::filesystem;
+
+MeshFormat format_from_path(const fs::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".obj") return MeshFormat::obj;
+  if (ext == ".off") return MeshFormat::off;
+  if (ext == ".ply") return MeshFormat::ply;
+  if (ext == ".stl") return MeshFormat::stl;
+  throw Error(fmt::format("{}: unknown mesh format '{}' (arap reads .obj, .off, .ply and .stl)", path.string(),
+                          ext.empty() ? "no extension" : ext));
+}
+
+LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
+  switch (format) {
+    case MeshFormat::obj: return io::read_obj(bytes, name);
+    case MeshFormat::off: return io::read_off(bytes, name);
+    case MeshFormat::ply: return io::read_ply(bytes, name);
+    case MeshFormat::stl: return io::read_stl(bytes, name);
+  }
+  throw Error(fmt::format("{}: unknown mesh format", name));
+}
+
+LoadedMesh load_mesh(const fs::path& path) {
+  const std::string name = path.string();
+  const MeshFormat format = format_from_path(path);
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw Error(fmt::format("{}: is a directory, not a mesh file", name));
+  std::ifstream file(path, std::ios::binary);
+  if (!file) throw Error(fmt::format("{}: cannot open: {}", name, std::strerror(errno)));
+  std::ostringstream buffer;
+  buffer << file.rdbuf();
+  if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
+  return parse_mesh(std::move(buffer).str(), format, name);
+}
+
+namespace {
+
+// Shortest decimal that reads back as the same double.
+void put_double(std::string& out, double v) {
+  std::array<char, 32> buf;
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  out.append(buf.data(), r.ptr);
+}
+
+void put_int(std::string& out, long long v) {
+  std::array<char, 24> buf;
+  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
+  out.append(buf.data(), r.ptr);
+}
+
+void put_vertices(std::string& out, const Mesh& mesh, std::string_view prefix) {
+  for (int v = 0; v < mesh.vertex_count(); ++v) {
+    out += prefix;
+    for (int k = 0; k < 3; ++k) {
+      if (k > 0) out += ' ';
+      put_double(out, mesh.positions(v, k));
+    }
+    out += '\n';
+  }
+}
+
+void put_triangles(std::string& out, const Mesh& mesh, std::string_view prefix, int base) {
+  for (int f = 0; f < mesh.triangle_count(); ++f) {
+    out += prefix;
+    for (int k = 0; k < 3; ++k) {
+      if (k > 0) out += ' ';
+      put_int(out, mesh.triangles(f, k) + base);
+    }
+    out += '\n';
+  }
+}
+
+std::string encode_obj(const Mesh& mesh) {
+  std::string out = "# written by arap\n";
+  put_vertices(out, mesh, "v ");
+  put_triangles(out, mesh, "f ", 1);
+  return out;
+}
+
+std::string encode_off(const Mesh& mesh) {
+  std::string out = fmt::format("OFF\n{} {} 0\n", mesh.vertex_count(), mesh.triangle_count());
+  put_vertices(out, mesh, "");
+  put_triangles(out, mesh, "3 ", 0);
+  return out;
+}
+
+template <class T>
+void put_le(std::string& out, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  if constexpr (std::endian::native == std::endian::big) std::reverse(b, b + sizeof(T));
+  out.append(b, sizeof(T));
+}
+
+std::string encode_ply(const Mesh& mesh) {
+  std::string out = fmt::format(
+      "ply\nformat binary_little_endian 1.0\ncomment written by arap\nelement vertex {}\nproperty double x\n"
+      "property double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      mesh.vertex_count(), mesh.triangle_count());
+  out.reserve(out.size() + static_cast<std::size_t>(mesh.vertex_count()) * 24 +
+              static_cast<std::size_t>(mesh.triangle_count()) * 13);
+  for (int v = 0; v < mesh.vertex_count(); ++v)
+    for (int k = 0; k < 3; ++k) put_le(out, mesh.positions(v, k));
+  for (int f = 0; f < mesh.triangle_count(); ++f) {
+    put_le(out, static_cast<unsigned char>(3));
+    for (int k = 0; k < 3; ++k) put_le(out, static_cast<std::int32_t>(mesh.triangles(f, k)));
+  }
+  return out;
+}
+
+void write_atomically(const fs::path& path, const std::string& bytes) {
+  const fs::path tmp = path.string() + fmt::format(".tmp-{}", ::getpid());
+  {
+    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
+    if (!file) throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    file.close();
+    if (!file) {
+      std::error_code ignored;
+      fs::remove(tmp, ignored);
+      throw Error(fmt::format("{}: write failed: {}", path.string(), std::strerror(errno)));
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    throw Error(fmt::format("{}: cannot replace the file: {}", path.string(), ec.message()));
+  }
+}
+
+}  // namespace
+
+void save_mesh(const fs::path& path, const Mesh& mesh) {
+  switch (format_from_path(path)) {
+    case MeshFormat::obj: return write_atomically(path, encode_obj(mesh));
+    case MeshFormat::off: return write_atomically(path, encode_off(mesh));
+    case MeshFormat::ply: return write_atomically(path, encode_ply(mesh));
+    case MeshFormat::stl:
+      throw Error(fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply",
+                              path.string()));
+  }
+}
+
+}  // namespace arap

@@ -1,0 +1,93 @@
+#include "raw_mesh.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "arap/error.h"
+
+namespace arap::io {
+
+namespace {
+
+bool degenerate(const RawMesh& raw, int a, int b, int c) {
+  if (a == b || b == c || a == c) return true;
+  const double* pa = &raw.xyz[3 * static_cast<std::size_t>(a)];
+  const double* pb = &raw.xyz[3 * static_cast<std::size_t>(b)];
+  const double* pc = &raw.xyz[3 * static_cast<std::size_t>(c)];
+  double u[3], v[3], w[3];
+  for (int k = 0; k < 3; ++k) {
+    u[k] = pb[k] - pa[k];
+    v[k] = pc[k] - pa[k];
+    w[k] = pc[k] - pb[k];
+  }
+  const double cx = u[1] * v[2] - u[2] * v[1];
+  const double cy = u[2] * v[0] - u[0] * v[2];
+  const double cz = u[0] * v[1] - u[1] * v[0];
+  const double area2 = cx * cx + cy * cy + cz * cz;  // (2 * area)^2
+  auto len2 = [](const double* d) { return d[0] * d[0] + d[1] * d[1] + d[2] * d[2]; };
+  const double longest2 = std::max({len2(u), len2(v), len2(w)});
+  // Zero area up to rounding: |u x v| is below 1e-14 of the longest edge squared.
+  return area2 <= 1e-28 * longest2 * longest2;
+}
+
+}  // namespace
+
+void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left, std::string_view what,
+                  const std::string& where) {
+  if (count < 0) throw Error(fmt::format("{}: negative {} count {}", where, what, count));
+  if (count > max_element_count)
+    throw Error(fmt::format("{}: {} count {} is larger than arap supports ({})", where, what, count,
+                            max_element_count));
+  const auto needed = static_cast<unsigned long long>(count) * min_bytes;
+  if (needed > bytes_left)
+    throw Error(fmt::format("{}: the header announces {} {} (at least {} bytes) but only {} bytes follow: the file "
+                            "is truncated or the count is wrong", where, count, what, needed, bytes_left));
+}
+
+LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
+  LoadedMesh out;
+  LoadReport& report = out.report;
+  report.faces_read = raw.polygon_starts.size();
+  report.welded_vertices = raw.welded_vertices;
+  const std::size_t n = raw.vertex_count();
+  if (n == 0) throw Error(fmt::format("{}: the file has no vertices", name));
+  if (raw.polygon_starts.empty()) throw Error(fmt::format("{}: the file has no faces (no triangles to deform)", name));
+
+  std::vector<int> tris;
+  tris.reserve(raw.polygon_indices.size() * 3);
+  for (std::size_t p = 0; p < raw.polygon_starts.size(); ++p) {
+    const std::size_t begin = raw.polygon_starts[p];
+    const std::size_t end = p + 1 < raw.polygon_starts.size() ? raw.polygon_starts[p + 1] : raw.polygon_indices.size();
+    for (std::size_t k = begin + 1; k + 1 < end; ++k) {
+      const int a = raw.polygon_indices[begin], b = raw.polygon_indices[k], c = raw.polygon_indices[k + 1];
+      if (degenerate(raw, a, b, c)) {
+        ++report.degenerate_dropped;
+        continue;
+      }
+      tris.insert(tris.end(), {a, b, c});
+    }
+  }
+  if (tris.empty())
+    throw Error(fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name,
+                            report.faces_read));
+
+  Mesh& mesh = out.mesh;
+  mesh.positions = Eigen::Map<const Positions>(raw.xyz.data(), static_cast<Eigen::Index>(n), 3);
+  mesh.triangles = Eigen::Map<const Triangles>(tris.data(), static_cast<Eigen::Index>(tris.size() / 3), 3);
+
+  std::vector<char> used(n, 0);
+  for (int v : tris) used[static_cast<std::size_t>(v)] = 1;
+  report.unreferenced_vertices = static_cast<std::size_t>(std::count(used.begin(), used.end(), 0));
+
+  if (report.degenerate_dropped > 0)
+    report.warnings.push_back(fmt::format("{}: dropped {} degenerate triangle{} (repeated index or zero area)", name,
+                                          report.degenerate_dropped, report.degenerate_dropped == 1 ? "" : "s"));
+  if (report.unreferenced_vertices > 0)
+    report.warnings.push_back(fmt::format("{}: {} vertex{} used by no triangle (kept)", name,
+                                          report.unreferenced_vertices,
+                                          report.unreferenced_vertices == 1 ? " is" : "es are"));
+  return out;
+}
+
+}  // namespace arap::io

@@ -1,0 +1,40 @@
+#pragma once
+// What every reader produces before the shared finishing step: coordinates and polygons with indices
+// already checked against the vertex count.
+#include <cstddef>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "arap/error.h"
+#include "arap/mesh_io.h"
+
+namespace arap::io {
+
+struct RawMesh {
+  std::vector<double> xyz;                 // 3 per vertex, finite
+  std::vector<int> polygon_indices;        // all polygons, concatenated
+  std::vector<std::size_t> polygon_starts; // where each polygon begins; size = polygon count
+  std::size_t welded_vertices = 0;
+
+  std::size_t vertex_count() const { return xyz.size() / 3; }
+  void begin_polygon() { polygon_starts.push_back(polygon_indices.size()); }
+};
+
+// Fan-triangulates, drops degenerate triangles (a repeated index, or corners collinear up to rounding),
+// counts unreferenced vertices, and fails when no vertex or no triangle is left.
+LoadedMesh finish_mesh(RawMesh raw, const std::string& name);
+
+// The largest vertex or face count a reader accepts before it checks the count against the file size.
+inline constexpr long long max_element_count = (1LL << 31) - 1;
+
+// Fails fast when `count` elements of at least `min_bytes` each cannot fit in the `bytes_left` of a file.
+void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left, std::string_view what,
+                  const std::string& where);
+
+LoadedMesh read_obj(const std::string& bytes, const std::string& name);
+LoadedMesh read_off(const std::string& bytes, const std::string& name);
+LoadedMesh read_ply(const std::string& bytes, const std::string& name);
+LoadedMesh read_stl(const std::string& bytes, const std::string& name);
+
+}  // namespace arap::io

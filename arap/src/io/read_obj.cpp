@@ -1,0 +1,124 @@
+// Wavefront OBJ through tinyobjloader, behind a strict pass of our own. tinyobjloader is lenient (a
+// malformed number reads as 0, an unknown line is skipped) and its number parser is not correctly rounded,
+// so the pass here checks every record, reports the line of the first problem, and keeps the exact
+// coordinates (std::from_chars); tinyobjloader supplies the polygons with their indices resolved.
+#include <fmt/format.h>
+#include <tiny_obj_loader.h>
+
+#include <array>
+#include <sstream>
+
+#include "raw_mesh.h"
+#include "text_lines.h"
+
+namespace arap::io {
+
+namespace {
+
+// Statements of the OBJ format that carry nothing arap needs; they are accepted and skipped.
+bool ignored_statement(std::string_view key) {
+  static constexpr std::array<std::string_view, 31> keys = {
+      "vt",  "vn",   "vp",    "l",    "p",    "g",   "o",    "s",    "mtllib",     "usemtl",     "cstype",
+      "deg", "bmat", "step",  "curv", "curv2", "surf", "parm", "trim", "hole",      "scrv",       "sp",
+      "end", "con",  "mg",    "lod",  "usemap", "maplib", "shadow_obj", "trace_obj", "ctech"};
+  static constexpr std::array<std::string_view, 4> more = {"stech", "bevel", "c_interp", "d_interp"};
+  for (std::string_view k : keys) if (k == key) return true;
+  for (std::string_view k : more) if (k == key) return true;
+  return false;
+}
+
+struct StrictPass {
+  std::vector<double> xyz;
+  std::size_t faces = 0;
+};
+
+// Checks every line; returns the exact coordinates and the face count.
+StrictPass check_obj(const std::string& bytes, const std::string& name) {
+  require_text(bytes, name);
+  TextLines in(bytes, name);
+  StrictPass out;
+  struct Pending { long long index; std::size_t line; };
+  std::vector<Pending> forward;  // positive indices beyond the vertices read so far (checked at the end)
+  std::string_view token;
+  while (in.next_line()) {
+    const std::string_view key = in.expect_token("a statement");
+    if (key == "v") {
+      const long long v = static_cast<long long>(out.xyz.size() / 3);
+      double values[7];
+      int count = 0;
+      while (in.next_token(token)) {
+        if (count == 7) in.fail(fmt::format("vertex {} has more than 7 values", v + 1));
+        values[count] = in.parse_double(token, [&] { return fmt::format("value {} of vertex {}", count + 1, v + 1); });
+        ++count;
+      }
+      if (count != 3 && count != 4 && count != 6 && count != 7)
+        in.fail(fmt::format("vertex {} has {} values (expected x y z, x y z w, or x y z r g b)", v + 1, count));
+      out.xyz.insert(out.xyz.end(), values, values + 3);
+    } else if (key == "f") {
+      const long long nv = static_cast<long long>(out.xyz.size() / 3);
+      int corners = 0;
+      while (in.next_token(token)) {
+        // "v", "v/vt", "v//vn" or "v/vt/vn": the vertex index is what arap reads.
+        const std::string_view head = token.substr(0, token.find('/'));
+        const long long index = in.parse_integer(head, [&] { return fmt::format("vertex index of corner {}", corners + 1); });
+        if (index == 0) in.fail("vertex index 0 (OBJ indices start at 1, or count back from -1)");
+        if (index < 0 && -index > nv)
+          in.fail(fmt::format("relative vertex index {} reaches before the first vertex ({} read so far)", index, nv));
+        if (index > nv) forward.push_back({index, in.line_number()});
+        ++corners;
+      }
+      if (corners < 3) in.fail(fmt::format("face with {} corners (a face needs at least 3)", corners));
+      ++out.faces;
+    } else if (ignored_statement(key)) {
+      continue;
+    } else {
+      in.fail(fmt::format("unknown statement '{}'", key));
+    }
+  }
+  const long long total = static_cast<long long>(out.xyz.size() / 3);
+  for (const Pending& p : forward)
+    if (p.index > total)
+      throw Error(fmt::format("{}: line {}: vertex index {} is out of range (the file has {} vertices)", name, p.line,
+                              p.index, total));
+  if (out.xyz.empty() && out.faces == 0 && in.line_number() == 0) throw Error(fmt::format("{}: the file is empty", name));
+  return out;
+}
+
+}  // namespace
+
+LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
+  if (bytes.empty()) throw Error(fmt::format("{}: the file is empty", name));
+  StrictPass strict = check_obj(bytes, name);
+
+  tinyobj::ObjReaderConfig config;
+  config.triangulate = false;  // fan triangulation is ours, shared with the other formats
+  config.vertex_color = false;
+  tinyobj::ObjReader reader;
+  if (!reader.ParseFromString(bytes, "", config))
+    throw Error(fmt::format("{}: {}", name, reader.Error().empty() ? "tinyobjloader could not parse it" : reader.Error()));
+  const std::size_t nv = strict.xyz.size() / 3;
+  if (reader.GetAttrib().vertices.size() != strict.xyz.size())
+    throw Error(fmt::format("{}: tinyobjloader read {} vertices where the file has {}", name,
+                            reader.GetAttrib().vertices.size() / 3, nv));
+
+  RawMesh raw;
+  raw.xyz = std::move(strict.xyz);
+  for (const tinyobj::shape_t& shape : reader.GetShapes()) {
+    std::size_t next = 0;
+    for (const unsigned int corners : shape.mesh.num_face_vertices) {
+      raw.begin_polygon();
+      for (unsigned k = 0; k < corners; ++k) {
+        const int index = shape.mesh.indices[next++].vertex_index;
+        if (index < 0 || static_cast<std::size_t>(index) >= nv)
+          throw Error(fmt::format("{}: vertex index {} is out of range (the file has {} vertices)", name, index + 1, nv));
+        raw.polygon_indices.push_back(index);
+      }
+    }
+  }
+  if (raw.polygon_starts.size() != strict.faces)
+    throw Error(fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(),
+                            strict.faces));
+  return finish_mesh(std::move(raw), name);
+}
+
+}  // namespace arap::io

@@ -1,0 +1,294 @@
+// PLY, ASCII and binary (either endian): a text header of elements and properties, then the body.
+// Reads x, y, z of "vertex" (any scalar type) and "vertex_indices" (or "vertex_index") of "face" (any list
+// type); every other element and property is parsed and skipped.
+#include <fmt/format.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+#include "raw_mesh.h"
+#include "text_lines.h"
+
+namespace arap::io {
+
+namespace {
+
+enum class Scalar { i8, u8, i16, u16, i32, u32, f32, f64 };
+
+bool scalar_from_name(std::string_view s, Scalar& out) {
+  struct Entry { std::string_view name; Scalar type; };
+  static constexpr Entry table[] = {
+      {"char", Scalar::i8},    {"int8", Scalar::i8},    {"uchar", Scalar::u8},   {"uint8", Scalar::u8},
+      {"short", Scalar::i16},  {"int16", Scalar::i16},  {"ushort", Scalar::u16}, {"uint16", Scalar::u16},
+      {"int", Scalar::i32},    {"int32", Scalar::i32},  {"uint", Scalar::u32},   {"uint32", Scalar::u32},
+      {"float", Scalar::f32},  {"float32", Scalar::f32}, {"double", Scalar::f64}, {"float64", Scalar::f64}};
+  for (const Entry& e : table)
+    if (e.name == s) {
+      out = e.type;
+      return true;
+    }
+  return false;
+}
+
+std::size_t scalar_size(Scalar t) {
+  switch (t) {
+    case Scalar::i8: case Scalar::u8: return 1;
+    case Scalar::i16: case Scalar::u16: return 2;
+    case Scalar::i32: case Scalar::u32: case Scalar::f32: return 4;
+    case Scalar::f64: return 8;
+  }
+  return 0;
+}
+
+bool is_integer(Scalar t) { return t != Scalar::f32 && t != Scalar::f64; }
+
+struct Property {
+  std::string name;
+  Scalar type = Scalar::f32;
+  bool list = false;
+  Scalar count_type = Scalar::u8;
+};
+
+struct Element {
+  std::string name;
+  long long count = 0;
+  std::vector<Property> properties;
+  std::size_t min_bytes(bool binary) const {  // the least an element can take in the body
+    std::size_t n = 0;
+    for (const Property& p : properties) n += binary ? scalar_size(p.list ? p.count_type : p.type) : 2;
+    return std::max<std::size_t>(n, 1);
+  }
+};
+
+enum class Encoding { ascii, little, big };
+
+// Reads body values in binary, with every read bounds-checked against the end of the file.
+class BinaryBody {
+ public:
+  BinaryBody(std::string_view bytes, std::size_t start, bool big_endian, const std::string& name)
+      : bytes_(bytes), pos_(start), swap_(big_endian != (std::endian::native == std::endian::big)), name_(name) {}
+
+  double read(Scalar t) {  // the caller has checked that the bytes are there
+    const std::size_t n = scalar_size(t);
+    unsigned char b[8];
+    std::memcpy(b, bytes_.data() + pos_, n);
+    if (swap_) std::reverse(b, b + n);
+    pos_ += n;
+    switch (t) {
+      case Scalar::i8: return static_cast<std::int8_t>(b[0]);
+      case Scalar::u8: return b[0];
+      case Scalar::i16: return load<std::int16_t>(b);
+      case Scalar::u16: return load<std::uint16_t>(b);
+      case Scalar::i32: return load<std::int32_t>(b);
+      case Scalar::u32: return load<std::uint32_t>(b);
+      case Scalar::f32: return load<float>(b);
+      case Scalar::f64: return load<double>(b);
+    }
+    return 0.0;
+  }
+  std::size_t position() const { return pos_; }
+  std::size_t left() const { return bytes_.size() - pos_; }
+  [[noreturn]] void fail(std::size_t at, std::string_view what) const {
+    throw Error(fmt::format("{}: byte {}: {}", name_, at, what));
+  }
+
+ private:
+  template <class T>
+  static double load(const unsigned char* b) {
+    T v;
+    std::memcpy(&v, b, sizeof v);
+    return static_cast<double>(v);
+  }
+  std::string_view bytes_;
+  std::size_t pos_;
+  bool swap_;
+  const std::string& name_;
+};
+
+// One interface over the two kinds of body, so the element loop below is written once.
+class BodyReader {
+ public:
+  BodyReader(const std::string& bytes, std::size_t start, Encoding enc, const std::string& name,
+             std::size_t header_lines)
+      : enc_(enc), binary_(bytes, start, enc == Encoding::big, name),
+        text_(std::string_view(bytes).substr(start), name, '\0', header_lines + 1) {}
+
+  // Starts an element record (a line in ASCII).
+  template <class What>
+  void begin(const What& what) {
+    if (enc_ == Encoding::ascii && !text_.next_line())
+      fail(fmt::format("unexpected end of file: expected {}", what()));
+    at_ = enc_ == Encoding::ascii ? 0 : binary_.position();
+  }
+  template <class What>
+  void end(const What& what) {
+    if (enc_ == Encoding::ascii && text_.line_has_more())
+      fail(fmt::format("{} has more values than its properties", what()));
+  }
+  template <class What>
+  double value(Scalar t, const What& what) {
+    if (enc_ != Encoding::ascii) {
+      const std::size_t at = binary_.position();
+      if (binary_.left() < scalar_size(t))
+        binary_.fail(at, fmt::format("unexpected end of file while reading {}", what()));
+      const double v = binary_.read(t);
+      if (!std::isfinite(v)) binary_.fail(at, fmt::format("{} is {} (values must be finite)", what(), v));
+      return v;
+    }
+    const std::string_view token = text_.expect_token(what);
+    return is_integer(t) ? static_cast<double>(text_.parse_integer(token, what)) : text_.parse_double(token, what);
+  }
+  void finish() {
+    if (enc_ == Encoding::ascii ? text_.next_line() : binary_.left() > 0)
+      fail("unexpected data after the last element announced by the header");
+  }
+  [[noreturn]] void fail(std::string_view what) const {
+    if (enc_ == Encoding::ascii)
+      text_.fail(what);
+    binary_.fail(at_, what);
+  }
+  std::size_t bytes_left() const { return enc_ == Encoding::ascii ? text_.bytes_left() : binary_.left(); }
+
+ private:
+  Encoding enc_;
+  BinaryBody binary_;
+  TextLines text_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
+
+LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
+  if (bytes.empty()) throw Error(fmt::format("{}: the file is empty", name));
+  const std::size_t header_end = bytes.find("end_header");
+  if (bytes.compare(0, 3, "ply") != 0) throw Error(fmt::format("{}: line 1: expected the magic 'ply'", name));
+  if (header_end == std::string::npos) throw Error(fmt::format("{}: no 'end_header' line: the header is truncated", name));
+  std::size_t body = bytes.find('\n', header_end);
+  body = body == std::string::npos ? bytes.size() : body + 1;
+  require_text(std::string_view(bytes).substr(0, body), name);
+
+  TextLines header(std::string_view(bytes).substr(0, body), name, '\0');
+  header.next_line();
+  if (header.expect_token("the magic 'ply'") != "ply" || header.line_has_more()) header.fail("expected the magic 'ply'");
+  Encoding enc = Encoding::ascii;
+  bool have_format = false;
+  std::vector<Element> elements;
+  while (header.next_line()) {
+    const std::string_view key = header.expect_token("a header keyword");
+    if (key == "comment" || key == "obj_info") continue;
+    if (key == "end_header") break;
+    if (key == "format") {
+      const std::string_view f = header.expect_token("the format");
+      if (f == "ascii") enc = Encoding::ascii;
+      else if (f == "binary_little_endian") enc = Encoding::little;
+      else if (f == "binary_big_endian") enc = Encoding::big;
+      else header.fail(fmt::format("unknown format '{}'", f));
+      if (header.expect_token("the format version") != "1.0") header.fail("only PLY version 1.0 is supported");
+      have_format = true;
+    } else if (key == "element") {
+      Element e;
+      e.name = header.expect_token("the element name");
+      e.count = header.expect_integer(fmt::format("the count of element '{}'", e.name));
+      elements.push_back(std::move(e));
+    } else if (key == "property") {
+      if (elements.empty()) header.fail("a property before any element");
+      Property p;
+      std::string_view type = header.expect_token("the property type");
+      if (type == "list") {
+        p.list = true;
+        const std::string_view count = header.expect_token("the list count type");
+        if (!scalar_from_name(count, p.count_type) || !is_integer(p.count_type))
+          header.fail(fmt::format("'{}' is not an integer type for a list count", count));
+        type = header.expect_token("the list item type");
+      }
+      if (!scalar_from_name(type, p.type)) header.fail(fmt::format("unknown property type '{}'", type));
+      p.name = header.expect_token("the property name");
+      elements.back().properties.push_back(std::move(p));
+    } else {
+      header.fail(fmt::format("unknown header keyword '{}'", key));
+    }
+    if (header.line_has_more()) header.fail(fmt::format("unexpected '{}' at the end of the line", header.rest_of_line()));
+  }
+  if (!have_format) header.fail("the header has no 'format' line");
+
+  const Element* vertex = nullptr;
+  const Element* face = nullptr;
+  for (const Element& e : elements) {
+    if (e.name == "vertex") vertex = &e;
+    if (e.name == "face") face = &e;
+  }
+  if (vertex == nullptr) throw Error(fmt::format("{}: the header declares no 'vertex' element", name));
+  int xyz_slot[3] = {-1, -1, -1};
+  for (std::size_t i = 0; i < vertex->properties.size(); ++i) {
+    const Property& p = vertex->properties[i];
+    for (int k = 0; k < 3; ++k)
+      if (p.name == std::string(1, "xyz"[k])) {
+        if (p.list) throw Error(fmt::format("{}: vertex property '{}' is a list", name, p.name));
+        xyz_slot[k] = static_cast<int>(i);
+      }
+  }
+  for (int k = 0; k < 3; ++k)
+    if (xyz_slot[k] < 0) throw Error(fmt::format("{}: the vertex element has no '{}' property", name, "xyz"[k]));
+  int index_slot = -1;
+  if (face != nullptr)
+    for (std::size_t i = 0; i < face->properties.size(); ++i)
+      if (face->properties[i].name == "vertex_indices" || face->properties[i].name == "vertex_index") {
+        if (!face->properties[i].list || !is_integer(face->properties[i].type))
+          throw Error(fmt::format("{}: face property '{}' must be a list of integers", name, face->properties[i].name));
+        index_slot = static_cast<int>(i);
+      }
+  if (face != nullptr && index_slot < 0)
+    throw Error(fmt::format("{}: the face element has no 'vertex_indices' list", name));
+
+  BodyReader in(bytes, body, enc, name, header.line_number());
+  std::size_t room = in.bytes_left();
+  for (const Element& e : elements) {
+    require_room(e.count, e.min_bytes(enc != Encoding::ascii), room, fmt::format("'{}' elements", e.name),
+                 fmt::format("{}: element '{}'", name, e.name));
+    room -= static_cast<std::size_t>(e.count) * e.min_bytes(enc != Encoding::ascii);
+  }
+
+  RawMesh raw;
+  const long long nv = vertex->count;
+  raw.xyz.resize(static_cast<std::size_t>(nv) * 3);
+  for (const Element& e : elements) {
+    const bool is_vertex = &e == vertex, is_face = &e == face;
+    for (long long i = 0; i < e.count; ++i) {
+      const auto record = [&] { return fmt::format("{} {}", e.name, i); };
+      in.begin(record);
+      for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+        const Property& p = e.properties[pi];
+        if (!p.list) {
+          const double v = in.value(p.type, [&] { return fmt::format("property '{}' of {}", p.name, record()); });
+          if (is_vertex)
+            for (int k = 0; k < 3; ++k)
+              if (xyz_slot[k] == static_cast<int>(pi)) raw.xyz[static_cast<std::size_t>(i) * 3 + k] = v;
+          continue;
+        }
+        const double count = in.value(p.count_type, [&] { return fmt::format("the length of list '{}' of {}", p.name, record()); });
+        if (count < 0) in.fail(fmt::format("{}: list '{}' has negative length {}", record(), p.name, count));
+        const bool indices = is_face && static_cast<int>(pi) == index_slot;
+        if (indices) {
+          if (count < 3) in.fail(fmt::format("{} has {} corners (a face needs at least 3)", record(), count));
+          if (count > static_cast<double>(nv))
+            in.fail(fmt::format("{} has {} corners but the file has {} vertices", record(), count, nv));
+          raw.begin_polygon();
+        }
+        for (long long k = 0; k < static_cast<long long>(count); ++k) {
+          const double v = in.value(p.type, [&] { return fmt::format("item {} of list '{}' of {}", k, p.name, record()); });
+          if (!indices) continue;
+          if (v < 0 || v >= static_cast<double>(nv))
+            in.fail(fmt::format("{}: vertex index {} is out of range (the file has {} vertices)", record(), v, nv));
+          raw.polygon_indices.push_back(static_cast<int>(v));
+        }
+      }
+      in.end(record);
+    }
+  }
+  in.finish();
+  return finish_mesh(std::move(raw), name);
+}
+
+}  // namespace arap::io

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Every suite knows where the sources are (assets/) and where the executable is.
+function(arap_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE arap_core GTest::gtest_main fmt::fmt nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+arap_test(arap_mesh_tests
+  arap/mesh_io_test.cpp
+  arap/mesh_errors_test.cpp
+  arap/diagnostics_test.cpp
+  arap/generate_test.cpp
+  arap/real_meshes_test.cpp
+)
+arap_test(arap_cli_tests tools/cli_test.cpp)
+add_dependencies(arap_cli_tests arap)

@@ -1,0 +1,99 @@
+// The `arap` executable: help, usage errors (exit 2), input errors (exit 1), info and convert.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace {
+
+struct Result {
+  int code;
+  std::string out;  // standard output and standard error together
+};
+
+Result run(const std::string& args) {
+  const std::string command = std::string(ARAP_EXECUTABLE) + " " + args + " 2>&1";
+  FILE* pipe = ::popen(command.c_str(), "r");
+  Result r{-1, {}};
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buf;
+  std::size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string quoted(const std::filesystem::path& p) {
+  std::string s(1, '\'');
+  s += p.string();
+  s += '\'';
+  return s;
+}
+
+TEST(Cli, HelpForEverySubcommand) {
+  for (const char* sub : {"", "info ", "convert ", "generate "}) {
+    const Result r = run(std::string(sub) + "--help");
+    EXPECT_EQ(r.code, 0) << sub << r.out;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
+  }
+}
+
+TEST(Cli, UsageErrorsExitWithTwo) {
+  EXPECT_EQ(run("").code, 2);
+  EXPECT_EQ(run("frobnicate").code, 2);
+  EXPECT_EQ(run("info --no-such-flag x.off").code, 2);
+  EXPECT_EQ(run("info").code, 2);
+  const Result bad = run("generate teapot --out x.obj");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("teapot"), std::string::npos) << bad.out;
+}
+
+TEST(Cli, InputErrorsExitWithOneAndNameTheFile) {
+  const Result missing = run("info /nonexistent/mesh.off");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.out.find("arap: error: /nonexistent/mesh.off: cannot open"), std::string::npos) << missing.out;
+  const auto bad = arap::test::write_file("bad.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n");
+  const Result truncated = run("info " + quoted(bad));
+  EXPECT_EQ(truncated.code, 1);
+  EXPECT_NE(truncated.out.find("bad.off: line 2: the header announces 3 vertices"), std::string::npos) << truncated.out;
+}
+
+TEST(Cli, InfoJsonHasTheDocumentedKeys) {
+  const Result r = run("info --json " + quoted(arap::test::source_dir() / "assets/grid.obj"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  for (const char* key : {"vertices", "triangles", "components", "boundary_loops", "non_manifold_edges",
+                          "non_manifold_vertices", "degenerate_dropped", "bbox_min", "bbox_max", "mean_edge_length"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["vertices"], 441);
+  EXPECT_EQ(j["triangles"], 800);
+  EXPECT_EQ(j["boundary_loops"], 1);
+  EXPECT_EQ(j["bbox_min"][0], -1.0);
+}
+
+TEST(Cli, InfoWarnsAboutDroppedFaces) {
+  const auto path = arap::test::write_file("warn.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n2 0 0\n3 0 1 2\n3 0 1 3\n");
+  const Result r = run("info " + quoted(path));
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("arap: warning: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("dropped 1 degenerate triangle"), std::string::npos) << r.out;
+}
+
+TEST(Cli, ConvertRoundTrip) {
+  const auto out = arap::test::scratch_dir() / "cactus.ply";
+  const Result r = run("convert " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " " + quoted(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const Result info = run("info --json " + quoted(out));
+  ASSERT_EQ(info.code, 0) << info.out;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["closed"], true);
+  const Result bad = run("convert " + quoted(arap::test::source_dir() / "assets/grid.obj") + " out.xyz");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.out.find("unknown mesh format '.xyz'"), std::string::npos) << bad.out;
+}
+
+}  // namespace

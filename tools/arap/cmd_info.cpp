@@ -1,0 +1,78 @@
+// `arap info MESH [--json]`: counts, topology and geometry of a mesh file.
+#include <fmt/format.h>
+
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "arap/diagnostics.h"
+#include "commands.h"
+
+namespace arap::cli {
+
+namespace {
+
+struct InfoOptions {
+  std::string mesh;
+  bool json = false;
+};
+
+nlohmann::json to_json(const std::string& path, const LoadReport& report, const MeshStats& s) {
+  auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+  return {{"file", path},
+          {"vertices", s.vertices},
+          {"triangles", s.triangles},
+          {"faces_read", report.faces_read},
+          {"edges", s.edges},
+          {"components", s.components},
+          {"boundary_edges", s.boundary_edges},
+          {"boundary_loops", s.boundary_loops},
+          {"closed", s.closed()},
+          {"manifold", s.manifold()},
+          {"non_manifold_edges", s.non_manifold_edges},
+          {"non_manifold_vertices", s.non_manifold_vertices},
+          {"inconsistently_oriented_edges", s.inconsistent_edges},
+          {"unreferenced_vertices", s.unreferenced_vertices},
+          {"degenerate_dropped", report.degenerate_dropped},
+          {"welded_vertices", report.welded_vertices},
+          {"euler_characteristic", s.euler_characteristic},
+          {"bbox_min", vec(s.bbox_min)},
+          {"bbox_max", vec(s.bbox_max)},
+          {"bbox_diagonal", (s.bbox_max - s.bbox_min).norm()},
+          {"mean_edge_length", s.mean_edge_length}};
+}
+
+void print_text(const std::string& path, const LoadReport& report, const MeshStats& s) {
+  auto v3 = [](const Eigen::Vector3d& v) { return fmt::format("({:.6g}, {:.6g}, {:.6g})", v.x(), v.y(), v.z()); };
+  std::cout << fmt::format("mesh                {}\n", path)
+            << fmt::format("vertices            {} ({} unreferenced)\n", s.vertices, s.unreferenced_vertices)
+            << fmt::format("triangles           {} ({} degenerate dropped, from {} faces)\n", s.triangles,
+                           report.degenerate_dropped, report.faces_read)
+            << fmt::format("edges               {}\n", s.edges)
+            << fmt::format("components          {}\n", s.components)
+            << fmt::format("boundary loops      {} ({} edges){}\n", s.boundary_loops, s.boundary_edges,
+                           s.closed() ? ", closed" : "")
+            << fmt::format("non-manifold        {} edges, {} vertices\n", s.non_manifold_edges, s.non_manifold_vertices)
+            << fmt::format("misoriented edges   {}\n", s.inconsistent_edges)
+            << fmt::format("euler               {}\n", s.euler_characteristic)
+            << fmt::format("bounding box        {} to {} (diagonal {:.6g})\n", v3(s.bbox_min), v3(s.bbox_max),
+                           (s.bbox_max - s.bbox_min).norm())
+            << fmt::format("mean edge length    {:.6g}\n", s.mean_edge_length);
+  if (report.welded_vertices > 0) std::cout << fmt::format("welded corners      {}\n", report.welded_vertices);
+}
+
+}  // namespace
+
+void add_info(CLI::App& app) {
+  auto opts = std::make_shared<InfoOptions>();
+  CLI::App* cmd = app.add_subcommand("info", "Print counts, topology and geometry of a mesh");
+  cmd->add_option("mesh", opts->mesh, "Mesh file (.obj, .off, .ply, .stl)")->required();
+  cmd->add_flag("--json", opts->json, "Print one JSON object instead of a table");
+  cmd->callback([opts] {
+    const LoadedMesh loaded = load_reporting(opts->mesh);
+    const MeshStats stats = compute_stats(loaded.mesh);
+    if (opts->json) std::cout << to_json(opts->mesh, loaded.report, stats).dump(2) << '\n';
+    else print_text(opts->mesh, loaded.report, stats);
+  });
+}
+
+}  // namespace arap::cli

@@ -1,0 +1,38 @@
+// `arap`: one executable, one subcommand per use. Exit codes: 0 success, 1 an error in the input (a bad
+// file, a bad constraint), 2 a usage error (an unknown flag, a bad value).
+#include <iostream>
+
+#include "arap/error.h"
+#include "commands.h"
+
+namespace arap::cli {
+
+LoadedMesh load_reporting(const std::string& path) {
+  LoadedMesh loaded = load_mesh(path);
+  for (const std::string& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
+  return loaded;
+}
+
+}  // namespace arap::cli
+
+int main(int argc, char** argv) {
+  CLI::App app{"arap: as-rigid-as-possible mesh deformation (Sorkine & Alexa 2007)", "arap"};
+  app.require_subcommand(1, 1);
+  app.set_version_flag("--version", "arap 0.1");
+  arap::cli::add_info(app);
+  arap::cli::add_convert(app);
+  arap::cli::add_generate(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  } catch (const arap::Error& e) {
+    std::cerr << "arap: error: " << e.what() << '\n';
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "arap: internal error: " << e.what() << '\n';
+    return 1;
+  }
+  return 0;
+}
