@@ -4,6 +4,8 @@ add_library(arap_core
   src/diagnostics.cpp
   src/generate.cpp
   src/generate_cactus.cpp
+  src/constraints.cpp
+  src/io/atomic_write.cpp
   src/io/mesh_io.cpp
   src/io/raw_mesh.cpp
   src/io/read_obj.cpp
@@ -11,6 +13,13 @@ add_library(arap_core
   src/io/read_ply.cpp
   src/io/read_stl.cpp
   src/io/text_lines.cpp
+  src/cells.cpp
+  src/factor.cpp
+  src/rotation.cpp
+  src/solver.cpp
+  src/thread_pool.cpp
+  src/weights.cpp
 )
 target_include_directories(arap_core PUBLIC include PRIVATE src)
-target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE tinyobjloader::tinyobjloader_double fmt::fmt)
+find_package(Threads REQUIRED)
+target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE tinyobjloader::tinyobjloader_double fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)

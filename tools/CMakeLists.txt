@@ -1,6 +1,7 @@
 add_executable(arap
   arap/main.cpp
   arap/cmd_convert.cpp
+  arap/cmd_deform.cpp
   arap/cmd_generate.cpp
   arap/cmd_info.cpp
 )

@@ -4,13 +4,25 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "arap/mesh_io.h"
+#include "arap/solver.h"
 
 namespace arap::cli {
 
 void add_info(CLI::App& app);
 void add_convert(CLI::App& app);
 void add_generate(CLI::App& app);
+void add_deform(CLI::App& app);
+void add_bench(CLI::App& app);
+
+// The solver flags shared by deform and bench: --iterations, --tolerance, --energy, --weights, --threads.
+// The names land in `energy` and `weights`; apply_names() turns them into the options.
+void add_solver_options(CLI::App& cmd, SolverOptions& options, std::string& energy, std::string& weights);
+void apply_names(SolverOptions& options, const std::string& energy, const std::string& weights);
+// The report of one solve: the keys `arap deform --report` documents.
+nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& options, const SolveResult& result);
 
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   arap::cli::add_info(app);
   arap::cli::add_convert(app);
   arap::cli::add_generate(app);
+  arap::cli::add_deform(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "arap/error.h"
+#include "arap/atomic_write.h"
 #include "raw_mesh.h"
 
 namespace arap {
@@ -125,28 +126,6 @@ std::string encode_ply(const Mesh& mesh) {
     for (int k = 0; k < 3; ++k) put_le(out, static_cast<std::int32_t>(mesh.triangles(f, k)));
   }
   return out;
-}
-
-void write_atomically(const fs::path& path, const std::string& bytes) {
-  const fs::path tmp = path.string() + fmt::format(".tmp-{}", ::getpid());
-  {
-    std::ofstream file(tmp, std::ios::binary | std::ios::trunc);
-    if (!file) throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
-    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    file.close();
-    if (!file) {
-      std::error_code ignored;
-      fs::remove(tmp, ignored);
-      throw Error(fmt::format("{}: write failed: {}", path.string(), std::strerror(errno)));
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    throw Error(fmt::format("{}: cannot replace the file: {}", path.string(), ec.message()));
-  }
 }
 
 }  // namespace

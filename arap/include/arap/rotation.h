@@ -1,0 +1,19 @@
+#pragma once
+// The local step's rotation fit: the rotation R that maximises tr(R S) for a 3x3 covariance
+// S = sum_j w_ij e_ij e'_ij^T, i.e. R = V U^T from S = U Sigma V^T with the sign of U's last column
+// flipped when det(V U^T) < 0 (never a reflection).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace arap {
+
+// The reference: Eigen's JacobiSVD.
+Eigen::Matrix3d fit_rotation_svd(const Eigen::Matrix3d& covariance);
+
+// The fast path: rotation extraction (Mueller et al. 2016), warm-started from `warm` (the previous
+// iteration's rotation, updated in place), iterated to convergence in double precision, with a check that
+// the result is the maximum and not another critical point; JacobiSVD where either fails. Agrees with
+// fit_rotation_svd to about 1e-12 wherever the rotation is unique.
+Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaterniond& warm);
+
+}  // namespace arap

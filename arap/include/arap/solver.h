@@ -1,0 +1,91 @@
+#pragma once
+// The ARAP solver (Sorkine & Alexa 2007): local-global iterations over a prefactored system.
+//
+//   Solver solver(rest, options);          // weights, cells, threads
+//   solver.set_constraints(fixed, handles); // assembles over the free vertices and factors, when the set changes
+//   solver.set_targets(handle_positions);   // #handles by 3; never refactors
+//   SolveResult r = solver.solve();         // warm-started from the last solution
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "arap/error.h"
+#include "arap/mesh.h"
+#include "arap/weights.h"
+
+namespace arap {
+
+enum class Energy {
+  spokes,           // Sorkine & Alexa: cell i holds the edges from i to its neighbours
+  spokes_and_rims,  // Chao et al. 2010: cell i holds every edge of the triangles around i
+};
+
+const char* to_string(Energy e);
+bool parse_energy(const std::string& text, Energy& out);
+
+struct SolverOptions {
+  // The default pair: with spokes and rims each triangle's terms form its own Dirichlet energy, which is
+  // non-negative for cotangent weights even on obtuse triangles, so E >= 0 and both steps decrease it.
+  // Spokes alone with cotangent weights can go negative on obtuse meshes (see docs/ARCHITECTURE.md).
+  Energy energy = Energy::spokes_and_rims;
+  Weights weights = Weights::cotangent;
+  int max_iterations = 100;
+  double tolerance = 1e-6;  // stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration
+  int threads = 1;
+};
+
+struct SolveTimings {
+  double precompute_ms = 0;  // weights, assembly and factorization (the last set_constraints, plus setup)
+  double local_ms = 0;       // covariances, rotation fits and energy, summed over the iterations
+  double rhs_ms = 0;         // right-hand sides
+  double solve_ms = 0;       // back-substitution
+  double total_ms = 0;       // the whole solve() call
+};
+
+struct SolveResult {
+  Positions positions;        // #V by 3
+  int iterations = 0;
+  std::vector<double> energy; // E_0 (the initial guess), then after each iteration
+  bool converged = false;
+  SolveTimings timings;
+};
+
+class Solver {
+ public:
+  Solver(const Mesh& rest, SolverOptions options = {});
+  ~Solver();
+  Solver(Solver&&) noexcept;
+  Solver& operator=(Solver&&) noexcept;
+
+  // Fixed vertices stay at their rest positions; handles go to their targets (initially their rest
+  // positions). Throws arap::Error for an index out of range or a vertex that is both. Refactors only when
+  // the set of constrained vertices differs from the last one.
+  void set_constraints(const std::vector<int>& fixed, const std::vector<int>& handles);
+  // One row per handle, in the order given to set_constraints. Throws for a wrong size or a non-finite value.
+  void set_targets(const Positions& handle_positions);
+  // Called after each iteration with its number (1-based) and energy; returning false stops the solve
+  // there (the editor stops when newer targets arrive; the CLI prints progress).
+  using Progress = std::function<bool(int iteration, double energy)>;
+
+  // Iterates from the last solution (the rest pose at first). Throws arap::Error rather than publish a
+  // non-finite position.
+  SolveResult solve(const Progress& progress = {});
+
+  // Discards the warm start: the next solve begins from the rest pose.
+  void reset();
+
+  const SolverOptions& options() const;
+  int vertex_count() const;
+  // How many times the system was factored so far (for tests of "only when the set changes").
+  int factorizations() const;
+  // The energy of any pose, with rotations fitted to it: min over R of E(p', R).
+  double energy_of(const Positions& pose);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace arap

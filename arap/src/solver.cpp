@@ -1,0 +1,337 @@
+#include "arap/solver.h"
+
+#include <fmt/format.h>
+
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "arap/rotation.h"
+#include "cells.h"
+#include "factor.h"
+#include "thread_pool.h"
+#include "union_find.h"
+
+namespace arap {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+struct Edge {
+  int i, j;  // i < j
+  double w;
+};
+
+}  // namespace
+
+const char* to_string(Energy e) { return e == Energy::spokes ? "spokes" : "spokes-and-rims"; }
+
+bool parse_energy(const std::string& text, Energy& out) {
+  for (Energy e : {Energy::spokes, Energy::spokes_and_rims})
+    if (text == to_string(e)) {
+      out = e;
+      return true;
+    }
+  return false;
+}
+
+struct Solver::Impl {
+  Mesh rest;
+  SolverOptions options;
+  std::unique_ptr<Cells> cells;
+  ThreadPool pool;
+  std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles
+  std::vector<int> component;       // connected component of each vertex
+  int component_count = 0;
+  double setup_ms = 0.0;            // weights and cells
+  double factor_ms = 0.0;           // the last assembly and factorization
+  int factorizations = 0;
+
+  // Constraints.
+  std::vector<char> constrained;    // per vertex: fixed, handle, or in a component without constraints
+  std::vector<int> fixed, handles;
+  Positions targets;                // #handles by 3
+  bool any_constraint = false;
+  std::vector<int> free_vertices;   // system row -> vertex
+  std::vector<int> coupling_start;  // per system row, its constrained neighbours
+  std::vector<std::pair<int, double>> coupling;
+  Factor factor;
+
+  // Iteration state: the warm start.
+  Positions current;
+  std::vector<Eigen::Quaterniond> warm;
+  Matrix3dList s, r;
+  Eigen::VectorXd deformed_sq, traces;
+  Positions b_full, b_free;
+
+  Impl(const Mesh& m, SolverOptions o) : rest(m), options(o), pool(std::max(1, o.threads)) {}
+
+  void place_constraints() {
+    for (int v = 0; v < rest.vertex_count(); ++v)
+      if (constrained[static_cast<std::size_t>(v)]) current.row(v) = rest.positions.row(v);
+    for (std::size_t h = 0; h < handles.size(); ++h) current.row(handles[h]) = targets.row(static_cast<Eigen::Index>(h));
+  }
+
+  // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations.
+  double local_step(const Positions& p, bool exact) {
+    cells->covariances(p, s, deformed_sq, pool);
+    pool.parallel_for(s.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t i = begin; i < end; ++i) {
+        r[i] = exact ? fit_rotation_svd(s[i]) : fit_rotation(s[i], warm[i]);
+        traces[static_cast<Eigen::Index>(i)] = r[i].cwiseProduct(s[i].transpose()).sum();
+      }
+    });
+    return cells->rest_sq() + deformed_sq.sum() - 2.0 * traces.sum();
+  }
+
+  void build_system() {
+    const auto t0 = Clock::now();
+    const int n = rest.vertex_count();
+    std::vector<int> row_of(static_cast<std::size_t>(n), -1);
+    free_vertices.clear();
+    for (int v = 0; v < n; ++v)
+      if (!constrained[static_cast<std::size_t>(v)]) {
+        row_of[static_cast<std::size_t>(v)] = static_cast<int>(free_vertices.size());
+        free_vertices.push_back(v);
+      }
+    const int nf = static_cast<int>(free_vertices.size());
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(edges.size() * 2 + static_cast<std::size_t>(nf));
+    Eigen::VectorXd diagonal = Eigen::VectorXd::Zero(nf);
+    std::vector<std::vector<std::pair<int, double>>> couple(static_cast<std::size_t>(nf));
+    for (const Edge& e : edges) {
+      const int ri = row_of[static_cast<std::size_t>(e.i)], rj = row_of[static_cast<std::size_t>(e.j)];
+      if (ri >= 0) diagonal[ri] += e.w;
+      if (rj >= 0) diagonal[rj] += e.w;
+      if (ri >= 0 && rj >= 0) triplets.emplace_back(std::max(ri, rj), std::min(ri, rj), -e.w);
+      else if (ri >= 0) couple[static_cast<std::size_t>(ri)].push_back({e.j, e.w});
+      else if (rj >= 0) couple[static_cast<std::size_t>(rj)].push_back({e.i, e.w});
+    }
+    for (int k = 0; k < nf; ++k) triplets.emplace_back(k, k, diagonal[k]);
+    coupling_start.assign(static_cast<std::size_t>(nf) + 1, 0);
+    coupling.clear();
+    for (int k = 0; k < nf; ++k) {
+      coupling.insert(coupling.end(), couple[static_cast<std::size_t>(k)].begin(), couple[static_cast<std::size_t>(k)].end());
+      coupling_start[static_cast<std::size_t>(k) + 1] = static_cast<int>(coupling.size());
+    }
+    b_free.resize(nf, 3);
+    if (nf > 0) {
+      Eigen::SparseMatrix<double> l(nf, nf);
+      l.setFromTriplets(triplets.begin(), triplets.end());
+      ++factorizations;
+      if (!factor.compute(l)) diagnose_failure(l, row_of);
+    }
+    factor_ms = ms_since(t0);
+  }
+
+  // Names the first component whose block is not positive definite.
+  [[noreturn]] void diagnose_failure(const Eigen::SparseMatrix<double>& l, const std::vector<int>& row_of) {
+    for (int c = 0; c < component_count; ++c) {
+      std::vector<int> rows;
+      for (int v : free_vertices)
+        if (component[static_cast<std::size_t>(v)] == c) rows.push_back(row_of[static_cast<std::size_t>(v)]);
+      if (rows.empty()) continue;
+      std::vector<int> local(static_cast<std::size_t>(l.rows()), -1);
+      for (std::size_t k = 0; k < rows.size(); ++k) local[static_cast<std::size_t>(rows[k])] = static_cast<int>(k);
+      std::vector<Eigen::Triplet<double>> t;
+      for (int col = 0; col < l.outerSize(); ++col)
+        for (Eigen::SparseMatrix<double>::InnerIterator it(l, col); it; ++it)
+          if (local[static_cast<std::size_t>(it.row())] >= 0 && local[static_cast<std::size_t>(it.col())] >= 0)
+            t.emplace_back(local[static_cast<std::size_t>(it.row())], local[static_cast<std::size_t>(it.col())], it.value());
+      Eigen::SparseMatrix<double> block(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.size()));
+      block.setFromTriplets(t.begin(), t.end());
+      Factor probe;
+      if (!probe.compute(block))
+        throw Error(fmt::format(
+            "the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
+            "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
+            "or uniform, or the spokes-and-rims energy",
+            c, rows.size(), free_vertices[static_cast<std::size_t>(rows[0])],
+            to_string(options.weights)));
+    }
+    throw Error(fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
+                            "factors on its own: the weights are too ill-conditioned)",
+                            to_string(options.weights)));
+  }
+};
+
+Solver::Solver(const Mesh& rest, SolverOptions options) {
+  const auto t0 = Clock::now();
+  if (rest.vertex_count() == 0 || rest.triangle_count() == 0) throw Error("the solver needs a mesh with triangles");
+  if (!rest.positions.allFinite()) throw Error("the rest mesh has non-finite coordinates");
+  if ((rest.triangles.array() < 0).any() || (rest.triangles.array() >= rest.vertex_count()).any())
+    throw Error("the rest mesh has a triangle index out of range");
+  if (options.max_iterations < 0) throw Error(fmt::format("iterations must be >= 0 (got {})", options.max_iterations));
+  if (!(options.tolerance >= 0.0)) throw Error(fmt::format("tolerance must be >= 0 (got {})", options.tolerance));
+  if (options.threads < 1 || options.threads > 256) throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
+  impl_ = std::make_unique<Impl>(rest, options);
+  Impl& m = *impl_;
+  const int n = rest.vertex_count();
+  const CornerWeights c = corner_weights(rest, options.weights);
+  m.cells = Cells::make(options.energy, rest, c);
+
+  std::vector<Edge> half;
+  half.reserve(static_cast<std::size_t>(rest.triangle_count()) * 3);
+  UnionFind parts(static_cast<std::size_t>(n));
+  for (int f = 0; f < rest.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int i = rest.triangles(f, (k + 1) % 3), j = rest.triangles(f, (k + 2) % 3);
+      half.push_back({std::min(i, j), std::max(i, j), c(f, k)});
+      parts.unite(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+    }
+  std::sort(half.begin(), half.end(), [](const Edge& a, const Edge& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+  for (const Edge& e : half) {
+    if (!m.edges.empty() && m.edges.back().i == e.i && m.edges.back().j == e.j) m.edges.back().w += e.w;
+    else m.edges.push_back(e);
+  }
+  m.component.assign(static_cast<std::size_t>(n), -1);
+  std::vector<int> id(static_cast<std::size_t>(n), -1);
+  for (int v = 0; v < n; ++v) {
+    const std::size_t root = parts.find(static_cast<std::size_t>(v));
+    if (id[root] < 0) id[root] = m.component_count++;
+    m.component[static_cast<std::size_t>(v)] = id[root];
+  }
+
+  m.current = rest.positions;
+  m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
+  m.s.resize(static_cast<std::size_t>(n));
+  m.r.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
+  m.deformed_sq.resize(n);
+  m.traces.resize(n);
+  m.b_full.resize(n, 3);
+  m.constrained.assign(static_cast<std::size_t>(n), 0);
+  m.targets.resize(0, 3);
+  m.setup_ms = ms_since(t0);
+}
+
+Solver::~Solver() = default;
+Solver::Solver(Solver&&) noexcept = default;
+Solver& Solver::operator=(Solver&&) noexcept = default;
+
+void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<int>& handles) {
+  Impl& m = *impl_;
+  const int n = m.rest.vertex_count();
+  std::vector<char> role(static_cast<std::size_t>(n), 0);  // 1 fixed, 2 handle
+  for (int v : fixed) {
+    if (v < 0 || v >= n) throw Error(fmt::format("fixed vertex {} is out of range (the mesh has {} vertices)", v, n));
+    role[static_cast<std::size_t>(v)] = 1;
+  }
+  for (int v : handles) {
+    if (v < 0 || v >= n) throw Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", v, n));
+    if (role[static_cast<std::size_t>(v)] == 1) throw Error(fmt::format("vertex {} is both fixed and a handle", v));
+    if (role[static_cast<std::size_t>(v)] == 2) throw Error(fmt::format("vertex {} is listed twice among the handles", v));
+    role[static_cast<std::size_t>(v)] = 2;
+  }
+  std::vector<char> constrained(static_cast<std::size_t>(n), 0);
+  std::vector<char> component_held(static_cast<std::size_t>(m.component_count), 0);
+  for (int v = 0; v < n; ++v)
+    if (role[static_cast<std::size_t>(v)] != 0) {
+      constrained[static_cast<std::size_t>(v)] = 1;
+      component_held[static_cast<std::size_t>(m.component[static_cast<std::size_t>(v)])] = 1;
+    }
+  // A component that touches no constraint keeps its rest pose: its vertices are held where they are.
+  for (int v = 0; v < n; ++v)
+    if (!component_held[static_cast<std::size_t>(m.component[static_cast<std::size_t>(v)])]) constrained[static_cast<std::size_t>(v)] = 1;
+
+  const bool same_handles = handles == m.handles;
+  m.fixed.clear();
+  for (int v = 0; v < n; ++v)
+    if (role[static_cast<std::size_t>(v)] == 1) m.fixed.push_back(v);
+  m.handles = handles;
+  if (!same_handles) {
+    m.targets.resize(static_cast<Eigen::Index>(handles.size()), 3);
+    for (std::size_t h = 0; h < handles.size(); ++h) m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(handles[h]);
+  }
+  m.any_constraint = !fixed.empty() || !handles.empty();
+  if (constrained != m.constrained || m.factorizations == 0) {
+    m.constrained = std::move(constrained);
+    if (m.any_constraint) m.build_system();
+  }
+}
+
+void Solver::set_targets(const Positions& handle_positions) {
+  Impl& m = *impl_;
+  if (handle_positions.rows() != static_cast<Eigen::Index>(m.handles.size()))
+    throw Error(fmt::format("{} handle targets given for {} handles", handle_positions.rows(), m.handles.size()));
+  for (Eigen::Index h = 0; h < handle_positions.rows(); ++h)
+    if (!handle_positions.row(h).allFinite())
+      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles[static_cast<std::size_t>(h)]));
+  m.targets = handle_positions;
+}
+
+SolveResult Solver::solve(const Progress& progress) {
+  Impl& m = *impl_;
+  const auto t_start = Clock::now();
+  SolveResult result;
+  result.timings.precompute_ms = m.setup_ms + m.factor_ms;
+  if (!m.any_constraint) {
+    m.current = m.rest.positions;
+    result.positions = m.current;
+    result.energy = {0.0};
+    result.converged = true;
+    result.timings.total_ms = ms_since(t_start);
+    return result;
+  }
+  const Positions before = m.current;
+  m.place_constraints();
+  auto t = Clock::now();
+  double energy = m.local_step(m.current, false);
+  result.timings.local_ms += ms_since(t);
+  result.energy.push_back(energy);
+  const double tiny = 1e-14 * m.cells->rest_sq();  // rigid up to rounding
+  const SolverOptions& o = m.options;
+  if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
+  while (!result.converged && result.iterations < o.max_iterations) {
+    t = Clock::now();
+    m.cells->rhs(m.r, m.b_full, m.pool);
+    const int nf = static_cast<int>(m.free_vertices.size());
+    for (int k = 0; k < nf; ++k) {
+      Eigen::RowVector3d acc = m.b_full.row(m.free_vertices[static_cast<std::size_t>(k)]);
+      for (int q = m.coupling_start[static_cast<std::size_t>(k)]; q < m.coupling_start[static_cast<std::size_t>(k) + 1]; ++q) {
+        const auto& [v, w] = m.coupling[static_cast<std::size_t>(q)];
+        acc += w * m.current.row(v);
+      }
+      m.b_free.row(k) = acc;
+    }
+    result.timings.rhs_ms += ms_since(t);
+    t = Clock::now();
+    if (nf > 0) m.factor.solve_in_place(m.b_free);
+    for (int k = 0; k < nf; ++k) m.current.row(m.free_vertices[static_cast<std::size_t>(k)]) = m.b_free.row(k);
+    result.timings.solve_ms += ms_since(t);
+    t = Clock::now();
+    const double next = m.local_step(m.current, false);
+    result.timings.local_ms += ms_since(t);
+    ++result.iterations;
+    result.energy.push_back(next);
+    if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next))) result.converged = true;
+    energy = next;
+    if (progress && !progress(result.iterations, next)) break;
+  }
+  if (!m.current.allFinite()) {
+    m.current = before;
+    throw Error(fmt::format("the solve produced non-finite positions ({} weights, {} energy); the pose was not "
+                            "changed", to_string(o.weights), to_string(o.energy)));
+  }
+  result.positions = m.current;
+  result.timings.total_ms = ms_since(t_start);
+  return result;
+}
+
+void Solver::reset() {
+  impl_->current = impl_->rest.positions;
+  std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaterniond::Identity());
+}
+
+const SolverOptions& Solver::options() const { return impl_->options; }
+int Solver::vertex_count() const { return impl_->rest.vertex_count(); }
+int Solver::factorizations() const { return impl_->factorizations; }
+
+double Solver::energy_of(const Positions& pose) {
+  if (pose.rows() != impl_->rest.vertex_count()) throw Error("energy_of: the pose has the wrong vertex count");
+  return impl_->local_step(pose, true);
+}
+
+}  // namespace arap

@@ -1,0 +1,96 @@
+// `arap deform MESH --constraints C.json ...`: one ARAP solve from the rest pose, the posed mesh and a report.
+#include <fmt/format.h>
+
+#include <chrono>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "arap/constraints.h"
+#include "arap/solver.h"
+#include "commands.h"
+#include "arap/atomic_write.h"
+
+namespace arap::cli {
+
+void add_solver_options(CLI::App& cmd, SolverOptions& o, std::string& energy, std::string& weights) {
+  cmd.add_option("--iterations", o.max_iterations, "Maximum local-global iterations")->check(CLI::Range(0, 1000000));
+  cmd.add_option("--tolerance", o.tolerance, "Stop when |E_{k-1} - E_k| / E_k falls below this (0: run every iteration)")
+      ->check(CLI::NonNegativeNumber);
+  cmd.add_option("--energy", energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
+  cmd.add_option("--weights", weights, "cotangent, cotangent-clamped or uniform")
+      ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
+  cmd.add_option("--threads", o.threads, "Threads for the local step and right-hand side")->check(CLI::Range(1, 256));
+}
+
+void apply_names(SolverOptions& o, const std::string& energy, const std::string& weights) {
+  if (!energy.empty()) parse_energy(energy, o.energy);
+  if (!weights.empty()) parse_weights(weights, o.weights);
+}
+
+nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const SolveResult& r) {
+  const double per_iteration = r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+  return {{"vertices", mesh.vertex_count()},
+          {"faces", mesh.triangle_count()},
+          {"energy_type", to_string(o.energy)},
+          {"weights", to_string(o.weights)},
+          {"threads", o.threads},
+          {"iterations", r.iterations},
+          {"converged", r.converged},
+          {"tolerance", o.tolerance},
+          {"energy", r.energy},
+          {"precompute_ms", r.timings.precompute_ms},
+          {"solve_ms", r.timings.total_ms},
+          {"ms_per_iteration", per_iteration},
+          {"local_ms", r.timings.local_ms},
+          {"rhs_ms", r.timings.rhs_ms},
+          {"backsubstitution_ms", r.timings.solve_ms}};
+}
+
+void add_deform(CLI::App& app) {
+  struct Options {
+    std::string mesh, constraints, out, report, energy, weights;
+    SolverOptions solver;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("deform", "Deform a mesh as rigidly as possible to meet constraints");
+  cmd->add_option("mesh", opts->mesh, "Rest mesh (.obj, .off, .ply, .stl)")->required();
+  cmd->add_option("--constraints", opts->constraints,
+                  "JSON: {\"fixed\": [i, ...], \"handles\": [{\"vertex\": i, \"position\": [x, y, z]}, ...]}")
+      ->required();
+  add_solver_options(*cmd, opts->solver, opts->energy, opts->weights);
+  cmd->add_option("--out", opts->out, "Write the posed mesh (.obj, .off, .ply)");
+  cmd->add_option("--report", opts->report, "Write a JSON report (energies, iterations, timings)");
+  cmd->callback([opts] {
+    if (!opts->out.empty()) format_from_path(opts->out);
+    apply_names(opts->solver, opts->energy, opts->weights);
+    const LoadedMesh loaded = load_reporting(opts->mesh);
+    const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());
+    Solver solver(loaded.mesh, opts->solver);
+    solver.set_constraints(c.fixed, c.handle_vertices());
+    solver.set_targets(c.handle_positions());
+    auto last = std::chrono::steady_clock::now();
+    const SolveResult r = solver.solve([&](int iteration, double energy) {
+      const auto now = std::chrono::steady_clock::now();
+      if (now - last > std::chrono::seconds(1)) {
+        std::cerr << fmt::format("arap: iteration {}, energy {:.6g}\n", iteration, energy);
+        last = now;
+      }
+      return true;
+    });
+    std::cout << fmt::format("{} iterations ({}), energy {:.6g} -> {:.6g}, {} / {}, precompute {:.1f} ms, solve {:.1f} ms\n",
+                             r.iterations, r.converged ? "converged" : "not converged", r.energy.front(), r.energy.back(),
+                             to_string(opts->solver.energy), to_string(opts->solver.weights), r.timings.precompute_ms,
+                             r.timings.total_ms);
+    if (!opts->out.empty()) {
+      Mesh posed{r.positions, loaded.mesh.triangles};
+      save_mesh(opts->out, posed);
+      std::cout << fmt::format("wrote {}\n", opts->out);
+    }
+    if (!opts->report.empty()) {
+      write_atomically(opts->report, solve_report(loaded.mesh, opts->solver, r).dump(2) + "\n");
+      std::cout << fmt::format("wrote {}\n", opts->report);
+    }
+  });
+}
+
+}  // namespace arap::cli
