@@ -18,5 +18,12 @@ arap_test(arap_mesh_tests
   arap/generate_test.cpp
   arap/real_meshes_test.cpp
 )
+arap_test(arap_solver_tests
+  arap/constraints_test.cpp
+  arap/rotation_test.cpp
+  arap/solver_test.cpp
+)
+# The factor test reaches one internal header.
+target_include_directories(arap_solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/src)
 arap_test(arap_cli_tests tools/cli_test.cpp)
 add_dependencies(arap_cli_tests arap)

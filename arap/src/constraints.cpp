@@ -44,7 +44,7 @@ Constraints parse_constraints(const std::string& text, int vertex_count, const s
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw Error(fmt::format("{}: not valid JSON: {}", name, e.what()));
   }
   if (!doc.is_object()) throw Error(fmt::format("{}: must be a JSON object with 'fixed' and 'handles'", name));

@@ -97,3 +97,41 @@ TEST(Cli, ConvertRoundTrip) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, DeformWritesThePoseAndTheReport) {
+  const auto constraints = arap::test::write_file(
+      "bar.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}]})");
+  const auto out = arap::test::scratch_dir() / "posed.off";
+  const auto report = arap::test::scratch_dir() / "report.json";
+  const Result r = run("deform " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --constraints " + quoted(constraints) +
+                       " --iterations 50 --tolerance 1e-4 --energy spokes --weights uniform --threads 2 --out " + quoted(out) +
+                       " --report " + quoted(report));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(arap::test::read_file(report));
+  for (const char* key : {"vertices", "faces", "energy_type", "weights", "iterations", "converged", "energy",
+                          "precompute_ms", "solve_ms", "ms_per_iteration"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["energy_type"], "spokes");
+  EXPECT_EQ(j["weights"], "uniform");
+  EXPECT_EQ(j["vertices"], 650);
+  EXPECT_EQ(j["energy"].size(), j["iterations"].get<std::size_t>() + 1);
+  const Result info = run("info --json " + quoted(out));
+  ASSERT_EQ(info.code, 0) << info.out;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["vertices"], 650);
+}
+
+TEST(Cli, DeformErrors) {
+  const std::string bar = quoted(arap::test::source_dir() / "assets/bar.obj");
+  const auto bad = arap::test::write_file("bad.json", R"({"fixed": [0, 650]})");
+  const Result range = run("deform " + bar + " --constraints " + quoted(bad));
+  EXPECT_EQ(range.code, 1);
+  EXPECT_NE(range.out.find("bad.json: fixed[1]: vertex 650 is out of range (the mesh has 650 vertices)"), std::string::npos) << range.out;
+  EXPECT_EQ(run("deform " + bar).code, 2);  // --constraints is required
+  EXPECT_EQ(run("deform " + bar + " --constraints " + quoted(bad) + " --energy springs").code, 2);
+  EXPECT_EQ(run("deform " + bar + " --constraints " + quoted(bad) + " --iterations -3").code, 2);
+  EXPECT_EQ(run("deform " + bar + " --constraints " + quoted(bad) + " --threads many").code, 2);
+}
+
+}  // namespace

@@ -1,0 +1,88 @@
+#pragma once
+// An independent dense ARAP reference for small meshes: its own cotangents, an explicit list of energy
+// terms, Eigen's JacobiSVD for the rotations, and a dense solve of the constrained system. Slow and plain
+// on purpose; the solver's iterates must match it.
+#include <Eigen/Dense>
+#include <vector>
+
+#include "arap/mesh.h"
+#include "arap/solver.h"
+
+namespace arap::test {
+
+struct DenseArap {
+  struct Term {
+    int cell, j, k;
+    double c;
+  };
+  const Mesh& rest;
+  std::vector<Term> terms;
+  std::vector<int> constrained;  // per vertex: 0 free, 1 constrained
+  std::vector<Eigen::Matrix3d> rotations;
+
+  DenseArap(const Mesh& m, Energy energy) : rest(m) {
+    for (int f = 0; f < m.triangle_count(); ++f)
+      for (int corner = 0; corner < 3; ++corner) {
+        const int a = m.triangles(f, corner), j = m.triangles(f, (corner + 1) % 3), k = m.triangles(f, (corner + 2) % 3);
+        const Eigen::Vector3d u = m.positions.row(j) - m.positions.row(a), v = m.positions.row(k) - m.positions.row(a);
+        const double c = 0.5 * u.dot(v) / u.cross(v).norm();  // half the cotangent of the angle opposite jk
+        if (energy == Energy::spokes) {
+          terms.push_back({j, j, k, c});
+          terms.push_back({k, j, k, c});
+        } else {
+          for (int r : {a, j, k}) terms.push_back({r, j, k, c});
+        }
+      }
+    rotations.assign(static_cast<std::size_t>(m.vertex_count()), Eigen::Matrix3d::Identity());
+  }
+
+  Eigen::Vector3d edge(const Positions& p, int j, int k) const { return (p.row(j) - p.row(k)).transpose(); }
+
+  void fit_rotations(const Positions& deformed) {
+    std::vector<Eigen::Matrix3d> s(rotations.size(), Eigen::Matrix3d::Zero());
+    for (const Term& t : terms) s[static_cast<std::size_t>(t.cell)] += t.c * edge(rest.positions, t.j, t.k) * edge(deformed, t.j, t.k).transpose();
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(s[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d u = svd.matrixU();
+      if ((svd.matrixV() * u.transpose()).determinant() < 0) u.col(2) *= -1;
+      rotations[i] = svd.matrixV() * u.transpose();
+    }
+  }
+
+  double energy(const Positions& deformed) const {
+    double e = 0;
+    for (const Term& t : terms)
+      e += t.c * (edge(deformed, t.j, t.k) - rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).squaredNorm();
+    return e;
+  }
+
+  // The global step: minimise E over the free vertices for the current rotations (dense normal equations).
+  Positions global_step(const Positions& deformed) const {
+    const int n = rest.vertex_count();
+    Eigen::MatrixXd l = Eigen::MatrixXd::Zero(n, n);
+    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
+    for (const Term& t : terms) {
+      l(t.j, t.j) += t.c, l(t.k, t.k) += t.c, l(t.j, t.k) -= t.c, l(t.k, t.j) -= t.c;
+      const Eigen::Vector3d g = t.c * rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k);
+      b.row(t.j) += g.transpose();
+      b.row(t.k) -= g.transpose();
+    }
+    std::vector<int> free;
+    for (int v = 0; v < n; ++v)
+      if (!constrained[static_cast<std::size_t>(v)]) free.push_back(v);
+    const int nf = static_cast<int>(free.size());
+    Eigen::MatrixXd lff(nf, nf), rhs(nf, 3);
+    for (int a = 0; a < nf; ++a) {
+      rhs.row(a) = b.row(free[static_cast<std::size_t>(a)]);
+      for (int v = 0; v < n; ++v)
+        if (constrained[static_cast<std::size_t>(v)]) rhs.row(a) -= l(free[static_cast<std::size_t>(a)], v) * deformed.row(v);
+      for (int c = 0; c < nf; ++c) lff(a, c) = l(free[static_cast<std::size_t>(a)], free[static_cast<std::size_t>(c)]);
+    }
+    const Eigen::MatrixXd x = lff.ldlt().solve(rhs);
+    Positions out = deformed;
+    for (int a = 0; a < nf; ++a) out.row(free[static_cast<std::size_t>(a)]) = x.row(a);
+    return out;
+  }
+};
+
+}  // namespace arap::test

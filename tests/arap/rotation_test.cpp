@@ -1,0 +1,92 @@
+// The fast rotation fit against JacobiSVD, reflections and degenerate covariances included; and the
+// factor's three-column back-substitution against a dense solve.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+#include <random>
+
+#include "arap/rotation.h"
+#include "factor.h"
+
+namespace arap {
+namespace {
+
+Eigen::Matrix3d random_rotation(std::mt19937& rng) {
+  std::normal_distribution<double> n;
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized().toRotationMatrix();
+}
+
+void expect_rotation(const Eigen::Matrix3d& r) {
+  EXPECT_LT((r.transpose() * r - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+}
+
+TEST(Rotation, MatchesSvdOnRandomCovariances) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n;
+  std::uniform_real_distribution<double> scale(0.01, 10);
+  int reflections = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    // S = U diag(s) V^T with a sign flip on some: det(S) < 0 asks for the reflection-free answer.
+    Eigen::Vector3d s(scale(rng), scale(rng), scale(rng));
+    if (trial % 3 == 0) s[2] = -s[2];
+    if (trial % 7 == 0) s[2] = 0.0;  // rank 2, as for a flat cell
+    reflections += s[2] < 0;
+    const Eigen::Matrix3d cov = random_rotation(rng) * s.asDiagonal() * random_rotation(rng) * std::pow(10.0, n(rng));
+    Eigen::Quaterniond warm = trial % 2 ? Eigen::Quaterniond::Identity() : Eigen::Quaterniond(random_rotation(rng));
+    const Eigen::Matrix3d fast = fit_rotation(cov, warm), svd = fit_rotation_svd(cov);
+    expect_rotation(fast);
+    EXPECT_LT((fast - svd).cwiseAbs().maxCoeff(), 1e-10) << "trial " << trial << "\n" << cov;
+    EXPECT_LT((warm.toRotationMatrix() - svd).cwiseAbs().maxCoeff(), 1e-10) << "the warm start is updated";
+  }
+  EXPECT_GT(reflections, 5000);
+}
+
+TEST(Rotation, WarmStartFromTheAnswerAndFromItsOpposite) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 1000; ++trial) {
+    const Eigen::Matrix3d r = random_rotation(rng);
+    const Eigen::Matrix3d cov = (r * Eigen::Vector3d(3, 2, 1).asDiagonal()).transpose();  // tr(R S) is largest at r
+    Eigen::Quaterniond exact(r);
+    EXPECT_LT((fit_rotation(cov, exact) - r).cwiseAbs().maxCoeff(), 1e-12);
+    // A start rotated by 180 degrees about a principal axis is a critical point, not the maximum.
+    Eigen::Quaterniond opposite(r * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix());
+    EXPECT_LT((fit_rotation(cov, opposite) - r).cwiseAbs().maxCoeff(), 1e-10);
+  }
+}
+
+TEST(Rotation, ZeroCovarianceKeepsTheWarmStart) {
+  Eigen::Quaterniond warm(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
+  const Eigen::Matrix3d r = fit_rotation(Eigen::Matrix3d::Zero(), warm);
+  EXPECT_LT((r - warm.toRotationMatrix()).norm(), 1e-15);
+}
+
+TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
+  // A random sparse SPD matrix: a weighted graph Laplacian plus a positive diagonal.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.1, 2.0);
+  const int n = 300;
+  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
+  for (int e = 0; e < 4 * n; ++e) {
+    const int i = static_cast<int>(rng() % n), j = static_cast<int>(rng() % n);
+    if (i == j) continue;
+    const double w = u(rng);
+    dense(i, i) += w, dense(j, j) += w, dense(i, j) -= w, dense(j, i) -= w;
+  }
+  dense.diagonal().array() += 0.05;
+  const Eigen::SparseMatrix<double> sparse = dense.sparseView();
+  Factor f;
+  ASSERT_TRUE(f.compute(sparse));
+  Positions b = Positions::Random(n, 3);
+  const Eigen::MatrixXd expected = dense.ldlt().solve(Eigen::MatrixXd(b));
+  f.solve_in_place(b);
+  EXPECT_LT((Eigen::MatrixXd(b) - expected).cwiseAbs().maxCoeff(), 1e-10);
+  Eigen::MatrixXd indefinite = dense;
+  indefinite(0, 0) = -1;
+  EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
+}
+
+}  // namespace
+}  // namespace arap

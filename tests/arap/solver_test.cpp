@@ -1,0 +1,387 @@
+// The ARAP solver against an independent dense reference, closed forms and invariants.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "arap/diagnostics.h"
+#include "arap/generate.h"
+#include "arap/mesh_io.h"
+#include "arap/solver.h"
+#include "dense_arap.h"
+#include "test_support.h"
+
+namespace arap {
+namespace {
+
+double diagonal(const Mesh& m) {
+  return (m.positions.colwise().maxCoeff() - m.positions.colwise().minCoeff()).norm();
+}
+
+// Fixed: vertices with y below `low`; handles: y above `high`, moved by `offset`.
+struct Pinning {
+  std::vector<int> fixed, handles;
+  Positions targets;
+};
+
+Pinning bend(const Mesh& m, double low, double high, const Eigen::RowVector3d& offset) {
+  Pinning s;
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    if (m.positions(v, 1) < low) s.fixed.push_back(v);
+    else if (m.positions(v, 1) > high) s.handles.push_back(v);
+  }
+  s.targets.resize(static_cast<Eigen::Index>(s.handles.size()), 3);
+  for (std::size_t h = 0; h < s.handles.size(); ++h) s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) + offset;
+  return s;
+}
+
+Solver make_solver(const Mesh& m, const Pinning& s, SolverOptions o = {}) {
+  Solver solver(m, o);
+  solver.set_constraints(s.fixed, s.handles);
+  solver.set_targets(s.targets);
+  return solver;
+}
+
+struct DenseCase {
+  const char* mesh;
+  Energy energy;
+  friend std::ostream& operator<<(std::ostream& os, const DenseCase& c) { return os << c.mesh << " " << to_string(c.energy); }
+};
+
+Mesh small_mesh(const std::string& name) {
+  if (name == "bar") return make_bar(2, 6, 2, 1.0, 3.0, 1.0);
+  if (name == "grid") return make_grid(6);
+  Mesh m = make_icosphere(1);  // a slightly irregular sphere, so that cotangents differ
+  for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 0) *= 1.0 + 0.2 * m.positions(v, 1);
+  return m;
+}
+
+class MatchesDenseReference : public ::testing::TestWithParam<DenseCase> {};
+
+TEST_P(MatchesDenseReference, IteratesAndEnergies) {
+  const DenseCase c = GetParam();
+  const Mesh m = small_mesh(c.mesh);
+  const Pinning s = bend(m, m.positions.col(1).minCoeff() + 0.3, m.positions.col(1).maxCoeff() - 0.3,
+                       Eigen::RowVector3d(0.6, -0.2, 0.3));
+  SolverOptions o;
+  o.energy = c.energy;
+  o.max_iterations = 1;
+  o.tolerance = 0;
+  Solver solver = make_solver(m, s, o);
+
+  test::DenseArap dense(m, c.energy);
+  dense.constrained.assign(static_cast<std::size_t>(m.vertex_count()), 0);
+  Positions p = m.positions;
+  for (int v : s.fixed) dense.constrained[static_cast<std::size_t>(v)] = 1;
+  for (std::size_t h = 0; h < s.handles.size(); ++h) {
+    dense.constrained[static_cast<std::size_t>(s.handles[h])] = 1;
+    p.row(s.handles[h]) = s.targets.row(static_cast<Eigen::Index>(h));
+  }
+  dense.fit_rotations(p);
+  for (int k = 1; k <= 12; ++k) {
+    const double e_before = dense.energy(p);
+    p = dense.global_step(p);
+    dense.fit_rotations(p);
+    const double e_after = dense.energy(p);
+    const SolveResult r = solver.solve();
+    ASSERT_EQ(r.iterations, 1);
+    EXPECT_NEAR(r.energy[0], e_before, 1e-9 * std::max(1.0, e_before)) << "iteration " << k;
+    EXPECT_NEAR(r.energy[1], e_after, 1e-9 * std::max(1.0, e_after)) << "iteration " << k;
+    EXPECT_LT((r.positions - p).cwiseAbs().maxCoeff(), 1e-9) << "iteration " << k;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Small, MatchesDenseReference,
+                         ::testing::Values(DenseCase{"bar", Energy::spokes}, DenseCase{"bar", Energy::spokes_and_rims},
+                                           DenseCase{"grid", Energy::spokes}, DenseCase{"grid", Energy::spokes_and_rims},
+                                           DenseCase{"sphere", Energy::spokes}, DenseCase{"sphere", Energy::spokes_and_rims}));
+
+TEST(Solver, ConstraintsAreMetExactly) {
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  const Pinning s = bend(m, 0.2, 1.9, Eigen::RowVector3d(0.8, -0.3, 0.2));
+  Solver solver = make_solver(m, s);
+  const SolveResult r = solver.solve();
+  for (int v : s.fixed) EXPECT_EQ(r.positions.row(v), m.positions.row(v)) << v;
+  for (std::size_t h = 0; h < s.handles.size(); ++h) {
+    const Eigen::RowVector3d target = s.targets.row(static_cast<Eigen::Index>(h));
+    EXPECT_LE((r.positions.row(s.handles[h]) - target).norm(), 1e-12 * target.norm());
+  }
+}
+
+// Energy never increases and stays non-negative for non-negative weights, and for the default pair.
+struct MonotoneCase {
+  const char* file;  // under assets/ (or assets/external/ when external)
+  bool external;
+  Energy energy;
+  Weights weights;
+  friend std::ostream& operator<<(std::ostream& os, const MonotoneCase& c) {
+    return os << c.file << " " << to_string(c.energy) << " " << to_string(c.weights);
+  }
+};
+
+class Monotone : public ::testing::TestWithParam<MonotoneCase> {};
+
+TEST_P(Monotone, EnergyDecreasesAndStaysNonNegative) {
+  const MonotoneCase c = GetParam();
+  std::filesystem::path path = test::source_dir() / "assets" / c.file;
+  if (c.external) {
+    ARAP_REQUIRE_EXTERNAL(found, c.file);
+    path = found;
+  }
+  const Mesh m = load_mesh(path).mesh;
+  const double lo = m.positions.col(1).minCoeff(), hi = m.positions.col(1).maxCoeff();
+  const Pinning s = bend(m, lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo), Eigen::RowVector3d(0.25 * diagonal(m), 0, 0));
+  SolverOptions o;
+  o.energy = c.energy;
+  o.weights = c.weights;
+  o.max_iterations = 30;
+  o.tolerance = 0;
+  Solver solver = make_solver(m, s, o);
+  const SolveResult r = solver.solve();
+  ASSERT_EQ(r.energy.size(), 31u);
+  for (std::size_t k = 1; k < r.energy.size(); ++k) {
+    EXPECT_GE(r.energy[k], -1e-9 * r.energy[0]) << "iteration " << k;
+    EXPECT_LE(r.energy[k], r.energy[k - 1] + 1e-10 * r.energy[0]) << "iteration " << k;
+  }
+  EXPECT_LT(r.energy.back(), 0.5 * r.energy.front());
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Meshes, Monotone,
+    ::testing::Values(MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::cotangent_clamped},
+                      MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::uniform},
+                      MonotoneCase{"bar.obj", false, Energy::spokes_and_rims, Weights::uniform},
+                      MonotoneCase{"cactus.obj", false, Energy::spokes_and_rims, Weights::cotangent},
+                      MonotoneCase{"cow.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                      MonotoneCase{"camel.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                      MonotoneCase{"armadillo.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                      MonotoneCase{"cow.off", true, Energy::spokes, Weights::cotangent_clamped}));
+
+TEST(Solver, SpokesWithCotangentWeightsCanGoNegativeOnRealMeshes) {
+  // Why spokes-and-rims is the default: the spokes energy with signed cotangents is not a sum of squares.
+  ARAP_REQUIRE_EXTERNAL(path, "armadillo.off");
+  const Mesh m = load_mesh(path).mesh;
+  const double lo = m.positions.col(1).minCoeff(), hi = m.positions.col(1).maxCoeff();
+  const Pinning s = bend(m, lo + 0.05 * (hi - lo), hi - 0.02 * (hi - lo), Eigen::RowVector3d(0.25 * diagonal(m), 0, 0));
+  SolverOptions o;
+  o.energy = Energy::spokes;
+  o.max_iterations = 5;
+  o.tolerance = 0;
+  const SolveResult r = make_solver(m, s, o).solve();
+  EXPECT_LT(r.energy.back(), 0.0);
+}
+
+TEST(Solver, RigidMotionOfAllConstraintsIsReproduced) {
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n;
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(1.1, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()).toRotationMatrix();
+  const Eigen::RowVector3d shift(0.7, -1.3, 2.1);
+  Pinning s;
+  for (int v = 0; v < m.vertex_count(); v += 97) s.handles.push_back(v);  // spread over the mesh: not collinear
+  s.targets.resize(static_cast<Eigen::Index>(s.handles.size()), 3);
+  for (std::size_t h = 0; h < s.handles.size(); ++h)
+    s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) * rot.transpose() + shift;
+  // Spokes with signed cotangents is left out: its energy is indefinite, and from this start it settles in
+  // a non-rigid pose of negative energy (about -0.41), which is why it is not the default.
+  for (auto [e, w] : {std::pair{Energy::spokes_and_rims, Weights::cotangent}, std::pair{Energy::spokes, Weights::cotangent_clamped},
+                      std::pair{Energy::spokes, Weights::uniform}}) {
+    SolverOptions o;
+    o.energy = e;
+    o.weights = w;
+    o.max_iterations = 3000;
+    o.tolerance = 1e-14;
+    Solver solver = make_solver(m, s, o);
+    const SolveResult r = solver.solve();
+    const Positions expected = (m.positions * rot.transpose()).rowwise() + shift;
+    EXPECT_LE((r.positions - expected).rowwise().norm().maxCoeff(), 1e-6 * diagonal(m)) << to_string(e) << " " << to_string(w);
+    EXPECT_LE(std::abs(r.energy.back()), 1e-9 * r.energy.front()) << to_string(e) << " " << to_string(w);
+  }
+}
+
+// The z -> -z mirror of each bar vertex.
+std::vector<int> mirror_map(const Mesh& m) {
+  std::vector<int> mirror(static_cast<std::size_t>(m.vertex_count()), -1);
+  for (int a = 0; a < m.vertex_count(); ++a)
+    for (int b = 0; b < m.vertex_count(); ++b)
+      if (m.positions(a, 0) == m.positions(b, 0) && m.positions(a, 1) == m.positions(b, 1) && m.positions(a, 2) == -m.positions(b, 2))
+        mirror[static_cast<std::size_t>(a)] = b;
+  return mirror;
+}
+
+TEST(Solver, BarBentSymmetricallyStaysSymmetric) {
+  const Mesh m = make_bar();
+  const std::vector<int> mirror = mirror_map(m);
+  for (int v : mirror) ASSERT_GE(v, 0);
+  const Pinning s = bend(m, 0.01, 3.99, Eigen::RowVector3d(1.5, -0.5, 0.0));  // the handle moves in the mirror plane
+  for (Energy e : {Energy::spokes, Energy::spokes_and_rims}) {
+    SolverOptions o;
+    o.energy = e;
+    const SolveResult r = make_solver(m, s, o).solve();
+    double asymmetry = 0;
+    for (int v = 0; v < m.vertex_count(); ++v) {
+      const Eigen::RowVector3d p = r.positions.row(v), q = r.positions.row(mirror[static_cast<std::size_t>(v)]);
+      asymmetry = std::max(asymmetry, (p - Eigen::RowVector3d(q.x(), q.y(), -q.z())).norm());
+    }
+    EXPECT_LT(asymmetry, 1e-9) << to_string(e);
+    EXPECT_GT((r.positions - m.positions).rowwise().norm().maxCoeff(), 1.0) << "the bar did bend";
+  }
+}
+
+TEST(Solver, WarmStartConvergesQuicklyAfterATinyMove) {
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  Pinning s = bend(m, 0.2, 1.9, Eigen::RowVector3d(0.6, 0, 0));
+  SolverOptions o;
+  o.tolerance = 1e-5;
+  o.max_iterations = 500;
+  Solver solver = make_solver(m, s, o);
+  const SolveResult first = solver.solve();
+  ASSERT_TRUE(first.converged);
+  s.targets.rowwise() += Eigen::RowVector3d(1e-4 * diagonal(m), 0, 0);
+  solver.set_targets(s.targets);
+  const SolveResult second = solver.solve();
+  EXPECT_TRUE(second.converged);
+  EXPECT_LE(second.iterations, 3) << "first solve took " << first.iterations;
+  EXPECT_LT(second.iterations, first.iterations);
+  EXPECT_EQ(solver.factorizations(), 1);
+}
+
+TEST(Solver, FactorsOnlyWhenTheConstrainedSetChanges) {
+  const Mesh m = make_bar();
+  const Pinning s = bend(m, 0.01, 3.99, Eigen::RowVector3d(1, 0, 0));
+  Solver solver = make_solver(m, s);
+  EXPECT_EQ(solver.factorizations(), 1);
+  solver.set_targets(s.targets * 1.01);
+  solver.solve();
+  solver.set_constraints(s.fixed, s.handles);  // the same set
+  EXPECT_EQ(solver.factorizations(), 1);
+  std::vector<int> more = s.fixed;
+  more.push_back(s.handles.back());
+  std::vector<int> fewer(s.handles.begin(), s.handles.end() - 1);
+  solver.set_constraints(more, fewer);  // a handle becomes fixed: same set of constrained vertices
+  EXPECT_EQ(solver.factorizations(), 1);
+  fewer.pop_back();
+  solver.set_constraints(more, fewer);
+  EXPECT_EQ(solver.factorizations(), 2);
+}
+
+TEST(Solver, ThreadsGiveTheSameResult) {
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  const Pinning s = bend(m, 0.2, 1.9, Eigen::RowVector3d(0.8, 0, 0));
+  for (Energy e : {Energy::spokes, Energy::spokes_and_rims}) {
+    SolverOptions one, two;
+    one.energy = two.energy = e;
+    one.max_iterations = two.max_iterations = 10;
+    two.threads = 2;
+    const SolveResult a = make_solver(m, s, one).solve(), b = make_solver(m, s, two).solve();
+    EXPECT_TRUE((a.positions.array() == b.positions.array()).all()) << to_string(e);
+    EXPECT_EQ(a.energy, b.energy);
+  }
+}
+
+TEST(Solver, NoConstraintsGivesTheRestPose) {
+  const Mesh m = make_icosphere(2);
+  Solver solver(m);
+  const SolveResult r = solver.solve();
+  EXPECT_TRUE((r.positions.array() == m.positions.array()).all());
+  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.iterations, 0);
+  solver.set_constraints({}, {});
+  EXPECT_TRUE((solver.solve().positions.array() == m.positions.array()).all());
+}
+
+TEST(Solver, ComponentWithoutConstraintsKeepsItsRestPose) {
+  const Mesh a = make_icosphere(2);
+  Mesh m;
+  m.positions.resize(2 * a.vertex_count(), 3);
+  m.positions << a.positions, (a.positions.rowwise() + Eigen::RowVector3d(5, 0, 0));
+  m.triangles.resize(2 * a.triangle_count(), 3);
+  m.triangles << a.triangles, (a.triangles.array() + a.vertex_count()).matrix();
+  const Pinning s = bend(a, -0.8, 0.8, Eigen::RowVector3d(0.5, 0, 0));  // constrains the first sphere only
+  Solver solver = make_solver(m, s);
+  const SolveResult r = solver.solve();
+  EXPECT_TRUE(r.positions.allFinite());
+  for (int v = a.vertex_count(); v < m.vertex_count(); ++v) EXPECT_EQ(r.positions.row(v), m.positions.row(v));
+  EXPECT_GT((r.positions.topRows(a.vertex_count()) - a.positions).rowwise().norm().maxCoeff(), 0.1);
+}
+
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(Solver, BadConstraintsAreClearErrors) {
+  const Mesh m = make_grid(4);
+  Solver solver(m);
+  EXPECT_NE(error_of([&] { solver.set_constraints({1, 2}, {2}); }).find("vertex 2 is both fixed and a handle"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_constraints({25}, {}); }).find("fixed vertex 25 is out of range (the mesh has 25 vertices)"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_constraints({0}, {-1}); }).find("handle vertex -1 is out of range"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_constraints({0}, {3, 3}); }).find("vertex 3 is listed twice"), std::string::npos);
+  solver.set_constraints({0}, {24});
+  Positions nan_target(1, 3);
+  nan_target << 0, std::nan(""), 0;
+  EXPECT_NE(error_of([&] { solver.set_targets(nan_target); }).find("the target of handle vertex 24 is not finite"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_targets(Positions(2, 3)); }).find("2 handle targets given for 1 handles"), std::string::npos);
+  // The solver is still usable after the errors.
+  EXPECT_TRUE(solver.solve().positions.allFinite());
+  SolverOptions bad;
+  bad.threads = 0;
+  EXPECT_NE(error_of([&] { Solver s(m, bad); }).find("threads must be in 1..256"), std::string::npos);
+}
+
+TEST(Weights, ClosedFormsOnARightAndAnEquilateralTriangle) {
+  Mesh right;
+  right.positions.resize(3, 3);
+  right.positions << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  right.triangles.resize(1, 3);
+  right.triangles << 0, 1, 2;
+  const CornerWeights w = corner_weights(right, Weights::cotangent);
+  EXPECT_NEAR(w(0, 0), 0.0, 1e-15);  // opposite the hypotenuse: cot 90 = 0
+  EXPECT_NEAR(w(0, 1), 0.5, 1e-15);  // cot 45 = 1, halved
+  EXPECT_NEAR(w(0, 2), 0.5, 1e-15);
+  Mesh eq = right;
+  eq.positions << 0, 0, 0, 1, 0, 0, 0.5, std::sqrt(3.0) / 2, 0;
+  const CornerWeights e = corner_weights(eq, Weights::cotangent);
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(e(0, k), 0.5 / std::sqrt(3.0), 1e-15);
+  Mesh obtuse = right;
+  obtuse.positions << 0, 0, 0, 1, 0, 0, -2, 0.5, 0;
+  EXPECT_LT(corner_weights(obtuse, Weights::cotangent)(0, 0), 0.0);
+  EXPECT_EQ(corner_weights(obtuse, Weights::cotangent_clamped)(0, 0), 0.0);
+  EXPECT_EQ(corner_weights(obtuse, Weights::uniform)(0, 0), 0.5);
+}
+
+TEST(Weights, NeedleAndZeroAreaTrianglesStayFiniteAndTheSolveToo) {
+  Mesh m = make_grid(6);
+  // A zero-area triangle: move a vertex onto the line through two neighbours; and a needle.
+  m.positions.row(8) = 0.5 * (m.positions.row(7) + m.positions.row(9));
+  m.positions(16, 0) += 0.999 * (m.positions(17, 0) - m.positions(16, 0));
+  const CornerWeights w = corner_weights(m, Weights::cotangent);
+  EXPECT_TRUE(w.allFinite());
+  EXPECT_LE(w.cwiseAbs().maxCoeff(), 0.5 * max_cotangent);
+  const Pinning s = bend(m, -0.9, 0.9, Eigen::RowVector3d(0.3, 0, 0.5));
+  Solver solver = make_solver(m, s);
+  const SolveResult r = solver.solve();
+  EXPECT_TRUE(r.positions.allFinite());
+  for (double e : r.energy) EXPECT_TRUE(std::isfinite(e));
+}
+
+TEST(Solver, AFailedFactorizationNamesTheComponent) {
+  // A triangle whose three corners coincide has no weights: its two free corners are held by nothing.
+  Mesh m = make_icosphere(1);
+  const int base = m.vertex_count();
+  m.positions.conservativeResize(base + 3, 3);
+  for (int k = 0; k < 3; ++k) m.positions.row(base + k) = Eigen::RowVector3d(3, 3, 3);
+  m.triangles.conservativeResize(m.triangle_count() + 1, 3);
+  m.triangles.row(m.triangle_count() - 1) << base, base + 1, base + 2;
+  Solver solver(m);
+  const std::string message = error_of([&] { solver.set_constraints({0}, {base}); });
+  EXPECT_NE(message.find("connected component 1 (2 free vertices, e.g. vertex 43) is not positive definite"), std::string::npos) << message;
+}
+
+}  // namespace
+}  // namespace arap
