@@ -17,6 +17,7 @@ add_library(arap_core
   src/factor.cpp
   src/rotation.cpp
   src/solver.cpp
+  src/subdivide.cpp
   src/thread_pool.cpp
   src/weights.cpp
 )

@@ -189,8 +189,8 @@ TEST(Solver, RigidMotionOfAllConstraintsIsReproduced) {
     SolverOptions o;
     o.energy = e;
     o.weights = w;
-    o.max_iterations = 3000;
-    o.tolerance = 1e-14;
+    o.max_iterations = 2000;
+    o.tolerance = 0;  // ARAP converges linearly from this far-off start: run every iteration
     Solver solver = make_solver(m, s, o);
     const SolveResult r = solver.solve();
     const Positions expected = (m.positions * rot.transpose()).rowwise() + shift;

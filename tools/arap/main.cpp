@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   arap::cli::add_convert(app);
   arap::cli::add_generate(app);
   arap::cli::add_deform(app);
+  arap::cli::add_bench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,10 @@
+#pragma once
+// Midpoint subdivision: every triangle becomes four, each edge gains its midpoint. The original vertices
+// keep their indices; the midpoints follow in order of first use. #V' = #V + #E, #F' = 4 #F.
+#include "arap/mesh.h"
+
+namespace arap {
+
+Mesh subdivide_midpoint(const Mesh& mesh);
+
+}  // namespace arap

@@ -1,0 +1,187 @@
+// `arap bench [MESH ...]`: the solver benchmark protocol (the one the libigl and CGAL anchors used).
+// Fixed: the 5% of vertices with the lowest y; handle: the 2% with the highest y, moved by 0.25 x the
+// bounding-box diagonal in +x; 100 iterations, tolerance 0. Each (mesh, threads) row runs in a child
+// process so that its peak memory is its own; times are medians over --repeat runs.
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+
+#include "arap/subdivide.h"
+#include "commands.h"
+
+namespace arap::cli {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> default_meshes = {"cow", "camel", "armadillo", "bunny00", "refined_elephant",
+                                                 "armadillo.sub1", "armadillo.sub2"};
+
+// A path, or NAME[.subK] for assets/external/NAME.off subdivided K times.
+Mesh resolve_mesh(const std::string& spec) {
+  if (fs::exists(spec)) return load_reporting(spec).mesh;
+  std::string name = spec;
+  int levels = 0;
+  if (const auto dot = name.rfind(".sub"); dot != std::string::npos) {
+    levels = std::stoi(name.substr(dot + 4));
+    name = name.substr(0, dot);
+  }
+  const fs::path path = fs::path(ARAP_SOURCE_DIR) / "assets/external" / (name + ".off");
+  if (!fs::exists(path))
+    throw Error(fmt::format("{}: no such file, and no {} (run tools/fetch-meshes)", spec, path.string()));
+  Mesh mesh = load_reporting(path.string()).mesh;
+  for (int k = 0; k < levels; ++k) mesh = subdivide_midpoint(mesh);
+  return mesh;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int repeat) {
+  const Mesh mesh = resolve_mesh(spec);
+  const int n = mesh.vertex_count();
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mesh.positions(a, 1) < mesh.positions(b, 1); });
+  const int fixed_count = std::max(1, n * 5 / 100), handle_count = std::max(1, n * 2 / 100);
+  const std::vector<int> fixed(order.begin(), order.begin() + fixed_count);
+  const std::vector<int> handles(order.end() - handle_count, order.end());
+  const double diagonal = (mesh.positions.colwise().maxCoeff() - mesh.positions.colwise().minCoeff()).norm();
+  Positions targets(handle_count, 3);
+  for (int h = 0; h < handle_count; ++h)
+    targets.row(h) = mesh.positions.row(handles[static_cast<std::size_t>(h)]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
+
+  std::vector<double> precompute, per_iteration, local, rhs, solve;
+  double final_energy = 0;
+  int iterations = 0;
+  for (int r = 0; r < repeat; ++r) {
+    Solver solver(mesh, base);
+    solver.set_constraints(fixed, handles);
+    solver.set_targets(targets);
+    const SolveResult result = solver.solve();
+    const double its = std::max(1, result.iterations);
+    precompute.push_back(result.timings.precompute_ms);
+    local.push_back(result.timings.local_ms / its);
+    rhs.push_back(result.timings.rhs_ms / its);
+    solve.push_back(result.timings.solve_ms / its);
+    per_iteration.push_back((result.timings.local_ms + result.timings.rhs_ms + result.timings.solve_ms) / its);
+    final_energy = result.energy.back();
+    iterations = result.iterations;
+  }
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return {{"mesh", spec},
+          {"vertices", n},
+          {"faces", mesh.triangle_count()},
+          {"threads", base.threads},
+          {"energy_type", to_string(base.energy)},
+          {"weights", to_string(base.weights)},
+          {"iterations", iterations},
+          {"repeat", repeat},
+          {"precompute_ms", median(precompute)},
+          {"ms_per_iteration", median(per_iteration)},
+          {"local_ms", median(local)},
+          {"rhs_ms", median(rhs)},
+          {"backsubstitution_ms", median(solve)},
+          {"final_energy", final_energy},
+          {"peak_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0}};
+}
+
+// Runs one row in a child process and reads its JSON back through a pipe.
+nlohmann::json run_isolated(const std::string& spec, const SolverOptions& options, int repeat) {
+  int fd[2];
+  if (::pipe(fd) != 0) throw Error("bench: pipe failed");
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error("bench: fork failed");
+  if (pid == 0) {
+    ::close(fd[0]);
+    std::string text;
+    int code = 0;
+    try {
+      text = run_row(spec, options, repeat).dump();
+    } catch (const std::exception& e) {
+      text = nlohmann::json{{"error", e.what()}}.dump();
+      code = 1;
+    }
+    for (std::size_t done = 0; done < text.size();) {
+      const ssize_t w = ::write(fd[1], text.data() + done, text.size() - done);
+      if (w <= 0) break;
+      done += static_cast<std::size_t>(w);
+    }
+    ::_exit(code);
+  }
+  ::close(fd[1]);
+  std::string text;
+  char buf[4096];
+  for (ssize_t r; (r = ::read(fd[0], buf, sizeof buf)) > 0;) text.append(buf, static_cast<std::size_t>(r));
+  ::close(fd[0]);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  if (text.empty()) throw Error(fmt::format("bench: the run for {} died (signal or out of memory)", spec));
+  const auto row = nlohmann::json::parse(text);
+  if (row.contains("error")) throw Error(row["error"].get<std::string>());
+  return row;
+}
+
+}  // namespace
+
+void add_bench(CLI::App& app) {
+  struct Options {
+    std::vector<std::string> meshes;
+    std::vector<int> threads = {1, 2};
+    int repeat = 3;
+    bool json = false;
+    std::string energy, weights;
+    SolverOptions solver;
+  };
+  auto opts = std::make_shared<Options>();
+  opts->solver.max_iterations = 100;
+  opts->solver.tolerance = 0;
+  CLI::App* cmd = app.add_subcommand("bench", "Time the solver on the benchmark protocol (medians of --repeat runs)");
+  cmd->add_option("meshes", opts->meshes,
+                  "Mesh paths, or names in assets/external/ with an optional .subK (midpoint-subdivided K times); "
+                  "default: cow camel armadillo bunny00 refined_elephant armadillo.sub1 armadillo.sub2");
+  cmd->add_option("--threads", opts->threads, "Thread counts to run (each a row)")->check(CLI::Range(1, 256));
+  cmd->add_option("--iterations", opts->solver.max_iterations, "Iterations per solve")->check(CLI::Range(1, 100000));
+  cmd->add_option("--repeat", opts->repeat, "Runs per row; the times are medians")->check(CLI::Range(1, 1000));
+  cmd->add_option("--energy", opts->energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
+  cmd->add_option("--weights", opts->weights, "cotangent, cotangent-clamped or uniform")
+      ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
+  cmd->add_flag("--json", opts->json, "Print one JSON object {\"rows\": [...]} instead of a table");
+  cmd->callback([opts] {
+    apply_names(opts->solver, opts->energy, opts->weights);
+    const std::vector<std::string> meshes = opts->meshes.empty() ? default_meshes : opts->meshes;
+    nlohmann::json rows = nlohmann::json::array();
+    if (!opts->json)
+      std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>10} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh", "vertices", "thr",
+                               "precompute", "ms/iter", "local", "rhs", "solve", "final energy", "peak MB");
+    for (const std::string& mesh : meshes)
+      for (int threads : opts->threads) {
+        SolverOptions o = opts->solver;
+        o.threads = threads;
+        const nlohmann::json row = run_isolated(mesh, o, opts->repeat);
+        rows.push_back(row);
+        if (!opts->json)
+          std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9.1f} ms {:>10.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>14.6g} {:>8.0f}\n",
+                                   mesh, row["vertices"].get<int>(), threads, row["precompute_ms"].get<double>(),
+                                   row["ms_per_iteration"].get<double>(), row["local_ms"].get<double>(),
+                                   row["rhs_ms"].get<double>(), row["backsubstitution_ms"].get<double>(),
+                                   row["final_energy"].get<double>(), row["peak_rss_mb"].get<double>())
+                    << std::flush;
+      }
+    if (opts->json) std::cout << nlohmann::json{{"rows", rows}, {"energy_type", to_string(opts->solver.energy)},
+                                                {"weights", to_string(opts->solver.weights)}}.dump(2) << '\n';
+  });
+}
+
+}  // namespace arap::cli
