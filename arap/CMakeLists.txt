@@ -16,6 +16,7 @@ add_library(arap_core
   src/cells.cpp
   src/factor.cpp
   src/rotation.cpp
+  src/ordering.cpp
   src/solver.cpp
   src/subdivide.cpp
   src/thread_pool.cpp

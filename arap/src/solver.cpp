@@ -10,6 +10,7 @@
 #include "arap/rotation.h"
 #include "cells.h"
 #include "factor.h"
+#include "ordering.h"
 #include "thread_pool.h"
 #include "union_find.h"
 
@@ -38,8 +39,12 @@ bool parse_energy(const std::string& text, Energy& out) {
   return false;
 }
 
+// Inside, vertices are renumbered for locality (ordering.h): `rest`, `current` and every per-vertex array
+// use the internal numbering; the public API speaks the caller's, and converts at the boundary.
 struct Solver::Impl {
   Mesh rest;
+  std::vector<int> order;           // internal vertex k is the caller's vertex order[k]
+  std::vector<int> rank;            // the caller's vertex v is internal vertex rank[v]
   SolverOptions options;
   std::unique_ptr<Cells> cells;
   ThreadPool pool;
@@ -52,7 +57,8 @@ struct Solver::Impl {
 
   // Constraints.
   std::vector<char> constrained;    // per vertex: fixed, handle, or in a component without constraints
-  std::vector<int> fixed, handles;
+  std::vector<int> fixed, handles;  // internal numbering
+  std::vector<int> handles_given;   // the caller's numbering, as given
   Positions targets;                // #handles by 3
   bool any_constraint = false;
   std::vector<int> free_vertices;   // system row -> vertex
@@ -67,7 +73,18 @@ struct Solver::Impl {
   Eigen::VectorXd deformed_sq, traces;
   Positions b_full, b_free;
 
-  Impl(const Mesh& m, SolverOptions o) : rest(m), options(o), pool(std::max(1, o.threads)) {}
+  Impl(const Mesh& m, SolverOptions o)
+      : order(cuthill_mckee_order(m)), options(o), pool(std::max(1, o.threads)) {
+    rest = permute_vertices(m, order);
+    rank.resize(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) rank[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+  }
+
+  Positions to_caller(const Positions& internal) const {
+    Positions out(internal.rows(), 3);
+    for (std::size_t k = 0; k < order.size(); ++k) out.row(order[k]) = internal.row(static_cast<Eigen::Index>(k));
+    return out;
+  }
 
   void place_constraints() {
     for (int v = 0; v < rest.vertex_count(); ++v)
@@ -149,7 +166,7 @@ struct Solver::Impl {
             "the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
             "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
             "or uniform, or the spokes-and-rims energy",
-            c, rows.size(), free_vertices[static_cast<std::size_t>(rows[0])],
+            c, rows.size(), order[static_cast<std::size_t>(free_vertices[static_cast<std::size_t>(rows[0])])],
             to_string(options.weights)));
     }
     throw Error(fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
@@ -169,16 +186,17 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   if (options.threads < 1 || options.threads > 256) throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
   impl_ = std::make_unique<Impl>(rest, options);
   Impl& m = *impl_;
-  const int n = rest.vertex_count();
-  const CornerWeights c = corner_weights(rest, options.weights);
-  m.cells = Cells::make(options.energy, rest, c);
+  const Mesh& internal = m.rest;
+  const int n = internal.vertex_count();
+  const CornerWeights c = corner_weights(internal, options.weights);
+  m.cells = Cells::make(options.energy, internal, c);
 
   std::vector<Edge> half;
-  half.reserve(static_cast<std::size_t>(rest.triangle_count()) * 3);
+  half.reserve(static_cast<std::size_t>(internal.triangle_count()) * 3);
   UnionFind parts(static_cast<std::size_t>(n));
-  for (int f = 0; f < rest.triangle_count(); ++f)
+  for (int f = 0; f < internal.triangle_count(); ++f)
     for (int k = 0; k < 3; ++k) {
-      const int i = rest.triangles(f, (k + 1) % 3), j = rest.triangles(f, (k + 2) % 3);
+      const int i = internal.triangles(f, (k + 1) % 3), j = internal.triangles(f, (k + 2) % 3);
       half.push_back({std::min(i, j), std::max(i, j), c(f, k)});
       parts.unite(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
     }
@@ -189,13 +207,14 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   }
   m.component.assign(static_cast<std::size_t>(n), -1);
   std::vector<int> id(static_cast<std::size_t>(n), -1);
-  for (int v = 0; v < n; ++v) {
+  for (int given = 0; given < n; ++given) {  // components numbered in the caller's vertex order
+    const int v = m.rank[static_cast<std::size_t>(given)];
     const std::size_t root = parts.find(static_cast<std::size_t>(v));
     if (id[root] < 0) id[root] = m.component_count++;
     m.component[static_cast<std::size_t>(v)] = id[root];
   }
 
-  m.current = rest.positions;
+  m.current = internal.positions;
   m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
   m.s.resize(static_cast<std::size_t>(n));
   m.r.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
@@ -214,16 +233,19 @@ Solver& Solver::operator=(Solver&&) noexcept = default;
 void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<int>& handles) {
   Impl& m = *impl_;
   const int n = m.rest.vertex_count();
-  std::vector<char> role(static_cast<std::size_t>(n), 0);  // 1 fixed, 2 handle
+  std::vector<char> role(static_cast<std::size_t>(n), 0);  // internal numbering: 1 fixed, 2 handle
   for (int v : fixed) {
     if (v < 0 || v >= n) throw Error(fmt::format("fixed vertex {} is out of range (the mesh has {} vertices)", v, n));
-    role[static_cast<std::size_t>(v)] = 1;
+    role[static_cast<std::size_t>(m.rank[static_cast<std::size_t>(v)])] = 1;
   }
+  std::vector<int> internal_handles;
   for (int v : handles) {
     if (v < 0 || v >= n) throw Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", v, n));
-    if (role[static_cast<std::size_t>(v)] == 1) throw Error(fmt::format("vertex {} is both fixed and a handle", v));
-    if (role[static_cast<std::size_t>(v)] == 2) throw Error(fmt::format("vertex {} is listed twice among the handles", v));
-    role[static_cast<std::size_t>(v)] = 2;
+    char& r = role[static_cast<std::size_t>(m.rank[static_cast<std::size_t>(v)])];
+    if (r == 1) throw Error(fmt::format("vertex {} is both fixed and a handle", v));
+    if (r == 2) throw Error(fmt::format("vertex {} is listed twice among the handles", v));
+    r = 2;
+    internal_handles.push_back(m.rank[static_cast<std::size_t>(v)]);
   }
   std::vector<char> constrained(static_cast<std::size_t>(n), 0);
   std::vector<char> component_held(static_cast<std::size_t>(m.component_count), 0);
@@ -236,14 +258,15 @@ void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<in
   for (int v = 0; v < n; ++v)
     if (!component_held[static_cast<std::size_t>(m.component[static_cast<std::size_t>(v)])]) constrained[static_cast<std::size_t>(v)] = 1;
 
-  const bool same_handles = handles == m.handles;
+  const bool same_handles = handles == m.handles_given;
   m.fixed.clear();
   for (int v = 0; v < n; ++v)
     if (role[static_cast<std::size_t>(v)] == 1) m.fixed.push_back(v);
-  m.handles = handles;
+  m.handles = std::move(internal_handles);
+  m.handles_given = handles;
   if (!same_handles) {
-    m.targets.resize(static_cast<Eigen::Index>(handles.size()), 3);
-    for (std::size_t h = 0; h < handles.size(); ++h) m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(handles[h]);
+    m.targets.resize(static_cast<Eigen::Index>(m.handles.size()), 3);
+    for (std::size_t h = 0; h < m.handles.size(); ++h) m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(m.handles[h]);
   }
   m.any_constraint = !fixed.empty() || !handles.empty();
   if (constrained != m.constrained || m.factorizations == 0) {
@@ -258,7 +281,7 @@ void Solver::set_targets(const Positions& handle_positions) {
     throw Error(fmt::format("{} handle targets given for {} handles", handle_positions.rows(), m.handles.size()));
   for (Eigen::Index h = 0; h < handle_positions.rows(); ++h)
     if (!handle_positions.row(h).allFinite())
-      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles[static_cast<std::size_t>(h)]));
+      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles_given[static_cast<std::size_t>(h)]));
   m.targets = handle_positions;
 }
 
@@ -269,7 +292,7 @@ SolveResult Solver::solve(const Progress& progress) {
   result.timings.precompute_ms = m.setup_ms + m.factor_ms;
   if (!m.any_constraint) {
     m.current = m.rest.positions;
-    result.positions = m.current;
+    result.positions = m.to_caller(m.current);
     result.energy = {0.0};
     result.converged = true;
     result.timings.total_ms = ms_since(t_start);
@@ -315,7 +338,7 @@ SolveResult Solver::solve(const Progress& progress) {
     throw Error(fmt::format("the solve produced non-finite positions ({} weights, {} energy); the pose was not "
                             "changed", to_string(o.weights), to_string(o.energy)));
   }
-  result.positions = m.current;
+  result.positions = m.to_caller(m.current);
   result.timings.total_ms = ms_since(t_start);
   return result;
 }
@@ -330,8 +353,11 @@ int Solver::vertex_count() const { return impl_->rest.vertex_count(); }
 int Solver::factorizations() const { return impl_->factorizations; }
 
 double Solver::energy_of(const Positions& pose) {
-  if (pose.rows() != impl_->rest.vertex_count()) throw Error("energy_of: the pose has the wrong vertex count");
-  return impl_->local_step(pose, true);
+  Impl& m = *impl_;
+  if (pose.rows() != m.rest.vertex_count()) throw Error("energy_of: the pose has the wrong vertex count");
+  Positions internal(pose.rows(), 3);
+  for (std::size_t k = 0; k < m.order.size(); ++k) internal.row(static_cast<Eigen::Index>(k)) = pose.row(m.order[k]);
+  return m.local_step(internal, true);
 }
 
 }  // namespace arap
