@@ -66,7 +66,7 @@ Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaternio
     // q <- q (1, d/2), normalised: the rotation by d to second order, which keeps Newton quadratic.
     q = q * Eigen::Quaterniond(1.0, 0.5 * d.x(), 0.5 * d.y(), 0.5 * d.z());
     q.normalize();
-    if (step2 < 1e-16) {  // a step below 1e-8 rad leaves an error of order 1e-16
+    if (step2 < 1e-12) {  // a step below 1e-6 rad leaves an error of order 1e-12 (Newton is quadratic)
       warm = q;
       return q.toRotationMatrix();
     }

@@ -46,7 +46,7 @@ struct Solver::Impl {
   std::vector<int> order;           // internal vertex k is the caller's vertex order[k]
   std::vector<int> rank;            // the caller's vertex v is internal vertex rank[v]
   SolverOptions options;
-  std::unique_ptr<Cells> cells;
+  std::unique_ptr<Cells> cells;  // built after the renumbering
   ThreadPool pool;
   std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles
   std::vector<int> component;       // connected component of each vertex
@@ -69,9 +69,9 @@ struct Solver::Impl {
   // Iteration state: the warm start.
   Positions current;
   std::vector<Eigen::Quaterniond> warm;
-  Matrix3dList s, r;
+  std::vector<Eigen::Matrix3d> r;
   Eigen::VectorXd deformed_sq, traces;
-  Positions b_full, b_free;
+  Positions b_free;
 
   Impl(const Mesh& m, SolverOptions o)
       : order(cuthill_mckee_order(m)), options(o), pool(std::max(1, o.threads)) {
@@ -94,11 +94,12 @@ struct Solver::Impl {
 
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations.
   double local_step(const Positions& p, bool exact) {
-    cells->covariances(p, s, deformed_sq, pool);
-    pool.parallel_for(s.size(), [&](std::size_t begin, std::size_t end) {
+    pool.parallel_for(r.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t i = begin; i < end; ++i) {
-        r[i] = exact ? fit_rotation_svd(s[i]) : fit_rotation(s[i], warm[i]);
-        traces[static_cast<Eigen::Index>(i)] = r[i].cwiseProduct(s[i].transpose()).sum();
+        Eigen::Matrix3d s;
+        cells->covariance(static_cast<int>(i), p, s, deformed_sq[static_cast<Eigen::Index>(i)]);
+        r[i] = exact ? fit_rotation_svd(s) : fit_rotation(s, warm[i]);
+        traces[static_cast<Eigen::Index>(i)] = r[i].cwiseProduct(s.transpose()).sum();
       }
     });
     return cells->rest_sq() + deformed_sq.sum() - 2.0 * traces.sum();
@@ -139,7 +140,7 @@ struct Solver::Impl {
       Eigen::SparseMatrix<double> l(nf, nf);
       l.setFromTriplets(triplets.begin(), triplets.end());
       ++factorizations;
-      if (!factor.compute(l)) diagnose_failure(l, row_of);
+      if (!factor.compute(l, options.threads)) diagnose_failure(l, row_of);
     }
     factor_ms = ms_since(t0);
   }
@@ -189,7 +190,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   const Mesh& internal = m.rest;
   const int n = internal.vertex_count();
   const CornerWeights c = corner_weights(internal, options.weights);
-  m.cells = Cells::make(options.energy, internal, c);
+  m.cells = std::make_unique<Cells>(options.energy, internal, c);
 
   std::vector<Edge> half;
   half.reserve(static_cast<std::size_t>(internal.triangle_count()) * 3);
@@ -216,11 +217,9 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
 
   m.current = internal.positions;
   m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
-  m.s.resize(static_cast<std::size_t>(n));
   m.r.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
   m.deformed_sq.resize(n);
   m.traces.resize(n);
-  m.b_full.resize(n, 3);
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
@@ -309,19 +308,20 @@ SolveResult Solver::solve(const Progress& progress) {
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
   while (!result.converged && result.iterations < o.max_iterations) {
     t = Clock::now();
-    m.cells->rhs(m.r, m.b_full, m.pool);
     const int nf = static_cast<int>(m.free_vertices.size());
-    for (int k = 0; k < nf; ++k) {
-      Eigen::RowVector3d acc = m.b_full.row(m.free_vertices[static_cast<std::size_t>(k)]);
-      for (int q = m.coupling_start[static_cast<std::size_t>(k)]; q < m.coupling_start[static_cast<std::size_t>(k) + 1]; ++q) {
-        const auto& [v, w] = m.coupling[static_cast<std::size_t>(q)];
-        acc += w * m.current.row(v);
+    m.pool.parallel_for(static_cast<std::size_t>(nf), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        Eigen::RowVector3d acc = m.cells->rhs(m.free_vertices[k], m.r).transpose();
+        for (int q = m.coupling_start[k]; q < m.coupling_start[k + 1]; ++q) {
+          const auto& [v, w] = m.coupling[static_cast<std::size_t>(q)];
+          acc += w * m.current.row(v);
+        }
+        m.b_free.row(static_cast<Eigen::Index>(k)) = acc;
       }
-      m.b_free.row(k) = acc;
-    }
+    });
     result.timings.rhs_ms += ms_since(t);
     t = Clock::now();
-    if (nf > 0) m.factor.solve_in_place(m.b_free);
+    if (nf > 0) m.factor.solve_in_place(m.b_free, &m.pool);
     for (int k = 0; k < nf; ++k) m.current.row(m.free_vertices[static_cast<std::size_t>(k)]) = m.b_free.row(k);
     result.timings.solve_ms += ms_since(t);
     t = Clock::now();

@@ -83,6 +83,32 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   const Eigen::MatrixXd expected = dense.ldlt().solve(Eigen::MatrixXd(b));
   f.solve_in_place(b);
   EXPECT_LT((Eigen::MatrixXd(b) - expected).cwiseAbs().maxCoeff(), 1e-10);
+  // The parallel plan needs a larger system: a grid Laplacian, solved on two threads.
+  const int side = 90, m = side * side;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const int v = i * side + j;
+      t.emplace_back(v, v, 1e-3);
+      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
+        if (a < side && c < side) {
+          const int w = a * side + c;
+          const double weight = u(rng);
+          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight), t.emplace_back(w, v, -weight);
+        }
+    }
+  Eigen::SparseMatrix<double> grid(m, m);
+  grid.setFromTriplets(t.begin(), t.end());
+  Factor serial, parallel;
+  ASSERT_TRUE(serial.compute(grid, 1));
+  ASSERT_TRUE(parallel.compute(grid, 2));
+  ThreadPool pool(2);
+  Positions x = Positions::Random(m, 3), y = x;
+  const Eigen::MatrixXd rhs = x;
+  serial.solve_in_place(x);
+  parallel.solve_in_place(y, &pool);
+  EXPECT_LT((Eigen::MatrixXd(grid) * Eigen::MatrixXd(x) - rhs).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((x - y).cwiseAbs().maxCoeff(), 1e-12);
   Eigen::MatrixXd indefinite = dense;
   indefinite(0, 0) = -1;
   EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
