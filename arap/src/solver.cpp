@@ -68,7 +68,7 @@ struct Solver::Impl {
 
   // Iteration state: the warm start.
   Positions current;
-  std::vector<Eigen::Quaterniond> warm;
+  std::vector<Eigen::Quaterniond> warm, previous;  // the last two rotations of each cell
   std::vector<Eigen::Matrix3d> r;
   Eigen::VectorXd deformed_sq, traces;
   Positions b_free;
@@ -98,7 +98,16 @@ struct Solver::Impl {
       for (std::size_t i = begin; i < end; ++i) {
         Eigen::Matrix3d s;
         cells->covariance(static_cast<int>(i), p, s, deformed_sq[static_cast<Eigen::Index>(i)]);
-        r[i] = exact ? fit_rotation_svd(s) : fit_rotation(s, warm[i]);
+        if (exact) {
+          r[i] = fit_rotation_svd(s);
+        } else {
+          // Start Newton from the last rotation advanced by the last change: rotations drift smoothly over
+          // the iterations, so the prediction is usually within the one-step acceptance of fit_rotation.
+          Eigen::Quaterniond start = warm[i] * (previous[i].conjugate() * warm[i]);
+          previous[i] = warm[i];
+          r[i] = fit_rotation(s, start);
+          warm[i] = start;
+        }
         traces[static_cast<Eigen::Index>(i)] = r[i].cwiseProduct(s.transpose()).sum();
       }
     });
@@ -217,6 +226,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
 
   m.current = internal.positions;
   m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
+  m.previous = m.warm;
   m.r.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
   m.deformed_sq.resize(n);
   m.traces.resize(n);
@@ -346,6 +356,7 @@ SolveResult Solver::solve(const Progress& progress) {
 void Solver::reset() {
   impl_->current = impl_->rest.positions;
   std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaterniond::Identity());
+  impl_->previous = impl_->warm;
 }
 
 const SolverOptions& Solver::options() const { return impl_->options; }
