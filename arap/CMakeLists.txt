@@ -24,4 +24,4 @@ add_library(arap_core
 )
 target_include_directories(arap_core PUBLIC include PRIVATE src)
 find_package(Threads REQUIRED)
-target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE tinyobjloader::tinyobjloader_double fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)

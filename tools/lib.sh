@@ -23,7 +23,7 @@ apt_update_once() {
 # Everything the build, the tests and the tools use, by Debian 12 package name.
 ARAP_PACKAGES=(
   g++ cmake ninja-build git pkg-config ca-certificates
-  libeigen3-dev libtinyobjloader-dev libfmt-dev libcli11-dev nlohmann-json3-dev
+  libeigen3-dev libmetis-dev libtinyobjloader-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

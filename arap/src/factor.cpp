@@ -2,15 +2,16 @@
 
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
+#include <iostream>  // Eigen's MetisSupport uses std::cerr without including it
+#include <Eigen/MetisSupport>
 #include <algorithm>
 #include <numeric>
 #include <queue>
 
 namespace arap {
 
-bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(matrix);
-  if (llt.info() != Eigen::Success) return false;
+template <class Llt>
+bool Factor::take(const Llt& llt, int parts) {
   // Eigen solves P A P^T = L L^T with (P x)[P.indices()[i]] = x[i]; its factor is column-major with the
   // diagonal first in each column.
   const Eigen::SparseMatrix<double>& l = llt.matrixL().nestedExpression();
@@ -31,6 +32,20 @@ bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
   plan(parts);
   return true;
 }
+
+bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
+  // Up to 200k rows: AMD (fast to compute; at 104k rows METIS saved 15% of a back-substitution but doubled
+  // the factorization). Beyond: METIS nested dissection, slower to compute but with markedly less fill
+  // (armadillo subdivided twice, 416k rows: 15.8M nonzeros against 21.1M, a quarter off every
+  // back-substitution) and a balanced tree for the parallel solve.
+  if (matrix.rows() >= metis_threshold) {
+    Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::MetisOrdering<int>> llt(matrix);
+    return llt.info() == Eigen::Success && take(llt, parts);
+  }
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(matrix);
+  return llt.info() == Eigen::Success && take(llt, parts);
+}
+
 
 void Factor::plan(int parts) {
   const int n = rows();

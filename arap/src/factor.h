@@ -16,15 +16,19 @@ namespace arap {
 
 class Factor {
  public:
-  // Factors the symmetric positive definite `matrix` (lower triangle used) with a fill-reducing AMD
-  // ordering, and plans the parallel solve for `parts` threads; false when it is not positive definite.
+  // Factors the symmetric positive definite `matrix` (lower triangle used) with a fill-reducing ordering
+  // and plans the parallel solve for `parts` threads; false when it is not positive definite.
   bool compute(const Eigen::SparseMatrix<double>& matrix, int parts = 1);
   // Solves A X = B in place for a #rows by 3 row-major B.
   void solve_in_place(Positions& b, ThreadPool* pool = nullptr) const;
   int rows() const { return static_cast<int>(perm_.size()); }
+  // Systems with at least this many rows are ordered by METIS instead of AMD.
+  static constexpr int metis_threshold = 200000;
   long long nonzeros() const { return static_cast<long long>(values_.size()); }
 
  private:
+  template <class Llt>
+  bool take(const Llt& llt, int parts);
   void plan(int parts);
   void forward_columns(const std::vector<int>& columns, double* y, double* top_buffer) const;
   void backward_columns(const std::vector<int>& columns, double* y) const;

@@ -102,3 +102,25 @@ TEST(Generate, BadArgumentsAreErrors) {
 
 }  // namespace
 }  // namespace arap
+
+#include "arap/subdivide.h"
+
+namespace arap {
+namespace {
+
+TEST(Subdivide, MidpointSubdivisionCounts) {
+  const Mesh m = make_icosphere(1);
+  const MeshStats before = compute_stats(m);
+  const Mesh s = subdivide_midpoint(m);
+  EXPECT_EQ(static_cast<std::size_t>(s.vertex_count()), before.vertices + before.edges);
+  EXPECT_EQ(s.triangle_count(), 4 * m.triangle_count());
+  EXPECT_TRUE((s.positions.topRows(m.vertex_count()).array() == m.positions.array()).all());
+  const MeshStats after = compute_stats(s);
+  EXPECT_TRUE(after.closed());
+  EXPECT_TRUE(after.manifold());
+  EXPECT_EQ(after.inconsistent_edges, 0u);
+  EXPECT_NEAR(signed_volume(s), signed_volume(m), 1e-12);  // midpoints lie on the flat triangles
+}
+
+}  // namespace
+}  // namespace arap

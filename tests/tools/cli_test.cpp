@@ -135,3 +135,27 @@ TEST(Cli, DeformErrors) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Cli, BenchJsonRowsCarryTheDocumentedKeys) {
+  const Result r = run("bench " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --iterations 3 --repeat 1 --threads 1 2 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["rows"].size(), 2u);
+  for (const auto& row : j["rows"]) {
+    for (const char* key : {"mesh", "vertices", "threads", "iterations", "precompute_ms", "ms_per_iteration", "local_ms",
+                            "rhs_ms", "backsubstitution_ms", "final_energy", "peak_rss_mb"})
+      EXPECT_TRUE(row.contains(key)) << key;
+    EXPECT_EQ(row["vertices"], 650);
+    EXPECT_EQ(row["iterations"], 3);
+    EXPECT_GT(row["peak_rss_mb"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(j["rows"][1]["threads"], 2);
+  EXPECT_EQ(j["rows"][0]["final_energy"], j["rows"][1]["final_energy"]);  // threads do not change the result
+  const Result missing = run("bench no-such-mesh --repeat 1");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.out.find("no-such-mesh: no such file"), std::string::npos) << missing.out;
+}
+
+}  // namespace
