@@ -29,6 +29,7 @@ find_package(fmt REQUIRED)
 
 # build/arap is the executable, so the library builds under build/lib/arap.
 add_subdirectory(arap lib/arap)
+add_subdirectory(shaders)
 add_subdirectory(engine)
 add_subdirectory(tools)
 

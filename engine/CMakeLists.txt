@@ -1,4 +1,20 @@
-# The real-time application (Vulkan renderer, editor, profiler) arrives with the engine issue; until then
-# the target exists so that the layout and the link graph are in place.
-add_library(arap_engine INTERFACE)
-target_link_libraries(arap_engine INTERFACE arap_core)
+# The real-time application: the thin Vulkan layer (vk/), the renderer (render/). The editor and the
+# profiler arrive with the next issues.
+find_package(Vulkan REQUIRED)
+find_package(glm REQUIRED)
+find_library(STB_LIBRARY stb REQUIRED)
+
+add_library(arap_engine
+  src/vk/check.cpp
+  src/vk/context.cpp
+  src/vk/pipeline.cpp
+  src/vk/resources.cpp
+  src/render/camera.cpp
+  src/render/mesh_renderer.cpp
+  src/render/offscreen.cpp
+)
+target_include_directories(arap_engine PUBLIC include PRIVATE /usr/include/stb)
+target_link_libraries(arap_engine PUBLIC arap_core Vulkan::Vulkan glm::glm arap_shader_headers PRIVATE fmt::fmt ${STB_LIBRARY})
+# Vulkan structs are initialised as {VK_STRUCTURE_TYPE_...} with the rest zeroed, which is exactly what
+# -Wmissing-field-initializers (part of -Wextra) objects to; everything else of -Wall -Wextra stays on.
+target_compile_options(arap_engine PRIVATE -Wno-missing-field-initializers)

@@ -5,6 +5,7 @@ add_executable(arap
   arap/cmd_deform.cpp
   arap/cmd_generate.cpp
   arap/cmd_info.cpp
+  arap/cmd_render.cpp
 )
 target_include_directories(arap PRIVATE arap)
 target_link_libraries(arap PRIVATE arap_core arap_engine CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt)

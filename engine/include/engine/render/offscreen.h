@@ -1,0 +1,46 @@
+#pragma once
+// The offscreen target: a colour (RGBA8) and a depth image, a classic render pass (what Dear ImGui
+// 1.86's Vulkan backend needs), and a readback of the colour image. Headless: no window, no display.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "engine/vk/resources.h"
+
+namespace engine {
+
+class OffscreenTarget {
+ public:
+  OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height);
+  ~OffscreenTarget();
+  OffscreenTarget(const OffscreenTarget&) = delete;
+  OffscreenTarget& operator=(const OffscreenTarget&) = delete;
+
+  VkRenderPass render_pass() const { return render_pass_; }
+  VkExtent2D extent() const { return extent_; }
+
+  // One frame: `before_pass` records outside the render pass (compute), `in_pass` inside it, the pass
+  // clears to `background` (0..1 per channel), and the image is copied out; waits for completion.
+  void render(const std::function<void(VkCommandBuffer)>& before_pass,
+              const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
+              const std::function<void(VkCommandBuffer)>& after_pass = {});
+
+  // The last frame's pixels: RGBA8, rows from the top.
+  const std::vector<uint8_t>& pixels() const { return pixels_; }
+
+ private:
+  const vk::Context& ctx_;
+  VkExtent2D extent_;
+  vk::Image colour_, depth_;
+  VkRenderPass render_pass_ = VK_NULL_HANDLE;
+  VkFramebuffer framebuffer_ = VK_NULL_HANDLE;
+  vk::Buffer readback_;
+  std::vector<uint8_t> pixels_;
+};
+
+// Writes RGBA8 pixels as a PNG (stb_image_write); throws std::runtime_error naming the file on failure.
+void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32_t width, uint32_t height);
+
+}  // namespace engine

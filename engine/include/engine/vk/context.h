@@ -1,0 +1,82 @@
+#pragma once
+// The Vulkan instance, the chosen physical device, the logical device with one graphics+compute queue,
+// a command pool, and the debug messenger that counts validation messages by severity. The UI thread owns
+// it and every object made from it.
+#include <vulkan/vulkan.h>
+
+#include <atomic>
+#include <functional>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace engine::vk {
+
+struct ContextOptions {
+  bool validation = false;                      // VK_LAYER_KHRONOS_validation and a debug messenger
+  std::vector<const char*> instance_extensions;  // e.g. what GLFW needs for a surface
+  bool swapchain = false;                       // require VK_KHR_swapchain on the device
+  // Made once the instance exists, before the device is chosen (a window's surface); may be null.
+  std::function<VkSurfaceKHR(VkInstance)> make_surface;
+};
+
+// Why each physical device was accepted or rejected, for error messages and `arap render --verbose`.
+struct DeviceReport {
+  std::string name;
+  std::string type;  // discrete, integrated, virtual, cpu, other
+  bool chosen = false;
+  std::string rejected_because;  // empty when usable
+};
+
+class Context {
+ public:
+  explicit Context(const ContextOptions& options);
+  ~Context();
+  Context(const Context&) = delete;
+  Context& operator=(const Context&) = delete;
+
+  VkInstance instance() const { return instance_; }
+  VkPhysicalDevice physical_device() const { return physical_; }
+  VkDevice device() const { return device_; }
+  VkQueue queue() const { return queue_; }
+  uint32_t queue_family() const { return queue_family_; }
+  VkSurfaceKHR surface() const { return surface_; }
+  VkCommandPool command_pool() const { return pool_; }
+  const VkPhysicalDeviceProperties& properties() const { return properties_; }
+  const std::vector<DeviceReport>& device_reports() const { return reports_; }
+
+  // A memory type with `required` properties among `type_bits`; throws when there is none.
+  uint32_t memory_type(uint32_t type_bits, VkMemoryPropertyFlags required) const;
+
+  // Records with `record`, submits, and waits (uploads, readbacks, one-off work).
+  void immediate_submit(const std::function<void(VkCommandBuffer)>& record) const;
+
+  // Validation messages seen so far, by severity (warnings and errors fail the tests).
+  int validation_errors() const { return errors_.load(); }
+  int validation_warnings() const { return warnings_.load(); }
+  std::vector<std::string> validation_messages() const;
+
+ private:
+  static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                   VkDebugUtilsMessageTypeFlagsEXT types,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT* data, void* self);
+  void choose_device(bool swapchain);
+  void release();
+
+  VkInstance instance_ = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger_ = VK_NULL_HANDLE;
+  VkSurfaceKHR surface_ = VK_NULL_HANDLE;
+  VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+  VkPhysicalDeviceProperties properties_{};
+  VkPhysicalDeviceMemoryProperties memory_{};
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkQueue queue_ = VK_NULL_HANDLE;
+  uint32_t queue_family_ = 0;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  std::vector<DeviceReport> reports_;
+  std::atomic<int> errors_{0}, warnings_{0};
+  mutable std::mutex messages_mutex_;
+  std::vector<std::string> messages_;
+};
+
+}  // namespace engine::vk

@@ -1,0 +1,95 @@
+#include "engine/render/camera.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <glm/gtc/matrix_transform.hpp>
+#include <sstream>
+#include <stdexcept>
+
+namespace engine {
+
+glm::dmat4 Camera::view() const { return glm::lookAtRH(eye, target, up); }
+
+glm::dmat4 Camera::projection(double aspect) const {
+  glm::dmat4 p = glm::perspectiveRH_ZO(glm::radians(fov_y_degrees), aspect, near_plane, far_plane);
+  p[1][1] = -p[1][1];
+  return p;
+}
+
+Ray Camera::ray(double x, double y, int width, int height) const {
+  const glm::dvec3 forward = glm::normalize(target - eye);
+  const glm::dvec3 right = glm::normalize(glm::cross(forward, up));
+  const glm::dvec3 true_up = glm::cross(right, forward);
+  const double t = std::tan(glm::radians(fov_y_degrees) / 2.0);
+  const double aspect = static_cast<double>(width) / height;
+  const double nx = 2.0 * x / width - 1.0, ny = 1.0 - 2.0 * y / height;
+  return {eye, glm::normalize(forward + right * (nx * t * aspect) + true_up * (ny * t))};
+}
+
+void fit_clip_planes(Camera& c, const glm::dvec3& lo, const glm::dvec3& hi) {
+  const double r = std::max(0.5 * glm::length(hi - lo), 1e-12);
+  const double d = glm::length(0.5 * (lo + hi) - c.eye);
+  c.far_plane = d + 1.05 * r;
+  c.near_plane = std::max(d - 1.05 * r, c.far_plane * 1e-4);
+}
+
+Camera default_camera(const glm::dvec3& lo, const glm::dvec3& hi) {
+  Camera c;
+  const glm::dvec3 centre = 0.5 * (lo + hi);
+  const double r = std::max(0.5 * glm::length(hi - lo), 1e-12);
+  const double d = r / std::sin(glm::radians(22.5));
+  c.target = centre;
+  c.eye = centre + glm::dvec3(0, 0, d);
+  c.up = {0, 1, 0};
+  c.fov_y_degrees = 45.0;
+  fit_clip_planes(c, lo, hi);
+  return c;
+}
+
+namespace {
+
+glm::dvec3 parse_vec3(const std::string& key, const std::string& value) {
+  glm::dvec3 v;
+  char comma1 = 0, comma2 = 0;
+  std::istringstream in(value);
+  if (!(in >> v.x >> comma1 >> v.y >> comma2 >> v.z) || comma1 != ',' || comma2 != ',' || !(in >> std::ws).eof() ||
+      !std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+    throw std::invalid_argument(fmt::format("camera: {}={} is not three numbers X,Y,Z", key, value));
+  return v;
+}
+
+}  // namespace
+
+Camera parse_camera(const std::string& text, Camera c) {
+  std::istringstream in(text);
+  std::string part;
+  while (in >> part) {
+    const auto eq = part.find('=');
+    if (eq == std::string::npos) throw std::invalid_argument(fmt::format("camera: '{}' is not KEY=VALUE", part));
+    const std::string key = part.substr(0, eq), value = part.substr(eq + 1);
+    if (key == "eye") c.eye = parse_vec3(key, value);
+    else if (key == "target") c.target = parse_vec3(key, value);
+    else if (key == "up") c.up = parse_vec3(key, value);
+    else if (key == "fov") {
+      std::size_t used = 0;
+      double fov = 0;
+      try {
+        fov = std::stod(value, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != value.size() || !(fov > 0.5 && fov < 179.5))
+        throw std::invalid_argument(fmt::format("camera: fov={} must be degrees in (0.5, 179.5)", value));
+      c.fov_y_degrees = fov;
+    } else {
+      throw std::invalid_argument(fmt::format("camera: unknown key '{}' (eye, target, up, fov)", key));
+    }
+  }
+  if (glm::length(c.target - c.eye) < 1e-12) throw std::invalid_argument("camera: eye and target coincide");
+  if (glm::length(glm::cross(glm::normalize(c.target - c.eye), c.up)) < 1e-9)
+    throw std::invalid_argument("camera: up is parallel to the viewing direction");
+  return c;
+}
+
+}  // namespace engine

@@ -1,0 +1,229 @@
+#include "engine/render/mesh_renderer.h"
+
+#include <vector>
+
+#include "engine/vk/check.h"
+#include "engine/vk/pipeline.h"
+#include "mesh_frag.spv.h"
+#include "mesh_vert.spv.h"
+#include "normals_comp.spv.h"
+#include "pick_comp.spv.h"
+#include "pick_resolve_comp.spv.h"
+
+namespace engine {
+
+namespace {
+
+void write_storage_set(VkDevice device, VkDescriptorSet set, std::initializer_list<VkBuffer> buffers) {
+  std::vector<VkDescriptorBufferInfo> infos;
+  for (VkBuffer b : buffers) infos.push_back({b, 0, VK_WHOLE_SIZE});
+  std::vector<VkWriteDescriptorSet> writes;
+  for (uint32_t i = 0; i < infos.size(); ++i) {
+    VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    w.dstSet = set;
+    w.dstBinding = i;
+    w.descriptorCount = 1;
+    w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+    w.pBufferInfo = &infos[i];
+    writes.push_back(w);
+  }
+  vkUpdateDescriptorSets(device, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
+}
+
+VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescriptorSetLayout layout) {
+  VkDescriptorSetAllocateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+  info.descriptorPool = pool;
+  info.descriptorSetCount = 1;
+  info.pSetLayouts = &layout;
+  VkDescriptorSet set;
+  VK_CHECK(vkAllocateDescriptorSets(device, &info, &set));
+  return set;
+}
+
+void compute_to_compute(VkCommandBuffer cmd, VkAccessFlags dst_access, VkPipelineStageFlags dst_stage) {
+  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  b.dstAccessMask = dst_access;
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, dst_stage, 0, 1, &b, 0, nullptr, 0, nullptr);
+}
+
+}  // namespace
+
+MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, const arap::Mesh& mesh)
+    : ctx_(ctx), vertex_count_(mesh.vertex_count()), triangle_count_(mesh.triangle_count()) {
+  VkDevice device = ctx.device();
+  const auto n = static_cast<std::size_t>(vertex_count_), m = static_cast<std::size_t>(triangle_count_);
+  // Static data: triangles, and each vertex's incident triangles (CSR) for the normals gather.
+  std::vector<uint32_t> tris(3 * m), offsets(n + 1, 0), incident(3 * m);
+  for (std::size_t f = 0; f < m; ++f)
+    for (int k = 0; k < 3; ++k) {
+      tris[3 * f + static_cast<std::size_t>(k)] = static_cast<uint32_t>(mesh.triangles(static_cast<Eigen::Index>(f), k));
+      ++offsets[tris[3 * f + static_cast<std::size_t>(k)] + 1];
+    }
+  for (std::size_t v = 0; v < n; ++v) offsets[v + 1] += offsets[v];
+  std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
+  for (std::size_t f = 0; f < m; ++f)
+    for (int k = 0; k < 3; ++k) incident[fill[tris[3 * f + static_cast<std::size_t>(k)]]++] = static_cast<uint32_t>(f);
+  triangles_ = vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+
+  normals_layout_ = vk::make_storage_layout(device, 5, VK_SHADER_STAGE_COMPUTE_BIT);
+  pick_layout_ = vk::make_storage_layout(device, 3, VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_layout_ = vk::make_storage_layout(device, 4, VK_SHADER_STAGE_COMPUTE_BIT);
+  VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 12 * frames_in_flight};
+  VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  pool.maxSets = 3 * frames_in_flight;
+  pool.poolSizeCount = 1;
+  pool.pPoolSizes = &size;
+  VK_CHECK(vkCreateDescriptorPool(device, &pool, nullptr, &pool_));
+
+  for (Frame& fr : frames_) {
+    fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
+    fr.normals = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+    fr.nearest = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+    fr.pick_result = vk::Buffer(ctx, sizeof(gpu::PickResult), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    std::fill_n(fr.flags.as<uint32_t>(), n, 0u);
+    *fr.pick_result.as<gpu::PickResult>() = {};
+    fr.normals_set = allocate_set(device, pool_, normals_layout_);
+    fr.pick_set = allocate_set(device, pool_, pick_layout_);
+    fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
+    write_storage_set(device, fr.normals_set, {fr.positions.handle(), triangles_.handle(), offsets_.handle(), incident_.handle(), fr.normals.handle()});
+    write_storage_set(device, fr.pick_set, {fr.positions.handle(), triangles_.handle(), fr.nearest.handle()});
+    write_storage_set(device, fr.resolve_set, {fr.positions.handle(), triangles_.handle(), fr.nearest.handle(), fr.pick_result.handle()});
+    set_positions(static_cast<int>(&fr - frames_.data()), mesh.positions);
+  }
+
+  normals_pipeline_layout_ = vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_pipeline_layout_ = vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
+  pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
+  resolve_pipeline_ = vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
+
+  draw_layout_ = vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
+                                          VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+  VkShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
+  VkShaderModule frag = vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
+  vk::GraphicsPipelineDesc desc;
+  desc.render_pass = render_pass;
+  desc.layout = draw_layout_;
+  desc.vertex = vert;
+  desc.fragment = frag;
+  desc.bindings = {{12, VK_FORMAT_R32G32B32_SFLOAT}, {16, VK_FORMAT_R32G32B32A32_SFLOAT}, {4, VK_FORMAT_R32_UINT}};
+  desc.depth_bias = true;
+  fill_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  desc.polygon_mode = VK_POLYGON_MODE_LINE;
+  desc.depth_bias = false;
+  desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
+  wire_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  vkDestroyShaderModule(device, vert, nullptr);
+  vkDestroyShaderModule(device, frag, nullptr);
+
+  VkQueryPoolCreateInfo q{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+  q.queryType = VK_QUERY_TYPE_TIMESTAMP;
+  q.queryCount = 6 * frames_in_flight;
+  VK_CHECK(vkCreateQueryPool(device, &q, nullptr, &queries_));
+  vkResetQueryPool(device, queries_, 0, q.queryCount);
+}
+
+MeshRenderer::~MeshRenderer() {
+  VkDevice device = ctx_.device();
+  vkDeviceWaitIdle(device);
+  for (VkPipeline p : {normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_})
+    if (p != VK_NULL_HANDLE) vkDestroyPipeline(device, p, nullptr);
+  for (VkPipelineLayout l : {normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_})
+    if (l != VK_NULL_HANDLE) vkDestroyPipelineLayout(device, l, nullptr);
+  for (VkDescriptorSetLayout l : {normals_layout_, pick_layout_, resolve_layout_})
+    if (l != VK_NULL_HANDLE) vkDestroyDescriptorSetLayout(device, l, nullptr);
+  if (pool_ != VK_NULL_HANDLE) vkDestroyDescriptorPool(device, pool_, nullptr);
+  if (queries_ != VK_NULL_HANDLE) vkDestroyQueryPool(device, queries_, nullptr);
+}
+
+void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
+  float* out = positions(f);
+  for (Eigen::Index v = 0; v < p.rows(); ++v)
+    for (int k = 0; k < 3; ++k) out[3 * v + k] = static_cast<float>(p(v, k));
+}
+
+void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
+  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+  const uint32_t q = static_cast<uint32_t>(6 * f);
+  vkCmdResetQueryPool(cmd, queries_, q, 6);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_layout_, 0, 1, &fr.normals_set, 0, nullptr);
+  const gpu::NormalsConstants pc{static_cast<uint32_t>(vertex_count_), 0, 0, 0};
+  vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, (static_cast<uint32_t>(vertex_count_) + NORMALS_GROUP - 1) / NORMALS_GROUP, 1, 1);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 1);
+  compute_to_compute(cmd, VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT,
+                     VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+  // Until a pick is recorded, its two timestamps mark the same instant.
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 4);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
+}
+
+void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray) const {
+  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+  const uint32_t q = static_cast<uint32_t>(6 * f);
+  vkCmdResetQueryPool(cmd, queries_, q + 4, 2);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 4);
+  vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, 0xffffffffu);
+  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+  b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &b, 0, nullptr, 0, nullptr);
+  gpu::PickConstants pc{};
+  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
+  pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
+  pc.triangle_count = static_cast<uint32_t>(triangle_count_);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_layout_, 0, 1, &fr.pick_set, 0, nullptr);
+  vkCmdPushConstants(cmd, pick_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, (static_cast<uint32_t>(triangle_count_) + PICK_GROUP - 1) / PICK_GROUP, 1, 1);
+  compute_to_compute(cmd, VK_ACCESS_SHADER_READ_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
+  vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, 1, 1, 1);
+  compute_to_compute(cmd, VK_ACCESS_HOST_READ_BIT, VK_PIPELINE_STAGE_HOST_BIT);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
+}
+
+void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s) const {
+  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+  const uint32_t q = static_cast<uint32_t>(6 * f);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 2);
+  const VkBuffer buffers[3] = {fr.positions.handle(), fr.normals.handle(), fr.flags.handle()};
+  const VkDeviceSize offsets[3] = {0, 0, 0};
+  vkCmdBindVertexBuffers(cmd, 0, 3, buffers, offsets);
+  vkCmdBindIndexBuffer(cmd, triangles_.handle(), 0, VK_INDEX_TYPE_UINT32);
+  gpu::DrawConstants pc{};
+  pc.view_projection = s.view_projection;
+  pc.eye = glm::vec4(s.eye, 1.0f);
+  pc.base_colour = glm::vec4(s.colour, 1.0f);
+  const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, fill_pipeline_);
+  vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
+  vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
+  if (s.wireframe) {
+    pc.base_colour = glm::vec4(s.wire_colour, 0.0f);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, wire_pipeline_);
+    vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
+    vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
+  }
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, q + 3);
+}
+
+PassTimes MeshRenderer::pass_times(int f) const {
+  uint64_t t[6] = {};
+  const VkResult r = vkGetQueryPoolResults(ctx_.device(), queries_, static_cast<uint32_t>(6 * f), 6, sizeof t, t,
+                                           sizeof(uint64_t), VK_QUERY_RESULT_64_BIT);
+  if (r != VK_SUCCESS) return {};
+  const double period = ctx_.properties().limits.timestampPeriod * 1e-6;  // ns per tick -> ms
+  return {(t[1] - t[0]) * period, (t[3] - t[2]) * period, (t[5] - t[4]) * period};
+}
+
+}  // namespace engine

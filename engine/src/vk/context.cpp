@@ -1,0 +1,254 @@
+#include "engine/vk/context.h"
+
+#include <fmt/format.h>
+
+#include <cstring>
+#include <iostream>
+
+#include "engine/vk/check.h"
+
+namespace engine::vk {
+
+namespace {
+
+constexpr const char* validation_layer = "VK_LAYER_KHRONOS_validation";
+
+bool has_layer(const char* name) {
+  uint32_t count = 0;
+  vkEnumerateInstanceLayerProperties(&count, nullptr);
+  std::vector<VkLayerProperties> layers(count);
+  vkEnumerateInstanceLayerProperties(&count, layers.data());
+  for (const auto& l : layers)
+    if (std::strcmp(l.layerName, name) == 0) return true;
+  return false;
+}
+
+const char* type_name(VkPhysicalDeviceType t) {
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return "discrete";
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return "integrated";
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return "virtual";
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return "cpu";
+    default: return "other";
+  }
+}
+
+int type_rank(VkPhysicalDeviceType t) {  // discrete > integrated > virtual > cpu
+  switch (t) {
+    case VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU: return 4;
+    case VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU: return 3;
+    case VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU: return 2;
+    case VK_PHYSICAL_DEVICE_TYPE_CPU: return 1;
+    default: return 0;
+  }
+}
+
+}  // namespace
+
+VKAPI_ATTR VkBool32 VKAPI_CALL Context::on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
+                                                   VkDebugUtilsMessageTypeFlagsEXT,
+                                                   const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
+  auto* self = static_cast<Context*>(user);
+  const char* level = "info";
+  if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
+    ++self->errors_;
+    level = "error";
+  } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
+    ++self->warnings_;
+    level = "warning";
+  } else {
+    return VK_FALSE;
+  }
+  const std::string line = fmt::format("vulkan {}: {}", level, data->pMessage ? data->pMessage : "");
+  std::cerr << line << '\n';
+  std::lock_guard lock(self->messages_mutex_);
+  self->messages_.push_back(line);
+  return VK_FALSE;
+}
+
+std::vector<std::string> Context::validation_messages() const {
+  std::lock_guard lock(messages_mutex_);
+  return messages_;
+}
+
+Context::Context(const ContextOptions& options) {
+  VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+  app.pApplicationName = "arap";
+  app.apiVersion = VK_API_VERSION_1_2;
+  std::vector<const char*> extensions = options.instance_extensions;
+  std::vector<const char*> layers;
+  const bool validation = options.validation;
+  if (validation) {
+    if (!has_layer(validation_layer))
+      throw std::runtime_error("validation requested but VK_LAYER_KHRONOS_validation is not installed "
+                               "(Debian package vulkan-validationlayers)");
+    layers.push_back(validation_layer);
+    extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
+  }
+  VkDebugUtilsMessengerCreateInfoEXT messenger{VK_STRUCTURE_TYPE_DEBUG_UTILS_MESSENGER_CREATE_INFO_EXT};
+  messenger.messageSeverity = VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT;
+  messenger.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
+                          VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
+  messenger.pfnUserCallback = &Context::on_message;
+  messenger.pUserData = this;
+  VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+  info.pApplicationInfo = &app;
+  info.enabledLayerCount = static_cast<uint32_t>(layers.size());
+  info.ppEnabledLayerNames = layers.data();
+  info.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+  info.ppEnabledExtensionNames = extensions.data();
+  if (validation) info.pNext = &messenger;  // also covers instance creation and destruction
+  VK_CHECK(vkCreateInstance(&info, nullptr, &instance_));
+  if (validation) {
+    auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+    VK_CHECK(create(instance_, &messenger, nullptr, &messenger_));
+  }
+  try {
+    if (options.make_surface) surface_ = options.make_surface(instance_);
+    choose_device(options.swapchain);
+  } catch (...) {
+    release();
+    throw;
+  }
+}
+
+void Context::choose_device(bool swapchain) {
+  uint32_t count = 0;
+  VK_CHECK(vkEnumeratePhysicalDevices(instance_, &count, nullptr));
+  std::vector<VkPhysicalDevice> devices(count);
+  VK_CHECK(vkEnumeratePhysicalDevices(instance_, &count, devices.data()));
+  int best = -1, best_rank = -1;
+  uint32_t best_family = 0;
+  for (uint32_t d = 0; d < count; ++d) {
+    VkPhysicalDeviceProperties props;
+    vkGetPhysicalDeviceProperties(devices[d], &props);
+    DeviceReport report{props.deviceName, type_name(props.deviceType), false, {}};
+    VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &f12;
+    vkGetPhysicalDeviceFeatures2(devices[d], &features);
+    uint32_t families = 0;
+    vkGetPhysicalDeviceQueueFamilyProperties(devices[d], &families, nullptr);
+    std::vector<VkQueueFamilyProperties> family(families);
+    vkGetPhysicalDeviceQueueFamilyProperties(devices[d], &families, family.data());
+    int chosen_family = -1;
+    for (uint32_t q = 0; q < families && chosen_family < 0; ++q) {
+      const bool gc = (family[q].queueFlags & VK_QUEUE_GRAPHICS_BIT) && (family[q].queueFlags & VK_QUEUE_COMPUTE_BIT);
+      VkBool32 present = VK_TRUE;
+      if (surface_ != VK_NULL_HANDLE) vkGetPhysicalDeviceSurfaceSupportKHR(devices[d], q, surface_, &present);
+      if (gc && present && family[q].timestampValidBits > 0) chosen_family = static_cast<int>(q);
+    }
+    uint32_t ext_count = 0;
+    vkEnumerateDeviceExtensionProperties(devices[d], nullptr, &ext_count, nullptr);
+    std::vector<VkExtensionProperties> exts(ext_count);
+    vkEnumerateDeviceExtensionProperties(devices[d], nullptr, &ext_count, exts.data());
+    bool has_swapchain = false;
+    for (const auto& e : exts) has_swapchain |= std::strcmp(e.extensionName, VK_KHR_SWAPCHAIN_EXTENSION_NAME) == 0;
+    if (props.apiVersion < VK_API_VERSION_1_2) report.rejected_because = "Vulkan 1.2 is not supported";
+    else if (!f12.shaderBufferInt64Atomics || !features.features.shaderInt64)
+      report.rejected_because = "no 64-bit buffer atomics (shaderInt64, shaderBufferInt64Atomics), which the GPU pick needs";
+    else if (!features.features.fillModeNonSolid) report.rejected_because = "no fillModeNonSolid (the wireframe)";
+    else if (chosen_family < 0)
+      report.rejected_because = surface_ != VK_NULL_HANDLE ? "no queue family with graphics, compute, timestamps and present"
+                                                           : "no queue family with graphics, compute and timestamps";
+    else if (swapchain && !has_swapchain) report.rejected_because = "no VK_KHR_swapchain";
+    if (report.rejected_because.empty() && type_rank(props.deviceType) > best_rank) {
+      best = static_cast<int>(d);
+      best_rank = type_rank(props.deviceType);
+      best_family = static_cast<uint32_t>(chosen_family);
+    }
+    reports_.push_back(report);
+  }
+  if (best < 0) {
+    std::string why = count == 0 ? "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)" : "no usable Vulkan device:";
+    for (const auto& r : reports_) why += fmt::format("\n  {} ({}): {}", r.name, r.type, r.rejected_because);
+    throw std::runtime_error(why);
+  }
+  reports_[static_cast<std::size_t>(best)].chosen = true;
+  physical_ = devices[static_cast<std::size_t>(best)];
+  queue_family_ = best_family;
+  vkGetPhysicalDeviceProperties(physical_, &properties_);
+  vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+
+  const float priority = 1.0f;
+  VkDeviceQueueCreateInfo queue{VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};
+  queue.queueFamilyIndex = queue_family_;
+  queue.queueCount = 1;
+  queue.pQueuePriorities = &priority;
+  VkPhysicalDeviceVulkan12Features f12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  f12.shaderBufferInt64Atomics = VK_TRUE;
+  f12.hostQueryReset = VK_TRUE;
+  VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  features.pNext = &f12;
+  features.features.shaderInt64 = VK_TRUE;
+  features.features.fillModeNonSolid = VK_TRUE;
+  std::vector<const char*> device_extensions;
+  if (swapchain) device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
+  info.pNext = &features;
+  info.queueCreateInfoCount = 1;
+  info.pQueueCreateInfos = &queue;
+  info.enabledExtensionCount = static_cast<uint32_t>(device_extensions.size());
+  info.ppEnabledExtensionNames = device_extensions.data();
+  VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device_));
+  vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+  VkCommandPoolCreateInfo pool{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  pool.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+  pool.queueFamilyIndex = queue_family_;
+  VK_CHECK(vkCreateCommandPool(device_, &pool, nullptr, &pool_));
+}
+
+Context::~Context() { release(); }
+
+void Context::release() {
+  if (device_ != VK_NULL_HANDLE) {
+    vkDeviceWaitIdle(device_);
+    if (pool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, pool_, nullptr);
+    vkDestroyDevice(device_, nullptr);
+    device_ = VK_NULL_HANDLE;
+  }
+  if (surface_ != VK_NULL_HANDLE) vkDestroySurfaceKHR(instance_, surface_, nullptr);
+  surface_ = VK_NULL_HANDLE;
+  if (messenger_ != VK_NULL_HANDLE) {
+    auto destroy = reinterpret_cast<PFN_vkDestroyDebugUtilsMessengerEXT>(
+        vkGetInstanceProcAddr(instance_, "vkDestroyDebugUtilsMessengerEXT"));
+    destroy(instance_, messenger_, nullptr);
+    messenger_ = VK_NULL_HANDLE;
+  }
+  if (instance_ != VK_NULL_HANDLE) vkDestroyInstance(instance_, nullptr);
+  instance_ = VK_NULL_HANDLE;
+}
+
+uint32_t Context::memory_type(uint32_t type_bits, VkMemoryPropertyFlags required) const {
+  for (uint32_t i = 0; i < memory_.memoryTypeCount; ++i)
+    if ((type_bits & (1u << i)) && (memory_.memoryTypes[i].propertyFlags & required) == required) return i;
+  throw std::runtime_error(fmt::format("no Vulkan memory type with properties 0x{:x}", required));
+}
+
+void Context::immediate_submit(const std::function<void(VkCommandBuffer)>& record) const {
+  VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  alloc.commandPool = pool_;
+  alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  alloc.commandBufferCount = 1;
+  VkCommandBuffer cmd;
+  VK_CHECK(vkAllocateCommandBuffers(device_, &alloc, &cmd));
+  VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  VK_CHECK(vkBeginCommandBuffer(cmd, &begin));
+  record(cmd);
+  VK_CHECK(vkEndCommandBuffer(cmd));
+  VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  VkFence fence;
+  VK_CHECK(vkCreateFence(device_, &fence_info, nullptr, &fence));
+  VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  submit.commandBufferCount = 1;
+  submit.pCommandBuffers = &cmd;
+  const VkResult r = vkQueueSubmit(queue_, 1, &submit, fence);
+  if (r == VK_SUCCESS) vkWaitForFences(device_, 1, &fence, VK_TRUE, UINT64_MAX);
+  vkDestroyFence(device_, fence, nullptr);
+  vkFreeCommandBuffers(device_, pool_, 1, &cmd);
+  if (r != VK_SUCCESS) throw_vulkan_error("vkQueueSubmit", r, __FILE__, __LINE__);
+}
+
+}  // namespace engine::vk

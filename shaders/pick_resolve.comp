@@ -1,0 +1,40 @@
+#version 450
+// Turns the winning key of pick.comp into the full result: barycentrics, the hit point, the nearest corner.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_gpu_shader_int64 : require
+#include "shared.h"
+
+layout(local_size_x = 1) in;
+layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
+layout(std430, binding = 1) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = 2) readonly buffer Nearest { uint64_t nearest; };
+layout(std430, binding = 3) writeonly buffer Result { PickResult result; };
+layout(push_constant) uniform Constants { PickConstants pc; };
+
+vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }
+
+void main() {
+  if (nearest == 0xffffffffffffffffUL) {
+    result.hit = 0u;
+    return;
+  }
+  uint t = uint(nearest & 0xffffffffUL);
+  float dist = uintBitsToFloat(uint(nearest >> 32));
+  uint i0 = triangles[3 * t], i1 = triangles[3 * t + 1], i2 = triangles[3 * t + 2];
+  vec3 a = position(i0), b = position(i1), c = position(i2);
+  vec3 e1 = b - a, e2 = c - a;
+  vec3 p = cross(pc.direction.xyz, e2);
+  float inv = 1.0 / dot(e1, p);
+  vec3 s = pc.origin.xyz - a;
+  float u = dot(s, p) * inv;
+  float v = dot(pc.direction.xyz, cross(s, e1)) * inv;
+  vec3 hit = pc.origin.xyz + dist * pc.direction.xyz;
+  vec3 w = vec3(1.0 - u - v, u, v);
+  float da = distance(hit, a), db = distance(hit, b), dc = distance(hit, c);
+  uint corner = da <= db && da <= dc ? i0 : (db <= dc ? i1 : i2);
+  result.hit = 1u;
+  result.triangle = t;
+  result.vertex = corner;
+  result.barycentric = vec4(w, 0.0);
+  result.position = vec4(hit, dist);
+}

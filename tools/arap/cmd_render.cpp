@@ -1,0 +1,129 @@
+// `arap render MESH ...`: one frame offscreen (no window or display needed), to a PNG, and GPU picks.
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "arap/constraints.h"
+#include "arap/diagnostics.h"
+#include "commands.h"
+#include "engine/render/mesh_renderer.h"
+#include "engine/render/offscreen.h"
+
+namespace arap::cli {
+
+namespace {
+
+std::array<double, 2> parse_pair(const std::string& text, const char* what) {
+  std::istringstream in(text);
+  double x = 0, y = 0;
+  char comma = 0;
+  if (!(in >> x >> comma >> y) || comma != ',' || !(in >> std::ws).eof())
+    throw Error(fmt::format("{} '{}' must be X,Y", what, text));
+  return {x, y};
+}
+
+}  // namespace
+
+void add_render(CLI::App& app) {
+  struct Options {
+    std::string mesh, positions, constraints, camera, background = "255,255,255", out;
+    std::vector<std::string> picks;
+    int width = 800, height = 600;
+    bool wireframe = false, validation = false;
+  };
+  auto opts = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand("render", "Render a mesh offscreen to a PNG and pick pixels on the GPU");
+  cmd->add_option("mesh", opts->mesh, "Mesh file (.obj, .off, .ply, .stl)")->required();
+  cmd->add_option("--positions", opts->positions, "A mesh file with the same vertex count whose positions are drawn");
+  cmd->add_option("--constraints", opts->constraints, "Constraints JSON: colours the fixed and handle vertices");
+  cmd->add_option("--width", opts->width, "Image width")->check(CLI::Range(1, 16384));
+  cmd->add_option("--height", opts->height, "Image height")->check(CLI::Range(1, 16384));
+  cmd->add_option("--camera", opts->camera, "\"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\" (default: the box from +Z)");
+  cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
+  cmd->add_option("--background", opts->background, "R,G,B in 0..255 for every pixel no triangle covers");
+  cmd->add_option("--out", opts->out, "Write the image (.png)");
+  cmd->add_option("--pick", opts->picks, "Pixel X,Y (top-left origin, centres at +0.5): prints the hit as JSON");
+  cmd->add_flag("--validation", opts->validation, "Enable the Vulkan validation layers; any message fails the run");
+  cmd->callback([opts] {
+    if (opts->out.empty() && opts->picks.empty()) throw CLI::ValidationError("render", "nothing to do: give --out or --pick");
+    int rgb[3];
+    {
+      std::istringstream in(opts->background);
+      char c1 = 0, c2 = 0;
+      if (!(in >> rgb[0] >> c1 >> rgb[1] >> c2 >> rgb[2]) || c1 != ',' || c2 != ',' || !(in >> std::ws).eof() ||
+          std::min({rgb[0], rgb[1], rgb[2]}) < 0 || std::max({rgb[0], rgb[1], rgb[2]}) > 255)
+        throw CLI::ValidationError("--background", fmt::format("'{}' must be R,G,B with each in 0..255", opts->background));
+    }
+    std::vector<std::array<double, 2>> picks;
+    for (const std::string& p : opts->picks) picks.push_back(parse_pair(p, "--pick"));
+
+    const LoadedMesh loaded = load_reporting(opts->mesh);
+    Mesh mesh = loaded.mesh;
+    if (!opts->positions.empty()) {
+      const LoadedMesh posed = load_reporting(opts->positions);
+      if (posed.mesh.vertex_count() != mesh.vertex_count())
+        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->positions, posed.mesh.vertex_count(), opts->mesh,
+                                mesh.vertex_count()));
+      mesh.positions = posed.mesh.positions;
+    }
+    Constraints constraints;
+    if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.vertex_count());
+
+    const MeshStats stats = compute_stats(mesh);
+    const glm::dvec3 lo(stats.bbox_min.x(), stats.bbox_min.y(), stats.bbox_min.z());
+    const glm::dvec3 hi(stats.bbox_max.x(), stats.bbox_max.y(), stats.bbox_max.z());
+    engine::Camera camera = engine::default_camera(lo, hi);
+    if (!opts->camera.empty()) {
+      try {
+        camera = engine::parse_camera(opts->camera, camera);
+      } catch (const std::invalid_argument& e) {
+        throw CLI::ValidationError("--camera", e.what());
+      }
+      engine::fit_clip_planes(camera, lo, hi);
+    }
+
+    engine::vk::ContextOptions context_options;
+    context_options.validation = opts->validation || std::getenv("ARAP_VALIDATION") != nullptr;
+    engine::vk::Context ctx(context_options);
+    engine::OffscreenTarget target(ctx, static_cast<uint32_t>(opts->width), static_cast<uint32_t>(opts->height));
+    engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
+    uint32_t* flags = renderer.flags(0);
+    for (int v : constraints.fixed) flags[v] = VERTEX_FIXED;
+    for (const HandleTarget& h : constraints.handles) flags[h.vertex] = VERTEX_HANDLE;
+
+    engine::DrawSettings draw;
+    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(opts->width) / opts->height));
+    draw.eye = glm::vec3(camera.eye);
+    draw.wireframe = opts->wireframe;
+    const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
+    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
+                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, background);
+    if (!opts->out.empty()) {
+      engine::write_png(opts->out, target.pixels(), target.extent().width, target.extent().height);
+      std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height,
+                               ctx.properties().deviceName);
+    }
+    for (const auto& [x, y] : picks) {
+      const engine::Ray ray = camera.ray(x, y, opts->width, opts->height);
+      ctx.immediate_submit([&](VkCommandBuffer c) { renderer.record_pick(c, 0, ray); });
+      const engine::gpu::PickResult r = renderer.pick_result(0);
+      nlohmann::json j = {{"hit", r.hit != 0}};
+      if (r.hit) {
+        j["triangle"] = r.triangle;
+        j["vertex"] = r.vertex;
+        j["barycentric"] = {r.barycentric.x, r.barycentric.y, r.barycentric.z};
+        j["position"] = {r.position.x, r.position.y, r.position.z};
+        j["depth"] = r.position.w;
+      }
+      std::cout << j.dump() << '\n';
+    }
+    if (ctx.validation_errors() + ctx.validation_warnings() > 0)
+      throw Error(fmt::format("{} Vulkan validation errors and {} warnings (printed above)", ctx.validation_errors(),
+                              ctx.validation_warnings()));
+  });
+}
+
+}  // namespace arap::cli
