@@ -8,7 +8,8 @@ function(arap_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json")
 endfunction()
 
 arap_test(arap_mesh_tests
@@ -27,3 +28,8 @@ arap_test(arap_solver_tests
 target_include_directories(arap_solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/src)
 arap_test(arap_cli_tests tools/cli_test.cpp)
 add_dependencies(arap_cli_tests arap)
+
+# Vulkan tests: lavapipe, validation layers on (the fixture fails a test on any message).
+arap_test(arap_render_tests engine/render_test.cpp)
+target_link_libraries(arap_render_tests PRIVATE arap_engine ${STB_LIBRARY})
+target_include_directories(arap_render_tests PRIVATE /usr/include/stb)

@@ -81,7 +81,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   for (Frame& fr : frames_) {
     fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
-    fr.normals = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+    fr.normals = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false);
     fr.nearest = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
     fr.pick_result = vk::Buffer(ctx, sizeof(gpu::PickResult), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::fill_n(fr.flags.as<uint32_t>(), n, 0u);
@@ -215,6 +215,17 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
     vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
   }
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, q + 3);
+}
+
+std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
+  const vk::Buffer& normals = frames_[static_cast<std::size_t>(f)].normals;
+  vk::Buffer staging(ctx_, normals.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  ctx_.immediate_submit([&](VkCommandBuffer cmd) {
+    const VkBufferCopy region{0, 0, normals.size()};
+    vkCmdCopyBuffer(cmd, normals.handle(), staging.handle(), 1, &region);
+  });
+  const auto* data = staging.as<glm::vec4>();
+  return std::vector<glm::vec4>(data, data + vertex_count_);
 }
 
 PassTimes MeshRenderer::pass_times(int f) const {

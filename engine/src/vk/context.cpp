@@ -48,30 +48,31 @@ int type_rank(VkPhysicalDeviceType t) {  // discrete > integrated > virtual > cp
 VKAPI_ATTR VkBool32 VKAPI_CALL Context::on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
                                                    VkDebugUtilsMessageTypeFlagsEXT,
                                                    const VkDebugUtilsMessengerCallbackDataEXT* data, void* user) {
-  auto* self = static_cast<Context*>(user);
+  auto* log = static_cast<ValidationLog*>(user);
   const char* level = "info";
   if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_ERROR_BIT_EXT) {
-    ++self->errors_;
+    ++log->errors;
     level = "error";
   } else if (severity & VK_DEBUG_UTILS_MESSAGE_SEVERITY_WARNING_BIT_EXT) {
-    ++self->warnings_;
+    ++log->warnings;
     level = "warning";
   } else {
     return VK_FALSE;
   }
   const std::string line = fmt::format("vulkan {}: {}", level, data->pMessage ? data->pMessage : "");
   std::cerr << line << '\n';
-  std::lock_guard lock(self->messages_mutex_);
-  self->messages_.push_back(line);
+  std::lock_guard lock(log->mutex);
+  log->messages.push_back(line);
   return VK_FALSE;
 }
 
 std::vector<std::string> Context::validation_messages() const {
-  std::lock_guard lock(messages_mutex_);
-  return messages_;
+  std::lock_guard lock(log_->mutex);
+  return log_->messages;
 }
 
-Context::Context(const ContextOptions& options) {
+Context::Context(const ContextOptions& options)
+    : log_(options.log ? options.log : std::make_shared<ValidationLog>()) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "arap";
   app.apiVersion = VK_API_VERSION_1_2;
@@ -90,7 +91,7 @@ Context::Context(const ContextOptions& options) {
   messenger.messageType = VK_DEBUG_UTILS_MESSAGE_TYPE_GENERAL_BIT_EXT | VK_DEBUG_UTILS_MESSAGE_TYPE_VALIDATION_BIT_EXT |
                           VK_DEBUG_UTILS_MESSAGE_TYPE_PERFORMANCE_BIT_EXT;
   messenger.pfnUserCallback = &Context::on_message;
-  messenger.pUserData = this;
+  messenger.pUserData = log_.get();
   VkInstanceCreateInfo info{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
   info.pApplicationInfo = &app;
   info.enabledLayerCount = static_cast<uint32_t>(layers.size());

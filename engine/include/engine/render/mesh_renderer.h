@@ -5,6 +5,7 @@
 // a compute ray-pick finds the nearest triangle under a ray on the GPU, from the current positions.
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "arap/mesh.h"
 #include "engine/render/camera.h"
@@ -52,6 +53,8 @@ class MeshRenderer {
   // After frame f's commands completed.
   gpu::PickResult pick_result(int f) const { return *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>(); }
   PassTimes pass_times(int f) const;
+  // Copies frame f's normals back to the host (tests and tools; waits for the device).
+  std::vector<glm::vec4> download_normals(int f) const;
 
  private:
   struct Frame {

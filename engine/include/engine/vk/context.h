@@ -6,11 +6,20 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <vector>
 
 namespace engine::vk {
+
+// Validation messages by severity. Shared, so that a test can still read it after the context is gone
+// (messages about leaked objects come at destruction).
+struct ValidationLog {
+  std::atomic<int> errors{0}, warnings{0};
+  std::mutex mutex;
+  std::vector<std::string> messages;
+};
 
 struct ContextOptions {
   bool validation = false;                      // VK_LAYER_KHRONOS_validation and a debug messenger
@@ -18,6 +27,7 @@ struct ContextOptions {
   bool swapchain = false;                       // require VK_KHR_swapchain on the device
   // Made once the instance exists, before the device is chosen (a window's surface); may be null.
   std::function<VkSurfaceKHR(VkInstance)> make_surface;
+  std::shared_ptr<ValidationLog> log;  // made by the context when not given
 };
 
 // Why each physical device was accepted or rejected, for error messages and `arap render --verbose`.
@@ -52,9 +62,10 @@ class Context {
   void immediate_submit(const std::function<void(VkCommandBuffer)>& record) const;
 
   // Validation messages seen so far, by severity (warnings and errors fail the tests).
-  int validation_errors() const { return errors_.load(); }
-  int validation_warnings() const { return warnings_.load(); }
+  int validation_errors() const { return log_->errors.load(); }
+  int validation_warnings() const { return log_->warnings.load(); }
   std::vector<std::string> validation_messages() const;
+  const std::shared_ptr<ValidationLog>& log() const { return log_; }
 
  private:
   static VKAPI_ATTR VkBool32 VKAPI_CALL on_message(VkDebugUtilsMessageSeverityFlagBitsEXT severity,
@@ -74,9 +85,7 @@ class Context {
   uint32_t queue_family_ = 0;
   VkCommandPool pool_ = VK_NULL_HANDLE;
   std::vector<DeviceReport> reports_;
-  std::atomic<int> errors_{0}, warnings_{0};
-  mutable std::mutex messages_mutex_;
-  std::vector<std::string> messages_;
+  std::shared_ptr<ValidationLog> log_;
 };
 
 }  // namespace engine::vk

@@ -1,0 +1,341 @@
+// The renderer against CPU references: silhouettes against a CPU projection, GPU picks against a CPU ray
+// cast, compute normals against CPU normals, and golden images. All on lavapipe with validation on.
+#include <gtest/gtest.h>
+#include <stb_image.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "arap/diagnostics.h"
+#include "arap/generate.h"
+#include "arap/mesh_io.h"
+#include "arap/solver.h"
+#include "engine/render/mesh_renderer.h"
+#include "engine/render/offscreen.h"
+#include "test_support.h"
+#include "vulkan_fixture.h"
+
+namespace engine {
+namespace {
+
+struct Box {
+  glm::dvec3 lo, hi;
+};
+
+Box box_of(const arap::Mesh& m) {
+  const arap::MeshStats s = arap::compute_stats(m);
+  return {{s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()}};
+}
+
+// One mesh on an offscreen target.
+struct Scene {
+  Scene(const vk::Context& ctx, const arap::Mesh& m, uint32_t w, uint32_t h)
+      : mesh(m), target(ctx, w, h), renderer(ctx, target.render_pass(), m) {}
+  const std::vector<uint8_t>& render(const Camera& camera, bool wireframe, const std::array<float, 3>& background) {
+    DrawSettings draw;
+    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(target.extent().width) / target.extent().height));
+    draw.eye = glm::vec3(camera.eye);
+    draw.wireframe = wireframe;
+    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
+                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, background);
+    return target.pixels();
+  }
+  arap::Mesh mesh;
+  OffscreenTarget target;
+  MeshRenderer renderer;
+};
+
+class Render : public test::VulkanTest {
+ protected:
+  void release_objects() override { scene_.reset(); }
+  Scene& scene(const arap::Mesh& m, uint32_t w = 200, uint32_t h = 150) {
+    scene_ = std::make_unique<Scene>(ctx(), m, w, h);
+    return *scene_;
+  }
+  std::unique_ptr<Scene> scene_;
+};
+
+arap::Mesh asset(const char* name) { return arap::load_mesh(arap::test::source_dir() / "assets" / name).mesh; }
+
+// Which pixel centres the triangles cover, projected on the CPU in double precision.
+std::vector<char> cpu_coverage(const arap::Mesh& m, const Camera& camera, int w, int h) {
+  const glm::dmat4 vp = camera.view_projection(static_cast<double>(w) / h);
+  std::vector<glm::dvec2> screen(static_cast<std::size_t>(m.vertex_count()));
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    const glm::dvec4 clip = vp * glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
+    screen[static_cast<std::size_t>(v)] = {(clip.x / clip.w + 1.0) * 0.5 * w, (clip.y / clip.w + 1.0) * 0.5 * h};
+  }
+  std::vector<char> mask(static_cast<std::size_t>(w) * h, 0);
+  for (int f = 0; f < m.triangle_count(); ++f) {
+    const glm::dvec2 a = screen[static_cast<std::size_t>(m.triangles(f, 0))], b = screen[static_cast<std::size_t>(m.triangles(f, 1))],
+                     c = screen[static_cast<std::size_t>(m.triangles(f, 2))];
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x})))),
+              x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
+    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y})))),
+              y1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}))));
+    auto edge = [](glm::dvec2 p, glm::dvec2 q, glm::dvec2 r) { return (q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x); };
+    const double area = edge(a, b, c);
+    if (area == 0) continue;
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const glm::dvec2 p(x + 0.5, y + 0.5);
+        const double e0 = edge(b, c, p) / area, e1 = edge(c, a, p) / area, e2 = edge(a, b, p) / area;
+        if (e0 >= 0 && e1 >= 0 && e2 >= 0) mask[static_cast<std::size_t>(y) * w + x] = 1;
+      }
+  }
+  return mask;
+}
+
+std::vector<char> gpu_coverage(const std::vector<uint8_t>& rgba, const std::array<uint8_t, 3>& background) {
+  std::vector<char> mask(rgba.size() / 4);
+  for (std::size_t i = 0; i < mask.size(); ++i)
+    mask[i] = rgba[4 * i] != background[0] || rgba[4 * i + 1] != background[1] || rgba[4 * i + 2] != background[2];
+  return mask;
+}
+
+struct SilhouetteCase {
+  const char* mesh;
+  const char* camera;  // "" for the default camera
+  friend std::ostream& operator<<(std::ostream& os, const SilhouetteCase& c) { return os << c.mesh << " [" << c.camera << "]"; }
+};
+
+class Silhouette : public Render, public ::testing::WithParamInterface<SilhouetteCase> {};
+
+TEST_P(Silhouette, MatchesTheCpuProjection) {
+  const SilhouetteCase c = GetParam();
+  const arap::Mesh m = asset(c.mesh);
+  const Box box = box_of(m);
+  Camera camera = default_camera(box.lo, box.hi);
+  if (*c.camera) {
+    camera = parse_camera(c.camera, camera);
+    fit_clip_planes(camera, box.lo, box.hi);
+  }
+  const int w = 240, h = 180;
+  Scene& s = scene(m, w, h);
+  const auto& pixels = s.render(camera, false, {1.0f, 0.0f, 1.0f});
+  const std::vector<char> gpu = gpu_coverage(pixels, {255, 0, 255}), cpu = cpu_coverage(m, camera, w, h);
+  std::size_t both = 0, either = 0;
+  for (std::size_t i = 0; i < gpu.size(); ++i) {
+    both += gpu[i] && cpu[i];
+    either += gpu[i] || cpu[i];
+  }
+  ASSERT_GT(either, 500u) << "the mesh must cover a good part of the image";
+  EXPECT_GE(static_cast<double>(both) / static_cast<double>(either), 0.99);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Meshes, Silhouette,
+    ::testing::Values(SilhouetteCase{"cactus.obj", ""}, SilhouetteCase{"bar.obj", ""}, SilhouetteCase{"bar.obj", "eye=4,5,6"},
+                      SilhouetteCase{"icosphere.obj", "eye=0,0,3 fov=70"}, SilhouetteCase{"grid.obj", "eye=1,-2,2 up=0,0,1"},
+                      SilhouetteCase{"cactus.obj", "eye=-3,1,-4 target=0,1.5,0 fov=30"}));
+
+TEST_F(Render, BackgroundIsExactEverywhereNoTriangleCovers) {
+  const arap::Mesh m = asset("icosphere.obj");
+  const Box box = box_of(m);
+  Scene& s = scene(m, 160, 120);
+  const auto& pixels = s.render(default_camera(box.lo, box.hi), true, {12 / 255.0f, 34 / 255.0f, 56 / 255.0f});
+  const std::vector<char> cpu = cpu_coverage(m, default_camera(box.lo, box.hi), 160, 120);
+  std::size_t background = 0;
+  for (std::size_t i = 0; i < cpu.size(); ++i) {
+    if (cpu[i]) continue;
+    // Away from the silhouette (the CPU mask and its neighbours are empty), the colour is exact.
+    const int x = static_cast<int>(i % 160), y = static_cast<int>(i / 160);
+    bool near = false;
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int xx = std::clamp(x + dx, 0, 159), yy = std::clamp(y + dy, 0, 119);
+        near |= cpu[static_cast<std::size_t>(yy) * 160 + xx] != 0;
+      }
+    if (near) continue;
+    ++background;
+    ASSERT_EQ(pixels[4 * i], 12);
+    ASSERT_EQ(pixels[4 * i + 1], 34);
+    ASSERT_EQ(pixels[4 * i + 2], 56);
+  }
+  EXPECT_GT(background, 5000u);
+}
+
+// CPU ray cast in double precision: the nearest triangle along the ray, or -1.
+struct CpuHit {
+  int triangle = -1;
+  double t = 0;
+};
+
+CpuHit cpu_pick(const arap::Positions& p, const arap::Triangles& tris, const Ray& ray) {
+  CpuHit best;
+  const Eigen::Vector3d o(ray.origin.x, ray.origin.y, ray.origin.z), d(ray.direction.x, ray.direction.y, ray.direction.z);
+  for (int f = 0; f < tris.rows(); ++f) {
+    const Eigen::Vector3d a = p.row(tris(f, 0)), b = p.row(tris(f, 1)), c = p.row(tris(f, 2));
+    const Eigen::Vector3d e1 = b - a, e2 = c - a, q = d.cross(e2);
+    const double det = e1.dot(q);
+    if (std::abs(det) < 1e-300) continue;
+    const Eigen::Vector3d s = o - a;
+    const double u = s.dot(q) / det;
+    if (u < 0 || u > 1) continue;
+    const Eigen::Vector3d r = s.cross(e1);
+    const double v = d.dot(r) / det;
+    if (v < 0 || u + v > 1) continue;
+    const double t = e2.dot(r) / det;
+    if (t > 0 && (best.triangle < 0 || t < best.t)) best = {f, t};
+  }
+  return best;
+}
+
+class Pick : public Render, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
+  const arap::Mesh rest = asset(GetParam());
+  // A deformed pose: fix the bottom tenth, move the top tenth sideways.
+  arap::Solver solver(rest);
+  const double lo = rest.positions.col(1).minCoeff(), hi = rest.positions.col(1).maxCoeff();
+  std::vector<int> fixed, handles;
+  for (int v = 0; v < rest.vertex_count(); ++v) {
+    if (rest.positions(v, 1) < lo + 0.1 * (hi - lo)) fixed.push_back(v);
+    else if (rest.positions(v, 1) > hi - 0.1 * (hi - lo)) handles.push_back(v);
+  }
+  solver.set_constraints(fixed, handles);
+  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
+  for (std::size_t k = 0; k < handles.size(); ++k)
+    targets.row(static_cast<Eigen::Index>(k)) = rest.positions.row(handles[k]) + Eigen::RowVector3d(0.3 * (hi - lo), 0, 0.1 * (hi - lo));
+  solver.set_targets(targets);
+  const arap::Positions deformed = solver.solve().positions;
+
+  const int w = 200, h = 150;
+  Scene& s = scene(rest, w, h);
+  std::mt19937 rng(17);
+  for (const arap::Positions* pose : {&rest.positions, &deformed}) {
+    arap::Mesh posed = rest;
+    posed.positions = *pose;
+    const Box box = box_of(posed);
+    const Camera camera = default_camera(box.lo, box.hi);
+    s.renderer.set_positions(0, *pose);
+    const double scene_size = glm::length(box.hi - box.lo);
+    int hits = 0, disagreements = 0;
+    for (int sample = 0; sample < 1000; ++sample) {
+      const double x = std::uniform_real_distribution<double>(0.25 * w, 0.75 * w)(rng);
+      const double y = std::uniform_real_distribution<double>(0.05 * h, 0.95 * h)(rng);
+      const Ray ray = camera.ray(x, y, w, h);
+      ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray); });
+      const gpu::PickResult g = s.renderer.pick_result(0);
+      const CpuHit cpu = cpu_pick(*pose, rest.triangles, ray);
+      if ((g.hit != 0) != (cpu.triangle >= 0)) {
+        ++disagreements;
+        continue;
+      }
+      if (!g.hit) continue;
+      ++hits;
+      const bool same = static_cast<int>(g.triangle) == cpu.triangle || std::abs(g.position.w - cpu.t) <= 1e-5 * scene_size;
+      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": GPU triangle " << g.triangle << " at " << g.position.w
+                        << ", CPU " << cpu.triangle << " at " << cpu.t;
+      // The result is self-consistent: barycentrics sum to 1 and reproduce the hit point.
+      const int t = static_cast<int>(g.triangle);
+      const Eigen::Vector3d recon = g.barycentric.x * pose->row(rest.triangles(t, 0)) + g.barycentric.y * pose->row(rest.triangles(t, 1)) +
+                                    g.barycentric.z * pose->row(rest.triangles(t, 2));
+      EXPECT_LT((recon - Eigen::Vector3d(g.position.x, g.position.y, g.position.z)).norm(), 1e-4 * scene_size);
+      bool corner = false;
+      for (int k = 0; k < 3; ++k) corner |= static_cast<int>(g.vertex) == rest.triangles(t, k);
+      EXPECT_TRUE(corner);
+    }
+    EXPECT_GT(hits, 300);
+    EXPECT_LE(disagreements, 2) << "hit/miss disagreements (rays grazing an edge in float)";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Pick, ::testing::Values("cactus.obj", "bar.obj", "icosphere.obj"));
+
+TEST_F(Render, ComputeNormalsMatchCpuNormals) {
+  for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj"}) {
+    const arap::Mesh m = asset(name);
+    Scene& s = scene(m, 64, 64);
+    const Box box = box_of(m);
+    s.render(default_camera(box.lo, box.hi), false, {0, 0, 0});
+    const std::vector<glm::vec4> gpu = s.renderer.download_normals(0);
+    std::vector<Eigen::Vector3d> cpu(static_cast<std::size_t>(m.vertex_count()), Eigen::Vector3d::Zero());
+    for (int f = 0; f < m.triangle_count(); ++f) {
+      const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)), c = m.positions.row(m.triangles(f, 2));
+      for (int k = 0; k < 3; ++k) cpu[static_cast<std::size_t>(m.triangles(f, k))] += (b - a).cross(c - a);
+    }
+    double worst = 0;
+    for (int v = 0; v < m.vertex_count(); ++v) {
+      const Eigen::Vector3d g(gpu[static_cast<std::size_t>(v)].x, gpu[static_cast<std::size_t>(v)].y, gpu[static_cast<std::size_t>(v)].z);
+      const double cosine = std::clamp(g.normalized().dot(cpu[static_cast<std::size_t>(v)].normalized()), -1.0, 1.0);
+      worst = std::max(worst, std::acos(cosine) * 180.0 / M_PI);
+    }
+    EXPECT_LT(worst, 0.1) << name;
+  }
+}
+
+// Golden images: compared with a tolerance; on failure the actual and a diff image are written next to
+// the test binary; UPDATE_GOLDENS=1 rewrites the goldens.
+void compare_with_golden(const std::vector<uint8_t>& actual, uint32_t w, uint32_t h, const std::string& name) {
+  const auto golden_path = arap::test::source_dir() / "tests/goldens" / (name + ".png");
+  if (std::getenv("UPDATE_GOLDENS") != nullptr) {
+    write_png(golden_path.string(), actual, w, h);
+    GTEST_SKIP() << "updated " << golden_path;
+  }
+  int gw = 0, gh = 0, channels = 0;
+  unsigned char* golden = stbi_load(golden_path.string().c_str(), &gw, &gh, &channels, 4);
+  ASSERT_NE(golden, nullptr) << golden_path << " is missing: run with UPDATE_GOLDENS=1";
+  ASSERT_EQ(gw, static_cast<int>(w));
+  ASSERT_EQ(gh, static_cast<int>(h));
+  std::vector<uint8_t> diff(actual.size(), 255);
+  std::size_t failing = 0;
+  int worst = 0;
+  for (std::size_t i = 0; i < actual.size() / 4; ++i) {
+    int d = 0;
+    for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(static_cast<int>(actual[4 * i + k]) - golden[4 * i + k]));
+    worst = std::max(worst, d);
+    if (d > 16) ++failing;
+    for (int k = 0; k < 3; ++k) diff[4 * i + k] = static_cast<uint8_t>(255 - std::min(255, 8 * d));
+  }
+  stbi_image_free(golden);
+  const double fraction = static_cast<double>(failing) / static_cast<double>(actual.size() / 4);
+  if (fraction > 0.005) {
+    write_png(name + ".actual.png", actual, w, h);
+    write_png(name + ".diff.png", diff, w, h);
+  }
+  EXPECT_LE(fraction, 0.005) << name << ": " << failing << " pixels differ by more than 16 (worst " << worst
+                             << "); wrote " << name << ".actual.png and " << name << ".diff.png";
+}
+
+TEST_F(Render, GoldenShaded) {
+  const arap::Mesh m = asset("cactus.obj");
+  const Box box = box_of(m);
+  Scene& s = scene(m, 160, 120);
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}), 160, 120, "cactus_shaded");
+}
+
+TEST_F(Render, GoldenWireframe) {
+  const arap::Mesh m = arap::make_icosphere(2);
+  const Box box = box_of(m);
+  Scene& s = scene(m, 160, 120);
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), true, {0.1f, 0.1f, 0.15f}), 160, 120, "icosphere_wireframe");
+}
+
+TEST_F(Render, GoldenConstraintColours) {
+  const arap::Mesh m = asset("cactus.obj");
+  const Box box = box_of(m);
+  Scene& s = scene(m, 160, 120);
+  uint32_t* flags = s.renderer.flags(0);
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    if (m.positions(v, 1) < 0.1) flags[v] = VERTEX_FIXED;
+    else if (m.positions(v, 1) > 2.3) flags[v] = VERTEX_HANDLE;
+    else if (m.positions(v, 0) < -0.8) flags[v] = VERTEX_SELECTED;
+    else if (m.positions(v, 0) > 0.75) flags[v] = VERTEX_HOVERED;
+  }
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}), 160, 120, "cactus_constraints");
+}
+
+TEST_F(Render, TimestampsArePositive) {
+  const arap::Mesh m = asset("cactus.obj");
+  const Box box = box_of(m);
+  Scene& s = scene(m, 100, 100);
+  s.render(default_camera(box.lo, box.hi), true, {1, 1, 1});
+  const PassTimes t = s.renderer.pass_times(0);
+  EXPECT_GT(t.normals_ms, 0.0);
+  EXPECT_GT(t.mesh_ms, 0.0);
+  EXPECT_GE(t.pick_ms, 0.0);
+}
+
+}  // namespace
+}  // namespace engine
