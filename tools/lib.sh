@@ -25,6 +25,8 @@ ARAP_PACKAGES=(
   g++ cmake ninja-build git pkg-config ca-certificates
   libeigen3-dev libmetis-dev libtinyobjloader-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools libglm-dev libglfw3-dev libstb-dev
+  xvfb xauth
 )
 
 # Installs the packages of the list that are missing; prints what it does.

@@ -172,24 +172,26 @@ TEST(Solver, SpokesWithCotangentWeightsCanGoNegativeOnRealMeshes) {
 }
 
 TEST(Solver, RigidMotionOfAllConstraintsIsReproduced) {
-  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  Mesh m = make_icosphere(2);  // small, so that the slow linear convergence from far away stays cheap
+  for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 1) *= 1.0 + 0.3 * m.positions(v, 0);
   std::mt19937 rng(11);
   std::normal_distribution<double> n;
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(1.1, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()).toRotationMatrix();
   const Eigen::RowVector3d shift(0.7, -1.3, 2.1);
   Pinning s;
-  for (int v = 0; v < m.vertex_count(); v += 97) s.handles.push_back(v);  // spread over the mesh: not collinear
+  for (int v = 0; v < m.vertex_count(); v += 13) s.handles.push_back(v);  // spread over the mesh: not collinear
   s.targets.resize(static_cast<Eigen::Index>(s.handles.size()), 3);
   for (std::size_t h = 0; h < s.handles.size(); ++h)
     s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) * rot.transpose() + shift;
-  // Spokes with signed cotangents is left out: its energy is indefinite, and from this start it settles in
-  // a non-rigid pose of negative energy (about -0.41), which is why it is not the default.
+  // Spokes with signed cotangents is left out: its energy is indefinite, and from such a start it can
+  // settle in a non-rigid pose of negative energy (on the cactus, about -0.41), which is why it is not
+  // the default.
   for (auto [e, w] : {std::pair{Energy::spokes_and_rims, Weights::cotangent}, std::pair{Energy::spokes, Weights::cotangent_clamped},
                       std::pair{Energy::spokes, Weights::uniform}}) {
     SolverOptions o;
     o.energy = e;
     o.weights = w;
-    o.max_iterations = 2000;
+    o.max_iterations = 1000;
     o.tolerance = 0;  // ARAP converges linearly from this far-off start: run every iteration
     Solver solver = make_solver(m, s, o);
     const SolveResult r = solver.solve();
