@@ -3,6 +3,7 @@
 find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
+find_package(glfw3 3.3 REQUIRED)
 
 add_library(arap_engine
   src/vk/check.cpp
@@ -12,9 +13,11 @@ add_library(arap_engine
   src/render/camera.cpp
   src/render/mesh_renderer.cpp
   src/render/offscreen.cpp
+  src/render/swapchain.cpp
+  src/render/window.cpp
 )
 target_include_directories(arap_engine PUBLIC include PRIVATE /usr/include/stb)
-target_link_libraries(arap_engine PUBLIC arap_core Vulkan::Vulkan glm::glm arap_shader_headers PRIVATE fmt::fmt ${STB_LIBRARY})
+target_link_libraries(arap_engine PUBLIC arap_core Vulkan::Vulkan glm::glm arap_shader_headers PRIVATE fmt::fmt ${STB_LIBRARY} glfw)
 # Vulkan structs are initialised as {VK_STRUCTURE_TYPE_...} with the rest zeroed, which is exactly what
 # -Wmissing-field-initializers (part of -Wextra) objects to; everything else of -Wall -Wextra stays on.
 target_compile_options(arap_engine PRIVATE -Wno-missing-field-initializers)

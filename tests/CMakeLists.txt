@@ -33,3 +33,10 @@ add_dependencies(arap_cli_tests arap)
 arap_test(arap_render_tests engine/render_test.cpp)
 target_link_libraries(arap_render_tests PRIVATE arap_engine ${STB_LIBRARY})
 target_include_directories(arap_render_tests PRIVATE /usr/include/stb)
+
+# The window test needs a display: CTest runs it under Xvfb.
+find_program(XVFB_RUN xvfb-run REQUIRED)
+add_executable(arap_window_tests engine/window_test.cpp)
+target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
+add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_window_tests>)
+set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)

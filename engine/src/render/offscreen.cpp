@@ -116,6 +116,12 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
   std::memcpy(pixels_.data(), readback_.mapped(), pixels_.size());
 }
 
+bool OffscreenTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
+  render([&](VkCommandBuffer c) { if (recorder.before_pass) recorder.before_pass(c, 0); },
+         [&](VkCommandBuffer c) { if (recorder.in_pass) recorder.in_pass(c, 0); }, background);
+  return true;
+}
+
 void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32_t width, uint32_t height) {
   if (rgba.size() != static_cast<std::size_t>(width) * height * 4) throw std::runtime_error("write_png: wrong pixel count");
   const std::string tmp = path + ".tmp.png";

@@ -7,19 +7,23 @@
 #include <string>
 #include <vector>
 
+#include "engine/render/target.h"
 #include "engine/vk/resources.h"
 
 namespace engine {
 
-class OffscreenTarget {
+class OffscreenTarget final : public RenderTarget {
  public:
   OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height);
   ~OffscreenTarget();
   OffscreenTarget(const OffscreenTarget&) = delete;
   OffscreenTarget& operator=(const OffscreenTarget&) = delete;
 
-  VkRenderPass render_pass() const { return render_pass_; }
-  VkExtent2D extent() const { return extent_; }
+  VkRenderPass render_pass() const override { return render_pass_; }
+  VkExtent2D extent() const override { return extent_; }
+  int frame_index() const override { return 0; }  // each frame completes before the next
+  // Draws, copies the image out and waits: pixels() then holds it.
+  bool draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) override;
 
   // One frame: `before_pass` records outside the render pass (compute), `in_pass` inside it, the pass
   // clears to `background` (0..1 per channel), and the image is copied out; waits for completion.

@@ -1,0 +1,280 @@
+#include "engine/render/swapchain.h"
+
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+
+#include "engine/vk/check.h"
+
+namespace engine {
+
+constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
+
+SwapchainTarget::SwapchainTarget(const vk::Context& ctx, const Window& window) : ctx_(ctx), window_(window) {
+  if (ctx.surface() == VK_NULL_HANDLE) throw std::invalid_argument("SwapchainTarget needs a context made with the window's surface");
+  uint32_t count = 0;
+  VK_CHECK(vkGetPhysicalDeviceSurfaceFormatsKHR(ctx.physical_device(), ctx.surface(), &count, nullptr));
+  std::vector<VkSurfaceFormatKHR> formats(count);
+  VK_CHECK(vkGetPhysicalDeviceSurfaceFormatsKHR(ctx.physical_device(), ctx.surface(), &count, formats.data()));
+  // UNORM, as offscreen: the same shader output gives the same pixel values in both targets.
+  format_ = formats.empty() ? VK_FORMAT_B8G8R8A8_UNORM : formats[0].format;
+  for (const auto& f : formats)
+    if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) format_ = f.format;
+
+  VkAttachmentDescription attachments[2] = {};
+  attachments[0].format = format_;
+  attachments[0].samples = VK_SAMPLE_COUNT_1_BIT;
+  attachments[0].loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
+  attachments[0].storeOp = VK_ATTACHMENT_STORE_OP_STORE;
+  attachments[0].stencilLoadOp = VK_ATTACHMENT_LOAD_OP_DONT_CARE;
+  attachments[0].stencilStoreOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  attachments[0].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
+  attachments[0].finalLayout = VK_IMAGE_LAYOUT_PRESENT_SRC_KHR;
+  attachments[1] = attachments[0];
+  attachments[1].format = depth_format;
+  attachments[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  attachments[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;
+  VkAttachmentReference colour_ref{0, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL};
+  VkAttachmentReference depth_ref{1, VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL};
+  VkSubpassDescription subpass{};
+  subpass.pipelineBindPoint = VK_PIPELINE_BIND_POINT_GRAPHICS;
+  subpass.colorAttachmentCount = 1;
+  subpass.pColorAttachments = &colour_ref;
+  subpass.pDepthStencilAttachment = &depth_ref;
+  VkSubpassDependency dep{};
+  dep.srcSubpass = VK_SUBPASS_EXTERNAL;
+  dep.dstSubpass = 0;
+  dep.srcStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_LATE_FRAGMENT_TESTS_BIT;
+  dep.srcAccessMask = VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT;
+  dep.dstStageMask = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_EARLY_FRAGMENT_TESTS_BIT;
+  dep.dstAccessMask = VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT |
+                      VK_ACCESS_DEPTH_STENCIL_ATTACHMENT_READ_BIT;
+  VkRenderPassCreateInfo rp{VK_STRUCTURE_TYPE_RENDER_PASS_CREATE_INFO};
+  rp.attachmentCount = 2;
+  rp.pAttachments = attachments;
+  rp.subpassCount = 1;
+  rp.pSubpasses = &subpass;
+  rp.dependencyCount = 1;
+  rp.pDependencies = &dep;
+  VK_CHECK(vkCreateRenderPass(ctx.device(), &rp, nullptr, &render_pass_));
+
+  for (Frame& f : frames_) {
+    VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    alloc.commandPool = ctx.command_pool();
+    alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    alloc.commandBufferCount = 1;
+    VK_CHECK(vkAllocateCommandBuffers(ctx.device(), &alloc, &f.cmd));
+    VkFenceCreateInfo fence{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    fence.flags = VK_FENCE_CREATE_SIGNALED_BIT;
+    VK_CHECK(vkCreateFence(ctx.device(), &fence, nullptr, &f.done));
+    VkSemaphoreCreateInfo sem{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+    VK_CHECK(vkCreateSemaphore(ctx.device(), &sem, nullptr, &f.acquired));
+  }
+  rebuild();
+}
+
+SwapchainTarget::~SwapchainTarget() {
+  VkDevice device = ctx_.device();
+  vkDeviceWaitIdle(device);
+  for (Frame& f : frames_) {
+    for (auto& d : f.deferred) d();
+    f.deferred.clear();
+    f.readback.reset();
+    vkDestroyFence(device, f.done, nullptr);
+    vkDestroySemaphore(device, f.acquired, nullptr);
+    vkFreeCommandBuffers(device, ctx_.command_pool(), 1, &f.cmd);
+  }
+  destroy_swapchain();
+  vkDestroyRenderPass(device, render_pass_, nullptr);
+}
+
+void SwapchainTarget::destroy_swapchain() {
+  VkDevice device = ctx_.device();
+  for (VkFramebuffer fb : framebuffers_) vkDestroyFramebuffer(device, fb, nullptr);
+  for (VkImageView v : views_) vkDestroyImageView(device, v, nullptr);
+  for (VkSemaphore s : rendered_) vkDestroySemaphore(device, s, nullptr);
+  framebuffers_.clear();
+  views_.clear();
+  rendered_.clear();
+  images_.clear();
+  depth_.reset();
+  if (swapchain_ != VK_NULL_HANDLE) vkDestroySwapchainKHR(device, swapchain_, nullptr);
+  swapchain_ = VK_NULL_HANDLE;
+}
+
+bool SwapchainTarget::rebuild() {
+  VkDevice device = ctx_.device();
+  VkSurfaceCapabilitiesKHR caps;
+  VK_CHECK(vkGetPhysicalDeviceSurfaceCapabilitiesKHR(ctx_.physical_device(), ctx_.surface(), &caps));
+  VkExtent2D extent = caps.currentExtent;
+  if (extent.width == UINT32_MAX) extent = window_.framebuffer_extent();
+  extent.width = std::clamp(extent.width, caps.minImageExtent.width, caps.maxImageExtent.width);
+  extent.height = std::clamp(extent.height, caps.minImageExtent.height, caps.maxImageExtent.height);
+  if (extent.width == 0 || extent.height == 0 || window_.framebuffer_extent().width == 0) return false;  // minimised
+  vkDeviceWaitIdle(device);  // the old swapchain's images may still be in use
+  for (Frame& f : frames_) {
+    for (auto& d : f.deferred) d();
+    f.deferred.clear();
+  }
+  VkSwapchainKHR old = swapchain_;
+  swapchain_ = VK_NULL_HANDLE;
+  VkSwapchainCreateInfoKHR info{VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR};
+  info.surface = ctx_.surface();
+  info.minImageCount = std::max(caps.minImageCount, 2u);
+  if (caps.maxImageCount > 0) info.minImageCount = std::min(info.minImageCount + 1, caps.maxImageCount);
+  info.imageFormat = format_;
+  info.imageColorSpace = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
+  info.imageExtent = extent;
+  info.imageArrayLayers = 1;
+  info.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
+  info.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  info.preTransform = caps.currentTransform;
+  info.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
+  if (!(caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR)) info.compositeAlpha = VK_COMPOSITE_ALPHA_INHERIT_BIT_KHR;
+  info.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available; the frame rate follows the display
+  info.clipped = VK_TRUE;
+  info.oldSwapchain = old;
+  const VkResult r = vkCreateSwapchainKHR(device, &info, nullptr, &swapchain_);
+  if (old != VK_NULL_HANDLE) {
+    VkSwapchainKHR keep = swapchain_;
+    swapchain_ = old;
+    destroy_swapchain();
+    swapchain_ = keep;
+  }
+  if (r != VK_SUCCESS) throw_vulkan_error("vkCreateSwapchainKHR", r, __FILE__, __LINE__);
+  extent_ = extent;
+  uint32_t count = 0;
+  VK_CHECK(vkGetSwapchainImagesKHR(device, swapchain_, &count, nullptr));
+  images_.resize(count);
+  VK_CHECK(vkGetSwapchainImagesKHR(device, swapchain_, &count, images_.data()));
+  depth_ = vk::Image(ctx_, extent_, depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
+  for (VkImage image : images_) {
+    VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    view.image = image;
+    view.viewType = VK_IMAGE_VIEW_TYPE_2D;
+    view.format = format_;
+    view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    VkImageView v;
+    VK_CHECK(vkCreateImageView(device, &view, nullptr, &v));
+    views_.push_back(v);
+    VkImageView attachments[2] = {v, depth_.view()};
+    VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+    fb.renderPass = render_pass_;
+    fb.attachmentCount = 2;
+    fb.pAttachments = attachments;
+    fb.width = extent_.width;
+    fb.height = extent_.height;
+    fb.layers = 1;
+    VkFramebuffer framebuffer;
+    VK_CHECK(vkCreateFramebuffer(device, &fb, nullptr, &framebuffer));
+    framebuffers_.push_back(framebuffer);
+    VkSemaphoreCreateInfo sem{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+    VkSemaphore s;
+    VK_CHECK(vkCreateSemaphore(device, &sem, nullptr, &s));
+    rendered_.push_back(s);
+  }
+  stale_ = false;
+  ++rebuilds_;
+  return true;
+}
+
+void SwapchainTarget::wait_frame(Frame& f) {
+  VK_CHECK(vkWaitForFences(ctx_.device(), 1, &f.done, VK_TRUE, UINT64_MAX));
+  for (auto& d : f.deferred) d();
+  f.deferred.clear();
+  if (f.screenshot_pending) {
+    const VkExtent2D e = f.screenshot_extent;
+    screenshot_.resize(static_cast<std::size_t>(e.width) * e.height * 4);
+    const auto* src = f.readback.as<uint8_t>();
+    const bool bgra = format_ == VK_FORMAT_B8G8R8A8_UNORM || format_ == VK_FORMAT_B8G8R8A8_SRGB;
+    for (std::size_t i = 0; i < screenshot_.size(); i += 4) {
+      screenshot_[i] = src[i + (bgra ? 2 : 0)];
+      screenshot_[i + 1] = src[i + 1];
+      screenshot_[i + 2] = src[i + (bgra ? 0 : 2)];
+      screenshot_[i + 3] = 255;
+    }
+    screenshot_extent_ = e;
+    f.screenshot_pending = false;
+  }
+}
+
+void SwapchainTarget::defer(std::function<void()> destroy) { frames_[frame_].deferred.push_back(std::move(destroy)); }
+
+bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
+  const VkExtent2D window_extent = window_.framebuffer_extent();
+  if (window_extent.width == 0 || window_extent.height == 0) return false;  // minimised
+  if ((stale_ || window_extent.width != extent_.width || window_extent.height != extent_.height) && !rebuild()) return false;
+  Frame& f = frames_[frame_];
+  wait_frame(f);
+  uint32_t image = 0;
+  VkResult r = vkAcquireNextImageKHR(ctx_.device(), swapchain_, UINT64_MAX, f.acquired, VK_NULL_HANDLE, &image);
+  if (r == VK_ERROR_OUT_OF_DATE_KHR) {
+    stale_ = true;
+    return false;
+  }
+  if (r != VK_SUCCESS && r != VK_SUBOPTIMAL_KHR) throw_vulkan_error("vkAcquireNextImageKHR", r, __FILE__, __LINE__);
+  if (r == VK_SUBOPTIMAL_KHR) stale_ = true;  // present this one, rebuild before the next
+  VK_CHECK(vkResetFences(ctx_.device(), 1, &f.done));
+  VK_CHECK(vkResetCommandBuffer(f.cmd, 0));
+  VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  VK_CHECK(vkBeginCommandBuffer(f.cmd, &begin));
+  if (recorder.before_pass) recorder.before_pass(f.cmd, frame_);
+  VkClearValue clear[2];
+  clear[0].color = {{background[0], background[1], background[2], 1.0f}};
+  clear[1].depthStencil = {1.0f, 0};
+  VkRenderPassBeginInfo pass{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
+  pass.renderPass = render_pass_;
+  pass.framebuffer = framebuffers_[image];
+  pass.renderArea = {{0, 0}, extent_};
+  pass.clearValueCount = 2;
+  pass.pClearValues = clear;
+  vkCmdBeginRenderPass(f.cmd, &pass, VK_SUBPASS_CONTENTS_INLINE);
+  const VkViewport viewport{0, 0, static_cast<float>(extent_.width), static_cast<float>(extent_.height), 0, 1};
+  const VkRect2D scissor{{0, 0}, extent_};
+  vkCmdSetViewport(f.cmd, 0, 1, &viewport);
+  vkCmdSetScissor(f.cmd, 0, 1, &scissor);
+  if (recorder.in_pass) recorder.in_pass(f.cmd, frame_);
+  vkCmdEndRenderPass(f.cmd);
+  if (screenshot_requested_) {
+    const VkDeviceSize bytes = VkDeviceSize{extent_.width} * extent_.height * 4;
+    if (f.readback.size() != bytes) f.readback = vk::Buffer(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+    vk::transition(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
+                   VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
+                   VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+    region.imageExtent = {extent_.width, extent_.height, 1};
+    vkCmdCopyImageToBuffer(f.cmd, images_[image], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, f.readback.handle(), 1, &region);
+    vk::transition(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                   VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT,
+                   VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0);
+    f.screenshot_pending = true;
+    f.screenshot_extent = extent_;
+    screenshot_requested_ = false;
+  }
+  VK_CHECK(vkEndCommandBuffer(f.cmd));
+  const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+  VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  submit.waitSemaphoreCount = 1;
+  submit.pWaitSemaphores = &f.acquired;
+  submit.pWaitDstStageMask = &wait_stage;
+  submit.commandBufferCount = 1;
+  submit.pCommandBuffers = &f.cmd;
+  submit.signalSemaphoreCount = 1;
+  submit.pSignalSemaphores = &rendered_[image];
+  VK_CHECK(vkQueueSubmit(ctx_.queue(), 1, &submit, f.done));
+  VkPresentInfoKHR present{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
+  present.waitSemaphoreCount = 1;
+  present.pWaitSemaphores = &rendered_[image];
+  present.swapchainCount = 1;
+  present.pSwapchains = &swapchain_;
+  present.pImageIndices = &image;
+  r = vkQueuePresentKHR(ctx_.queue(), &present);
+  if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR) stale_ = true;
+  else if (r != VK_SUCCESS) throw_vulkan_error("vkQueuePresentKHR", r, __FILE__, __LINE__);
+  frame_ = (frame_ + 1) % 2;
+  return true;
+}
+
+}  // namespace engine
