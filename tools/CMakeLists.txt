@@ -2,6 +2,7 @@ add_executable(arap
   arap/main.cpp
   arap/cmd_convert.cpp
   arap/cmd_bench.cpp
+  arap/cmd_bench_render.cpp
   arap/cmd_deform.cpp
   arap/cmd_generate.cpp
   arap/cmd_info.cpp

@@ -14,6 +14,7 @@
 #include <numeric>
 
 #include "arap/subdivide.h"
+#include "bench.h"
 #include "commands.h"
 
 namespace arap::cli {
@@ -24,6 +25,8 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> default_meshes = {"cow", "camel", "armadillo", "bunny00", "refined_elephant",
                                                  "armadillo.sub1", "armadillo.sub2"};
+
+}  // namespace
 
 // A path, or NAME[.subK] for assets/external/NAME.off subdivided K times.
 Mesh resolve_mesh(const std::string& spec) {
@@ -41,6 +44,8 @@ Mesh resolve_mesh(const std::string& spec) {
   for (int k = 0; k < levels; ++k) mesh = subdivide_midpoint(mesh);
   return mesh;
 }
+
+namespace {
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -140,7 +145,8 @@ void add_bench(CLI::App& app) {
     std::vector<std::string> meshes;
     std::vector<int> threads = {1, 2};
     int repeat = 3;
-    bool json = false;
+    bool json = false, render = false, wireframe = false;
+    int width = 1280, height = 720, frames = 100;
     std::string energy, weights;
     SolverOptions solver;
   };
@@ -158,8 +164,29 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--weights", opts->weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd->add_flag("--json", opts->json, "Print one JSON object {\"rows\": [...]} instead of a table");
+  cmd->add_flag("--render", opts->render, "Time the renderer instead (default mesh armadillo at 1280x720): frame median and p95");
+  cmd->add_option("--width", opts->width, "--render: image width")->check(CLI::Range(1, 16384));
+  cmd->add_option("--height", opts->height, "--render: image height")->check(CLI::Range(1, 16384));
+  cmd->add_option("--frames", opts->frames, "--render: frames to time")->check(CLI::Range(1, 100000));
+  cmd->add_flag("--wireframe", opts->wireframe, "--render: draw the wireframe overlay too");
   cmd->callback([opts] {
     apply_names(opts->solver, opts->energy, opts->weights);
+    if (opts->render) {
+      nlohmann::json rows = nlohmann::json::array();
+      for (const std::string& mesh : opts->meshes.empty() ? std::vector<std::string>{"armadillo"} : opts->meshes) {
+        const nlohmann::json row = bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe);
+        rows.push_back(row);
+        if (!opts->json)
+          std::cout << fmt::format("{} ({} vertices) {}x{} on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
+                                   "{:.2f} ms, mesh {:.2f} ms (medians)\n",
+                                   mesh, row["vertices"].get<int>(), opts->width, opts->height,
+                                   row["device"].get<std::string>(), row["frame_ms_median"].get<double>(),
+                                   row["frame_ms_p95"].get<double>(), row["normals_ms_median"].get<double>(),
+                                   row["mesh_ms_median"].get<double>());
+      }
+      if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';
+      return;
+    }
     const std::vector<std::string> meshes = opts->meshes.empty() ? default_meshes : opts->meshes;
     nlohmann::json rows = nlohmann::json::array();
     if (!opts->json)

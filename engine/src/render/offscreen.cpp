@@ -83,7 +83,7 @@ OffscreenTarget::~OffscreenTarget() {
 
 void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_pass,
                              const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
-                             const std::function<void(VkCommandBuffer)>& after_pass) {
+                             bool readback) {
   ctx_.immediate_submit([&](VkCommandBuffer cmd) {
     if (before_pass) before_pass(cmd);
     VkClearValue clear[2];
@@ -102,6 +102,7 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
     vkCmdSetScissor(cmd, 0, 1, &scissor);
     if (in_pass) in_pass(cmd);
     vkCmdEndRenderPass(cmd);
+    if (!readback) return;
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {extent_.width, extent_.height, 1};
@@ -110,8 +111,8 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
     to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &to_host, 0, nullptr, 0, nullptr);
-    if (after_pass) after_pass(cmd);
   });
+  if (!readback) return;
   pixels_.resize(static_cast<std::size_t>(extent_.width) * extent_.height * 4);
   std::memcpy(pixels_.data(), readback_.mapped(), pixels_.size());
 }

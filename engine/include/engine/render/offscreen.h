@@ -26,10 +26,11 @@ class OffscreenTarget final : public RenderTarget {
   bool draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) override;
 
   // One frame: `before_pass` records outside the render pass (compute), `in_pass` inside it, the pass
-  // clears to `background` (0..1 per channel), and the image is copied out; waits for completion.
+  // clears to `background` (0..1 per channel), and the image is copied out unless `readback` is false
+  // (frame timing); waits for completion.
   void render(const std::function<void(VkCommandBuffer)>& before_pass,
               const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
-              const std::function<void(VkCommandBuffer)>& after_pass = {});
+              bool readback = true);
 
   // The last frame's pixels: RGBA8, rows from the top.
   const std::vector<uint8_t>& pixels() const { return pixels_; }

@@ -1,0 +1,64 @@
+// `arap bench --render`: the renderer's frame time on the offscreen target (normals, shading, no
+// readback), wall clock and GPU timestamps per pass; median and p95 over the frames.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "arap/diagnostics.h"
+#include "bench.h"
+#include "engine/render/mesh_renderer.h"
+#include "engine/render/offscreen.h"
+
+namespace arap::cli {
+
+namespace {
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return 0.0;
+  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
+}
+
+}  // namespace
+
+nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe) {
+  const Mesh mesh = resolve_mesh(spec);
+  const MeshStats s = compute_stats(mesh);
+  const engine::Camera camera = engine::default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
+                                                       {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  engine::vk::Context ctx(engine::vk::ContextOptions{});
+  engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
+  engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
+  engine::DrawSettings draw;
+  draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
+  draw.eye = glm::vec3(camera.eye);
+  draw.wireframe = wireframe;
+  std::vector<double> wall, normals, shading;
+  for (int frame = -5; frame < frames; ++frame) {  // five warm-up frames
+    const auto t0 = std::chrono::steady_clock::now();
+    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
+                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, {1, 1, 1}, false);
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (frame < 0) continue;
+    const engine::PassTimes t = renderer.pass_times(0);
+    wall.push_back(ms);
+    normals.push_back(t.normals_ms);
+    shading.push_back(t.mesh_ms);
+  }
+  return {{"mesh", spec},
+          {"vertices", mesh.vertex_count()},
+          {"width", width},
+          {"height", height},
+          {"frames", frames},
+          {"wireframe", wireframe},
+          {"device", ctx.properties().deviceName},
+          {"frame_ms_median", percentile(wall, 0.5)},
+          {"frame_ms_p95", percentile(wall, 0.95)},
+          {"normals_ms_median", percentile(normals, 0.5)},
+          {"mesh_ms_median", percentile(shading, 0.5)}};
+}
+
+}  // namespace arap::cli
