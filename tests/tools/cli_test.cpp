@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "test_support.h"
 
@@ -156,6 +157,40 @@ TEST(Cli, BenchJsonRowsCarryTheDocumentedKeys) {
   const Result missing = run("bench no-such-mesh --repeat 1");
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.out.find("no-such-mesh: no such file"), std::string::npos) << missing.out;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Cli, RenderWritesAPngAndPicks) {
+  const auto out = arap::test::scratch_dir() / "cactus.png";
+  const Result r = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
+                       " --width 120 --height 90 --background 10,20,30 --validation --out " + quoted(out) +
+                       " --pick 60,45 --pick 0.5,0.5");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  std::istringstream lines(r.out);
+  std::string line;
+  std::vector<nlohmann::json> picks;
+  while (std::getline(lines, line))
+    if (!line.empty() && line[0] == '{') picks.push_back(nlohmann::json::parse(line));
+  ASSERT_EQ(picks.size(), 2u) << r.out;
+  EXPECT_EQ(picks[0]["hit"], true);  // the image centre is the trunk
+  for (const char* key : {"triangle", "vertex", "barycentric", "position", "depth"}) EXPECT_TRUE(picks[0].contains(key)) << key;
+  EXPECT_EQ(picks[1], nlohmann::json({{"hit", false}}));  // a corner is empty
+}
+
+TEST(Cli, RenderErrors) {
+  const std::string cactus = quoted(arap::test::source_dir() / "assets/cactus.obj");
+  EXPECT_EQ(run("render " + cactus).code, 2);  // nothing to do
+  EXPECT_EQ(run("render " + cactus + " --out x.png --camera \"eye=1,2\"").code, 2);
+  EXPECT_EQ(run("render " + cactus + " --out x.png --background 300,0,0").code, 2);
+  EXPECT_EQ(run("render " + cactus + " --pick 1").code, 2);
+  const Result mismatch = run("render " + cactus + " --positions " + quoted(arap::test::source_dir() / "assets/bar.obj") +
+                              " --out " + quoted(arap::test::scratch_dir() / "m.png"));
+  EXPECT_EQ(mismatch.code, 1);
+  EXPECT_NE(mismatch.out.find("bar.obj: has 650 vertices but"), std::string::npos) << mismatch.out;
 }
 
 }  // namespace

@@ -21,7 +21,7 @@ std::array<double, 2> parse_pair(const std::string& text, const char* what) {
   double x = 0, y = 0;
   char comma = 0;
   if (!(in >> x >> comma >> y) || comma != ',' || !(in >> std::ws).eof())
-    throw Error(fmt::format("{} '{}' must be X,Y", what, text));
+    throw CLI::ValidationError(what, fmt::format("{} '{}' must be X,Y", what, text));
   return {x, y};
 }
 
