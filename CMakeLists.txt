@@ -26,6 +26,7 @@ find_package(tinyobjloader REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
 
 # build/arap is the executable, so the library builds under build/lib/arap.
 add_subdirectory(arap lib/arap)

@@ -10,6 +10,7 @@ add_library(arap_engine
   src/vk/context.cpp
   src/vk/pipeline.cpp
   src/vk/resources.cpp
+  src/editor/solver_worker.cpp
   src/render/camera.cpp
   src/render/mesh_renderer.cpp
   src/render/offscreen.cpp
@@ -17,7 +18,7 @@ add_library(arap_engine
   src/render/window.cpp
 )
 target_include_directories(arap_engine PUBLIC include PRIVATE /usr/include/stb)
-target_link_libraries(arap_engine PUBLIC arap_core Vulkan::Vulkan glm::glm arap_shader_headers PRIVATE fmt::fmt ${STB_LIBRARY} glfw)
+target_link_libraries(arap_engine PUBLIC arap_core Vulkan::Vulkan glm::glm arap_shader_headers Threads::Threads PRIVATE fmt::fmt ${STB_LIBRARY} glfw)
 # Vulkan structs are initialised as {VK_STRUCTURE_TYPE_...} with the rest zeroed, which is exactly what
 # -Wmissing-field-initializers (part of -Wextra) objects to; everything else of -Wall -Wextra stays on.
 target_compile_options(arap_engine PRIVATE -Wno-missing-field-initializers)

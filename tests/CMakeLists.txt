@@ -40,3 +40,23 @@ add_executable(arap_window_tests engine/window_test.cpp)
 target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
 add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_window_tests>)
 set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
+
+arap_test(arap_worker_tests engine/worker_test.cpp)
+target_link_libraries(arap_worker_tests PRIVATE arap_engine)
+
+# The same worker tests under ThreadSanitizer, in every build: the solver library and the worker are
+# compiled again with -fsanitize=thread (a sanitizer must instrument all the code that shares data).
+option(ARAP_TSAN_TESTS "Build and run the worker tests under ThreadSanitizer too" ON)
+if(ARAP_TSAN_TESTS AND NOT ARAP_SANITIZE)
+  get_target_property(arap_core_sources arap_core SOURCES)
+  list(TRANSFORM arap_core_sources PREPEND ${PROJECT_SOURCE_DIR}/arap/)
+  add_executable(arap_worker_tests_tsan engine/worker_test.cpp ${PROJECT_SOURCE_DIR}/engine/src/editor/solver_worker.cpp ${arap_core_sources})
+  target_include_directories(arap_worker_tests_tsan PRIVATE ${PROJECT_SOURCE_DIR}/arap/include ${PROJECT_SOURCE_DIR}/arap/src
+                             ${PROJECT_SOURCE_DIR}/engine/include)
+  target_compile_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread -g -O1)
+  target_link_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread)
+  target_link_libraries(arap_worker_tests_tsan PRIVATE Eigen3::Eigen tinyobjloader::tinyobjloader_double fmt::fmt
+                        nlohmann_json::nlohmann_json metis Threads::Threads GTest::gtest_main)
+  add_test(NAME tsan.worker COMMAND arap_worker_tests_tsan)
+  set_tests_properties(tsan.worker PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1" TIMEOUT 600)
+endif()

@@ -359,6 +359,15 @@ void Solver::reset() {
   impl_->previous = impl_->warm;
 }
 
+void Solver::set_pose(const Positions& pose) {
+  Impl& m = *impl_;
+  if (pose.rows() != m.rest.vertex_count()) throw Error("set_pose: the pose has the wrong vertex count");
+  if (!pose.allFinite()) throw Error("set_pose: the pose has non-finite coordinates");
+  for (std::size_t k = 0; k < m.order.size(); ++k) m.current.row(static_cast<Eigen::Index>(k)) = pose.row(m.order[k]);
+}
+
+Positions Solver::current_positions() const { return impl_->to_caller(impl_->current); }
+
 const SolverOptions& Solver::options() const { return impl_->options; }
 int Solver::vertex_count() const { return impl_->rest.vertex_count(); }
 int Solver::factorizations() const { return impl_->factorizations; }

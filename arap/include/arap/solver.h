@@ -75,6 +75,10 @@ class Solver {
 
   // Discards the warm start: the next solve begins from the rest pose.
   void reset();
+  // The next solve begins from `pose` (#V by 3, finite), e.g. the pose a previous solver reached.
+  void set_pose(const Positions& pose);
+  // The current iterate, in the caller's vertex order (inside a Progress callback: the latest iteration).
+  Positions current_positions() const;
 
   const SolverOptions& options() const;
   int vertex_count() const;

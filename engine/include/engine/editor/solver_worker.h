@@ -1,0 +1,69 @@
+#pragma once
+// The solver on its own thread. The UI posts what it wants (constraints, targets, options) to a
+// latest-wins mailbox and never waits; the worker owns arap::Solver, rebuilds it when the options change,
+// refactors only when the constraint set changes, iterates warm-started, stops early when a newer request
+// arrives, publishes every iteration's positions through a triple buffer, and sleeps once converged.
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "arap/solver.h"
+#include "engine/editor/position_slots.h"
+
+namespace engine {
+
+struct SolveRequest {
+  std::vector<int> fixed, handles;  // the constraint set (refactors when it differs from the last one)
+  arap::Positions targets;          // one row per handle
+  arap::SolverOptions options;      // a change rebuilds the solver (new weights and factor)
+  bool reset = false;               // start from the rest pose
+  std::uint64_t id = 0;             // echoed in the published pose
+};
+
+struct PublishedPose {
+  std::vector<float> positions;     // 3 per vertex, ready for the GPU
+  std::uint64_t request_id = 0;
+  int iterations = 0;               // of the current solve so far
+  bool converged = false;           // the last iteration met the tolerance
+  bool final = false;               // the solve of this request is over (converged, out of iterations, or replaced)
+  std::vector<double> energy;       // E_0 ... of the current solve
+  double last_iteration_ms = 0;
+  double precompute_ms = 0;
+  std::string error;                // a failed factorization or solve: the message, positions unchanged
+};
+
+class SolverWorker {
+ public:
+  explicit SolverWorker(arap::Mesh rest);
+  ~SolverWorker();
+  SolverWorker(const SolverWorker&) = delete;
+  SolverWorker& operator=(const SolverWorker&) = delete;
+
+  // Replaces any request not yet taken (latest wins); never blocks on a solve.
+  void post(SolveRequest request);
+  // The newest published pose, if one arrived since the last call.
+  bool acquire() { return slots_.acquire(); }
+  const PublishedPose& pose() const { return slots_.read_slot(); }
+  // True while a request waits or a solve runs.
+  bool busy() const;
+  // For tests and scripts: blocks until the worker is idle with nothing pending (or the timeout passes).
+  bool wait_idle(double timeout_seconds) const;
+
+ private:
+  void run();
+  void publish(const arap::Positions& p, const PublishedPose& info);
+
+  arap::Mesh rest_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable wake_, idle_;
+  std::optional<SolveRequest> pending_;
+  bool solving_ = false, stop_ = false;
+  TripleBuffer<PublishedPose> slots_;
+  std::thread thread_;
+};
+
+}  // namespace engine

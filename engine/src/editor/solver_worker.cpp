@@ -1,0 +1,120 @@
+#include "engine/editor/solver_worker.h"
+
+#include <chrono>
+
+namespace engine {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+bool same_options(const arap::SolverOptions& a, const arap::SolverOptions& b) {
+  return a.energy == b.energy && a.weights == b.weights && a.max_iterations == b.max_iterations &&
+         a.tolerance == b.tolerance && a.threads == b.threads;
+}
+
+}  // namespace
+
+SolverWorker::SolverWorker(arap::Mesh rest) : rest_(std::move(rest)) {
+  thread_ = std::thread([this] { run(); });
+}
+
+SolverWorker::~SolverWorker() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+void SolverWorker::post(SolveRequest request) {
+  {
+    std::lock_guard lock(mutex_);
+    pending_ = std::move(request);
+  }
+  wake_.notify_one();
+}
+
+bool SolverWorker::busy() const {
+  std::lock_guard lock(mutex_);
+  return solving_ || pending_.has_value();
+}
+
+bool SolverWorker::wait_idle(double timeout_seconds) const {
+  std::unique_lock lock(mutex_);
+  return idle_.wait_for(lock, std::chrono::duration<double>(timeout_seconds),
+                        [this] { return !solving_ && !pending_.has_value(); });
+}
+
+void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info) {
+  PublishedPose& slot = slots_.write_slot();
+  std::vector<float> positions = std::move(slot.positions);  // reuse the slot's storage
+  slot = info;
+  positions.resize(static_cast<std::size_t>(p.rows()) * 3);
+  for (Eigen::Index v = 0; v < p.rows(); ++v)
+    for (int k = 0; k < 3; ++k) positions[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(p(v, k));
+  slot.positions = std::move(positions);
+  slots_.publish();
+}
+
+void SolverWorker::run() {
+  std::optional<arap::Solver> solver;
+  arap::SolverOptions options;
+  arap::Positions current = rest_.positions;
+  while (true) {
+    SolveRequest request;
+    {
+      std::unique_lock lock(mutex_);
+      solving_ = false;
+      idle_.notify_all();
+      wake_.wait(lock, [this] { return stop_ || pending_.has_value(); });  // sleeps: no busy loop
+      if (stop_) return;
+      request = std::move(*pending_);
+      pending_.reset();
+      solving_ = true;
+    }
+    PublishedPose info;
+    info.request_id = request.id;
+    try {
+      const auto t0 = Clock::now();
+      if (!solver || !same_options(options, request.options)) {
+        solver.emplace(rest_, request.options);  // new weights: keep the pose reached so far
+        options = request.options;
+        solver->set_pose(current);
+      }
+      if (request.reset) solver->reset();
+      solver->set_constraints(request.fixed, request.handles);
+      solver->set_targets(request.targets);
+      info.precompute_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      // Publish the iterate at most every 8 ms while solving; stop as soon as a newer request waits.
+      auto last = Clock::now();
+      const arap::SolveResult r = solver->solve([&](int iteration, double energy) {
+        info.energy.push_back(energy);
+        info.iterations = iteration;
+        {
+          std::lock_guard lock(mutex_);
+          if (pending_.has_value()) return false;
+        }
+        if (Clock::now() - last > std::chrono::milliseconds(8)) {
+          publish(solver->current_positions(), info);
+          last = Clock::now();
+        }
+        return true;
+      });
+      current = r.positions;
+      info.energy = r.energy;
+      info.iterations = r.iterations;
+      info.converged = r.converged;
+      info.last_iteration_ms = r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+      info.final = true;
+      publish(current, info);
+    } catch (const std::exception& e) {
+      info.error = e.what();
+      info.final = true;
+      publish(current, info);
+    }
+  }
+}
+
+}  // namespace engine

@@ -1,0 +1,130 @@
+// The solver worker and its triple buffer, hammered from two threads (built and run under
+// ThreadSanitizer as well: arap_worker_tests_tsan).
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <thread>
+
+#include "arap/generate.h"
+#include "arap/solver.h"
+#include "engine/editor/solver_worker.h"
+
+namespace engine {
+namespace {
+
+TEST(TripleBuffer, ReaderNeverSeesAHalfWrittenSlot) {
+  TripleBuffer<std::vector<int>> buffer;
+  constexpr int rounds = 20000;
+  std::thread writer([&] {
+    for (int k = 1; k <= rounds; ++k) {
+      std::vector<int>& slot = buffer.write_slot();
+      slot.assign(257, 0);
+      for (int& v : slot) v = k;
+      buffer.publish();
+    }
+  });
+  int last = 0, seen = 0;
+  while (last < rounds) {
+    if (!buffer.acquire()) continue;
+    const std::vector<int>& slot = buffer.read_slot();
+    ASSERT_EQ(slot.size(), 257u);
+    for (int v : slot) ASSERT_EQ(v, slot[0]) << "a torn slot";
+    ASSERT_GT(slot[0], last) << "slots arrive newest first, never an older one";
+    last = slot[0];
+    ++seen;
+  }
+  writer.join();
+  EXPECT_GT(seen, 0);
+}
+
+arap::Mesh test_mesh() { return arap::make_bar(3, 12, 3, 1.0, 4.0, 1.0); }
+
+SolveRequest bend(const arap::Mesh& m, double dx, std::uint64_t id) {
+  SolveRequest r;
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    if (m.positions(v, 1) < 0.01) r.fixed.push_back(v);
+    else if (m.positions(v, 1) > 3.99) r.handles.push_back(v);
+  }
+  r.targets.resize(static_cast<Eigen::Index>(r.handles.size()), 3);
+  for (std::size_t h = 0; h < r.handles.size(); ++h)
+    r.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(r.handles[h]) + Eigen::RowVector3d(dx, 0, 0);
+  r.options.tolerance = 1e-7;
+  r.options.max_iterations = 400;
+  r.id = id;
+  return r;
+}
+
+TEST(SolverWorker, LatestRequestWinsAndTheFinalPoseIsItsSolution) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  SolveRequest last;
+  for (int k = 1; k <= 300; ++k) {  // a drag: many targets in a row, far faster than the solver
+    last = bend(m, 0.005 * k, static_cast<std::uint64_t>(k));
+    worker.post(last);
+    if (worker.acquire()) {
+      const PublishedPose& p = worker.pose();
+      ASSERT_EQ(p.positions.size(), static_cast<std::size_t>(3 * m.vertex_count()));
+    }
+  }
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  EXPECT_FALSE(worker.busy());
+  while (worker.acquire()) {
+  }
+  const PublishedPose& pose = worker.pose();
+  EXPECT_EQ(pose.request_id, 300u);
+  EXPECT_TRUE(pose.final);
+  EXPECT_TRUE(pose.converged);
+  EXPECT_TRUE(pose.error.empty()) << pose.error;
+  // Handles at their targets, fixed vertices at rest (float precision), and the energy of a direct solve.
+  for (std::size_t h = 0; h < last.handles.size(); ++h)
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * last.handles[h] + k)], last.targets(static_cast<Eigen::Index>(h), k), 1e-5);
+  for (int v : last.fixed)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * v + k)], m.positions(v, k), 1e-6);
+  arap::Solver direct(m, last.options);
+  direct.set_constraints(last.fixed, last.handles);
+  direct.set_targets(last.targets);
+  const double expected = direct.solve().energy.back();
+  EXPECT_NEAR(pose.energy.back(), expected, 1e-3 * expected);
+}
+
+TEST(SolverWorker, SleepsWhenIdle) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  worker.post(bend(m, 0.5, 1));
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  getrusage(RUSAGE_SELF, &after);
+  const double cpu_ms = (after.ru_utime.tv_sec - before.ru_utime.tv_sec) * 1e3 + (after.ru_utime.tv_usec - before.ru_utime.tv_usec) / 1e3;
+  EXPECT_LT(cpu_ms, 30.0) << "an idle worker must not spin";
+}
+
+TEST(SolverWorker, ABadRequestReportsAnErrorAndKeepsThePose) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  worker.post(bend(m, 0.5, 1));
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  while (worker.acquire()) {
+  }
+  const std::vector<float> good = worker.pose().positions;
+  SolveRequest bad = bend(m, 0.5, 2);
+  bad.fixed.push_back(m.vertex_count() + 5);
+  worker.post(bad);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  while (worker.acquire()) {
+  }
+  EXPECT_EQ(worker.pose().request_id, 2u);
+  EXPECT_NE(worker.pose().error.find("out of range"), std::string::npos) << worker.pose().error;
+  EXPECT_EQ(worker.pose().positions, good);
+  worker.post(bend(m, 0.6, 3));  // and it still works afterwards
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  while (worker.acquire()) {
+  }
+  EXPECT_TRUE(worker.pose().error.empty());
+  EXPECT_EQ(worker.pose().request_id, 3u);
+}
+
+}  // namespace
+}  // namespace engine
