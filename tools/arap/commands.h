@@ -17,6 +17,7 @@ void add_generate(CLI::App& app);
 void add_deform(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_render(CLI::App& app);
+void add_edit(CLI::App& app);
 
 // The solver flags shared by deform and bench: --iterations, --tolerance, --energy, --weights, --threads.
 // The names land in `energy` and `weights`; apply_names() turns them into the options.

@@ -55,6 +55,7 @@ void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info) 
   for (Eigen::Index v = 0; v < p.rows(); ++v)
     for (int k = 0; k < 3; ++k) positions[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(p(v, k));
   slot.positions = std::move(positions);
+  slot.exact = p;
   slots_.publish();
 }
 
@@ -84,9 +85,17 @@ void SolverWorker::run() {
         solver->set_pose(current);
       }
       if (request.reset) solver->reset();
+      if (request.start_pose) solver->set_pose(*request.start_pose);
       solver->set_constraints(request.fixed, request.handles);
       solver->set_targets(request.targets);
       info.precompute_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      if (request.hold) {
+        current = request.start_pose ? *request.start_pose : solver->current_positions();
+        info.final = true;
+        info.converged = true;
+        publish(current, info);
+        continue;
+      }
       // Publish the iterate at most every 8 ms while solving; stop as soon as a newer request waits.
       auto last = Clock::now();
       const arap::SolveResult r = solver->solve([&](int iteration, double energy) {

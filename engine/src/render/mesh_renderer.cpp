@@ -165,11 +165,13 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
 }
 
-void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray) const {
+void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
   const uint32_t q = static_cast<uint32_t>(6 * f);
-  vkCmdResetQueryPool(cmd, queries_, q + 4, 2);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 4);
+  if (timed) {
+    vkCmdResetQueryPool(cmd, queries_, q + 4, 2);
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 4);
+  }
   vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, 0xffffffffu);
   VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
   b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -189,7 +191,7 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray) const
   vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, 1, 1, 1);
   compute_to_compute(cmd, VK_ACCESS_HOST_READ_BIT, VK_PIPELINE_STAGE_HOST_BIT);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
+  if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
 }
 
 void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s) const {

@@ -21,11 +21,14 @@ struct SolveRequest {
   arap::Positions targets;          // one row per handle
   arap::SolverOptions options;      // a change rebuilds the solver (new weights and factor)
   bool reset = false;               // start from the rest pose
+  std::optional<arap::Positions> start_pose;  // start from this pose (undo restores an exact pose)
+  bool hold = false;                // publish the start pose as it is, without iterating
   std::uint64_t id = 0;             // echoed in the published pose
 };
 
 struct PublishedPose {
   std::vector<float> positions;     // 3 per vertex, ready for the GPU
+  arap::Positions exact;            // the same in double precision (export, undo)
   std::uint64_t request_id = 0;
   int iterations = 0;               // of the current solve so far
   bool converged = false;           // the last iteration met the tolerance

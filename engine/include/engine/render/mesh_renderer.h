@@ -47,7 +47,8 @@ class MeshRenderer {
 
   // Outside a render pass: normals from frame f's positions, then (optionally) the pick of `ray`.
   void record_compute(VkCommandBuffer cmd, int f) const;
-  void record_pick(VkCommandBuffer cmd, int f, const Ray& ray) const;
+  // `timed`: bracket with frame f's pick timestamps (off for picks submitted between frames).
+  void record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed = true) const;
   // Inside the render pass.
   void record_draw(VkCommandBuffer cmd, int f, const DrawSettings& settings) const;
   // After frame f's commands completed.

@@ -1,0 +1,21 @@
+#pragma once
+// `arap edit`: the window, the renderer, the Dear ImGui panel, the editor and the solver worker, and the
+// replay of input scripts.
+#include <string>
+
+namespace engine {
+
+struct EditOptions {
+  std::string mesh;         // empty: the bundled cactus
+  std::string constraints;  // optional constraints JSON
+  std::string script;       // optional events JSON
+  std::string screenshot;   // optional: once the solver is idle, write the window image and quit
+  int width = 1280, height = 720;
+  bool validation = false;  // any validation message then fails the run (exit 1)
+};
+
+// Runs until the window closes or the script quits; returns the process exit code. Throws
+// std::runtime_error for a missing display, an unusable device or a bad script.
+int run_editor(const EditOptions& options);
+
+}  // namespace engine

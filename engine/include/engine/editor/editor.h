@@ -1,0 +1,128 @@
+#pragma once
+// The editor's state and input handling, apart from any window or GPU: constraint painting, handle
+// groups, dragging, the camera, undo and redo, and the requests to the solver worker. GLFW callbacks and
+// the script player call the same input methods, so scripted sessions go through the real path.
+#include <Eigen/Core>
+#include <deque>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arap/constraints.h"
+#include "arap/mesh.h"
+#include "engine/editor/orbit_camera.h"
+#include "engine/editor/solver_worker.h"
+
+namespace engine {
+
+enum class Tool { drag, paint_fixed, paint_handle, erase };
+enum class MouseButton { left, right, middle };
+struct Mods {
+  bool shift = false, ctrl = false, alt = false;
+};
+
+// What the GPU pick found under a pixel.
+struct PickHit {
+  int triangle = -1;
+  int vertex = -1;
+  glm::dvec3 position{0.0};
+};
+using PickFunction = std::function<std::optional<PickHit>(double x, double y)>;
+
+class Editor {
+ public:
+  Editor(arap::Mesh mesh, PickFunction pick);
+
+  // Input, in window pixels (origin top-left).
+  void mouse_move(double x, double y);
+  void mouse_button(MouseButton button, bool pressed, Mods mods);
+  void scroll(double dy);
+  void key(int glfw_key, Mods mods);
+  void set_viewport(int width, int height);
+
+  // Once per frame: takes the worker's newest pose and posts changed constraints.
+  void update();
+
+  // Commands (keys and the panel).
+  void set_tool(Tool t) { tool_ = t; }
+  Tool tool() const { return tool_; }
+  void new_handle_group();
+  void clear_constraints();
+  void reset_pose();
+  bool undo();
+  bool redo();
+  void frame_mesh();
+  void set_constraints(const arap::Constraints& c);  // one handle group; throws arap::Error for bad indices
+  arap::Constraints constraints() const;
+  void export_pose(const std::string& path) const;  // OBJ, OFF or PLY by extension
+  void set_solver_options(const arap::SolverOptions& o);
+  const arap::SolverOptions& solver_options() const { return options_; }
+
+  // Display.
+  const arap::Mesh& mesh() const { return mesh_; }
+  const std::vector<float>& positions() const { return display_; }
+  const std::vector<uint32_t>& flags() const { return flags_; }
+  Camera camera() const { return camera_.camera(); }
+  int viewport_width() const { return width_; }
+  int viewport_height() const { return height_; }
+  const PublishedPose* last_pose() const { return have_pose_ ? &pose_ : nullptr; }
+  bool solver_busy() const { return worker_.busy() || dirty_; }
+  bool wait_solver(double timeout_seconds);
+  const std::string& solver_error() const { return error_; }
+  double solver_iterations_per_second() const { return iterations_per_second_; }
+  int handle_groups() const { return groups_; }
+  int current_group() const { return group_; }
+  double brush_radius = 24.0;  // pixels
+  bool wireframe = false;
+  bool ui_wants_mouse = false;  // set by the app from ImGui
+  bool ui_wants_keyboard = false;
+
+ private:
+  struct State {
+    std::vector<int> role;           // per vertex: 0 free, 1 fixed, 2 + g handle of group g
+    arap::Positions target;          // per vertex target, meaningful for handles
+    int groups = 1;
+  };
+  struct Snapshot {
+    State state;
+    arap::Positions pose;
+  };
+  void push_undo();
+  void restore(const Snapshot& s);
+  void paint_at(double x, double y);
+  void refresh_flags();
+  void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
+  glm::dvec2 project(const glm::dvec3& p) const;
+
+  arap::Mesh mesh_;
+  PickFunction pick_;
+  SolverWorker worker_;
+  OrbitCamera camera_;
+  arap::SolverOptions options_;
+  State state_;
+  int groups_ = 1, group_ = 0;
+  Tool tool_ = Tool::drag;
+  std::vector<float> display_;
+  arap::Positions exact_;
+  std::vector<uint32_t> flags_;
+  int width_ = 1280, height_ = 720;
+  double mouse_x_ = 0, mouse_y_ = 0;
+  int hovered_ = -1;
+  // Gestures.
+  enum class Gesture { none, orbit, pan, paint, drag, rotate } gesture_ = Gesture::none;
+  int drag_group_ = -1;
+  glm::dvec3 grab_point_{0.0}, grab_normal_{0.0}, grab_centroid_{0.0};
+  double grab_angle_ = 0;
+  arap::Positions grab_targets_;
+  double last_x_ = 0, last_y_ = 0;
+  std::deque<Snapshot> undo_, redo_;
+  bool dirty_ = false;
+  std::uint64_t request_id_ = 0;
+  PublishedPose pose_;
+  bool have_pose_ = false;
+  std::string error_;
+  double iterations_per_second_ = 0;
+};
+
+}  // namespace engine

@@ -1,0 +1,431 @@
+#include "engine/editor/app.h"
+
+#define GLFW_INCLUDE_VULKAN
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_vulkan.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "arap/constraints.h"
+#include "arap/generate.h"
+#include "arap/mesh_io.h"
+#include "engine/editor/editor.h"
+#include "engine/editor/script.h"
+#include "engine/render/mesh_renderer.h"
+#include "engine/render/offscreen.h"
+#include "engine/render/swapchain.h"
+#include "engine/vk/check.h"
+
+namespace engine {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+Mods mods_of(int glfw_mods) {
+  return {(glfw_mods & GLFW_MOD_SHIFT) != 0, (glfw_mods & GLFW_MOD_CONTROL) != 0, (glfw_mods & GLFW_MOD_ALT) != 0};
+}
+
+// One loaded mesh with its GPU side and its editor; replaced whole when another mesh is opened.
+struct Session {
+  std::string name;
+  std::unique_ptr<MeshRenderer> renderer;
+  std::unique_ptr<Editor> editor;
+};
+
+// A small file browser: the current folder, its subfolders, and the files with a mesh extension.
+struct FileBrowser {
+  fs::path folder = fs::current_path();
+  std::string typed;
+  std::string chosen;  // set when the user picks a file
+  void draw(const std::vector<std::string>& extensions) {
+    ImGui::TextWrapped("%s", folder.string().c_str());
+    if (ImGui::BeginListBox("##files", ImVec2(-1, 150))) {
+      if (ImGui::Selectable("..")) folder = folder.parent_path();
+      std::error_code ec;
+      std::vector<fs::directory_entry> entries;
+      for (const auto& e : fs::directory_iterator(folder, fs::directory_options::skip_permission_denied, ec)) entries.push_back(e);
+      std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.path() < b.path(); });
+      for (const auto& e : entries) {
+        const std::string name = e.path().filename().string();
+        if (e.is_directory(ec)) {
+          if (ImGui::Selectable((name + "/").c_str())) folder = e.path();
+          continue;
+        }
+        std::string ext = e.path().extension().string();
+        for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (std::find(extensions.begin(), extensions.end(), ext) == extensions.end()) continue;
+        if (ImGui::Selectable(name.c_str())) typed = e.path().string();
+      }
+      ImGui::EndListBox();
+    }
+  }
+};
+
+class App {
+ public:
+  explicit App(const EditOptions& o) : options_(o) {}
+  int run();
+
+ private:
+  void open(const std::string& path, bool fatal);
+  std::optional<PickHit> pick(double x, double y);
+  void panel();
+  bool run_script();  // false when the script asked to quit
+  void screenshot_now(const std::string& path);
+
+  EditOptions options_;
+  std::unique_ptr<Window> window_;
+  std::unique_ptr<vk::Context> ctx_;
+  std::unique_ptr<SwapchainTarget> target_;
+  Session session_;
+  VkDescriptorPool imgui_pool_ = VK_NULL_HANDLE;
+  int last_frame_ = 0;
+  std::string message_, error_;
+  std::string pending_open_;
+  FileBrowser browser_;
+  char path_[512] = "";
+  std::vector<ScriptEvent> script_;
+  std::size_t next_event_ = 0;
+  long long frame_ = 0;
+  double frame_ms_ = 0;
+  std::string screenshot_path_;
+  bool quit_ = false;
+};
+
+void App::open(const std::string& path, bool fatal) {
+  try {
+    arap::Mesh mesh;
+    std::string name;
+    if (path.empty()) {
+      const fs::path cactus = fs::path(ARAP_SOURCE_DIR) / "assets/cactus.obj";
+      mesh = fs::exists(cactus) ? arap::load_mesh(cactus).mesh : arap::make_cactus();
+      name = "cactus";
+    } else {
+      const arap::LoadedMesh loaded = arap::load_mesh(path);
+      for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
+      mesh = loaded.mesh;
+      name = path;
+    }
+    // Build the new session completely before replacing the old one: a failure keeps the current edits.
+    vkDeviceWaitIdle(ctx_->device());
+    Session next;
+    next.name = name;
+    next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
+    next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
+    session_ = std::move(next);
+    message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
+    error_.clear();
+  } catch (const std::exception& e) {
+    if (fatal) throw;
+    error_ = e.what();
+  }
+}
+
+std::optional<PickHit> App::pick(double x, double y) {
+  if (!session_.renderer) return std::nullopt;
+  const Camera cam = session_.editor ? session_.editor->camera() : Camera{};
+  const Ray ray = cam.ray(x, y, session_.editor->viewport_width(), session_.editor->viewport_height());
+  ctx_->immediate_submit([&](VkCommandBuffer c) { session_.renderer->record_pick(c, last_frame_, ray, false); });
+  const gpu::PickResult r = session_.renderer->pick_result(last_frame_);
+  if (!r.hit) return std::nullopt;
+  return PickHit{static_cast<int>(r.triangle), static_cast<int>(r.vertex), {r.position.x, r.position.y, r.position.z}};
+}
+
+void App::screenshot_now(const std::string& path) {
+  target_->request_screenshot();
+  screenshot_path_ = path;
+}
+
+void App::panel() {
+  Editor& ed = *session_.editor;
+  ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
+  ImGui::Begin("arap");
+  ImGui::Text("%s", session_.name.c_str());
+  ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
+  ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
+  if (const PublishedPose* p = ed.last_pose()) {
+    ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
+                p->energy.empty() ? 0.0 : p->energy.back());
+    if (p->energy.size() > 1) {
+      std::vector<float> e(p->energy.begin(), p->energy.end());
+      ImGui::PlotLines("energy", e.data(), static_cast<int>(e.size()), 0, nullptr, 0.0f, FLT_MAX, ImVec2(0, 60));
+    }
+  }
+  ImGui::Text("%s", ed.solver_busy() ? "solving..." : "idle");
+  if (!ed.solver_error().empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "solver: %s", ed.solver_error().c_str());
+
+  if (ImGui::CollapsingHeader("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
+    int tool = static_cast<int>(ed.tool());
+    ImGui::RadioButton("drag (0)", &tool, 0);
+    ImGui::SameLine();
+    ImGui::RadioButton("fixed (1)", &tool, 1);
+    ImGui::SameLine();
+    ImGui::RadioButton("handle (2)", &tool, 2);
+    ImGui::SameLine();
+    ImGui::RadioButton("erase (3)", &tool, 3);
+    ed.set_tool(static_cast<Tool>(tool));
+    float radius = static_cast<float>(ed.brush_radius);
+    if (ImGui::SliderFloat("brush (px)", &radius, 1.0f, 200.0f)) ed.brush_radius = radius;
+    ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
+    ImGui::SameLine();
+    if (ImGui::Button("new group (N)")) ed.new_handle_group();
+    if (ImGui::Button("undo")) ed.undo();
+    ImGui::SameLine();
+    if (ImGui::Button("redo")) ed.redo();
+    ImGui::SameLine();
+    if (ImGui::Button("reset pose")) ed.reset_pose();
+    ImGui::SameLine();
+    if (ImGui::Button("clear")) ed.clear_constraints();
+    ImGui::Checkbox("wireframe (W)", &ed.wireframe);
+  }
+  if (ImGui::CollapsingHeader("Solver")) {
+    arap::SolverOptions o = ed.solver_options();
+    int energy = static_cast<int>(o.energy), weights = static_cast<int>(o.weights);
+    bool changed = ImGui::Combo("energy", &energy, "spokes\0spokes-and-rims\0");
+    changed |= ImGui::Combo("weights", &weights, "cotangent\0cotangent-clamped\0uniform\0");
+    changed |= ImGui::SliderInt("iterations", &o.max_iterations, 1, 1000);
+    float log_tol = static_cast<float>(std::log10(std::max(o.tolerance, 1e-12)));
+    if (ImGui::SliderFloat("log10 tolerance", &log_tol, -12.0f, -1.0f)) {
+      o.tolerance = std::pow(10.0, log_tol);
+      changed = true;
+    }
+    changed |= ImGui::SliderInt("threads", &o.threads, 1, 8);
+    if (changed) {
+      o.energy = static_cast<arap::Energy>(energy);
+      o.weights = static_cast<arap::Weights>(weights);
+      ed.set_solver_options(o);
+    }
+  }
+  if (ImGui::CollapsingHeader("Files")) {
+    browser_.draw({".obj", ".off", ".ply", ".stl", ".json"});
+    if (!browser_.typed.empty()) {
+      std::snprintf(path_, sizeof path_, "%s", browser_.typed.c_str());
+      browser_.typed.clear();
+    }
+    ImGui::InputText("path", path_, sizeof path_);
+    if (ImGui::Button("open mesh")) pending_open_ = path_;
+    ImGui::SameLine();
+    if (ImGui::Button("export pose")) {
+      try {
+        ed.export_pose(path_);
+        message_ = fmt::format("wrote {}", path_);
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+    }
+    if (ImGui::Button("save constraints")) {
+      try {
+        arap::save_constraints(path_, ed.constraints());
+        message_ = fmt::format("wrote {}", path_);
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("load constraints")) {
+      try {
+        ed.set_constraints(arap::load_constraints(path_, ed.mesh().vertex_count()));
+        message_ = fmt::format("loaded {}", path_);
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+    }
+    ImGui::SameLine();
+    if (ImGui::Button("screenshot")) screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
+  }
+  if (ImGui::CollapsingHeader("Bindings")) {
+    ImGui::TextWrapped(
+        "left-drag: orbit, or drag a handle group (alt: rotate it about its centre)\n"
+        "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
+        "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
+        "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe\n"
+        "drop a mesh file on the window to open it");
+  }
+  if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());
+  if (!error_.empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "%s", error_.c_str());
+  ImGui::End();
+}
+
+bool App::run_script() {
+  while (next_event_ < script_.size()) {
+    const ScriptEvent& e = script_[next_event_];
+    if (e.frame >= 0 && frame_ < e.frame) return true;
+    if (!screenshot_path_.empty()) return true;  // a screenshot in flight holds the script
+    Editor& ed = *session_.editor;
+    ++next_event_;
+    if (e.type == "mouse_move") {
+      glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
+      ed.mouse_move(e.x, e.y);
+    } else if (e.type == "mouse_down" || e.type == "mouse_up") {
+      ed.mouse_button(e.button, e.type == "mouse_down", e.mods);
+    } else if (e.type == "key") {
+      ed.key(e.key, e.mods);
+    } else if (e.type == "scroll") {
+      ed.scroll(e.dy);
+    } else if (e.type == "wait_solver") {
+      if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
+    } else if (e.type == "screenshot") {
+      screenshot_now(e.path);
+      return true;
+    } else if (e.type == "export") {
+      ed.export_pose(e.path);
+    } else if (e.type == "save_constraints") {
+      arap::save_constraints(e.path, ed.constraints());
+    } else if (e.type == "quit") {
+      return false;
+    }
+  }
+  return true;
+}
+
+int App::run() {
+  window_ = std::make_unique<Window>(options_.width, options_.height, "arap", options_.script.empty());
+  auto log = std::make_shared<vk::ValidationLog>();
+  vk::ContextOptions co;
+  co.validation = options_.validation;
+  co.log = log;
+  co.instance_extensions = Window::instance_extensions();
+  co.swapchain = true;
+  co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
+  ctx_ = std::make_unique<vk::Context>(co);
+  target_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
+  if (!options_.script.empty()) script_ = load_script(options_.script);
+  open(options_.mesh, true);
+  if (!options_.constraints.empty())
+    session_.editor->set_constraints(arap::load_constraints(options_.constraints, session_.editor->mesh().vertex_count()));
+
+  // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
+  glfwSetWindowUserPointer(window_->handle(), this);
+  glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
+    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_move(x, y);
+  });
+  glfwSetMouseButtonCallback(window_->handle(), [](GLFWwindow* w, int button, int action, int mods) {
+    const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT ? MouseButton::right : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle : MouseButton::left;
+    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
+  });
+  glfwSetScrollCallback(window_->handle(), [](GLFWwindow* w, double, double dy) {
+    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->scroll(dy);
+  });
+  glfwSetKeyCallback(window_->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
+    if (action == GLFW_PRESS) static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->key(key, mods_of(mods));
+  });
+  glfwSetDropCallback(window_->handle(), [](GLFWwindow* w, int count, const char** paths) {
+    if (count > 0) static_cast<App*>(glfwGetWindowUserPointer(w))->pending_open_ = paths[0];
+  });
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;
+  ImGui::StyleColorsDark();
+  ImGui_ImplGlfw_InitForVulkan(window_->handle(), true);
+  VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}};
+  VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  pool.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
+  pool.maxSets = 16;
+  pool.poolSizeCount = 1;
+  pool.pPoolSizes = sizes;
+  VK_CHECK(vkCreateDescriptorPool(ctx_->device(), &pool, nullptr, &imgui_pool_));
+  ImGui_ImplVulkan_InitInfo info{};
+  info.Instance = ctx_->instance();
+  info.PhysicalDevice = ctx_->physical_device();
+  info.Device = ctx_->device();
+  info.QueueFamily = ctx_->queue_family();
+  info.Queue = ctx_->queue();
+  info.DescriptorPool = imgui_pool_;
+  info.MinImageCount = 2;
+  info.ImageCount = 3;
+  info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
+  ImGui_ImplVulkan_Init(&info, target_->render_pass());
+  ctx_->immediate_submit([](VkCommandBuffer c) { ImGui_ImplVulkan_CreateFontsTexture(c); });
+  ImGui_ImplVulkan_DestroyFontUploadObjects();
+
+  int code = 0;
+  bool screenshot_pending_quit = false;
+  auto last = std::chrono::steady_clock::now();
+  while (!window_->should_close() && !quit_) {
+    glfwPollEvents();
+    if (!pending_open_.empty()) {
+      const std::string path = std::exchange(pending_open_, {});
+      open(path, false);
+    }
+    Editor& ed = *session_.editor;
+    const VkExtent2D extent = target_->extent();
+    if (extent.width > 0) ed.set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
+    if (!script_.empty() && !run_script()) break;
+    if (!options_.screenshot.empty() && !screenshot_pending_quit && frame_ > 2 && !ed.solver_busy()) {
+      ed.wait_solver(600.0);
+      screenshot_now(options_.screenshot);
+      screenshot_pending_quit = true;
+    }
+    ed.update();
+
+    ImGui_ImplVulkan_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    panel();
+    ImGui::Render();
+    ed.ui_wants_mouse = ImGui::GetIO().WantCaptureMouse && script_.empty();
+    ed.ui_wants_keyboard = ImGui::GetIO().WantCaptureKeyboard && script_.empty();
+
+    const Camera cam = ed.camera();
+    DrawSettings draw;
+    draw.eye = glm::vec3(cam.eye);
+    draw.wireframe = ed.wireframe;
+    FrameRecorder recorder;
+    recorder.before_pass = [&](VkCommandBuffer c, int f) {
+      const VkExtent2D e = target_->extent();
+      draw.view_projection = glm::mat4(cam.view_projection(static_cast<double>(e.width) / std::max(e.height, 1u)));
+      std::memcpy(session_.renderer->positions(f), ed.positions().data(), ed.positions().size() * sizeof(float));
+      std::memcpy(session_.renderer->flags(f), ed.flags().data(), ed.flags().size() * sizeof(uint32_t));
+      session_.renderer->record_compute(c, f);
+      last_frame_ = f;
+    };
+    recorder.in_pass = [&](VkCommandBuffer c, int f) {
+      session_.renderer->record_draw(c, f, draw);
+      ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), c);
+    };
+    if (target_->draw_frame(recorder, {0.16f, 0.17f, 0.20f})) ++frame_;
+    else std::this_thread::sleep_for(std::chrono::milliseconds(10));  // minimised
+    if (!screenshot_path_.empty() && target_->has_screenshot()) {
+      write_png(screenshot_path_, target_->screenshot(), target_->screenshot_extent().width, target_->screenshot_extent().height);
+      message_ = fmt::format("wrote {}", screenshot_path_);
+      screenshot_path_.clear();
+      if (screenshot_pending_quit) quit_ = true;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    frame_ms_ = 0.9 * frame_ms_ + 0.1 * std::chrono::duration<double, std::milli>(now - last).count();
+    last = now;
+  }
+  vkDeviceWaitIdle(ctx_->device());
+  ImGui_ImplVulkan_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  vkDestroyDescriptorPool(ctx_->device(), imgui_pool_, nullptr);
+  session_ = {};
+  target_.reset();
+  ctx_.reset();
+  if (log->errors + log->warnings > 0) {
+    std::cerr << fmt::format("arap: {} Vulkan validation errors and {} warnings\n", log->errors.load(), log->warnings.load());
+    code = 1;
+  }
+  return code;
+}
+
+}  // namespace
+
+int run_editor(const EditOptions& options) {
+  App app(options);
+  return app.run();
+}
+
+}  // namespace engine

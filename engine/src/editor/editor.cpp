@@ -1,0 +1,372 @@
+#include "engine/editor/editor.h"
+
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+#include "arap/diagnostics.h"
+#include "arap/mesh_io.h"
+#include "shared.h"
+
+namespace engine {
+
+namespace {
+
+constexpr int role_free = 0, role_fixed = 1, role_handle = 2;
+constexpr std::size_t undo_depth = 200;
+
+// The point where a ray meets a plane, or nullopt when they are parallel.
+std::optional<glm::dvec3> intersect(const Ray& ray, const glm::dvec3& point, const glm::dvec3& normal) {
+  const double denom = glm::dot(ray.direction, normal);
+  if (std::abs(denom) < 1e-12) return std::nullopt;
+  return ray.origin + ray.direction * (glm::dot(point - ray.origin, normal) / denom);
+}
+
+}  // namespace
+
+Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pick_(std::move(pick)), worker_(mesh_) {
+  const int n = mesh_.vertex_count();
+  state_.role.assign(static_cast<std::size_t>(n), role_free);
+  state_.target = mesh_.positions;
+  exact_ = mesh_.positions;
+  display_.resize(static_cast<std::size_t>(n) * 3);
+  for (int v = 0; v < n; ++v)
+    for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(mesh_.positions(v, k));
+  flags_.assign(static_cast<std::size_t>(n), 0);
+  frame_mesh();
+}
+
+void Editor::frame_mesh() {
+  arap::Mesh posed = mesh_;
+  posed.positions = exact_;
+  const arap::MeshStats s = arap::compute_stats(posed);
+  camera_.frame({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+}
+
+void Editor::set_viewport(int width, int height) {
+  width_ = std::max(width, 1);
+  height_ = std::max(height, 1);
+}
+
+glm::dvec2 Editor::project(const glm::dvec3& p) const {
+  const glm::dvec4 clip = camera().view_projection(static_cast<double>(width_) / height_) * glm::dvec4(p, 1.0);
+  return {(clip.x / clip.w + 1.0) * 0.5 * width_, (clip.y / clip.w + 1.0) * 0.5 * height_};
+}
+
+void Editor::push_undo() {
+  undo_.push_back({state_, exact_});
+  if (undo_.size() > undo_depth) undo_.pop_front();
+  redo_.clear();
+}
+
+void Editor::restore(const Snapshot& s) {
+  state_ = s.state;
+  groups_ = s.state.groups;
+  group_ = std::min(group_, groups_ - 1);
+  exact_ = s.pose;
+  for (Eigen::Index v = 0; v < exact_.rows(); ++v)
+    for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(exact_(v, k));
+  refresh_flags();
+  post(false, exact_, true);  // the exact pose, without iterating
+}
+
+bool Editor::undo() {
+  if (undo_.empty()) return false;
+  redo_.push_back({state_, exact_});
+  const Snapshot s = undo_.back();
+  undo_.pop_back();
+  restore(s);
+  return true;
+}
+
+bool Editor::redo() {
+  if (redo_.empty()) return false;
+  undo_.push_back({state_, exact_});
+  const Snapshot s = redo_.back();
+  redo_.pop_back();
+  restore(s);
+  return true;
+}
+
+void Editor::new_handle_group() {
+  group_ = groups_;
+  ++groups_;
+  state_.groups = groups_;
+}
+
+void Editor::clear_constraints() {
+  push_undo();
+  std::fill(state_.role.begin(), state_.role.end(), role_free);
+  groups_ = 1;
+  group_ = 0;
+  state_.groups = 1;
+  refresh_flags();
+  dirty_ = true;
+}
+
+void Editor::reset_pose() {
+  push_undo();
+  state_.target = mesh_.positions;
+  post(true, std::nullopt, false);
+}
+
+void Editor::set_constraints(const arap::Constraints& c) {
+  const int n = mesh_.vertex_count();
+  for (int v : c.fixed)
+    if (v < 0 || v >= n) throw arap::Error(fmt::format("fixed vertex {} is out of range (the mesh has {} vertices)", v, n));
+  for (const auto& h : c.handles)
+    if (h.vertex < 0 || h.vertex >= n) throw arap::Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", h.vertex, n));
+  push_undo();
+  std::fill(state_.role.begin(), state_.role.end(), role_free);
+  for (int v : c.fixed) state_.role[static_cast<std::size_t>(v)] = role_fixed;
+  for (const auto& h : c.handles) {
+    state_.role[static_cast<std::size_t>(h.vertex)] = role_handle;
+    state_.target.row(h.vertex) = h.position.transpose();
+  }
+  groups_ = 1;
+  group_ = 0;
+  state_.groups = 1;
+  refresh_flags();
+  dirty_ = true;
+}
+
+arap::Constraints Editor::constraints() const {
+  arap::Constraints c;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const int r = state_.role[static_cast<std::size_t>(v)];
+    if (r == role_fixed) c.fixed.push_back(v);
+    else if (r >= role_handle) c.handles.push_back({v, state_.target.row(v).transpose()});
+  }
+  return c;
+}
+
+void Editor::export_pose(const std::string& path) const {
+  arap::Mesh posed = mesh_;
+  posed.positions = exact_;
+  arap::save_mesh(path, posed);
+}
+
+void Editor::set_solver_options(const arap::SolverOptions& o) {
+  options_ = o;
+  dirty_ = true;
+}
+
+void Editor::refresh_flags() {
+  for (std::size_t v = 0; v < flags_.size(); ++v) {
+    const int r = state_.role[v];
+    uint32_t f = r == role_fixed ? VERTEX_FIXED : r >= role_handle ? VERTEX_HANDLE : 0u;
+    if (static_cast<int>(v) == hovered_) f |= VERTEX_HOVERED;
+    if (r >= role_handle && r - role_handle == drag_group_ && gesture_ != Gesture::none) f |= VERTEX_SELECTED;
+    flags_[v] = f;
+  }
+}
+
+void Editor::paint_at(double x, double y) {
+  const std::optional<PickHit> hit = pick_(x, y);
+  if (!hit) return;
+  // Screen-space brush over the vertices in front: within the radius on screen, and not farther from the
+  // eye than the surface under the cursor by more than a tenth of the scene.
+  const Camera cam = camera();
+  const double hit_depth = glm::length(hit->position - cam.eye);
+  const double slack = 0.1 * glm::length(glm::dvec3(mesh_.positions.colwise().maxCoeff()(0) - mesh_.positions.colwise().minCoeff()(0),
+                                                    mesh_.positions.colwise().maxCoeff()(1) - mesh_.positions.colwise().minCoeff()(1),
+                                                    mesh_.positions.colwise().maxCoeff()(2) - mesh_.positions.colwise().minCoeff()(2)));
+  const int role = tool_ == Tool::paint_fixed ? role_fixed : tool_ == Tool::paint_handle ? role_handle + group_ : role_free;
+  bool changed = false;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const glm::dvec3 p(exact_(v, 0), exact_(v, 1), exact_(v, 2));
+    const bool inside = glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius && glm::length(p - cam.eye) <= hit_depth + slack;
+    if (!inside && v != hit->vertex) continue;  // the vertex under the cursor is painted whatever the radius
+    int& r = state_.role[static_cast<std::size_t>(v)];
+    if (r == role) continue;
+    r = role;
+    if (role >= role_handle) state_.target.row(v) = exact_.row(v);  // a new handle stays where it is
+    changed = true;
+  }
+  if (changed) {
+    refresh_flags();
+    dirty_ = true;
+  }
+}
+
+void Editor::mouse_move(double x, double y) {
+  const double dx = x - mouse_x_, dy = y - mouse_y_;
+  mouse_x_ = x;
+  mouse_y_ = y;
+  switch (gesture_) {
+    case Gesture::orbit: camera_.orbit(dx, dy); break;
+    case Gesture::pan: camera_.pan(dx, dy, height_); break;
+    case Gesture::paint: paint_at(x, y); break;
+    case Gesture::drag: {
+      const Ray ray = camera().ray(x, y, width_, height_);
+      if (const auto p = intersect(ray, grab_point_, grab_normal_)) {
+        const glm::dvec3 delta = *p - grab_point_;
+        for (int v = 0; v < mesh_.vertex_count(); ++v)
+          if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_)
+            state_.target.row(v) = grab_targets_.row(v) + Eigen::RowVector3d(delta.x, delta.y, delta.z);
+        dirty_ = true;
+      }
+      break;
+    }
+    case Gesture::rotate: {
+      const glm::dvec2 c = project(grab_centroid_);
+      const double angle = std::atan2(y - c.y, x - c.x) - grab_angle_;
+      // Screen y points down: a clockwise drag on screen turns the group clockwise as seen.
+      const Eigen::Vector3d axis(grab_normal_.x, grab_normal_.y, grab_normal_.z);
+      const Eigen::Matrix3d rot = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+      const Eigen::RowVector3d centre(grab_centroid_.x, grab_centroid_.y, grab_centroid_.z);
+      for (int v = 0; v < mesh_.vertex_count(); ++v)
+        if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_)
+          state_.target.row(v) = (rot * (grab_targets_.row(v) - centre).transpose()).transpose() + centre;
+      dirty_ = true;
+      break;
+    }
+    case Gesture::none: {
+      if (ui_wants_mouse) break;
+      const std::optional<PickHit> hit = pick_(x, y);
+      const int hovered = hit ? hit->vertex : -1;
+      if (hovered != hovered_) {
+        hovered_ = hovered;
+        refresh_flags();
+      }
+      break;
+    }
+  }
+}
+
+void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
+  if (!pressed) {
+    if (gesture_ == Gesture::drag || gesture_ == Gesture::rotate) drag_group_ = -1;
+    gesture_ = Gesture::none;
+    refresh_flags();
+    return;
+  }
+  if (ui_wants_mouse || gesture_ != Gesture::none) return;
+  if (button == MouseButton::right || button == MouseButton::middle || (button == MouseButton::left && mods.shift)) {
+    gesture_ = Gesture::pan;
+    return;
+  }
+  if (tool_ != Tool::drag) {
+    push_undo();
+    gesture_ = Gesture::paint;
+    paint_at(mouse_x_, mouse_y_);
+    return;
+  }
+  // Drag mode: a press on a handle grabs its group (alt rotates it); anywhere else orbits.
+  const std::optional<PickHit> hit = pick_(mouse_x_, mouse_y_);
+  int group = -1;
+  if (hit) {
+    const int r = state_.role[static_cast<std::size_t>(hit->vertex)];
+    if (r >= role_handle) group = r - role_handle;
+    for (int k = 0; k < 3 && group < 0; ++k) {
+      const int rk = state_.role[static_cast<std::size_t>(mesh_.triangles(hit->triangle, k))];
+      if (rk >= role_handle) group = rk - role_handle;
+    }
+  }
+  if (group < 0) {
+    gesture_ = Gesture::orbit;
+    return;
+  }
+  push_undo();
+  drag_group_ = group;
+  const Camera cam = camera();
+  grab_point_ = hit->position;
+  grab_normal_ = glm::normalize(cam.target - cam.eye);
+  grab_targets_ = state_.target;
+  glm::dvec3 centroid(0.0);
+  int count = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group) {
+      centroid += glm::dvec3(state_.target(v, 0), state_.target(v, 1), state_.target(v, 2));
+      ++count;
+    }
+  grab_centroid_ = centroid / static_cast<double>(std::max(count, 1));
+  const glm::dvec2 c = project(grab_centroid_);
+  grab_angle_ = std::atan2(mouse_y_ - c.y, mouse_x_ - c.x);
+  gesture_ = mods.alt ? Gesture::rotate : Gesture::drag;
+  refresh_flags();
+}
+
+void Editor::scroll(double dy) {
+  if (!ui_wants_mouse) camera_.zoom(dy);
+}
+
+void Editor::key(int k, Mods mods) {
+  if (ui_wants_keyboard) return;
+  if (mods.ctrl && k == GLFW_KEY_Z) {
+    if (mods.shift) redo();
+    else undo();
+    return;
+  }
+  if (mods.ctrl && k == GLFW_KEY_Y) {
+    redo();
+    return;
+  }
+  switch (k) {
+    case GLFW_KEY_1: tool_ = Tool::paint_fixed; break;
+    case GLFW_KEY_2: tool_ = Tool::paint_handle; break;
+    case GLFW_KEY_3: tool_ = Tool::erase; break;
+    case GLFW_KEY_ESCAPE:
+    case GLFW_KEY_0: tool_ = Tool::drag; break;
+    case GLFW_KEY_N: new_handle_group(); break;
+    case GLFW_KEY_F: frame_mesh(); break;
+    case GLFW_KEY_W: wireframe = !wireframe; break;
+    case GLFW_KEY_R: reset_pose(); break;
+    case GLFW_KEY_C: clear_constraints(); break;
+    default: break;
+  }
+}
+
+void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool hold) {
+  SolveRequest r;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const int role = state_.role[static_cast<std::size_t>(v)];
+    if (role == role_fixed) r.fixed.push_back(v);
+    else if (role >= role_handle) r.handles.push_back(v);
+  }
+  r.targets.resize(static_cast<Eigen::Index>(r.handles.size()), 3);
+  for (std::size_t h = 0; h < r.handles.size(); ++h) r.targets.row(static_cast<Eigen::Index>(h)) = state_.target.row(r.handles[h]);
+  r.options = options_;
+  r.reset = reset;
+  r.start_pose = start;
+  r.hold = hold;
+  r.id = ++request_id_;
+  worker_.post(std::move(r));
+  dirty_ = false;
+}
+
+void Editor::update() {
+  if (dirty_) post(false, std::nullopt, false);
+  while (worker_.acquire()) {
+    const PublishedPose& p = worker_.pose();
+    if (!p.error.empty()) {
+      error_ = p.error;
+      continue;
+    }
+    if (p.request_id == request_id_) error_.clear();
+    display_ = p.positions;
+    exact_ = p.exact;
+    pose_ = p;
+    have_pose_ = true;
+    if (p.last_iteration_ms > 0) iterations_per_second_ = 1000.0 / p.last_iteration_ms;
+  }
+}
+
+bool Editor::wait_solver(double timeout_seconds) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_seconds);
+  while (std::chrono::steady_clock::now() < until) {
+    update();
+    if (!dirty_ && !worker_.busy()) {
+      update();
+      return true;
+    }
+    worker_.wait_idle(0.05);
+  }
+  return false;
+}
+
+}  // namespace engine

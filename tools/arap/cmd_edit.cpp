@@ -1,0 +1,34 @@
+// `arap edit [MESH]`: the interactive editor (a window; under xvfb-run without a display).
+#include <cstdlib>
+
+#include "commands.h"
+#include "engine/editor/app.h"
+
+namespace arap::cli {
+
+void add_edit(CLI::App& app) {
+  auto opts = std::make_shared<engine::EditOptions>();
+  CLI::App* cmd = app.add_subcommand("edit", "Paint constraints and drag handles in a window (the editor)");
+  cmd->add_option("mesh", opts->mesh, "Mesh file (.obj, .off, .ply, .stl); default: the bundled cactus");
+  cmd->add_option("--constraints", opts->constraints, "Constraints JSON to start from");
+  cmd->add_option("--script", opts->script, "Replay input events from a JSON script (fixed window size)");
+  cmd->add_option("--width", opts->width, "Window width")->check(CLI::Range(64, 8192));
+  cmd->add_option("--height", opts->height, "Window height")->check(CLI::Range(64, 8192));
+  cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
+  cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
+  cmd->callback([opts] {
+    engine::EditOptions o = *opts;
+    o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
+    int code = 0;
+    try {
+      code = engine::run_editor(o);
+    } catch (const arap::Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw Error(e.what());
+    }
+    if (code != 0) throw Error("the editor reported Vulkan validation messages");
+  });
+}
+
+}  // namespace arap::cli
