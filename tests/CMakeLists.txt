@@ -60,3 +60,12 @@ if(ARAP_TSAN_TESTS AND NOT ARAP_SANITIZE)
   add_test(NAME tsan.worker COMMAND arap_worker_tests_tsan)
   set_tests_properties(tsan.worker PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1" TIMEOUT 600)
 endif()
+
+# The editor, scripted, under Xvfb.
+add_executable(arap_editor_tests engine/editor_test.cpp)
+target_link_libraries(arap_editor_tests PRIVATE arap_engine GTest::gtest_main ${STB_LIBRARY} nlohmann_json::nlohmann_json)
+target_include_directories(arap_editor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} /usr/include/stb)
+target_compile_definitions(arap_editor_tests PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
+add_dependencies(arap_editor_tests arap)
+add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_editor_tests>)
+set_tests_properties(engine.editor PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 300)

@@ -7,7 +7,12 @@
 namespace arap::cli {
 
 void add_edit(CLI::App& app) {
-  auto opts = std::make_shared<engine::EditOptions>();
+  struct Options {
+    engine::EditOptions edit;
+    std::string energy, weights;
+  };
+  auto all = std::make_shared<Options>();
+  engine::EditOptions* opts = &all->edit;
   CLI::App* cmd = app.add_subcommand("edit", "Paint constraints and drag handles in a window (the editor)");
   cmd->add_option("mesh", opts->mesh, "Mesh file (.obj, .off, .ply, .stl); default: the bundled cactus");
   cmd->add_option("--constraints", opts->constraints, "Constraints JSON to start from");
@@ -16,8 +21,10 @@ void add_edit(CLI::App& app) {
   cmd->add_option("--height", opts->height, "Window height")->check(CLI::Range(64, 8192));
   cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
   cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
-  cmd->callback([opts] {
-    engine::EditOptions o = *opts;
+  add_solver_options(*cmd, opts->solver, all->energy, all->weights);
+  cmd->callback([all] {
+    apply_names(all->edit.solver, all->energy, all->weights);
+    engine::EditOptions o = all->edit;
     o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
     int code = 0;
     try {

@@ -78,6 +78,7 @@ class App {
  private:
   void open(const std::string& path, bool fatal);
   std::optional<PickHit> pick(double x, double y);
+  Editor& editor() { return *session_.editor; }
   void panel();
   bool run_script();  // false when the script asked to quit
   void screenshot_now(const std::string& path);
@@ -121,6 +122,7 @@ void App::open(const std::string& path, bool fatal) {
     next.name = name;
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
+    next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
     session_ = std::move(next);
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
     error_.clear();
@@ -281,6 +283,16 @@ bool App::run_script() {
       ed.export_pose(e.path);
     } else if (e.type == "save_constraints") {
       arap::save_constraints(e.path, ed.constraints());
+    } else if (e.type == "open") {
+      open(e.path, false);  // a failure shows the error and keeps the session
+      if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
+    } else if (e.type == "load_constraints") {
+      try {
+        ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
+      } catch (const std::exception& ex) {
+        error_ = ex.what();
+        std::cerr << "arap: error: " << error_ << '\n';
+      }
     } else if (e.type == "quit") {
       return false;
     }

@@ -81,7 +81,8 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
       if (ev.key < 0) throw std::runtime_error(fmt::format("{}: unknown key '{}' (A-Z, 0-9, escape, space)", where, k));
     } else if (ev.type == "scroll") {
       ev.dy = number("dy");
-    } else if (ev.type == "screenshot" || ev.type == "export" || ev.type == "save_constraints") {
+    } else if (ev.type == "screenshot" || ev.type == "export" || ev.type == "save_constraints" || ev.type == "open" ||
+               ev.type == "load_constraints") {
       ev.path = text("path");
     } else if (ev.type != "wait_solver" && ev.type != "quit") {
       throw std::runtime_error(fmt::format("{}: unknown event type '{}'", where, ev.type));

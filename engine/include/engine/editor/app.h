@@ -3,6 +3,8 @@
 // replay of input scripts.
 #include <string>
 
+#include "arap/solver.h"
+
 namespace engine {
 
 struct EditOptions {
@@ -12,6 +14,7 @@ struct EditOptions {
   std::string screenshot;   // optional: once the solver is idle, write the window image and quit
   int width = 1280, height = 720;
   bool validation = false;  // any validation message then fails the run (exit 1)
+  arap::SolverOptions solver;  // the panel's starting solver settings
 };
 
 // Runs until the window closes or the script quits; returns the process exit code. Throws

@@ -4,7 +4,8 @@
 //               {"type": "mouse_down" | "mouse_up", "button": "left" | "right" | "middle", "mods": ["shift", "ctrl", "alt"]},
 //               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D}, {"type": "wait_solver"},
 //               {"type": "screenshot", "path": P}, {"type": "export", "path": P},
-//               {"type": "save_constraints", "path": P}, {"type": "quit"}]}
+//               {"type": "save_constraints", "path": P}, {"type": "quit"},
+//               {"type": "open", "path": P}, {"type": "load_constraints", "path": P}]}
 // An event with "frame" waits for that frame; one without follows the previous event in the same frame.
 #include <string>
 #include <vector>

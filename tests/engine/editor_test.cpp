@@ -1,0 +1,159 @@
+// The editor driven by scripts under Xvfb with validation on: paint fixed and handle regions, drag,
+// wait, export; the exported pose meets its constraints and has the energy `arap deform` reaches; undo
+// and redo restore exact poses; a failed load keeps the state; the screenshot shows the mesh.
+#include <gtest/gtest.h>
+#include <stb_image.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "arap/constraints.h"
+#include "arap/diagnostics.h"
+#include "arap/generate.h"
+#include "arap/mesh_io.h"
+#include "arap/solver.h"
+#include "engine/render/camera.h"
+#include "test_support.h"
+
+namespace engine {
+namespace {
+
+constexpr int width = 800, height = 600;
+
+// The pixel where vertex v of the rest mesh appears with the editor's opening camera.
+glm::dvec2 pixel_of(const arap::Mesh& m, int v) {
+  const arap::MeshStats s = arap::compute_stats(m);
+  const Camera c = default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  const glm::dvec4 clip = c.view_projection(static_cast<double>(width) / height) * glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
+  return {(clip.x / clip.w + 1.0) * 0.5 * width, (clip.y / clip.w + 1.0) * 0.5 * height};
+}
+
+// The front-most vertex (largest z) among those whose y is within [lo, hi], nearest the x axis.
+int front_vertex(const arap::Mesh& m, double lo, double hi) {
+  int best = -1;
+  for (int v = 0; v < m.vertex_count(); ++v)
+    if (m.positions(v, 1) >= lo && m.positions(v, 1) <= hi && std::abs(m.positions(v, 0)) < 0.15 &&
+        (best < 0 || m.positions(v, 2) > m.positions(best, 2)))
+      best = v;
+  return best;
+}
+
+using Events = nlohmann::json;
+Events move(double x, double y) { return {{"type", "mouse_move"}, {"x", x}, {"y", y}}; }
+Events key(const char* k) { return {{"type", "key"}, {"key", k}}; }
+Events button(const char* type) { return {{"type", type}, {"button", "left"}}; }
+
+int run_editor(const std::vector<Events>& events, const std::string& name, const std::string& extra = "--tolerance 1e-10 --iterations 20000") {
+  const auto script = arap::test::write_file(name + ".json", nlohmann::json{{"events", events}}.dump(1));
+  const std::string command = std::string(ARAP_EXECUTABLE) + " edit " + extra + " --validation --width " + std::to_string(width) +
+                              " --height " + std::to_string(height) + " --script '" + script.string() + "' 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// Paint the bottom fixed and the top as a handle, then drag the handle 120 pixels right.
+std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir) {
+  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, -0.3, -0.1)), top = pixel_of(m, front_vertex(m, 2.45, 2.6));
+  std::vector<Events> e = {move(bottom.x, bottom.y), key("1"), button("mouse_down")};
+  for (int k = -3; k <= 3; ++k) e.push_back(move(bottom.x + 8 * k, bottom.y));
+  e.push_back(button("mouse_up"));
+  e.insert(e.end(), {move(top.x, top.y), key("2"), button("mouse_down"), move(top.x + 5, top.y), button("mouse_up"), key("0")});
+  e.push_back({{"type", "wait_solver"}});
+  e.push_back({{"type", "export"}, {"path", dir + "/before.obj"}});
+  e.insert(e.end(), {move(top.x, top.y), button("mouse_down")});
+  for (int k = 1; k <= 12; ++k) e.push_back(move(top.x + 10 * k, top.y));
+  e.push_back(button("mouse_up"));
+  e.push_back({{"type", "wait_solver"}});
+  e.push_back({{"type", "export"}, {"path", dir + "/after.obj"}});
+  e.push_back({{"type", "save_constraints"}, {"path", dir + "/constraints.json"}});
+  return e;
+}
+
+TEST(Editor, PaintDragExportMatchesDeform) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const std::string dir = arap::test::scratch_dir().string();
+  std::vector<Events> events = paint_and_drag(m, dir);
+  events.push_back({{"type", "screenshot"}, {"path", dir + "/shot.png"}});
+  events.push_back({{"type", "quit"}});
+  ASSERT_EQ(run_editor(events, "drag"), 0);
+
+  const arap::Constraints c = arap::load_constraints(dir + "/constraints.json", m.vertex_count());
+  ASSERT_GT(c.fixed.size(), 5u);
+  ASSERT_GT(c.handles.size(), 0u);
+  const arap::Mesh after = arap::load_mesh(dir + "/after.obj").mesh;
+  for (int v : c.fixed) EXPECT_EQ(after.positions.row(v), m.positions.row(v)) << "fixed vertex " << v << " moved";
+  double moved = 0;
+  for (const auto& h : c.handles) {
+    EXPECT_LT((after.positions.row(h.vertex).transpose() - h.position).norm(), 1e-9) << "handle " << h.vertex;
+    moved = std::max(moved, (h.position - m.positions.row(h.vertex).transpose()).norm());
+  }
+  EXPECT_GT(moved, 0.3) << "the drag moved the handle";
+  // The pose's energy is what `arap deform` reaches with the saved constraints.
+  const auto report = arap::test::scratch_dir() / "deform.json";
+  const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + (arap::test::source_dir() / "assets/cactus.obj").string() +
+                             "' --constraints '" + dir + "/constraints.json' --tolerance 1e-10 --iterations 20000 --report '" + report.string() + "' > /dev/null";
+  ASSERT_EQ(std::system(deform.c_str()), 0);
+  const double expected = nlohmann::json::parse(arap::test::read_file(report))["energy"].back().get<double>();
+  arap::Solver solver(m);
+  const double energy = solver.energy_of(after.positions);
+  EXPECT_NEAR(energy, expected, 1e-4 * expected);
+
+  int w = 0, h = 0, ch = 0;
+  unsigned char* shot = stbi_load((dir + "/shot.png").c_str(), &w, &h, &ch, 4);
+  ASSERT_NE(shot, nullptr);
+  EXPECT_EQ(w, width);
+  EXPECT_EQ(h, height);
+  const glm::dvec2 middle = pixel_of(m, front_vertex(m, 0.4, 0.6));
+  const unsigned char* p = shot + 4 * (static_cast<int>(middle.y) * w + static_cast<int>(middle.x));
+  EXPECT_GT(p[0] + p[1] + p[2], 3 * 120) << "the trunk is drawn there (light grey on the dark background)";
+  stbi_image_free(shot);
+}
+
+TEST(Editor, UndoAndRedoRestoreExactPoses) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const std::string dir = (arap::test::scratch_dir() / "undo").string();
+  std::filesystem::create_directories(dir);
+  std::vector<Events> events = paint_and_drag(m, dir);
+  events.insert(events.end(), {{{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}}, {{"type", "wait_solver"}},
+                               {{"type", "export"}, {"path", dir + "/undone.obj"}},
+                               {{"type", "key"}, {"key", "Y"}, {"mods", {"ctrl"}}}, {{"type", "wait_solver"}},
+                               {{"type", "export"}, {"path", dir + "/redone.obj"}}, {{"type", "quit"}}});
+  ASSERT_EQ(run_editor(events, "undo"), 0);
+  const arap::Positions before = arap::load_mesh(dir + "/before.obj").mesh.positions;
+  const arap::Positions after = arap::load_mesh(dir + "/after.obj").mesh.positions;
+  const arap::Positions undone = arap::load_mesh(dir + "/undone.obj").mesh.positions;
+  const arap::Positions redone = arap::load_mesh(dir + "/redone.obj").mesh.positions;
+  EXPECT_GT((after - before).cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_TRUE((undone.array() == before.array()).all()) << "undo restores the pose before the drag exactly";
+  EXPECT_TRUE((redone.array() == after.array()).all()) << "redo restores the dragged pose exactly";
+}
+
+TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const std::string dir = (arap::test::scratch_dir() / "failed").string();
+  std::filesystem::create_directories(dir);
+  const auto truncated = arap::test::write_file("truncated.off", "OFF\n3 1 0\n0 0 0\n");
+  const auto bad = arap::test::write_file("bad-range.json", R"({"fixed": [99999]})");
+  std::vector<Events> events = paint_and_drag(m, dir);
+  events.insert(events.end(), {{{"type", "open"}, {"path", truncated.string()}}, {{"type", "open"}, {"path", dir + "/missing.obj"}},
+                               {{"type", "load_constraints"}, {"path", bad.string()}}, {{"type", "wait_solver"}},
+                               {{"type", "export"}, {"path", dir + "/kept.obj"}},
+                               {{"type", "save_constraints"}, {"path", dir + "/kept.json"}}, {{"type", "quit"}}});
+  ASSERT_EQ(run_editor(events, "failed"), 0);
+  const arap::Positions after = arap::load_mesh(dir + "/after.obj").mesh.positions;
+  const arap::Positions kept = arap::load_mesh(dir + "/kept.obj").mesh.positions;
+  EXPECT_TRUE((kept.array() == after.array()).all()) << "the pose survived the failed loads";
+  EXPECT_EQ(arap::test::read_file(dir + "/kept.json"), arap::test::read_file(dir + "/constraints.json"));
+}
+
+TEST(Editor, BadCommandLineInputIsAClearError) {
+  // Loading bad constraints from the command line is an error with the file named, exit 1.
+  const auto bad = arap::test::write_file("bad-constraints.json", R"({"fixed": [99999]})");
+  ASSERT_EQ(run_editor({{{"type", "quit"}}}, "bad", "--constraints '" + bad.string() + "'"), 1);
+  // A script with a bad event is refused before the window opens.
+  EXPECT_EQ(run_editor({{{"type", "teleport"}}}, "unknown"), 1);
+}
+
+}  // namespace
+}  // namespace engine
