@@ -7,6 +7,7 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_vulkan.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -98,6 +99,7 @@ class App {
   std::size_t next_event_ = 0;
   long long frame_ = 0;
   double frame_ms_ = 0;
+  std::vector<double> frame_times_;  // for the summary printed at exit
   std::string screenshot_path_;
   bool quit_ = false;
 };
@@ -151,7 +153,7 @@ void App::panel() {
   Editor& ed = *session_.editor;
   ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
-  ImGui::Begin("arap");
+  ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::Text("%s", session_.name.c_str());
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
@@ -373,7 +375,8 @@ int App::run() {
     Editor& ed = *session_.editor;
     const VkExtent2D extent = target_->extent();
     if (extent.width > 0) ed.set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
-    if (!script_.empty() && !run_script()) break;
+    // Scripts start once the panel has been laid out (ImGui hides auto-sized windows in their first frame).
+    if (!script_.empty() && frame_ >= 2 && !run_script()) break;
     if (!options_.screenshot.empty() && !screenshot_pending_quit && frame_ > 2 && !ed.solver_busy()) {
       ed.wait_solver(600.0);
       screenshot_now(options_.screenshot);
@@ -415,8 +418,17 @@ int App::run() {
       if (screenshot_pending_quit) quit_ = true;
     }
     const auto now = std::chrono::steady_clock::now();
-    frame_ms_ = 0.9 * frame_ms_ + 0.1 * std::chrono::duration<double, std::milli>(now - last).count();
+    const double ms = std::chrono::duration<double, std::milli>(now - last).count();
+    frame_ms_ = 0.9 * frame_ms_ + 0.1 * ms;
+    if (frame_times_.size() < 100000) frame_times_.push_back(ms);
     last = now;
+  }
+  if (!frame_times_.empty()) {
+    std::vector<double> t = frame_times_;
+    std::sort(t.begin(), t.end());
+    std::cerr << fmt::format("arap edit: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
+                             t.size(), ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100],
+                             session_.editor->solver_iterations_per_second());
   }
   vkDeviceWaitIdle(ctx_->device());
   ImGui_ImplVulkan_Shutdown();

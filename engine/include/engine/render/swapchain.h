@@ -27,7 +27,10 @@ class SwapchainTarget final : public RenderTarget {
   // Runs `destroy` once the frame being recorded now has finished on the GPU.
   void defer(std::function<void()> destroy);
   // The next frame's image is copied out as well; screenshot() then holds it (RGBA8, rows from the top).
-  void request_screenshot() { screenshot_requested_ = true; }
+  void request_screenshot() {
+    screenshot_requested_ = true;
+    screenshot_.clear();
+  }
   bool has_screenshot() const { return !screenshot_.empty(); }
   const std::vector<uint8_t>& screenshot() const { return screenshot_; }
   VkExtent2D screenshot_extent() const { return screenshot_extent_; }
