@@ -429,6 +429,10 @@ int App::run() {
     std::cerr << fmt::format("arap edit: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
                              t.size(), ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100],
                              session_.editor->solver_iterations_per_second());
+    if (!session_.editor->solver_error().empty()) std::cerr << "arap edit: solver: " << session_.editor->solver_error() << '\n';
+    if (const PublishedPose* p = session_.editor->last_pose())
+      std::cerr << fmt::format("arap edit: last pose: request {}, {} iterations, {}\n", p->request_id, p->iterations,
+                               p->converged ? "converged" : "not converged");
   }
   vkDeviceWaitIdle(ctx_->device());
   ImGui_ImplVulkan_Shutdown();
