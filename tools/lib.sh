@@ -25,7 +25,7 @@ ARAP_PACKAGES=(
   g++ cmake ninja-build git pkg-config ca-certificates
   libeigen3-dev libmetis-dev libtinyobjloader-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools libglm-dev libglfw3-dev libstb-dev
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers glslang-tools libglm-dev libglfw3-dev libstb-dev libimgui-dev
   xvfb xauth
 )
 
