@@ -157,6 +157,8 @@ void App::panel() {
   ImGui::Text("%s", session_.name.c_str());
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
+  const PassTimes gpu = session_.renderer->pass_times(last_frame_);
+  ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms);
   if (const PublishedPose* p = ed.last_pose()) {
     ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
                 p->energy.empty() ? 0.0 : p->energy.back());
@@ -407,7 +409,9 @@ int App::run() {
     };
     recorder.in_pass = [&](VkCommandBuffer c, int f) {
       session_.renderer->record_draw(c, f, draw);
+      session_.renderer->record_overlay_begin(c, f);
       ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), c);
+      session_.renderer->record_overlay_end(c, f);
     };
     if (target_->draw_frame(recorder, {0.16f, 0.17f, 0.20f})) ++frame_;
     else std::this_thread::sleep_for(std::chrono::milliseconds(10));  // minimised

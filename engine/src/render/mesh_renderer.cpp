@@ -68,15 +68,17 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
-  normals_layout_ = vk::make_storage_layout(device, 5, VK_SHADER_STAGE_COMPUTE_BIT);
-  pick_layout_ = vk::make_storage_layout(device, 3, VK_SHADER_STAGE_COMPUTE_BIT);
-  resolve_layout_ = vk::make_storage_layout(device, 4, VK_SHADER_STAGE_COMPUTE_BIT);
+  normals_layout_ = {device, vk::make_storage_layout(device, 5, VK_SHADER_STAGE_COMPUTE_BIT)};
+  pick_layout_ = {device, vk::make_storage_layout(device, 3, VK_SHADER_STAGE_COMPUTE_BIT)};
+  resolve_layout_ = {device, vk::make_storage_layout(device, 4, VK_SHADER_STAGE_COMPUTE_BIT)};
   VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 12 * frames_in_flight};
   VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   pool.maxSets = 3 * frames_in_flight;
   pool.poolSizeCount = 1;
   pool.pPoolSizes = &size;
-  VK_CHECK(vkCreateDescriptorPool(device, &pool, nullptr, &pool_));
+  VkDescriptorPool raw_pool;
+  VK_CHECK(vkCreateDescriptorPool(device, &pool, nullptr, &raw_pool));
+  pool_ = {device, raw_pool};
 
   for (Frame& fr : frames_) {
     fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
@@ -95,15 +97,15 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     set_positions(static_cast<int>(&fr - frames_.data()), mesh.positions);
   }
 
-  normals_pipeline_layout_ = vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
-  pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
-  resolve_pipeline_layout_ = vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
-  normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
-  pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
-  resolve_pipeline_ = vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
+  normals_pipeline_layout_ = {device, vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
+  pick_pipeline_layout_ = {device, vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
+  resolve_pipeline_layout_ = {device, vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
+  normals_pipeline_ = {device, vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv)};
+  pick_pipeline_ = {device, vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv)};
+  resolve_pipeline_ = {device, vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv)};
 
-  draw_layout_ = vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
-                                          VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+  draw_layout_ = {device, vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
+                                                   VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT)};
   VkShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
   VkShaderModule frag = vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
   vk::GraphicsPipelineDesc desc;
@@ -113,33 +115,24 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   desc.fragment = frag;
   desc.bindings = {{12, VK_FORMAT_R32G32B32_SFLOAT}, {16, VK_FORMAT_R32G32B32A32_SFLOAT}, {4, VK_FORMAT_R32_UINT}};
   desc.depth_bias = true;
-  fill_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  fill_pipeline_ = {device, vk::make_graphics_pipeline(device, desc)};
   desc.polygon_mode = VK_POLYGON_MODE_LINE;
   desc.depth_bias = false;
   desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
-  wire_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  wire_pipeline_ = {device, vk::make_graphics_pipeline(device, desc)};
   vkDestroyShaderModule(device, vert, nullptr);
   vkDestroyShaderModule(device, frag, nullptr);
 
   VkQueryPoolCreateInfo q{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
   q.queryType = VK_QUERY_TYPE_TIMESTAMP;
-  q.queryCount = 6 * frames_in_flight;
-  VK_CHECK(vkCreateQueryPool(device, &q, nullptr, &queries_));
+  q.queryCount = 8 * frames_in_flight;
+  VkQueryPool raw_queries;
+  VK_CHECK(vkCreateQueryPool(device, &q, nullptr, &raw_queries));
+  queries_ = {device, raw_queries};
   vkResetQueryPool(device, queries_, 0, q.queryCount);
 }
 
-MeshRenderer::~MeshRenderer() {
-  VkDevice device = ctx_.device();
-  vkDeviceWaitIdle(device);
-  for (VkPipeline p : {normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_})
-    if (p != VK_NULL_HANDLE) vkDestroyPipeline(device, p, nullptr);
-  for (VkPipelineLayout l : {normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_})
-    if (l != VK_NULL_HANDLE) vkDestroyPipelineLayout(device, l, nullptr);
-  for (VkDescriptorSetLayout l : {normals_layout_, pick_layout_, resolve_layout_})
-    if (l != VK_NULL_HANDLE) vkDestroyDescriptorSetLayout(device, l, nullptr);
-  if (pool_ != VK_NULL_HANDLE) vkDestroyDescriptorPool(device, pool_, nullptr);
-  if (queries_ != VK_NULL_HANDLE) vkDestroyQueryPool(device, queries_, nullptr);
-}
+MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
 
 void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
   float* out = positions(f);
@@ -149,8 +142,8 @@ void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
 
 void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(6 * f);
-  vkCmdResetQueryPool(cmd, queries_, q, 6);
+  const uint32_t q = static_cast<uint32_t>(8 * f);
+  vkCmdResetQueryPool(cmd, queries_, q, 8);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_layout_, 0, 1, &fr.normals_set, 0, nullptr);
@@ -160,14 +153,15 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 1);
   compute_to_compute(cmd, VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT,
                      VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
-  // Until a pick is recorded, its two timestamps mark the same instant.
+  // Until a pick is recorded, its two timestamps mark the same instant. (The overlay's are written by
+  // record_overlay_*, inside the render pass, where a query cannot be reset again.)
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 4);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
 }
 
 void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(6 * f);
+  const uint32_t q = static_cast<uint32_t>(8 * f);
   if (timed) {
     vkCmdResetQueryPool(cmd, queries_, q + 4, 2);
     vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 4);
@@ -196,7 +190,7 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool 
 
 void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(6 * f);
+  const uint32_t q = static_cast<uint32_t>(8 * f);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 2);
   const VkBuffer buffers[3] = {fr.positions.handle(), fr.normals.handle(), fr.flags.handle()};
   const VkDeviceSize offsets[3] = {0, 0, 0};
@@ -230,13 +224,27 @@ std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
   return std::vector<glm::vec4>(data, data + vertex_count_);
 }
 
+void MeshRenderer::record_overlay_begin(VkCommandBuffer cmd, int f) const {
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, static_cast<uint32_t>(8 * f) + 6);
+}
+
+void MeshRenderer::record_overlay_end(VkCommandBuffer cmd, int f) const {
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(8 * f) + 7);
+}
+
 PassTimes MeshRenderer::pass_times(int f) const {
-  uint64_t t[6] = {};
-  const VkResult r = vkGetQueryPoolResults(ctx_.device(), queries_, static_cast<uint32_t>(6 * f), 6, sizeof t, t,
-                                           sizeof(uint64_t), VK_QUERY_RESULT_64_BIT);
-  if (r != VK_SUCCESS) return {};
+  uint64_t t[8] = {};
+  const auto first = static_cast<uint32_t>(8 * f);
+  if (vkGetQueryPoolResults(ctx_.device(), queries_, first, 6, 6 * sizeof(uint64_t), t, sizeof(uint64_t),
+                            VK_QUERY_RESULT_64_BIT) != VK_SUCCESS)
+    return {};
   const double period = ctx_.properties().limits.timestampPeriod * 1e-6;  // ns per tick -> ms
-  return {(t[1] - t[0]) * period, (t[3] - t[2]) * period, (t[5] - t[4]) * period};
+  PassTimes times{(t[1] - t[0]) * period, (t[3] - t[2]) * period, (t[5] - t[4]) * period, 0.0};
+  // The overlay pair exists only in frames that drew one.
+  if (vkGetQueryPoolResults(ctx_.device(), queries_, first + 6, 2, 2 * sizeof(uint64_t), t + 6, sizeof(uint64_t),
+                            VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
+    times.overlay_ms = (t[7] - t[6]) * period;
+  return times;
 }
 
 }  // namespace engine

@@ -9,6 +9,7 @@
 
 #include "arap/mesh.h"
 #include "engine/render/camera.h"
+#include "engine/vk/owned.h"
 #include "engine/vk/resources.h"
 #include "shared.h"
 
@@ -26,7 +27,7 @@ struct DrawSettings {
 
 // GPU time of each pass of the last completed frame, in milliseconds.
 struct PassTimes {
-  double normals_ms = 0, mesh_ms = 0, pick_ms = 0;
+  double normals_ms = 0, mesh_ms = 0, pick_ms = 0, overlay_ms = 0;
 };
 
 class MeshRenderer {
@@ -54,6 +55,9 @@ class MeshRenderer {
   // After frame f's commands completed.
   gpu::PickResult pick_result(int f) const { return *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>(); }
   PassTimes pass_times(int f) const;
+  // Bracket what the caller draws over the mesh (the ImGui panel), inside the render pass.
+  void record_overlay_begin(VkCommandBuffer cmd, int f) const;
+  void record_overlay_end(VkCommandBuffer cmd, int f) const;
   // Copies frame f's normals back to the host (tests and tools; waits for the device).
   std::vector<glm::vec4> download_normals(int f) const;
 
@@ -66,13 +70,12 @@ class MeshRenderer {
   int vertex_count_, triangle_count_;
   vk::Buffer triangles_, offsets_, incident_;
   std::array<Frame, frames_in_flight> frames_;
-  VkDescriptorPool pool_ = VK_NULL_HANDLE;
-  VkDescriptorSetLayout normals_layout_ = VK_NULL_HANDLE, pick_layout_ = VK_NULL_HANDLE, resolve_layout_ = VK_NULL_HANDLE;
-  VkPipelineLayout normals_pipeline_layout_ = VK_NULL_HANDLE, pick_pipeline_layout_ = VK_NULL_HANDLE,
-                   resolve_pipeline_layout_ = VK_NULL_HANDLE, draw_layout_ = VK_NULL_HANDLE;
-  VkPipeline normals_pipeline_ = VK_NULL_HANDLE, pick_pipeline_ = VK_NULL_HANDLE, resolve_pipeline_ = VK_NULL_HANDLE,
-             fill_pipeline_ = VK_NULL_HANDLE, wire_pipeline_ = VK_NULL_HANDLE;
-  VkQueryPool queries_ = VK_NULL_HANDLE;  // 6 timestamps per frame: normals, mesh, pick (begin, end)
+  // Declared in creation order: members are destroyed in reverse, pipelines before their layouts.
+  vk::DescriptorPool pool_;
+  vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_;
+  vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_;
+  vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_;
+  vk::QueryPool queries_;  // 8 timestamps per frame: normals, mesh, pick, overlay (begin, end)
 };
 
 }  // namespace engine
