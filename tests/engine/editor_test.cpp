@@ -44,17 +44,26 @@ Events move(double x, double y) { return {{"type", "mouse_move"}, {"x", x}, {"y"
 Events key(const char* k) { return {{"type", "key"}, {"key", k}}; }
 Events button(const char* type) { return {{"type", type}, {"button", "left"}}; }
 
-int run_editor(const std::vector<Events>& events, const std::string& name, const std::string& extra = "--tolerance 1e-10 --iterations 20000") {
+// Runs `arap edit` on the bundled mesh `mesh` with the script; returns the exit code.
+int run_editor(const std::vector<Events>& events, const std::string& name, const std::string& mesh = "cactus.obj",
+               const std::string& extra = "--tolerance 1e-10 --iterations 20000") {
   const auto script = arap::test::write_file(name + ".json", nlohmann::json{{"events", events}}.dump(1));
-  const std::string command = std::string(ARAP_EXECUTABLE) + " edit " + extra + " --validation --width " + std::to_string(width) +
+  const std::string command = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets" / mesh).string() + "' " + extra + " --validation --width " + std::to_string(width) +
                               " --height " + std::to_string(height) + " --script '" + script.string() + "' 2>&1";
   const int status = std::system(command.c_str());
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // Paint the bottom fixed and the top as a handle, then drag the handle 120 pixels right.
-std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir) {
-  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, -0.3, -0.1)), top = pixel_of(m, front_vertex(m, 2.45, 2.6));
+struct Aim {
+  double bottom_lo, bottom_hi, top_lo, top_hi;  // y ranges of the regions to paint
+};
+constexpr Aim cactus_aim{-0.3, -0.1, 2.45, 2.6};
+
+std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir, const Aim& aim = cactus_aim) {
+  // Aim a little beside the vertices: a ray through a vertex exactly grazes every triangle around it.
+  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, aim.bottom_lo, aim.bottom_hi)) + glm::dvec2(2.3, -1.7);
+  const glm::dvec2 top = pixel_of(m, front_vertex(m, aim.top_lo, aim.top_hi)) + glm::dvec2(2.3, 1.7);
   std::vector<Events> e = {move(bottom.x, bottom.y), key("1"), button("mouse_down")};
   for (int k = -3; k <= 3; ++k) e.push_back(move(bottom.x + 8 * k, bottom.y));
   e.push_back(button("mouse_up"));
@@ -70,13 +79,24 @@ std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir) 
   return e;
 }
 
-TEST(Editor, PaintDragExportMatchesDeform) {
-  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
-  const std::string dir = arap::test::scratch_dir().string();
-  std::vector<Events> events = paint_and_drag(m, dir);
+struct DragCase {
+  const char* mesh;
+  Aim aim;
+  friend std::ostream& operator<<(std::ostream& os, const DragCase& c) { return os << c.mesh; }
+};
+
+class PaintAndDrag : public ::testing::TestWithParam<DragCase> {};
+
+TEST_P(PaintAndDrag, ExportMatchesDeform) {
+  const DragCase param = GetParam();
+  const auto mesh_path = arap::test::source_dir() / "assets" / param.mesh;
+  const arap::Mesh m = arap::load_mesh(mesh_path).mesh;
+  const std::string dir = (arap::test::scratch_dir() / param.mesh).string();
+  std::filesystem::create_directories(dir);
+  std::vector<Events> events = paint_and_drag(m, dir, param.aim);
   events.push_back({{"type", "screenshot"}, {"path", dir + "/shot.png"}});
   events.push_back({{"type", "quit"}});
-  ASSERT_EQ(run_editor(events, "drag"), 0);
+  ASSERT_EQ(run_editor(events, std::string("drag-") + param.mesh, param.mesh), 0);
 
   const arap::Constraints c = arap::load_constraints(dir + "/constraints.json", m.vertex_count());
   ASSERT_GT(c.fixed.size(), 5u);
@@ -90,8 +110,8 @@ TEST(Editor, PaintDragExportMatchesDeform) {
   }
   EXPECT_GT(moved, 0.3) << "the drag moved the handle";
   // The pose's energy is what `arap deform` reaches with the saved constraints.
-  const auto report = arap::test::scratch_dir() / "deform.json";
-  const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + (arap::test::source_dir() / "assets/cactus.obj").string() +
+  const auto report = std::filesystem::path(dir) / "deform.json";
+  const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + mesh_path.string() +
                              "' --constraints '" + dir + "/constraints.json' --tolerance 1e-10 --iterations 20000 --report '" + report.string() + "' > /dev/null";
   ASSERT_EQ(std::system(deform.c_str()), 0);
   const double expected = nlohmann::json::parse(arap::test::read_file(report))["energy"].back().get<double>();
@@ -104,11 +124,21 @@ TEST(Editor, PaintDragExportMatchesDeform) {
   ASSERT_NE(shot, nullptr);
   EXPECT_EQ(w, width);
   EXPECT_EQ(h, height);
-  const glm::dvec2 middle = pixel_of(m, front_vertex(m, 0.4, 0.6));
-  const unsigned char* p = shot + 4 * (static_cast<int>(middle.y) * w + static_cast<int>(middle.x));
-  EXPECT_GT(p[0] + p[1] + p[2], 3 * 120) << "the trunk is drawn there (light grey on the dark background)";
+  // The mesh is drawn: light grey pixels right of the panel, on the dark background.
+  std::size_t light = 0, area = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 420; x < w; ++x, ++area) {
+      const unsigned char* p = shot + 4 * (y * w + x);
+      light += p[0] + p[1] + p[2] > 3 * 120;
+    }
+  EXPECT_GT(light, area / 50) << "the screenshot shows the mesh";
   stbi_image_free(shot);
 }
+
+INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
+                         ::testing::Values(DragCase{"cactus.obj", cactus_aim},
+                                           DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}}),
+                         [](const auto& info) { return std::string(info.param.mesh).substr(0, 3); });
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
@@ -150,7 +180,7 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
 TEST(Editor, BadCommandLineInputIsAClearError) {
   // Loading bad constraints from the command line is an error with the file named, exit 1.
   const auto bad = arap::test::write_file("bad-constraints.json", R"({"fixed": [99999]})");
-  ASSERT_EQ(run_editor({{{"type", "quit"}}}, "bad", "--constraints '" + bad.string() + "'"), 1);
+  ASSERT_EQ(run_editor({{{"type", "quit"}}}, "bad", "cactus.obj", "--constraints '" + bad.string() + "'"), 1);
   // A script with a bad event is refused before the window opens.
   EXPECT_EQ(run_editor({{{"type", "teleport"}}}, "unknown"), 1);
 }

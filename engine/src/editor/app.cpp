@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <future>
 #include <memory>
 #include <thread>
 
@@ -77,7 +78,8 @@ class App {
   int run();
 
  private:
-  void open(const std::string& path, bool fatal);
+  void open(const std::string& path, bool fatal);  // synchronous (start-up, scripts)
+  void install(const arap::Mesh& mesh, const std::string& name);
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
   void panel();
@@ -93,6 +95,9 @@ class App {
   int last_frame_ = 0;
   std::string message_, error_;
   std::string pending_open_;
+  std::future<arap::LoadedMesh> loading_;  // a mesh being read on another thread (the window stays live)
+  std::string loading_name_;
+  void finish_loading();
   FileBrowser browser_;
   char path_[512] = "";
   std::vector<ScriptEvent> script_;
@@ -103,6 +108,16 @@ class App {
   std::string screenshot_path_;
   bool quit_ = false;
 };
+
+void App::finish_loading() {
+  try {
+    const arap::LoadedMesh loaded = loading_.get();
+    for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
+    install(loaded.mesh, loading_name_);
+  } catch (const std::exception& e) {
+    error_ = e.what();  // the current mesh and edits stay
+  }
+}
 
 void App::open(const std::string& path, bool fatal) {
   try {
@@ -118,6 +133,15 @@ void App::open(const std::string& path, bool fatal) {
       mesh = loaded.mesh;
       name = path;
     }
+    install(mesh, name);
+  } catch (const std::exception& e) {
+    if (fatal) throw;
+    error_ = e.what();
+  }
+}
+
+void App::install(const arap::Mesh& mesh, const std::string& name) {
+  {
     // Build the new session completely before replacing the old one: a failure keeps the current edits.
     vkDeviceWaitIdle(ctx_->device());
     Session next;
@@ -128,9 +152,6 @@ void App::open(const std::string& path, bool fatal) {
     session_ = std::move(next);
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
     error_.clear();
-  } catch (const std::exception& e) {
-    if (fatal) throw;
-    error_ = e.what();
   }
 }
 
@@ -162,12 +183,14 @@ void App::panel() {
   if (const PublishedPose* p = ed.last_pose()) {
     ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
                 p->energy.empty() ? 0.0 : p->energy.back());
+    ImGui::Text("%.1f ms per iteration, %.0f ms to prepare", p->last_iteration_ms, p->precompute_ms);
     if (p->energy.size() > 1) {
       std::vector<float> e(p->energy.begin(), p->energy.end());
       ImGui::PlotLines("energy", e.data(), static_cast<int>(e.size()), 0, nullptr, 0.0f, FLT_MAX, ImVec2(0, 60));
     }
   }
-  ImGui::Text("%s", ed.solver_busy() ? "solving..." : "idle");
+  ImGui::Text("solver: %s", ed.solver_busy() ? ed.solver_phase() : "idle");
+  if (loading_.valid()) ImGui::Text("loading %s ... %c", loading_name_.c_str(), "|/-\\"[(frame_ / 8) % 4]);
   if (!ed.solver_error().empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "solver: %s", ed.solver_error().c_str());
 
   if (ImGui::CollapsingHeader("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
@@ -181,7 +204,8 @@ void App::panel() {
     ImGui::RadioButton("erase (3)", &tool, 3);
     ed.set_tool(static_cast<Tool>(tool));
     float radius = static_cast<float>(ed.brush_radius);
-    if (ImGui::SliderFloat("brush (px)", &radius, 1.0f, 200.0f)) ed.brush_radius = radius;
+    if (ImGui::SliderFloat(ed.surface_brush ? "brush (1/1000 diagonal)" : "brush (px)", &radius, 1.0f, 200.0f)) ed.brush_radius = radius;
+    ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
     if (ImGui::Button("new group (N)")) ed.new_handle_group();
@@ -370,10 +394,11 @@ int App::run() {
   auto last = std::chrono::steady_clock::now();
   while (!window_->should_close() && !quit_) {
     glfwPollEvents();
-    if (!pending_open_.empty()) {
-      const std::string path = std::exchange(pending_open_, {});
-      open(path, false);
+    if (!pending_open_.empty() && !loading_.valid()) {
+      loading_name_ = std::exchange(pending_open_, {});
+      loading_ = std::async(std::launch::async, [path = loading_name_] { return arap::load_mesh(path); });
     }
+    if (loading_.valid() && loading_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) finish_loading();
     Editor& ed = *session_.editor;
     const VkExtent2D extent = target_->extent();
     if (extent.width > 0) ed.set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));

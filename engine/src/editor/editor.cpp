@@ -172,14 +172,14 @@ void Editor::paint_at(double x, double y) {
   // eye than the surface under the cursor by more than a tenth of the scene.
   const Camera cam = camera();
   const double hit_depth = glm::length(hit->position - cam.eye);
-  const double slack = 0.1 * glm::length(glm::dvec3(mesh_.positions.colwise().maxCoeff()(0) - mesh_.positions.colwise().minCoeff()(0),
-                                                    mesh_.positions.colwise().maxCoeff()(1) - mesh_.positions.colwise().minCoeff()(1),
-                                                    mesh_.positions.colwise().maxCoeff()(2) - mesh_.positions.colwise().minCoeff()(2)));
+  const Eigen::RowVector3d extent = mesh_.positions.colwise().maxCoeff() - mesh_.positions.colwise().minCoeff();
+  const double diagonal = extent.norm(), slack = 0.1 * diagonal;
   const int role = tool_ == Tool::paint_fixed ? role_fixed : tool_ == Tool::paint_handle ? role_handle + group_ : role_free;
   bool changed = false;
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
     const glm::dvec3 p(exact_(v, 0), exact_(v, 1), exact_(v, 2));
-    const bool inside = glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius && glm::length(p - cam.eye) <= hit_depth + slack;
+    const bool inside = surface_brush ? glm::length(p - hit->position) <= brush_radius * 1e-3 * diagonal
+                                      : glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius && glm::length(p - cam.eye) <= hit_depth + slack;
     if (!inside && v != hit->vertex) continue;  // the vertex under the cursor is painted whatever the radius
     int& r = state_.role[static_cast<std::size_t>(v)];
     if (r == role) continue;

@@ -68,6 +68,7 @@ void SolverWorker::run() {
     {
       std::unique_lock lock(mutex_);
       solving_ = false;
+      phase_ = 0;
       idle_.notify_all();
       wake_.wait(lock, [this] { return stop_ || pending_.has_value(); });  // sleeps: no busy loop
       if (stop_) return;
@@ -80,12 +81,14 @@ void SolverWorker::run() {
     try {
       const auto t0 = Clock::now();
       if (!solver || !same_options(options, request.options)) {
+        phase_ = 1;
         solver.emplace(rest_, request.options);  // new weights: keep the pose reached so far
         options = request.options;
         solver->set_pose(current);
       }
       if (request.reset) solver->reset();
       if (request.start_pose) solver->set_pose(*request.start_pose);
+      phase_ = 2;
       solver->set_constraints(request.fixed, request.handles);
       solver->set_targets(request.targets);
       info.precompute_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -96,6 +99,7 @@ void SolverWorker::run() {
         publish(current, info);
         continue;
       }
+      phase_ = 3;
       // Publish the iterate at most every 8 ms while solving; stop as soon as a newer request waits.
       auto last = Clock::now();
       const arap::SolveResult r = solver->solve([&](int iteration, double energy) {

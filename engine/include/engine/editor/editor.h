@@ -73,7 +73,9 @@ class Editor {
   double solver_iterations_per_second() const { return iterations_per_second_; }
   int handle_groups() const { return groups_; }
   int current_group() const { return group_; }
-  double brush_radius = 24.0;  // pixels
+  const char* solver_phase() const { return worker_.phase(); }
+  double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
+  bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
   bool wireframe = false;
   bool ui_wants_mouse = false;  // set by the app from ImGui
   bool ui_wants_keyboard = false;

@@ -3,6 +3,7 @@
 // latest-wins mailbox and never waits; the worker owns arap::Solver, rebuilds it when the options change,
 // refactors only when the constraint set changes, iterates warm-started, stops early when a newer request
 // arrives, publishes every iteration's positions through a triple buffer, and sleeps once converged.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -53,6 +54,8 @@ class SolverWorker {
   const PublishedPose& pose() const { return slots_.read_slot(); }
   // True while a request waits or a solve runs.
   bool busy() const;
+  // What the worker is doing now, for the panel: "idle", "building the solver", "factoring", "iterating".
+  const char* phase() const { return phase_names[phase_.load()]; }
   // For tests and scripts: blocks until the worker is idle with nothing pending (or the timeout passes).
   bool wait_idle(double timeout_seconds) const;
 
@@ -66,6 +69,8 @@ class SolverWorker {
   std::optional<SolveRequest> pending_;
   bool solving_ = false, stop_ = false;
   TripleBuffer<PublishedPose> slots_;
+  static constexpr const char* phase_names[4] = {"idle", "building the solver", "factoring", "iterating"};
+  std::atomic<int> phase_{0};
   std::thread thread_;
 };
 
