@@ -36,4 +36,10 @@ struct GraphicsPipelineDesc {
 
 VkPipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& desc);
 
+// The classic render pass both targets use (and Dear ImGui 1.86's backend needs): one colour attachment,
+// cleared, stored, ending in `colour_final_layout`; one D32 depth attachment, cleared, not stored; one
+// subpass; dependencies that order it after earlier attachment writes and transfers and before a copy.
+inline constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
+VkRenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout);
+
 }  // namespace engine::vk
