@@ -281,6 +281,18 @@ TEST(Solver, ThreadsGiveTheSameResult) {
   }
 }
 
+TEST(Solver, ParallelBackSubstitutionAgreesToRounding) {
+  const Mesh m = make_icosphere(5);  // 10,242 vertices: the solve runs on the parallel plan
+  const Pinning s = bend(m, -0.8, 0.8, Eigen::RowVector3d(0.5, 0, 0));
+  SolverOptions one, two;
+  one.max_iterations = two.max_iterations = 5;
+  one.tolerance = two.tolerance = 0;
+  two.threads = 2;
+  const SolveResult a = make_solver(m, s, one).solve(), b = make_solver(m, s, two).solve();
+  EXPECT_LT((a.positions - b.positions).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(a.energy.back(), b.energy.back(), 1e-9 * a.energy.back());
+}
+
 TEST(Solver, NoConstraintsGivesTheRestPose) {
   const Mesh m = make_icosphere(2);
   Solver solver(m);
