@@ -23,7 +23,8 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   auto p = [&](int v) -> Vector3d { return rest.positions.row(v).transpose(); };
   start_.assign(static_cast<std::size_t>(n) + 1, 0);
   self_v_.assign(static_cast<std::size_t>(n), Vector3d::Zero());
-  ring_.reserve(static_cast<std::size_t>(nf) * 3 + static_cast<std::size_t>(n));
+  covariance_.reserve(static_cast<std::size_t>(nf) * 3);
+  rhs_.reserve(static_cast<std::size_t>(nf) * 3);
   std::vector<Neighbour> ring;
   for (int i = 0; i < n; ++i) {
     ring.clear();
@@ -72,8 +73,11 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
       }
     }
     std::sort(ring.begin(), ring.end(), [](const Neighbour& x, const Neighbour& y) { return x.m < y.m; });
-    ring_.insert(ring_.end(), ring.begin(), ring.end());
-    start_[static_cast<std::size_t>(i) + 1] = static_cast<int>(ring_.size());
+    for (const Neighbour& nb : ring) {
+      covariance_.push_back({nb.m, nb.w, nb.u});
+      rhs_.push_back({nb.v, nb.m});
+    }
+    start_[static_cast<std::size_t>(i) + 1] = static_cast<int>(covariance_.size());
   }
 }
 

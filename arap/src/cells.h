@@ -28,7 +28,7 @@ class Cells {
     Eigen::Matrix3d acc = Eigen::Matrix3d::Zero();
     double sq = 0.0;
     for (int q = start_[static_cast<std::size_t>(i)]; q < start_[static_cast<std::size_t>(i) + 1]; ++q) {
-      const Neighbour& nb = ring_[static_cast<std::size_t>(q)];
+      const CovarianceTerm& nb = covariance_[static_cast<std::size_t>(q)];
       const Eigen::Vector3d d = p.row(nb.m).transpose() - pi;
       acc.noalias() += nb.u * d.transpose();
       sq += nb.w * d.squaredNorm();
@@ -41,7 +41,7 @@ class Cells {
   Eigen::Vector3d rhs(int i, const std::vector<Eigen::Matrix3d>& r) const {
     Eigen::Vector3d acc = r[static_cast<std::size_t>(i)] * self_v_[static_cast<std::size_t>(i)];
     for (int q = start_[static_cast<std::size_t>(i)]; q < start_[static_cast<std::size_t>(i) + 1]; ++q) {
-      const Neighbour& nb = ring_[static_cast<std::size_t>(q)];
+      const RhsTerm& nb = rhs_[static_cast<std::size_t>(q)];
       acc.noalias() += r[static_cast<std::size_t>(nb.m)] * nb.v;
     }
     return acc;
@@ -51,14 +51,26 @@ class Cells {
   double rest_sq() const { return rest_sq_; }
 
  private:
-  struct Neighbour {
+  struct Neighbour {  // one neighbour while the terms are gathered in the constructor
     int m;
     double w;           // edge weight w_im (summed over the edge's triangles)
     Eigen::Vector3d u;  // covariance vector
     Eigen::Vector3d v;  // right-hand-side vector
   };
-  std::vector<int> start_;  // vertex i's neighbours are ring_[start_[i] .. start_[i+1])
-  std::vector<Neighbour> ring_;
+  // Each pass streams only what it reads: the neighbour terms are split by pass (40 and 32 bytes instead
+  // of one 64-byte record), which matters because both gathers are bound by memory traffic.
+  struct CovarianceTerm {
+    int m;
+    double w;
+    Eigen::Vector3d u;
+  };
+  struct RhsTerm {
+    Eigen::Vector3d v;
+    int m;
+  };
+  std::vector<int> start_;  // vertex i's neighbours are entries start_[i] .. start_[i+1] of both arrays
+  std::vector<CovarianceTerm> covariance_;
+  std::vector<RhsTerm> rhs_;
   std::vector<Eigen::Vector3d> self_v_;
   double half_k_ = 1.0;
   double rest_sq_ = 0.0;
