@@ -37,6 +37,7 @@ Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pic
   for (int v = 0; v < n; ++v)
     for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(mesh_.positions(v, k));
   flags_.assign(static_cast<std::size_t>(n), 0);
+  diagonal_ = (mesh_.positions.colwise().maxCoeff() - mesh_.positions.colwise().minCoeff()).norm();
   frame_mesh();
 }
 
@@ -172,8 +173,7 @@ void Editor::paint_at(double x, double y) {
   // eye than the surface under the cursor by more than a tenth of the scene.
   const Camera cam = camera();
   const double hit_depth = glm::length(hit->position - cam.eye);
-  const Eigen::RowVector3d extent = mesh_.positions.colwise().maxCoeff() - mesh_.positions.colwise().minCoeff();
-  const double diagonal = extent.norm(), slack = 0.1 * diagonal;
+  const double diagonal = diagonal_, slack = 0.1 * diagonal;
   const int role = tool_ == Tool::paint_fixed ? role_fixed : tool_ == Tool::paint_handle ? role_handle + group_ : role_free;
   bool changed = false;
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
@@ -225,16 +225,9 @@ void Editor::mouse_move(double x, double y) {
       dirty_ = true;
       break;
     }
-    case Gesture::none: {
-      if (ui_wants_mouse) break;
-      const std::optional<PickHit> hit = pick_(x, y);
-      const int hovered = hit ? hit->vertex : -1;
-      if (hovered != hovered_) {
-        hovered_ = hovered;
-        refresh_flags();
-      }
+    case Gesture::none:
+      hover_pending_ = !ui_wants_mouse;  // one pick per frame, in update(), however many events arrive
       break;
-    }
   }
 }
 
@@ -340,6 +333,15 @@ void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool 
 }
 
 void Editor::update() {
+  if (hover_pending_) {
+    hover_pending_ = false;
+    const std::optional<PickHit> hit = pick_(mouse_x_, mouse_y_);
+    const int hovered = hit ? hit->vertex : -1;
+    if (hovered != hovered_) {
+      hovered_ = hovered;
+      refresh_flags();
+    }
+  }
   if (dirty_) post(false, std::nullopt, false);
   while (worker_.acquire()) {
     const PublishedPose& p = worker_.pose();

@@ -110,7 +110,9 @@ class Editor {
   std::vector<uint32_t> flags_;
   int width_ = 1280, height_ = 720;
   double mouse_x_ = 0, mouse_y_ = 0;
+  double diagonal_ = 1.0;  // of the rest mesh's bounding box
   int hovered_ = -1;
+  bool hover_pending_ = false;
   // Gestures.
   enum class Gesture { none, orbit, pan, paint, drag, rotate } gesture_ = Gesture::none;
   int drag_group_ = -1;
