@@ -11,7 +11,7 @@ foreach(shader ${ARAP_SHADERS})
     OUTPUT ${header}
     COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 --quiet --vn ${name}_spv
             -I${CMAKE_CURRENT_SOURCE_DIR} -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/${shader}
-    DEPENDS ${shader} shared.h
+    DEPENDS ${shader} shared.h ray_triangle.glsl
     COMMENT "glslangValidator ${shader}"
     VERBATIM)
   list(APPEND ARAP_SHADER_HEADERS ${header})

@@ -1,10 +1,12 @@
 #version 450
-// GPU ray-pick: one invocation per triangle of the current positions; the nearest hit wins through a
-// 64-bit atomicMin on (depth bits << 32 | triangle). Non-negative floats order as their bit patterns.
+// GPU ray-pick: one invocation per triangle of the current positions, a watertight intersection test;
+// the nearest hit wins through a 64-bit atomicMin on (depth bits << 32 | triangle). Non-negative floats
+// order as their bit patterns.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_int64 : require
 #extension GL_ARB_gpu_shader_int64 : require
 #include "shared.h"
+#include "ray_triangle.glsl"
 
 layout(local_size_x = PICK_GROUP) in;
 layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
@@ -18,20 +20,9 @@ void main() {
   uint t = gl_GlobalInvocationID.x;
   if (t >= pc.triangle_count) return;
   vec3 a = position(triangles[3 * t]), b = position(triangles[3 * t + 1]), c = position(triangles[3 * t + 2]);
-  // Moller-Trumbore, two-sided.
-  vec3 e1 = b - a, e2 = c - a;
-  vec3 p = cross(pc.direction.xyz, e2);
-  float det = dot(e1, p);
-  if (abs(det) < 1e-30) return;
-  float inv = 1.0 / det;
-  vec3 s = pc.origin.xyz - a;
-  float u = dot(s, p) * inv;
-  if (u < 0.0 || u > 1.0) return;
-  vec3 q = cross(s, e1);
-  float v = dot(pc.direction.xyz, q) * inv;
-  if (v < 0.0 || u + v > 1.0) return;
-  float dist = dot(e2, q) * inv;
-  if (dist <= 0.0) return;
+  float dist;
+  vec3 weights;
+  if (!intersect(pc.origin.xyz, make_shear(pc.direction.xyz), a, b, c, dist, weights)) return;
   uint64_t key = (uint64_t(floatBitsToUint(dist)) << 32) | uint64_t(t);
   atomicMin(nearest, key);
 }

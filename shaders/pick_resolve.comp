@@ -3,6 +3,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_ARB_gpu_shader_int64 : require
 #include "shared.h"
+#include "ray_triangle.glsl"
 
 layout(local_size_x = 1) in;
 layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
@@ -22,14 +23,10 @@ void main() {
   float dist = uintBitsToFloat(uint(nearest >> 32));
   uint i0 = triangles[3 * t], i1 = triangles[3 * t + 1], i2 = triangles[3 * t + 2];
   vec3 a = position(i0), b = position(i1), c = position(i2);
-  vec3 e1 = b - a, e2 = c - a;
-  vec3 p = cross(pc.direction.xyz, e2);
-  float inv = 1.0 / dot(e1, p);
-  vec3 s = pc.origin.xyz - a;
-  float u = dot(s, p) * inv;
-  float v = dot(pc.direction.xyz, cross(s, e1)) * inv;
+  float again;
+  vec3 w;
+  intersect(pc.origin.xyz, make_shear(pc.direction.xyz), a, b, c, again, w);  // the same test as pick.comp
   vec3 hit = pc.origin.xyz + dist * pc.direction.xyz;
-  vec3 w = vec3(1.0 - u - v, u, v);
   float da = distance(hit, a), db = distance(hit, b), dc = distance(hit, c);
   uint corner = da <= db && da <= dc ? i0 : (db <= dc ? i1 : i2);
   result.hit = 1u;

@@ -61,9 +61,9 @@ struct Aim {
 constexpr Aim cactus_aim{-0.3, -0.1, 2.45, 2.6};
 
 std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir, const Aim& aim = cactus_aim) {
-  // Aim a little beside the vertices: a ray through a vertex exactly grazes every triangle around it.
-  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, aim.bottom_lo, aim.bottom_hi)) + glm::dvec2(2.3, -1.7);
-  const glm::dvec2 top = pixel_of(m, front_vertex(m, aim.top_lo, aim.top_hi)) + glm::dvec2(2.3, 1.7);
+  // Aimed exactly at vertices (the bar's lie on grid lines): the watertight pick hits them.
+  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, aim.bottom_lo, aim.bottom_hi));
+  const glm::dvec2 top = pixel_of(m, front_vertex(m, aim.top_lo, aim.top_hi));
   std::vector<Events> e = {move(bottom.x, bottom.y), key("1"), button("mouse_down")};
   for (int k = -3; k <= 3; ++k) e.push_back(move(bottom.x + 8 * k, bottom.y));
   e.push_back(button("mouse_up"));

@@ -243,6 +243,31 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
 
 INSTANTIATE_TEST_SUITE_P(Meshes, Pick, ::testing::Values("cactus.obj", "bar.obj", "icosphere.obj"));
 
+TEST_F(Render, PicksThroughVerticesAndEdgesHit) {
+  // Rays aimed exactly at the grid's vertices and edge midpoints (shared by two to six triangles) must
+  // hit: the pick is watertight.
+  const arap::Mesh m = arap::make_grid(8, 2.0);
+  const Box box = box_of(m);
+  const int w = 160, h = 120;
+  Scene& s = scene(m, w, h);
+  Camera camera = parse_camera("eye=0.3,0.2,3", default_camera(box.lo, box.hi));
+  fit_clip_planes(camera, box.lo, box.hi);
+  int misses = 0, aims = 0;
+  for (int f = 0; f < m.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::RowVector3d a = m.positions.row(m.triangles(f, k)), b = m.positions.row(m.triangles(f, (k + 1) % 3));
+      for (const Eigen::RowVector3d& p : {a, Eigen::RowVector3d(0.5 * (a + b))}) {
+        if (std::abs(p.x()) > 0.99 || std::abs(p.y()) > 0.99) continue;  // inside the grid, not on its border
+        const Ray ray{camera.eye, glm::normalize(glm::dvec3(p.x(), p.y(), p.z()) - camera.eye)};
+        ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray, false); });
+        ++aims;
+        misses += s.renderer.pick_result(0).hit == 0;
+      }
+    }
+  EXPECT_GT(aims, 500);
+  EXPECT_EQ(misses, 0) << "of " << aims << " rays through vertices and edges";
+}
+
 TEST_F(Render, ComputeNormalsMatchCpuNormals) {
   for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj"}) {
     const arap::Mesh m = asset(name);
