@@ -15,24 +15,24 @@ Eigen::Matrix3d fit_rotation_svd(const Eigen::Matrix3d& covariance) {
 
 namespace {
 
-// Solves M x = g for a symmetric 3x3 M by LDL^T; false when a pivot is not clearly positive relative to
-// M's size (M is not positive definite: the start is not near the maximum).
+// Solves M x = g for a symmetric 3x3 M by Cramer's rule (one division); false when M is not clearly
+// positive definite by Sylvester's criterion (leading minors relative to M's size): then the start is not
+// near the maximum.
 bool solve_spd(const Eigen::Matrix3d& m, const Eigen::Vector3d& g, Eigen::Vector3d& x) {
-  const double eps = 1e-10 * (std::abs(m(0, 0)) + std::abs(m(1, 1)) + std::abs(m(2, 2)));
-  const double d0 = m(0, 0);
-  if (!(d0 > eps)) return false;
-  const double i0 = 1.0 / d0;
-  const double l10 = m(1, 0) * i0, l20 = m(2, 0) * i0;
-  const double d1 = m(1, 1) - l10 * m(1, 0);
-  if (!(d1 > eps)) return false;
-  const double i1 = 1.0 / d1;
-  const double l21 = (m(2, 1) - l20 * m(1, 0)) * i1;
-  const double d2 = m(2, 2) - l20 * m(2, 0) - l21 * l21 * d1;
-  if (!(d2 > eps)) return false;
-  const double y0 = g[0], y1 = g[1] - l10 * y0, y2 = g[2] - l20 * y0 - l21 * y1;
-  x[2] = y2 / d2;
-  x[1] = y1 * i1 - l21 * x[2];
-  x[0] = y0 * i0 - l10 * x[1] - l20 * x[2];
+  const double scale = std::abs(m(0, 0)) + std::abs(m(1, 1)) + std::abs(m(2, 2));
+  const double eps = 1e-10 * scale;
+  const double c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(1, 2);
+  const double c01 = m(0, 2) * m(1, 2) - m(0, 1) * m(2, 2);
+  const double c02 = m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1);
+  const double det = m(0, 0) * c00 + m(0, 1) * c01 + m(0, 2) * c02;
+  const double minor2 = m(0, 0) * m(1, 1) - m(0, 1) * m(0, 1);
+  if (!(m(0, 0) > eps) || !(minor2 > eps * scale) || !(det > eps * scale * scale)) return false;
+  const double c11 = m(0, 0) * m(2, 2) - m(0, 2) * m(0, 2);
+  const double c12 = m(0, 2) * m(0, 1) - m(0, 0) * m(1, 2);
+  const double inv = 1.0 / det;
+  x[0] = (c00 * g[0] + c01 * g[1] + c02 * g[2]) * inv;
+  x[1] = (c01 * g[0] + c11 * g[1] + c12 * g[2]) * inv;
+  x[2] = (c02 * g[0] + c12 * g[1] + minor2 * g[2]) * inv;
   return true;
 }
 
@@ -41,7 +41,7 @@ bool solve_spd(const Eigen::Matrix3d& m, const Eigen::Vector3d& g, Eigen::Vector
 // Newton's method on f(R) = tr(R^T A), A = S^T, over rotations R = R0 exp([d]x): with B = R0^T A,
 // f ~ tr B + g.d - 1/2 d^T M d where g = (B21 - B12, B02 - B20, B10 - B01) and M = tr(B) I - sym(B).
 // M is positive definite exactly at the maximum (its eigenvalues are the pairwise sums of sym(B)'s), so
-// a failed LDL^T means "not near the maximum" and sends the cell to the SVD. The step d is invariant to
+// a failed positive-definiteness test means "not near the maximum" and sends the cell to the SVD. The step d is invariant to
 // the scale of S, so S needs no normalisation.
 Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaterniond& warm) {
   if (!covariance.allFinite()) return fit_rotation_svd(covariance);
