@@ -60,7 +60,6 @@ class TextLines {
   std::size_t line_number() const { return line_number_; }
   // Bytes not yet read, from the start of the next line on.
   std::size_t bytes_left() const { return text_.size() - next_; }
-  std::size_t offset() const { return next_; }
   const std::string& name() const { return name_; }
 
   [[noreturn]] void fail(std::string_view what) const;

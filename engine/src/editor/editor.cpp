@@ -66,8 +66,7 @@ void Editor::push_undo() {
 
 void Editor::restore(const Snapshot& s) {
   state_ = s.state;
-  groups_ = s.state.groups;
-  group_ = std::min(group_, groups_ - 1);
+  group_ = std::min(group_, state_.groups - 1);
   exact_ = s.pose;
   for (Eigen::Index v = 0; v < exact_.rows(); ++v)
     for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(exact_(v, k));
@@ -75,34 +74,26 @@ void Editor::restore(const Snapshot& s) {
   post(false, exact_, true);  // the exact pose, without iterating
 }
 
-bool Editor::undo() {
-  if (undo_.empty()) return false;
-  redo_.push_back({state_, exact_});
-  const Snapshot s = undo_.back();
-  undo_.pop_back();
+// Moves the newest snapshot of `from` into effect, keeping the current state on `to`.
+bool Editor::step(std::deque<Snapshot>& from, std::deque<Snapshot>& to) {
+  if (from.empty()) return false;
+  to.push_back({state_, exact_});
+  const Snapshot s = std::move(from.back());
+  from.pop_back();
   restore(s);
   return true;
 }
 
-bool Editor::redo() {
-  if (redo_.empty()) return false;
-  undo_.push_back({state_, exact_});
-  const Snapshot s = redo_.back();
-  redo_.pop_back();
-  restore(s);
-  return true;
-}
+bool Editor::undo() { return step(undo_, redo_); }
+bool Editor::redo() { return step(redo_, undo_); }
 
 void Editor::new_handle_group() {
-  group_ = groups_;
-  ++groups_;
-  state_.groups = groups_;
+  group_ = state_.groups++;
 }
 
 void Editor::clear_constraints() {
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);
-  groups_ = 1;
   group_ = 0;
   state_.groups = 1;
   refresh_flags();
@@ -128,7 +119,6 @@ void Editor::set_constraints(const arap::Constraints& c) {
     state_.role[static_cast<std::size_t>(h.vertex)] = role_handle;
     state_.target.row(h.vertex) = h.position.transpose();
   }
-  groups_ = 1;
   group_ = 0;
   state_.groups = 1;
   refresh_flags();

@@ -71,7 +71,7 @@ class Editor {
   bool wait_solver(double timeout_seconds);
   const std::string& solver_error() const { return error_; }
   double solver_iterations_per_second() const { return iterations_per_second_; }
-  int handle_groups() const { return groups_; }
+  int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
   const char* solver_phase() const { return worker_.phase(); }
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
@@ -92,6 +92,7 @@ class Editor {
   };
   void push_undo();
   void restore(const Snapshot& s);
+  bool step(std::deque<Snapshot>& from, std::deque<Snapshot>& to);
   void paint_at(double x, double y);
   void refresh_flags();
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
@@ -103,7 +104,7 @@ class Editor {
   OrbitCamera camera_;
   arap::SolverOptions options_;
   State state_;
-  int groups_ = 1, group_ = 0;
+  int group_ = 0;  // the group that handle painting adds to
   Tool tool_ = Tool::drag;
   std::vector<float> display_;
   arap::Positions exact_;
