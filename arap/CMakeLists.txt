@@ -16,6 +16,7 @@ add_library(arap_core
   src/cells.cpp
   src/factor.cpp
   src/rotation.cpp
+  src/rotation_batch.cpp
   src/ordering.cpp
   src/solver.cpp
   src/subdivide.cpp
@@ -23,5 +24,14 @@ add_library(arap_core
   src/weights.cpp
 )
 target_include_directories(arap_core PUBLIC include PRIVATE src)
+# Vec4 (simd.h) is passed by value only inside this library, between functions of one instruction set:
+# GCC's note that AVX changes how such values are passed does not apply.
+target_compile_options(arap_core PRIVATE -Wno-psabi)
 find_package(Threads REQUIRED)
 target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+# The kernels (simd.h): loops over lanes for the vectoriser, fused multiply-adds allowed. Targets that
+# compile these sources again (the ThreadSanitizer tests) take ARAP_KERNEL_OPTIONS.
+set(arap_kernel_options -fopenmp-simd -fno-math-errno -ffp-contract=fast)
+set_source_files_properties(src/cells.cpp src/factor.cpp src/rotation_batch.cpp
+  PROPERTIES COMPILE_OPTIONS "${arap_kernel_options}")
+set(ARAP_KERNEL_OPTIONS ${arap_kernel_options} -Wno-psabi PARENT_SCOPE)

@@ -53,7 +53,7 @@ if(ARAP_TSAN_TESTS AND NOT ARAP_SANITIZE)
   add_executable(arap_worker_tests_tsan engine/worker_test.cpp ${PROJECT_SOURCE_DIR}/engine/src/editor/solver_worker.cpp ${arap_core_sources})
   target_include_directories(arap_worker_tests_tsan PRIVATE ${PROJECT_SOURCE_DIR}/arap/include ${PROJECT_SOURCE_DIR}/arap/src
                              ${PROJECT_SOURCE_DIR}/engine/include)
-  target_compile_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread -g -O1)
+  target_compile_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread -g -O1 ${ARAP_KERNEL_OPTIONS})
   target_link_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread)
   target_link_libraries(arap_worker_tests_tsan PRIVATE Eigen3::Eigen tinyobjloader::tinyobjloader_double fmt::fmt
                         nlohmann_json::nlohmann_json metis Threads::Threads GTest::gtest_main)

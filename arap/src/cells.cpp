@@ -22,11 +22,13 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
 
   auto p = [&](int v) -> Vector3d { return rest.positions.row(v).transpose(); };
   start_.assign(static_cast<std::size_t>(n) + 1, 0);
-  self_v_.assign(static_cast<std::size_t>(n), Vector3d::Zero());
+  self_v_.assign(static_cast<std::size_t>(n), {});
+  neighbour_.reserve(static_cast<std::size_t>(nf) * 3);
   covariance_.reserve(static_cast<std::size_t>(nf) * 3);
   rhs_.reserve(static_cast<std::size_t>(nf) * 3);
   std::vector<Neighbour> ring;
   for (int i = 0; i < n; ++i) {
+    Vector3d self = Vector3d::Zero();
     ring.clear();
     auto at = [&](int m) -> Neighbour& {
       for (Neighbour& nb : ring)
@@ -34,7 +36,6 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
       ring.push_back({m, 0.0, Vector3d::Zero(), Vector3d::Zero()});
       return ring.back();
     };
-    Vector3d& self = self_v_[static_cast<std::size_t>(i)];
     for (int q = tri_start[static_cast<std::size_t>(i)]; q < tri_start[static_cast<std::size_t>(i) + 1]; ++q) {
       const int f = tris[static_cast<std::size_t>(q)];
       const int t[3] = {rest.triangles(f, 0), rest.triangles(f, 1), rest.triangles(f, 2)};
@@ -74,11 +75,66 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
     }
     std::sort(ring.begin(), ring.end(), [](const Neighbour& x, const Neighbour& y) { return x.m < y.m; });
     for (const Neighbour& nb : ring) {
-      covariance_.push_back({nb.m, nb.w, nb.u});
-      rhs_.push_back({nb.v, nb.m});
+      neighbour_.push_back(nb.m);
+      covariance_.push_back(Vec4{nb.u.x(), nb.u.y(), nb.u.z(), nb.w});
+      rhs_.push_back({nb.v.x(), nb.v.y(), nb.v.z()});
     }
+    self_v_[static_cast<std::size_t>(i)] = {self.x(), self.y(), self.z()};
     start_[static_cast<std::size_t>(i) + 1] = static_cast<int>(covariance_.size());
   }
+}
+
+namespace {
+
+// S_i = sum u (p_m - p_i)^T row by row: row r is sum u_r d, with the fourth lane of (u, w) weighing |d|^2.
+ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start, const int* neighbour,
+                                         const Vec4* terms, const Vec4* p, double half_k, RotationBatch& batch,
+                                         double* deformed_sq) {
+  for (int lane = 0; lane < count; ++lane) {
+    const int i = first + lane;
+    const Vec4 pi = p[i];
+    Vec4 s0 = {}, s1 = {}, s2 = {}, sq = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const Vec4 d = p[neighbour[q]] - pi;
+      const Vec4 t = terms[q];
+      s0 += t[0] * d;
+      s1 += t[1] * d;
+      s2 += t[2] * d;
+      sq += t[3] * (d * d);
+    }
+    batch.s[0][lane] = s0[0], batch.s[1][lane] = s0[1], batch.s[2][lane] = s0[2];
+    batch.s[3][lane] = s1[0], batch.s[4][lane] = s1[1], batch.s[5][lane] = s1[2];
+    batch.s[6][lane] = s2[0], batch.s[7][lane] = s2[1], batch.s[8][lane] = s2[2];
+    deformed_sq[lane] = half_k * sum3(sq);
+  }
+}
+
+ARAP_INLINE Vec4 rotate(const Rotation& r, const Vec3& v) {
+  return r.column[0] * v.x + r.column[1] * v.y + r.column[2] * v.z;
+}
+
+ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                 const Vec3* terms, const Vec3* self, const Rotation* r,
+                                 const int* coupling_start, const Coupling* coupling, const Vec4* p, Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    Vec4 acc = rotate(r[i], self[i]);
+    for (int q = start[i]; q < start[i + 1]; ++q) acc += rotate(r[neighbour[q]], terms[q]);
+    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) acc += coupling[q].w * p[coupling[q].vertex];
+    out[i] = acc;
+  }
+}
+
+}  // namespace
+
+void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {
+  gather_covariances(first, count, start_.data(), neighbour_.data(), covariance_.data(), p, half_k_, batch, deformed_sq);
+}
+
+void Cells::right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
+                             const Coupling* coupling, const Vec4* p, Vec4* out) const {
+  gather_rhs(rows, count, start_.data(), neighbour_.data(), rhs_.data(), self_v_.data(), r, coupling_start, coupling,
+             p, out);
 }
 
 }  // namespace arap

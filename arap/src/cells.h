@@ -15,37 +15,29 @@
 #include <vector>
 
 #include "arap/solver.h"
+#include "rotation_batch.h"
+#include "simd.h"
 
 namespace arap {
+
+// A free vertex's coupling to a constrained neighbour: w_ic p'_c moves to the right-hand side.
+struct Coupling {
+  int vertex;
+  double w;
+};
 
 class Cells {
  public:
   Cells(Energy energy, const Mesh& rest, const CornerWeights& weights);
 
-  // S_i and deformed_sq_i of vertex i for the pose p.
-  void covariance(int i, const Positions& p, Eigen::Matrix3d& s, double& deformed_sq) const {
-    const Eigen::Vector3d pi = p.row(i).transpose();
-    Eigen::Matrix3d acc = Eigen::Matrix3d::Zero();
-    double sq = 0.0;
-    for (int q = start_[static_cast<std::size_t>(i)]; q < start_[static_cast<std::size_t>(i) + 1]; ++q) {
-      const CovarianceTerm& nb = covariance_[static_cast<std::size_t>(q)];
-      const Eigen::Vector3d d = p.row(nb.m).transpose() - pi;
-      acc.noalias() += nb.u * d.transpose();
-      sq += nb.w * d.squaredNorm();
-    }
-    s = acc;
-    deformed_sq = half_k_ * sq;
-  }
+  // S_i and deformed_sq_i of cells first .. first+count-1 (count <= RotationBatch::size) for the pose p,
+  // into lanes 0 .. count-1 of the batch's s.
+  void covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const;
 
-  // b_i for the rotations r (constrained vertices not yet moved to the right-hand side).
-  Eigen::Vector3d rhs(int i, const std::vector<Eigen::Matrix3d>& r) const {
-    Eigen::Vector3d acc = r[static_cast<std::size_t>(i)] * self_v_[static_cast<std::size_t>(i)];
-    for (int q = start_[static_cast<std::size_t>(i)]; q < start_[static_cast<std::size_t>(i) + 1]; ++q) {
-      const RhsTerm& nb = rhs_[static_cast<std::size_t>(q)];
-      acc.noalias() += r[static_cast<std::size_t>(nb.m)] * nb.v;
-    }
-    return acc;
-  }
+  // b_i for the free vertices rows[0 .. count-1], with the rotations r and the constrained neighbours'
+  // terms (coupling entries coupling_start[k] .. coupling_start[k+1] of rows[k]), written to out[rows[k]].
+  void right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
+                        const Coupling* coupling, const Vec4* p, Vec4* out) const;
 
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
   double rest_sq() const { return rest_sq_; }
@@ -57,21 +49,13 @@ class Cells {
     Eigen::Vector3d u;  // covariance vector
     Eigen::Vector3d v;  // right-hand-side vector
   };
-  // Each pass streams only what it reads: the neighbour terms are split by pass (40 and 32 bytes instead
-  // of one 64-byte record), which matters because both gathers are bound by memory traffic.
-  struct CovarianceTerm {
-    int m;
-    double w;
-    Eigen::Vector3d u;
-  };
-  struct RhsTerm {
-    Eigen::Vector3d v;
-    int m;
-  };
-  std::vector<int> start_;  // vertex i's neighbours are entries start_[i] .. start_[i+1] of both arrays
-  std::vector<CovarianceTerm> covariance_;
-  std::vector<RhsTerm> rhs_;
-  std::vector<Eigen::Vector3d> self_v_;
+  // Each pass streams only what it reads: the covariance pass (u, w) as one vector and the neighbour's
+  // index, the right-hand side v and the same index. Both gathers are bound by memory traffic.
+  std::vector<int> start_;      // vertex i's neighbours are entries start_[i] .. start_[i+1] of each array
+  std::vector<int> neighbour_;  // m
+  Vec4Array covariance_;  // (u, w)
+  std::vector<Vec3> rhs_;
+  std::vector<Vec3> self_v_;
   double half_k_ = 1.0;
   double rest_sq_ = 0.0;
 };

@@ -2,18 +2,17 @@
 
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
-#include <iostream>  // Eigen's MetisSupport uses std::cerr without including it
-#include <Eigen/MetisSupport>
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 #include <queue>
 
 namespace arap {
 
-template <class Llt>
-bool Factor::take(const Llt& llt, int parts) {
-  // Eigen solves P A P^T = L L^T with (P x)[P.indices()[i]] = x[i]; its factor is column-major with the
-  // diagonal first in each column.
+bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> llt(matrix);
+  if (llt.info() != Eigen::Success) return false;
+  // Eigen's factor is column-major with the diagonal first in each column.
   const Eigen::SparseMatrix<double>& l = llt.matrixL().nestedExpression();
   const int n = static_cast<int>(l.cols());
   col_start_.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
@@ -26,26 +25,9 @@ bool Factor::take(const Llt& llt, int parts) {
     if (!(d > 0.0) || !std::isfinite(d)) return false;
     inv_diag_[static_cast<std::size_t>(j)] = 1.0 / d;
   }
-  perm_.resize(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) perm_[static_cast<std::size_t>(i)] = llt.permutationP().indices()[i];
-  work_.resize(n, 3);
   plan(parts);
   return true;
 }
-
-bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
-  // Up to 200k rows: AMD (fast to compute; at 104k rows METIS saved 15% of a back-substitution but doubled
-  // the factorization). Beyond: METIS nested dissection, slower to compute but with markedly less fill
-  // (armadillo subdivided twice, 416k rows: 15.8M nonzeros against 21.1M, a quarter off every
-  // back-substitution) and a balanced tree for the parallel solve.
-  if (matrix.rows() >= metis_threshold) {
-    Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::MetisOrdering<int>> llt(matrix);
-    return llt.info() == Eigen::Success && take(llt, parts);
-  }
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(matrix);
-  return llt.info() == Eigen::Success && take(llt, parts);
-}
-
 
 void Factor::plan(int parts) {
   const int n = rows();
@@ -119,81 +101,83 @@ void Factor::plan(int parts) {
     while (q < col_start_[static_cast<std::size_t>(j) + 1] && top_slot_[static_cast<std::size_t>(row_[static_cast<std::size_t>(q)])] < 0) ++q;
     split_[static_cast<std::size_t>(j)] = q;
   }
-  top_buffers_.assign(static_cast<std::size_t>(parts), std::vector<double>(3 * top_columns_.size(), 0.0));
+  top_buffers_.assign(static_cast<std::size_t>(parts), Vec4Array(top_columns_.size()));
 }
+
+namespace {
 
 // L y' = y over `columns`: x_j = y_j / L_jj, then y_i -= L_ij x_j below the diagonal. Rows at or past
-// split_[j] are top rows: with a buffer they collect there instead.
-void Factor::forward_columns(const std::vector<int>& columns, double* y, double* top) const {
-  const int* cs = col_start_.data();
-  const int* rows = row_.data();
-  const double* v = values_.data();
-  for (const int j : columns) {
-    const double d = inv_diag_[static_cast<std::size_t>(j)];
-    const double x0 = y[3 * j] * d, x1 = y[3 * j + 1] * d, x2 = y[3 * j + 2] * d;
-    y[3 * j] = x0, y[3 * j + 1] = x1, y[3 * j + 2] = x2;
-    const int split = top != nullptr ? split_[static_cast<std::size_t>(j)] : cs[j + 1];
-    for (int q = cs[j] + 1; q < split; ++q) {
-      double* yi = y + 3 * rows[q];
-      const double l = v[q];
-      yi[0] -= l * x0, yi[1] -= l * x1, yi[2] -= l * x2;
-    }
-    for (int q = split; q < cs[j + 1]; ++q) {
-      double* ti = top + 3 * top_slot_[static_cast<std::size_t>(rows[q])];
-      const double l = v[q];
-      ti[0] += l * x0, ti[1] += l * x1, ti[2] += l * x2;
-    }
+// split[j] are top rows: with a buffer they collect there instead (+= L_ij x_j).
+ARAP_SIMD_CLONES void forward_columns(const int* columns, std::size_t count, const int* cs, const int* rows,
+                                      const double* v, const double* inv_diag, const int* split,
+                                      const int* top_slot, Vec4* y, Vec4* top) {
+  for (std::size_t c = 0; c < count; ++c) {
+    const int j = columns[c];
+    const Vec4 x = y[j] * inv_diag[j];
+    y[j] = x;
+    const int end = top != nullptr ? split[j] : cs[j + 1];
+    for (int q = cs[j] + 1; q < end; ++q) y[rows[q]] -= v[q] * x;
+    for (int q = end; q < cs[j + 1]; ++q) top[top_slot[rows[q]]] += v[q] * x;
   }
 }
 
-// L^T x = y' over `columns`, from the last up: x_j = (y_j - sum_i L_ij x_i) / L_jj.
-void Factor::backward_columns(const std::vector<int>& columns, double* y) const {
-  const int* cs = col_start_.data();
-  const int* rows = row_.data();
-  const double* v = values_.data();
-  for (auto it = columns.rbegin(); it != columns.rend(); ++it) {
-    const int j = *it;
-    double s0 = y[3 * j], s1 = y[3 * j + 1], s2 = y[3 * j + 2];
-    for (int q = cs[j] + 1; q < cs[j + 1]; ++q) {
-      const double* xi = y + 3 * rows[q];
-      const double l = v[q];
-      s0 -= l * xi[0], s1 -= l * xi[1], s2 -= l * xi[2];
+// L^T x = y' over `columns`, from the last up: x_j = (y_j - sum_i L_ij x_i) / L_jj, with two
+// accumulators so that consecutive nonzeros do not wait on each other's addition.
+ARAP_SIMD_CLONES void backward_columns(const int* columns, std::size_t count, const int* cs, const int* rows,
+                                       const double* v, const double* inv_diag, Vec4* y) {
+  for (std::size_t c = count; c-- > 0;) {
+    const int j = columns[c];
+    Vec4 s0 = y[j], s1 = {};
+    int q = cs[j] + 1;
+    for (; q + 1 < cs[j + 1]; q += 2) {
+      s0 -= v[q] * y[rows[q]];
+      s1 -= v[q + 1] * y[rows[q + 1]];
     }
-    const double d = inv_diag_[static_cast<std::size_t>(j)];
-    y[3 * j] = s0 * d, y[3 * j + 1] = s1 * d, y[3 * j + 2] = s2 * d;
+    if (q < cs[j + 1]) s0 -= v[q] * y[rows[q]];
+    y[j] = (s0 + s1) * inv_diag[j];
   }
 }
 
-void Factor::solve_in_place(Positions& b, ThreadPool* pool) const {
-  const int n = rows();
-  double* y = work_.data();
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) y[3 * perm_[static_cast<std::size_t>(i)] + k] = b(i, k);
+}  // namespace
+
+void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
+  const auto forward = [&](const std::vector<int>& columns, Vec4* top) {
+    forward_columns(columns.data(), columns.size(), col_start_.data(), row_.data(), values_.data(), inv_diag_.data(),
+                    split_.data(), top_slot_.data(), y, top);
+  };
+  const auto backward = [&](const std::vector<int>& columns) {
+    backward_columns(columns.data(), columns.size(), col_start_.data(), row_.data(), values_.data(), inv_diag_.data(), y);
+  };
   const std::size_t parts = part_columns_.size();
   const bool parallel = pool != nullptr && parts > 1 && !top_buffers_.empty() && pool->threads() >= static_cast<int>(parts);
   if (parallel) {
     pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
-        std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), 0.0);
-        forward_columns(part_columns_[p], y, top_buffers_[p].data());
+        std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
+        forward(part_columns_[p], top_buffers_[p].data());
       }
     }, 0);
     for (std::size_t t = 0; t < top_columns_.size(); ++t)
-      for (const auto& buffer : top_buffers_)
-        for (int k = 0; k < 3; ++k) y[3 * top_columns_[t] + k] -= buffer[3 * t + static_cast<std::size_t>(k)];
-    forward_columns(top_columns_, y, nullptr);
-    backward_columns(top_columns_, y);
+      for (const auto& buffer : top_buffers_) y[top_columns_[t]] -= buffer[t];
+    forward(top_columns_, nullptr);
+    backward(top_columns_);
     pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t p = begin; p < end; ++p) backward_columns(part_columns_[p], y);
+      for (std::size_t p = begin; p < end; ++p) backward(part_columns_[p]);
     }, 0);
   } else {
-    for (const auto& columns : part_columns_) forward_columns(columns, y, nullptr);
-    forward_columns(top_columns_, y, nullptr);
-    backward_columns(top_columns_, y);
-    for (const auto& columns : part_columns_) backward_columns(columns, y);
+    for (const auto& columns : part_columns_) forward(columns, nullptr);
+    forward(top_columns_, nullptr);
+    backward(top_columns_);
+    for (const auto& columns : part_columns_) backward(columns);
   }
-  for (int i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) b(i, k) = y[3 * perm_[static_cast<std::size_t>(i)] + k];
+}
+
+void Factor::solve_in_place(Positions& b, ThreadPool* pool) const {
+  Vec4Array y(static_cast<std::size_t>(rows()));
+  for (int i = 0; i < rows(); ++i) y[static_cast<std::size_t>(i)] = Vec4{b(i, 0), b(i, 1), b(i, 2), 0.0};
+  solve_in_place(y.data(), pool);
+  for (int i = 0; i < rows(); ++i)
+    for (int k = 0; k < 3; ++k) b(i, k) = y[static_cast<std::size_t>(i)][k];
 }
 
 }  // namespace arap

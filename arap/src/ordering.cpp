@@ -1,46 +1,32 @@
 #include "ordering.h"
 
+#include <Eigen/OrderingMethods>
 #include <algorithm>
+#include <iostream>  // Eigen's MetisSupport uses std::cerr without including it
+#include <Eigen/MetisSupport>
 
 namespace arap {
 
-std::vector<int> cuthill_mckee_order(const Mesh& mesh) {
-  const int n = mesh.vertex_count();
-  std::vector<std::vector<int>> adj(static_cast<std::size_t>(n));
+std::vector<int> fill_reducing_order(const Eigen::SparseMatrix<double>& pattern) {
+  // Eigen's orderings give P^-1 (new position -> old row), which is `order`.
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> inverse;
+  if (pattern.rows() >= metis_threshold) Eigen::MetisOrdering<int>()(pattern, inverse);  // both symmetrise
+  else Eigen::AMDOrdering<int>()(pattern, inverse);
+  return {inverse.indices().data(), inverse.indices().data() + inverse.indices().size()};
+}
+
+std::vector<int> fill_reducing_order(const Mesh& mesh) {
+  std::vector<Eigen::Triplet<double>> t;
+  t.reserve(static_cast<std::size_t>(mesh.triangle_count()) * 3 + static_cast<std::size_t>(mesh.vertex_count()));
+  for (int v = 0; v < mesh.vertex_count(); ++v) t.emplace_back(v, v, 1.0);
   for (int f = 0; f < mesh.triangle_count(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = mesh.triangles(f, k), b = mesh.triangles(f, (k + 1) % 3);
-      adj[static_cast<std::size_t>(a)].push_back(b);
-      adj[static_cast<std::size_t>(b)].push_back(a);
+      t.emplace_back(std::max(a, b), std::min(a, b), 1.0);
     }
-  std::vector<int> degree(static_cast<std::size_t>(n));
-  for (int v = 0; v < n; ++v) {
-    auto& a = adj[static_cast<std::size_t>(v)];
-    std::sort(a.begin(), a.end());
-    a.erase(std::unique(a.begin(), a.end()), a.end());
-    degree[static_cast<std::size_t>(v)] = static_cast<int>(a.size());
-  }
-  for (auto& a : adj)
-    std::stable_sort(a.begin(), a.end(), [&](int x, int y) { return degree[static_cast<std::size_t>(x)] < degree[static_cast<std::size_t>(y)]; });
-  std::vector<int> by_degree(static_cast<std::size_t>(n));
-  for (int v = 0; v < n; ++v) by_degree[static_cast<std::size_t>(v)] = v;
-  std::stable_sort(by_degree.begin(), by_degree.end(),
-                   [&](int x, int y) { return degree[static_cast<std::size_t>(x)] < degree[static_cast<std::size_t>(y)]; });
-  std::vector<int> order;
-  order.reserve(static_cast<std::size_t>(n));
-  std::vector<char> seen(static_cast<std::size_t>(n), 0);
-  for (int start : by_degree) {
-    if (seen[static_cast<std::size_t>(start)]) continue;
-    seen[static_cast<std::size_t>(start)] = 1;
-    order.push_back(start);
-    for (std::size_t head = order.size() - 1; head < order.size(); ++head)  // order is the queue
-      for (int w : adj[static_cast<std::size_t>(order[head])])
-        if (!seen[static_cast<std::size_t>(w)]) {
-          seen[static_cast<std::size_t>(w)] = 1;
-          order.push_back(w);
-        }
-  }
-  return order;
+  Eigen::SparseMatrix<double> lower(mesh.vertex_count(), mesh.vertex_count());
+  lower.setFromTriplets(t.begin(), t.end());
+  return fill_reducing_order(lower);
 }
 
 Mesh permute_vertices(const Mesh& mesh, const std::vector<int>& order) {

@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
 #include "arap/rotation.h"
 #include "cells.h"
 #include "factor.h"
 #include "ordering.h"
+#include "rotation_batch.h"
 #include "thread_pool.h"
 #include "union_find.h"
 
@@ -39,8 +41,9 @@ bool parse_energy(const std::string& text, Energy& out) {
   return false;
 }
 
-// Inside, vertices are renumbered for locality (ordering.h): `rest`, `current` and every per-vertex array
-// use the internal numbering; the public API speaks the caller's, and converts at the boundary.
+// Inside, vertices are renumbered by a fill-reducing order (ordering.h): `rest`, `current` and every
+// per-vertex array use the internal numbering; the public API speaks the caller's, and converts at the
+// boundary.
 struct Solver::Impl {
   Mesh rest;
   std::vector<int> order;           // internal vertex k is the caller's vertex order[k]
@@ -51,7 +54,7 @@ struct Solver::Impl {
   std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles
   std::vector<int> component;       // connected component of each vertex
   int component_count = 0;
-  double setup_ms = 0.0;            // weights and cells
+  double setup_ms = 0.0;            // ordering, weights and cells
   double factor_ms = 0.0;           // the last assembly and factorization
   int factorizations = 0;
 
@@ -61,105 +64,147 @@ struct Solver::Impl {
   std::vector<int> handles_given;   // the caller's numbering, as given
   Positions targets;                // #handles by 3
   bool any_constraint = false;
-  std::vector<int> free_vertices;   // system row -> vertex
-  std::vector<int> coupling_start;  // per system row, its constrained neighbours
-  std::vector<std::pair<int, double>> coupling;
+  std::vector<int> free_vertices;   // the unconstrained vertices, increasing
+  std::vector<int> coupling_start;  // per free vertex (by its index in free_vertices), its constrained neighbours
+  std::vector<Coupling> coupling;
+  // The system over all vertices, a constrained vertex's row and column being the identity's: its
+  // right-hand side is its position, which the solve leaves as it is, so one array holds the pose, the
+  // right-hand side and the solution in turn, with no gather or scatter around the solve.
   Factor factor;
 
-  // Iteration state: the warm start.
-  Positions current;
+  // Iteration state: the pose and the warm start.
+  Vec4Array current;
   std::vector<Eigen::Quaterniond> warm, previous;  // the last two rotations of each cell
-  std::vector<Eigen::Matrix3d> r;
-  Eigen::VectorXd deformed_sq, traces;
-  Positions b_free;
+  std::vector<Rotation> r;
+  std::vector<double> deformed_sq, traces;
 
   Impl(const Mesh& m, SolverOptions o)
-      : order(cuthill_mckee_order(m)), options(o), pool(std::max(1, o.threads)) {
+      : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
     rank.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) rank[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
   }
 
-  Positions to_caller(const Positions& internal) const {
-    Positions out(internal.rows(), 3);
-    for (std::size_t k = 0; k < order.size(); ++k) out.row(order[k]) = internal.row(static_cast<Eigen::Index>(k));
+  static Vec4 padded(const Eigen::Ref<const Eigen::RowVector3d>& v) { return Vec4{v[0], v[1], v[2], 0.0}; }
+
+  Positions to_caller(const Vec4Array& internal) const {
+    Positions out(static_cast<Eigen::Index>(internal.size()), 3);
+    for (std::size_t k = 0; k < order.size(); ++k)
+      for (int c = 0; c < 3; ++c) out(order[k], c) = internal[k][c];
     return out;
+  }
+
+  // The caller's pose in the internal numbering.
+  void set_current(const Positions& pose) {
+    for (std::size_t k = 0; k < order.size(); ++k) current[k] = padded(pose.row(order[k]));
+  }
+  void set_rest() {
+    for (int v = 0; v < rest.vertex_count(); ++v) current[static_cast<std::size_t>(v)] = padded(rest.positions.row(v));
   }
 
   void place_constraints() {
     for (int v = 0; v < rest.vertex_count(); ++v)
-      if (constrained[static_cast<std::size_t>(v)]) current.row(v) = rest.positions.row(v);
-    for (std::size_t h = 0; h < handles.size(); ++h) current.row(handles[h]) = targets.row(static_cast<Eigen::Index>(h));
+      if (constrained[static_cast<std::size_t>(v)]) current[static_cast<std::size_t>(v)] = padded(rest.positions.row(v));
+    for (std::size_t h = 0; h < handles.size(); ++h)
+      current[static_cast<std::size_t>(handles[h])] = padded(targets.row(static_cast<Eigen::Index>(h)));
   }
 
-  // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations.
-  double local_step(const Positions& p, bool exact) {
+  // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
+  // SVD and leaves the iteration state alone (energy_of).
+  double local_step(const Vec4* p, bool exact) {
     pool.parallel_for(r.size(), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t i = begin; i < end; ++i) {
-        Eigen::Matrix3d s;
-        cells->covariance(static_cast<int>(i), p, s, deformed_sq[static_cast<Eigen::Index>(i)]);
+      RotationBatch batch;
+      for (std::size_t first = begin; first < end; first += RotationBatch::size) {
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, end - first));
+        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq.data() + first);
         if (exact) {
-          r[i] = fit_rotation_svd(s);
-        } else {
-          // Start Newton from the last rotation advanced by the last change: rotations drift smoothly over
-          // the iterations, so the prediction is usually within the one-step acceptance of fit_rotation.
-          Eigen::Quaterniond start = warm[i] * (previous[i].conjugate() * warm[i]);
-          previous[i] = warm[i];
-          r[i] = fit_rotation(s, start);
-          warm[i] = start;
+          for (int lane = 0; lane < count; ++lane) {
+            const Eigen::Matrix3d s = covariance(batch, lane);
+            traces[first + static_cast<std::size_t>(lane)] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
+          }
+          continue;
         }
-        traces[static_cast<Eigen::Index>(i)] = r[i].cwiseProduct(s.transpose()).sum();
+        for (int lane = 0; lane < count; ++lane) {
+          const std::size_t i = first + static_cast<std::size_t>(lane);
+          const Eigen::Quaterniond &q = warm[i], &o = previous[i];
+          batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
+          batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
+        }
+        fit_rotations(batch, count);
+        for (int lane = 0; lane < count; ++lane) take_lane(batch, lane, first + static_cast<std::size_t>(lane));
       }
     });
-    return cells->rest_sq() + deformed_sq.sum() - 2.0 * traces.sum();
+    return cells->rest_sq() + std::accumulate(deformed_sq.begin(), deformed_sq.end(), 0.0) -
+           2.0 * std::accumulate(traces.begin(), traces.end(), 0.0);
+  }
+
+  static Eigen::Matrix3d covariance(const RotationBatch& batch, int lane) {
+    Eigen::Matrix3d s;
+    for (int k = 0; k < 9; ++k) s(k / 3, k % 3) = batch.s[k][lane];
+    return s;
+  }
+
+  // The lane's result, or the scalar fit from the same warm start (which falls back to the SVD) where the
+  // batch did not accept it.
+  void take_lane(const RotationBatch& batch, int lane, std::size_t i) {
+    previous[i] = warm[i];
+    Eigen::Matrix3d rotation;
+    if (batch.accepted[lane] != 0.0) {
+      for (int k = 0; k < 9; ++k) rotation(k / 3, k % 3) = batch.r[k][lane];
+      warm[i] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+      traces[i] = batch.trace[lane];
+    } else {
+      const Eigen::Matrix3d s = covariance(batch, lane);
+      warm[i] = Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
+      rotation = fit_rotation(s, warm[i]);
+      traces[i] = rotation.cwiseProduct(s.transpose()).sum();
+    }
+    for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{rotation(0, c), rotation(1, c), rotation(2, c), 0.0};
   }
 
   void build_system() {
     const auto t0 = Clock::now();
     const int n = rest.vertex_count();
-    std::vector<int> row_of(static_cast<std::size_t>(n), -1);
+    std::vector<int> row_of(static_cast<std::size_t>(n), -1);  // index in free_vertices
     free_vertices.clear();
     for (int v = 0; v < n; ++v)
       if (!constrained[static_cast<std::size_t>(v)]) {
         row_of[static_cast<std::size_t>(v)] = static_cast<int>(free_vertices.size());
         free_vertices.push_back(v);
       }
-    const int nf = static_cast<int>(free_vertices.size());
     std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(edges.size() * 2 + static_cast<std::size_t>(nf));
-    Eigen::VectorXd diagonal = Eigen::VectorXd::Zero(nf);
-    std::vector<std::vector<std::pair<int, double>>> couple(static_cast<std::size_t>(nf));
+    triplets.reserve(edges.size() + static_cast<std::size_t>(n));
+    std::vector<double> diagonal(static_cast<std::size_t>(n), 0.0);
+    std::vector<std::vector<Coupling>> couple(free_vertices.size());
     for (const Edge& e : edges) {
-      const int ri = row_of[static_cast<std::size_t>(e.i)], rj = row_of[static_cast<std::size_t>(e.j)];
-      if (ri >= 0) diagonal[ri] += e.w;
-      if (rj >= 0) diagonal[rj] += e.w;
-      if (ri >= 0 && rj >= 0) triplets.emplace_back(std::max(ri, rj), std::min(ri, rj), -e.w);
-      else if (ri >= 0) couple[static_cast<std::size_t>(ri)].push_back({e.j, e.w});
-      else if (rj >= 0) couple[static_cast<std::size_t>(rj)].push_back({e.i, e.w});
+      const bool free_i = !constrained[static_cast<std::size_t>(e.i)], free_j = !constrained[static_cast<std::size_t>(e.j)];
+      if (free_i) diagonal[static_cast<std::size_t>(e.i)] += e.w;
+      if (free_j) diagonal[static_cast<std::size_t>(e.j)] += e.w;
+      if (free_i && free_j) triplets.emplace_back(e.j, e.i, -e.w);  // i < j: the lower triangle
+      else if (free_i) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(e.i)])].push_back({e.j, e.w});
+      else if (free_j) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(e.j)])].push_back({e.i, e.w});
     }
-    for (int k = 0; k < nf; ++k) triplets.emplace_back(k, k, diagonal[k]);
-    coupling_start.assign(static_cast<std::size_t>(nf) + 1, 0);
+    for (int v = 0; v < n; ++v)
+      triplets.emplace_back(v, v, constrained[static_cast<std::size_t>(v)] ? 1.0 : diagonal[static_cast<std::size_t>(v)]);
+    coupling_start.assign(free_vertices.size() + 1, 0);
     coupling.clear();
-    for (int k = 0; k < nf; ++k) {
-      coupling.insert(coupling.end(), couple[static_cast<std::size_t>(k)].begin(), couple[static_cast<std::size_t>(k)].end());
-      coupling_start[static_cast<std::size_t>(k) + 1] = static_cast<int>(coupling.size());
+    for (std::size_t k = 0; k < free_vertices.size(); ++k) {
+      coupling.insert(coupling.end(), couple[k].begin(), couple[k].end());
+      coupling_start[k + 1] = static_cast<int>(coupling.size());
     }
-    b_free.resize(nf, 3);
-    if (nf > 0) {
-      Eigen::SparseMatrix<double> l(nf, nf);
-      l.setFromTriplets(triplets.begin(), triplets.end());
-      ++factorizations;
-      if (!factor.compute(l, options.threads)) diagnose_failure(l, row_of);
-    }
+    Eigen::SparseMatrix<double> l(n, n);
+    l.setFromTriplets(triplets.begin(), triplets.end());
+    ++factorizations;
+    if (!factor.compute(l, options.threads)) diagnose_failure(l);
     factor_ms = ms_since(t0);
   }
 
   // Names the first component whose block is not positive definite.
-  [[noreturn]] void diagnose_failure(const Eigen::SparseMatrix<double>& l, const std::vector<int>& row_of) {
+  [[noreturn]] void diagnose_failure(const Eigen::SparseMatrix<double>& l) {
     for (int c = 0; c < component_count; ++c) {
       std::vector<int> rows;
       for (int v : free_vertices)
-        if (component[static_cast<std::size_t>(v)] == c) rows.push_back(row_of[static_cast<std::size_t>(v)]);
+        if (component[static_cast<std::size_t>(v)] == c) rows.push_back(v);
       if (rows.empty()) continue;
       std::vector<int> local(static_cast<std::size_t>(l.rows()), -1);
       for (std::size_t k = 0; k < rows.size(); ++k) local[static_cast<std::size_t>(rows[k])] = static_cast<int>(k);
@@ -176,8 +221,7 @@ struct Solver::Impl {
             "the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
             "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
             "or uniform, or the spokes-and-rims energy",
-            c, rows.size(), order[static_cast<std::size_t>(free_vertices[static_cast<std::size_t>(rows[0])])],
-            to_string(options.weights)));
+            c, rows.size(), order[static_cast<std::size_t>(rows[0])], to_string(options.weights)));
     }
     throw Error(fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
                             "factors on its own: the weights are too ill-conditioned)",
@@ -224,12 +268,13 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     m.component[static_cast<std::size_t>(v)] = id[root];
   }
 
-  m.current = internal.positions;
+  m.current.resize(static_cast<std::size_t>(n));
+  m.set_rest();
   m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
   m.previous = m.warm;
-  m.r.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
-  m.deformed_sq.resize(n);
-  m.traces.resize(n);
+  m.r.assign(static_cast<std::size_t>(n), Rotation{{Vec4{1, 0, 0, 0}, Vec4{0, 1, 0, 0}, Vec4{0, 0, 1, 0}}});
+  m.deformed_sq.resize(static_cast<std::size_t>(n));
+  m.traces.resize(static_cast<std::size_t>(n));
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
@@ -294,48 +339,51 @@ void Solver::set_targets(const Positions& handle_positions) {
   m.targets = handle_positions;
 }
 
+namespace {
+
+bool all_finite(const Vec4Array& p) {
+  return std::all_of(p.begin(), p.end(), [](const Vec4& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); });
+}
+
+}  // namespace
+
 SolveResult Solver::solve(const Progress& progress) {
   Impl& m = *impl_;
   const auto t_start = Clock::now();
   SolveResult result;
   result.timings.precompute_ms = m.setup_ms + m.factor_ms;
   if (!m.any_constraint) {
-    m.current = m.rest.positions;
+    m.set_rest();
     result.positions = m.to_caller(m.current);
     result.energy = {0.0};
     result.converged = true;
     result.timings.total_ms = ms_since(t_start);
     return result;
   }
-  const Positions before = m.current;
+  const Vec4Array before = m.current;
   m.place_constraints();
   auto t = Clock::now();
-  double energy = m.local_step(m.current, false);
+  double energy = m.local_step(m.current.data(), false);
   result.timings.local_ms += ms_since(t);
   result.energy.push_back(energy);
   const double tiny = 1e-14 * m.cells->rest_sq();  // rigid up to rounding
   const SolverOptions& o = m.options;
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
+  const std::size_t nf = m.free_vertices.size();
   while (!result.converged && result.iterations < o.max_iterations) {
+    // The right-hand side replaces the free vertices' positions (the local step has used them), and the
+    // solve replaces it with the new positions.
     t = Clock::now();
-    const int nf = static_cast<int>(m.free_vertices.size());
-    m.pool.parallel_for(static_cast<std::size_t>(nf), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t k = begin; k < end; ++k) {
-        Eigen::RowVector3d acc = m.cells->rhs(m.free_vertices[k], m.r).transpose();
-        for (int q = m.coupling_start[k]; q < m.coupling_start[k + 1]; ++q) {
-          const auto& [v, w] = m.coupling[static_cast<std::size_t>(q)];
-          acc += w * m.current.row(v);
-        }
-        m.b_free.row(static_cast<Eigen::Index>(k)) = acc;
-      }
+    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
+      m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
+                                m.coupling.data(), m.current.data(), m.current.data());
     });
     result.timings.rhs_ms += ms_since(t);
     t = Clock::now();
-    if (nf > 0) m.factor.solve_in_place(m.b_free, &m.pool);
-    for (int k = 0; k < nf; ++k) m.current.row(m.free_vertices[static_cast<std::size_t>(k)]) = m.b_free.row(k);
+    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool);
     result.timings.solve_ms += ms_since(t);
     t = Clock::now();
-    const double next = m.local_step(m.current, false);
+    const double next = m.local_step(m.current.data(), false);
     result.timings.local_ms += ms_since(t);
     ++result.iterations;
     result.energy.push_back(next);
@@ -343,7 +391,7 @@ SolveResult Solver::solve(const Progress& progress) {
     energy = next;
     if (progress && !progress(result.iterations, next)) break;
   }
-  if (!m.current.allFinite()) {
+  if (!all_finite(m.current)) {
     m.current = before;
     throw Error(fmt::format("the solve produced non-finite positions ({} weights, {} energy); the pose was not "
                             "changed", to_string(o.weights), to_string(o.energy)));
@@ -354,7 +402,7 @@ SolveResult Solver::solve(const Progress& progress) {
 }
 
 void Solver::reset() {
-  impl_->current = impl_->rest.positions;
+  impl_->set_rest();
   std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaterniond::Identity());
   impl_->previous = impl_->warm;
 }
@@ -363,7 +411,7 @@ void Solver::set_pose(const Positions& pose) {
   Impl& m = *impl_;
   if (pose.rows() != m.rest.vertex_count()) throw Error("set_pose: the pose has the wrong vertex count");
   if (!pose.allFinite()) throw Error("set_pose: the pose has non-finite coordinates");
-  for (std::size_t k = 0; k < m.order.size(); ++k) m.current.row(static_cast<Eigen::Index>(k)) = pose.row(m.order[k]);
+  m.set_current(pose);
 }
 
 Positions Solver::current_positions() const { return impl_->to_caller(impl_->current); }
@@ -375,9 +423,9 @@ int Solver::factorizations() const { return impl_->factorizations; }
 double Solver::energy_of(const Positions& pose) {
   Impl& m = *impl_;
   if (pose.rows() != m.rest.vertex_count()) throw Error("energy_of: the pose has the wrong vertex count");
-  Positions internal(pose.rows(), 3);
-  for (std::size_t k = 0; k < m.order.size(); ++k) internal.row(static_cast<Eigen::Index>(k)) = pose.row(m.order[k]);
-  return m.local_step(internal, true);
+  Vec4Array internal(m.order.size());
+  for (std::size_t k = 0; k < m.order.size(); ++k) internal[k] = Impl::padded(pose.row(m.order[k]));
+  return m.local_step(internal.data(), true);
 }
 
 }  // namespace arap

@@ -1,0 +1,102 @@
+#include "rotation_batch.h"
+
+#include <cmath>
+
+#include "simd.h"
+
+namespace arap {
+
+namespace {
+
+// A 3x3 matrix in named scalars (row-major), so that the lane loop has no inner loops or arrays and
+// vectorises whole.
+struct M3 {
+  double a00, a01, a02, a10, a11, a12, a20, a21, a22;
+};
+
+// The rotation matrix of a unit quaternion.
+ARAP_INLINE M3 to_matrix(double w, double x, double y, double z) {
+  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y,
+               wz = w * z;
+  return {1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz),       2.0 * (xz + wy),
+          2.0 * (xy + wz),       1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
+          2.0 * (xz - wy),       2.0 * (yz + wx),       1.0 - 2.0 * (xx + yy)};
+}
+
+// One Newton step of fit_rotation (rotation.cpp has the derivation), without branches: q moves by the
+// step, `ok` clears when M is not clearly positive definite, and the squared step length is returned.
+ARAP_INLINE double newton_step(const M3& s, double& w, double& x, double& y, double& z, double& ok) {
+  const M3 r = to_matrix(w, x, y, z);
+  // B = R^T S^T: B_ij = sum_k R_ki S_jk; only its symmetric part and the differences below are needed.
+  const double b00 = r.a00 * s.a00 + r.a10 * s.a01 + r.a20 * s.a02;
+  const double b01 = r.a00 * s.a10 + r.a10 * s.a11 + r.a20 * s.a12;
+  const double b02 = r.a00 * s.a20 + r.a10 * s.a21 + r.a20 * s.a22;
+  const double b10 = r.a01 * s.a00 + r.a11 * s.a01 + r.a21 * s.a02;
+  const double b11 = r.a01 * s.a10 + r.a11 * s.a11 + r.a21 * s.a12;
+  const double b12 = r.a01 * s.a20 + r.a11 * s.a21 + r.a21 * s.a22;
+  const double b20 = r.a02 * s.a00 + r.a12 * s.a01 + r.a22 * s.a02;
+  const double b21 = r.a02 * s.a10 + r.a12 * s.a11 + r.a22 * s.a12;
+  const double b22 = r.a02 * s.a20 + r.a12 * s.a21 + r.a22 * s.a22;
+  const double g0 = b21 - b12, g1 = b02 - b20, g2 = b10 - b01;
+  const double t = b00 + b11 + b22;
+  const double m00 = t - b00, m11 = t - b11, m22 = t - b22;
+  const double m01 = -0.5 * (b01 + b10), m02 = -0.5 * (b02 + b20), m12 = -0.5 * (b12 + b21);
+  const double scale = std::fabs(m00) + std::fabs(m11) + std::fabs(m22);
+  const double eps = 1e-10 * scale;
+  const double c00 = m11 * m22 - m12 * m12, c01 = m02 * m12 - m01 * m22, c02 = m01 * m12 - m02 * m11;
+  const double det = m00 * c00 + m01 * c01 + m02 * c02;
+  const double minor2 = m00 * m11 - m01 * m01;
+  const bool spd = (m00 > eps) & (minor2 > eps * scale) & (det > eps * scale * scale);
+  ok = spd ? ok : 0.0;
+  const double inv = spd ? 1.0 / det : 0.0;
+  const double c11 = m00 * m22 - m02 * m02, c12 = m02 * m01 - m00 * m12;
+  const double d0 = (c00 * g0 + c01 * g1 + c02 * g2) * inv;
+  const double d1 = (c01 * g0 + c11 * g1 + c12 * g2) * inv;
+  const double d2 = (c02 * g0 + c12 * g1 + minor2 * g2) * inv;
+  // q <- q (1, d/2), normalised.
+  const double hx = 0.5 * d0, hy = 0.5 * d1, hz = 0.5 * d2;
+  const double nw = w - x * hx - y * hy - z * hz;
+  const double nx = x + w * hx + y * hz - z * hy;
+  const double ny = y + w * hy + z * hx - x * hz;
+  const double nz = z + w * hz + x * hy - y * hx;
+  const double norm = 1.0 / std::sqrt(nw * nw + nx * nx + ny * ny + nz * nz);
+  w = nw * norm, x = nx * norm, y = ny * norm, z = nz * norm;
+  return d0 * d0 + d1 * d1 + d2 * d2;
+}
+
+}  // namespace
+
+ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
+#pragma omp simd
+  for (int lane = 0; lane < count; ++lane) {
+    const M3 s{batch.s[0][lane], batch.s[1][lane], batch.s[2][lane], batch.s[3][lane], batch.s[4][lane],
+               batch.s[5][lane], batch.s[6][lane], batch.s[7][lane], batch.s[8][lane]};
+    // The warm start w (p* w), p* w being the last change.
+    const double qw = batch.q[0][lane], qx = batch.q[1][lane], qy = batch.q[2][lane], qz = batch.q[3][lane];
+    const double pw = batch.p[0][lane], px = -batch.p[1][lane], py = -batch.p[2][lane], pz = -batch.p[3][lane];
+    const double cw = pw * qw - px * qx - py * qy - pz * qz;
+    const double cx = pw * qx + qw * px + py * qz - pz * qy;
+    const double cy = pw * qy + qw * py + pz * qx - px * qz;
+    const double cz = pw * qz + qw * pz + px * qy - py * qx;
+    double w = qw * cw - qx * cx - qy * cy - qz * cz;
+    double x = qw * cx + cw * qx + qy * cz - qz * cy;
+    double y = qw * cy + cw * qy + qz * cx - qx * cz;
+    double z = qw * cz + cw * qz + qx * cy - qy * cx;
+    batch.p[0][lane] = w, batch.p[1][lane] = x, batch.p[2][lane] = y, batch.p[3][lane] = z;
+    double ok = 1.0;
+    newton_step(s, w, x, y, z, ok);
+    const double last = newton_step(s, w, x, y, z, ok);
+    ok = last < 1e-12 ? ok : 0.0;
+    const M3 r = to_matrix(w, x, y, z);
+    batch.r[0][lane] = r.a00, batch.r[1][lane] = r.a01, batch.r[2][lane] = r.a02;
+    batch.r[3][lane] = r.a10, batch.r[4][lane] = r.a11, batch.r[5][lane] = r.a12;
+    batch.r[6][lane] = r.a20, batch.r[7][lane] = r.a21, batch.r[8][lane] = r.a22;
+    batch.q[0][lane] = w, batch.q[1][lane] = x, batch.q[2][lane] = y, batch.q[3][lane] = z;
+    // tr(R S) = sum_ij R_ij S_ji.
+    batch.trace[lane] = r.a00 * s.a00 + r.a01 * s.a10 + r.a02 * s.a20 + r.a10 * s.a01 + r.a11 * s.a11 +
+                        r.a12 * s.a21 + r.a20 * s.a02 + r.a21 * s.a12 + r.a22 * s.a22;
+    batch.accepted[lane] = ok;
+  }
+}
+
+}  // namespace arap

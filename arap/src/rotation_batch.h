@@ -1,0 +1,31 @@
+#pragma once
+// The local step's rotation fits, many cells at a time. The scalar fit (arap/rotation.h) takes 1.3
+// Newton steps on average and mispredicts the branch that decides how many; here every cell of a batch
+// takes exactly two steps from its warm start, in structure-of-arrays lanes that the compiler turns into
+// SIMD (AVX2 or AVX-512 where the CPU has them, chosen at run time), and a cell is accepted when both
+// steps passed the positive-definiteness test and the second was below 1e-6 rad (Newton is quadratic, so
+// the error left is of order 1e-12, the scalar fit's own acceptance). Cells that are not accepted (far
+// from their warm start, a zero or non-finite covariance) are marked for the scalar fit.
+#include <cstddef>
+
+namespace arap {
+
+struct RotationBatch {
+  static constexpr int size = 64;
+  // In: the covariances S (row-major: s[3 * row + col]), the last rotations q and the ones before, p, as
+  // quaternions (w, x, y, z).
+  alignas(64) double s[9][size];
+  alignas(64) double q[4][size];
+  alignas(64) double p[4][size];
+  // Out: the fitted rotation (row-major), its quaternion in q, the warm start in p, tr(R S), and whether
+  // the lane was accepted.
+  alignas(64) double r[9][size];
+  alignas(64) double trace[size];
+  alignas(64) double accepted[size];  // 1 or 0
+};
+
+// Fits lanes [0, count) of the batch, each from the warm start w (p* w): the last rotation w advanced
+// by the last change from the one before, p (rotations drift smoothly over the iterations).
+void fit_rotations(RotationBatch& batch, int count);
+
+}  // namespace arap
