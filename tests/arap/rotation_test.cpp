@@ -1,5 +1,5 @@
-// The fast rotation fit against JacobiSVD, reflections and degenerate covariances included; and the
-// factor's three-column back-substitution against a dense solve.
+// The fast rotation fits (scalar and batched) against JacobiSVD, reflections and degenerate covariances
+// included; and the factor's three-column back-substitution against a dense solve.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -8,6 +8,8 @@
 
 #include "arap/rotation.h"
 #include "factor.h"
+#include "ordering.h"
+#include "rotation_batch.h"
 
 namespace arap {
 namespace {
@@ -57,6 +59,70 @@ TEST(Rotation, WarmStartFromTheAnswerAndFromItsOpposite) {
   }
 }
 
+// The batch fits from w (p* w); whatever it accepts must be the SVD's answer, and near starts must be
+// accepted (that is the fast path).
+TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n;
+  std::uniform_real_distribution<double> scale(0.01, 10), angle(0.0, 1.0);
+  int accepted_near = 0, near = 0, accepted_far = 0, far = 0, degenerate_lanes = 0, rejected_degenerate = 0;
+  auto rotation_about = [&](double radians) {
+    return Eigen::Quaterniond(Eigen::AngleAxisd(radians, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()));
+  };
+  for (int round = 0; round < 200; ++round) {
+    RotationBatch batch;
+    const int count = 1 + round % RotationBatch::size;
+    std::vector<Eigen::Matrix3d> cov(static_cast<std::size_t>(count));
+    std::vector<Eigen::Quaterniond> start(static_cast<std::size_t>(count));
+    for (int lane = 0; lane < count; ++lane) {
+      Eigen::Vector3d s(scale(rng), scale(rng), scale(rng));
+      if (lane % 3 == 0) s[2] = -s[2];  // det S < 0: the answer is still a rotation
+      Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
+      c = random_rotation(rng) * s.asDiagonal() * random_rotation(rng) * std::pow(10.0, n(rng));
+      if (lane == 5) c.setZero();
+      if (lane == 6) c(1, 2) = std::numeric_limits<double>::quiet_NaN();
+      const Eigen::Quaterniond answer(fit_rotation_svd(c));
+      // The last rotation q and the one before p, so that q (p* q) lands `off` radians from the answer.
+      const double off = lane % 2 ? 1e-3 * angle(rng) : 3.0 * angle(rng);
+      const Eigen::Quaterniond step = rotation_about(0.05 * angle(rng));
+      const Eigen::Quaterniond target = answer * rotation_about(off);
+      const Eigen::Quaterniond q = target * step.conjugate(), p = q * step.conjugate();
+      start[static_cast<std::size_t>(lane)] = q * (p.conjugate() * q);
+      const double qs[4] = {q.w(), q.x(), q.y(), q.z()}, ps[4] = {p.w(), p.x(), p.y(), p.z()};
+      for (int k = 0; k < 4; ++k) batch.q[k][lane] = qs[k], batch.p[k][lane] = ps[k];
+      for (int k = 0; k < 9; ++k) batch.s[k][lane] = c(k / 3, k % 3);
+    }
+    fit_rotations(batch, count);
+    for (int lane = 0; lane < count; ++lane) {
+      const Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
+      const Eigen::Quaterniond& st = start[static_cast<std::size_t>(lane)];
+      EXPECT_LT(std::abs(std::abs(st.dot(Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane],
+                                                             batch.p[3][lane]))) - 1.0), 1e-12) << "the start is reported";
+      const bool degenerate = lane == 5 || lane == 6;
+      if (degenerate) {
+        ++degenerate_lanes;
+        rejected_degenerate += batch.accepted[lane] == 0.0;
+        continue;
+      }
+      const bool is_near = lane % 2 == 1;
+      (is_near ? near : far) += 1;
+      if (batch.accepted[lane] == 0.0) continue;
+      (is_near ? accepted_near : accepted_far) += 1;
+      Eigen::Matrix3d r;
+      for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = batch.r[k][lane];
+      expect_rotation(r);
+      const Eigen::Matrix3d svd = fit_rotation_svd(c);
+      EXPECT_LT((r - svd).cwiseAbs().maxCoeff(), 1e-10) << "round " << round << " lane " << lane << "\n" << c;
+      const Eigen::Quaterniond q(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+      EXPECT_LT((q.toRotationMatrix() - r).cwiseAbs().maxCoeff(), 1e-14);
+      EXPECT_NEAR(batch.trace[lane], r.cwiseProduct(c.transpose()).sum(), 1e-12 * c.norm());
+    }
+  }
+  EXPECT_EQ(rejected_degenerate, degenerate_lanes) << "zero and non-finite covariances go to the scalar fit";
+  EXPECT_GT(accepted_near, 0.95 * near);
+  EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
+}
+
 TEST(Rotation, ZeroCovarianceKeepsTheWarmStart) {
   Eigen::Quaterniond warm(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
   const Eigen::Matrix3d r = fit_rotation(Eigen::Matrix3d::Zero(), warm);
@@ -97,8 +163,14 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
           t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight), t.emplace_back(w, v, -weight);
         }
     }
+  Eigen::SparseMatrix<double> natural(m, m);
+  natural.setFromTriplets(t.begin(), t.end());
+  // In the solver's fill-reducing order, whose elimination tree splits into subtrees for the threads.
+  const std::vector<int> order = fill_reducing_order(natural);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
+  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
   Eigen::SparseMatrix<double> grid(m, m);
-  grid.setFromTriplets(t.begin(), t.end());
+  grid = natural.twistedBy(to_new);
   Factor serial, parallel;
   ASSERT_TRUE(serial.compute(grid, 1));
   ASSERT_TRUE(parallel.compute(grid, 2));
