@@ -43,6 +43,7 @@ set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/
 
 arap_test(arap_worker_tests engine/worker_test.cpp)
 target_link_libraries(arap_worker_tests PRIVATE arap_engine)
+target_include_directories(arap_worker_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/src)  # thread_pool.h
 
 # The same worker tests under ThreadSanitizer, in every build: the solver library and the worker are
 # compiled again with -fsanitize=thread (a sanitizer must instrument all the code that shares data).

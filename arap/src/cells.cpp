@@ -109,19 +109,21 @@ ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start,
   }
 }
 
-ARAP_INLINE Vec4 rotate(const Rotation& r, const Vec3& v) {
-  return r.column[0] * v.x + r.column[1] * v.y + r.column[2] * v.z;
-}
-
 ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
                                  const Vec3* terms, const Vec3* self, const Rotation* r,
                                  const int* coupling_start, const Coupling* coupling, const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
-    Vec4 acc = rotate(r[i], self[i]);
-    for (int q = start[i]; q < start[i + 1]; ++q) acc += rotate(r[neighbour[q]], terms[q]);
-    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) acc += coupling[q].w * p[coupling[q].vertex];
-    out[i] = acc;
+    // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
+    Vec4 a0 = r[i].column[0] * self[i].x, a1 = r[i].column[1] * self[i].y, a2 = r[i].column[2] * self[i].z;
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const Rotation& rm = r[neighbour[q]];
+      a0 += rm.column[0] * terms[q].x;
+      a1 += rm.column[1] * terms[q].y;
+      a2 += rm.column[2] * terms[q].z;
+    }
+    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) a0 += coupling[q].w * p[coupling[q].vertex];
+    out[i] = a0 + a1 + a2;
   }
 }
 

@@ -1,8 +1,23 @@
 #include "thread_pool.h"
 
+#include <algorithm>
+#include <chrono>
+
 namespace arap {
 
+namespace {
+
+void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+}  // namespace
+
 ThreadPool::ThreadPool(int threads) {
+  parts_ = static_cast<std::size_t>(std::max(threads, 1));
+  spin_ = threads <= static_cast<int>(std::thread::hardware_concurrency());
   for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(static_cast<std::size_t>(i)); });
 }
 
@@ -15,45 +30,64 @@ ThreadPool::~ThreadPool() {
   for (std::thread& t : workers_) t.join();
 }
 
+template <class Done>
+bool ThreadPool::spin_until(const Done& done) const {
+  if (!spin_) return done();
+  // About 200 microseconds: longer than the gaps between the loops of one iteration.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+  for (int round = 0;; ++round) {
+    if (done()) return true;
+    cpu_relax();
+    if (round % 64 == 63 && std::chrono::steady_clock::now() > until) return done();
+  }
+}
+
 void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn,
                               std::size_t serial_below) {
-  if (workers_.empty() || n < serial_below) {
+  if (parts_ == 1 || n < serial_below) {
     fn(0, n);
     return;
   }
-  const std::size_t parts = workers_.size() + 1;
+  const std::size_t parts = parts_;
   {
+    // The job is published before the generation, under the lock that sleeping workers wait on.
     std::lock_guard lock(mutex_);
     job_ = &fn;
     n_ = n;
-    pending_ = workers_.size();
-    ++generation_;
+    pending_.store(parts - 1, std::memory_order_relaxed);
+    generation_.fetch_add(1, std::memory_order_release);
   }
   wake_.notify_all();
   fn(0, n / parts);
-  std::unique_lock lock(mutex_);
-  done_.wait(lock, [this] { return pending_ == 0; });
-  job_ = nullptr;
+  const auto finished = [this] { return pending_.load(std::memory_order_acquire) == 0; };
+  if (!spin_until(finished)) {
+    std::unique_lock lock(mutex_);
+    done_.wait(lock, finished);
+  }
 }
 
 void ThreadPool::work(std::size_t index) {
   std::size_t seen = 0;
+  const std::size_t parts = parts_;
   while (true) {
+    const auto woken = [&] { return stop_.load(std::memory_order_acquire) || generation_.load(std::memory_order_acquire) != seen; };
+    if (!spin_until(woken)) {
+      std::unique_lock lock(mutex_);
+      wake_.wait(lock, woken);
+    }
+    if (stop_.load(std::memory_order_acquire)) return;
     const std::function<void(std::size_t, std::size_t)>* job;
     std::size_t n;
     {
-      std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
+      std::lock_guard lock(mutex_);
+      seen = generation_.load(std::memory_order_relaxed);
       job = job_;
       n = n_;
     }
-    const std::size_t parts = workers_.size() + 1;
     (*job)(n * index / parts, n * (index + 1) / parts);
-    {
-      std::lock_guard lock(mutex_);
-      if (--pending_ == 0) done_.notify_one();
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      std::lock_guard lock(mutex_);  // the caller may be between its check and its wait
+      done_.notify_one();
     }
   }
 }

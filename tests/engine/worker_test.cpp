@@ -1,5 +1,5 @@
-// The solver worker and its triple buffer, hammered from two threads (built and run under
-// ThreadSanitizer as well: arap_worker_tests_tsan).
+// The solver worker and its triple buffer, hammered from two threads, and the solver's own thread pool
+// (built and run under ThreadSanitizer as well: arap_worker_tests_tsan).
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
@@ -8,6 +8,7 @@
 #include "arap/generate.h"
 #include "arap/solver.h"
 #include "engine/editor/solver_worker.h"
+#include "thread_pool.h"
 
 namespace engine {
 namespace {
@@ -124,6 +125,49 @@ TEST(SolverWorker, ABadRequestReportsAnErrorAndKeepsThePose) {
   }
   EXPECT_TRUE(worker.pose().error.empty());
   EXPECT_EQ(worker.pose().request_id, 3u);
+}
+
+// Three threads on this two-core machine also covers the pool without spinning (more threads than cores).
+TEST(ThreadPool, EveryIndexExactlyOnceOverManyCalls) {
+  for (int threads : {2, 3}) {
+    arap::ThreadPool pool(threads);
+    std::vector<int> visits(5000, 0);
+    for (int round = 1; round <= 3000; ++round) {
+      const std::size_t n = 2048 + static_cast<std::size_t>(round % 7) * 409;
+      pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) ++visits[i];  // chunks are disjoint: no race
+      });
+      for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(visits[i], 1) << "round " << round << " index " << i;
+      std::fill(visits.begin(), visits.end(), 0);
+      if (round % 1000 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(2));  // let the workers sleep
+    }
+  }
+}
+
+// The parallel loops and the parallel triangular solves give the serial result up to rounding.
+TEST(Solver, ThreadCountsAgree) {
+  const arap::Mesh m = arap::make_icosphere(5);  // 10242 vertices: large enough for the parallel solve plan
+  std::vector<int> fixed, handles;
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    if (m.positions(v, 1) < -0.8) fixed.push_back(v);
+    else if (m.positions(v, 1) > 0.9) handles.push_back(v);
+  }
+  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
+  for (std::size_t h = 0; h < handles.size(); ++h)
+    targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.4, 0.1, 0.0);
+  arap::Positions reference;
+  for (int threads : {1, 2, 3}) {
+    arap::SolverOptions o;
+    o.threads = threads;
+    o.max_iterations = 8;
+    o.tolerance = 0;
+    arap::Solver solver(m, o);
+    solver.set_constraints(fixed, handles);
+    solver.set_targets(targets);
+    const arap::Positions p = solver.solve().positions;
+    if (threads == 1) reference = p;
+    else EXPECT_LT((p - reference).cwiseAbs().maxCoeff(), 1e-10) << threads << " threads";
+  }
 }
 
 }  // namespace
