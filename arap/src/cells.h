@@ -39,6 +39,14 @@ class Cells {
   void right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
                         const Coupling* coupling, const Vec4* p, Vec4* out) const;
 
+  // f(i, m, w_im) for every vertex i and neighbour m, by increasing i and then m.
+  template <class F>
+  void for_each_neighbour(const F& f) const {
+    for (std::size_t i = 0; i + 1 < start_.size(); ++i)
+      for (int q = start_[i]; q < start_[i + 1]; ++q)
+        f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)], covariance_[static_cast<std::size_t>(q)][3]);
+  }
+
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
   double rest_sq() const { return rest_sq_; }
 

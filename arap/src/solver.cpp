@@ -51,7 +51,8 @@ struct Solver::Impl {
   SolverOptions options;
   std::unique_ptr<Cells> cells;  // built after the renumbering
   ThreadPool pool;
-  std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles
+  std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles, sorted by (i, j)
+  std::vector<double> weight_sum;   // per vertex, the sum of its edges' weights (its Laplacian diagonal)
   std::vector<int> component;       // connected component of each vertex
   int component_count = 0;
   double setup_ms = 0.0;            // ordering, weights and cells
@@ -172,28 +173,35 @@ struct Solver::Impl {
         row_of[static_cast<std::size_t>(v)] = static_cast<int>(free_vertices.size());
         free_vertices.push_back(v);
       }
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(edges.size() + static_cast<std::size_t>(n));
-    std::vector<double> diagonal(static_cast<std::size_t>(n), 0.0);
+    // The lower triangle column by column, straight from the sorted edges: column v holds its diagonal,
+    // then -w_vj for its free neighbours j > v in increasing order.
     std::vector<std::vector<Coupling>> couple(free_vertices.size());
-    for (const Edge& e : edges) {
-      const bool free_i = !constrained[static_cast<std::size_t>(e.i)], free_j = !constrained[static_cast<std::size_t>(e.j)];
-      if (free_i) diagonal[static_cast<std::size_t>(e.i)] += e.w;
-      if (free_j) diagonal[static_cast<std::size_t>(e.j)] += e.w;
-      if (free_i && free_j) triplets.emplace_back(e.j, e.i, -e.w);  // i < j: the lower triangle
-      else if (free_i) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(e.i)])].push_back({e.j, e.w});
-      else if (free_j) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(e.j)])].push_back({e.i, e.w});
+    std::vector<int> outer(static_cast<std::size_t>(n) + 1, 0), inner;
+    std::vector<double> values;
+    inner.reserve(edges.size() + static_cast<std::size_t>(n));
+    values.reserve(inner.capacity());
+    std::size_t e = 0;
+    for (int v = 0; v < n; ++v) {
+      const bool free_v = !constrained[static_cast<std::size_t>(v)];
+      inner.push_back(v);
+      values.push_back(free_v ? weight_sum[static_cast<std::size_t>(v)] : 1.0);
+      for (; e < edges.size() && edges[e].i == v; ++e) {
+        const Edge& edge = edges[e];
+        const bool free_j = !constrained[static_cast<std::size_t>(edge.j)];
+        if (free_v && free_j) inner.push_back(edge.j), values.push_back(-edge.w);
+        else if (free_v) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(v)])].push_back({edge.j, edge.w});
+        else if (free_j) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(edge.j)])].push_back({v, edge.w});
+      }
+      outer[static_cast<std::size_t>(v) + 1] = static_cast<int>(inner.size());
     }
-    for (int v = 0; v < n; ++v)
-      triplets.emplace_back(v, v, constrained[static_cast<std::size_t>(v)] ? 1.0 : diagonal[static_cast<std::size_t>(v)]);
     coupling_start.assign(free_vertices.size() + 1, 0);
     coupling.clear();
     for (std::size_t k = 0; k < free_vertices.size(); ++k) {
       coupling.insert(coupling.end(), couple[k].begin(), couple[k].end());
       coupling_start[k + 1] = static_cast<int>(coupling.size());
     }
-    Eigen::SparseMatrix<double> l(n, n);
-    l.setFromTriplets(triplets.begin(), triplets.end());
+    const Eigen::SparseMatrix<double> l = Eigen::Map<const Eigen::SparseMatrix<double>>(
+        n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
     ++factorizations;
     if (!factor.compute(l, options.threads)) diagnose_failure(l);
     factor_ms = ms_since(t0);
@@ -245,20 +253,15 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   const CornerWeights c = corner_weights(internal, options.weights);
   m.cells = std::make_unique<Cells>(options.energy, internal, c);
 
-  std::vector<Edge> half;
-  half.reserve(static_cast<std::size_t>(internal.triangle_count()) * 3);
+  // The edges and their summed weights, sorted by (i, j), from the cells' one-rings (sorted by neighbour).
   UnionFind parts(static_cast<std::size_t>(n));
-  for (int f = 0; f < internal.triangle_count(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int i = internal.triangles(f, (k + 1) % 3), j = internal.triangles(f, (k + 2) % 3);
-      half.push_back({std::min(i, j), std::max(i, j), c(f, k)});
-      parts.unite(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
-    }
-  std::sort(half.begin(), half.end(), [](const Edge& a, const Edge& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
-  for (const Edge& e : half) {
-    if (!m.edges.empty() && m.edges.back().i == e.i && m.edges.back().j == e.j) m.edges.back().w += e.w;
-    else m.edges.push_back(e);
-  }
+  m.cells->for_each_neighbour([&](int i, int j, double w) {
+    if (i >= j) return;
+    m.edges.push_back({i, j, w});
+    parts.unite(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
+  });
+  m.weight_sum.assign(static_cast<std::size_t>(n), 0.0);
+  for (const Edge& e : m.edges) m.weight_sum[static_cast<std::size_t>(e.i)] += e.w, m.weight_sum[static_cast<std::size_t>(e.j)] += e.w;
   m.component.assign(static_cast<std::size_t>(n), -1);
   std::vector<int> id(static_cast<std::size_t>(n), -1);
   for (int given = 0; given < n; ++given) {  // components numbered in the caller's vertex order
