@@ -75,7 +75,9 @@ struct Solver::Impl {
 
   // Iteration state: the pose and the warm start.
   Vec4Array current;
-  std::vector<Eigen::Quaterniond> warm, previous;  // the last two rotations of each cell
+  // The last two rotations of each cell. They only start Newton's method, which converges to double
+  // precision from them, so single precision serves and halves their memory traffic.
+  std::vector<Eigen::Quaternionf> warm, previous;
   std::vector<Rotation> r;
   std::vector<double> deformed_sq, traces;
 
@@ -127,7 +129,7 @@ struct Solver::Impl {
         }
         for (int lane = 0; lane < count; ++lane) {
           const std::size_t i = first + static_cast<std::size_t>(lane);
-          const Eigen::Quaterniond &q = warm[i], &o = previous[i];
+          const Eigen::Quaternionf &q = warm[i], &o = previous[i];
           batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
           batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
         }
@@ -152,12 +154,13 @@ struct Solver::Impl {
     Eigen::Matrix3d rotation;
     if (batch.accepted[lane] != 0.0) {
       for (int k = 0; k < 9; ++k) rotation(k / 3, k % 3) = batch.r[k][lane];
-      warm[i] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+      warm[i] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]).cast<float>();
       traces[i] = batch.trace[lane];
     } else {
       const Eigen::Matrix3d s = covariance(batch, lane);
-      warm[i] = Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
-      rotation = fit_rotation(s, warm[i]);
+      Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
+      rotation = fit_rotation(s, start);
+      warm[i] = start.cast<float>();
       traces[i] = rotation.cwiseProduct(s.transpose()).sum();
     }
     for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{rotation(0, c), rotation(1, c), rotation(2, c), 0.0};
@@ -273,7 +276,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
 
   m.current.resize(static_cast<std::size_t>(n));
   m.set_rest();
-  m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
+  m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
   m.previous = m.warm;
   m.r.assign(static_cast<std::size_t>(n), Rotation{{Vec4{1, 0, 0, 0}, Vec4{0, 1, 0, 0}, Vec4{0, 0, 1, 0}}});
   m.deformed_sq.resize(static_cast<std::size_t>(n));
@@ -406,7 +409,7 @@ SolveResult Solver::solve(const Progress& progress) {
 
 void Solver::reset() {
   impl_->set_rest();
-  std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaterniond::Identity());
+  std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaternionf::Identity());
   impl_->previous = impl_->warm;
 }
 
