@@ -79,9 +79,9 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       if (lane % 3 == 0) s[2] = -s[2];  // det S < 0: the answer is still a rotation
       Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
       c = random_rotation(rng) * s.asDiagonal() * random_rotation(rng) * std::pow(10.0, n(rng));
+      const Eigen::Quaterniond answer(fit_rotation_svd(c));  // before the degenerate lanes spoil c
       if (lane == 5) c.setZero();
       if (lane == 6) c(1, 2) = std::numeric_limits<double>::quiet_NaN();
-      const Eigen::Quaterniond answer(fit_rotation_svd(c));
       // The last rotation q and the one before p, so that q (p* q) lands `off` radians from the answer.
       const double off = lane % 2 ? 1e-3 * angle(rng) : 3.0 * angle(rng);
       const Eigen::Quaterniond step = rotation_about(0.05 * angle(rng));
@@ -97,7 +97,7 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       const Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
       const Eigen::Quaterniond& st = start[static_cast<std::size_t>(lane)];
       EXPECT_LT(std::abs(std::abs(st.dot(Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane],
-                                                             batch.p[3][lane]))) - 1.0), 1e-12) << "the start is reported";
+                                                             batch.p[3][lane]))) - 1.0), 1e-12) << "the start is reported: round " << round << " lane " << lane;
       const bool degenerate = lane == 5 || lane == 6;
       if (degenerate) {
         ++degenerate_lanes;
