@@ -98,8 +98,10 @@ struct Solver::Impl {
   }
 
   // The caller's pose in the internal numbering.
-  void set_current(const Positions& pose) {
-    for (std::size_t k = 0; k < order.size(); ++k) current[k] = padded(pose.row(order[k]));
+  Vec4Array to_internal(const Positions& pose) const {
+    Vec4Array out(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) out[k] = padded(pose.row(order[k]));
+    return out;
   }
   void set_rest() {
     for (int v = 0; v < rest.vertex_count(); ++v) current[static_cast<std::size_t>(v)] = padded(rest.positions.row(v));
@@ -417,7 +419,7 @@ void Solver::set_pose(const Positions& pose) {
   Impl& m = *impl_;
   if (pose.rows() != m.rest.vertex_count()) throw Error("set_pose: the pose has the wrong vertex count");
   if (!pose.allFinite()) throw Error("set_pose: the pose has non-finite coordinates");
-  m.set_current(pose);
+  m.current = m.to_internal(pose);
 }
 
 Positions Solver::current_positions() const { return impl_->to_caller(impl_->current); }
@@ -429,9 +431,7 @@ int Solver::factorizations() const { return impl_->factorizations; }
 double Solver::energy_of(const Positions& pose) {
   Impl& m = *impl_;
   if (pose.rows() != m.rest.vertex_count()) throw Error("energy_of: the pose has the wrong vertex count");
-  Vec4Array internal(m.order.size());
-  for (std::size_t k = 0; k < m.order.size(); ++k) internal[k] = Impl::padded(pose.row(m.order[k]));
-  return m.local_step(internal.data(), true);
+  return m.local_step(m.to_internal(pose).data(), true);
 }
 
 }  // namespace arap
