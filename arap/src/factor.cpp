@@ -8,57 +8,109 @@
 
 namespace arap {
 
+namespace {
+
+std::size_t triangle(std::size_t k) { return k * (k - 1) / 2; }  // strict lower entries of a k x k block
+
+}  // namespace
+
 bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
   Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> llt(matrix);
   if (llt.info() != Eigen::Success) return false;
-  // Eigen's factor is column-major with the diagonal first in each column.
+  // Eigen's factor is column-major with the diagonal first in each column and the rows increasing.
   const Eigen::SparseMatrix<double>& l = llt.matrixL().nestedExpression();
   const int n = static_cast<int>(l.cols());
-  col_start_.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
-  row_.assign(l.innerIndexPtr(), l.innerIndexPtr() + l.nonZeros());
-  values_.assign(l.valuePtr(), l.valuePtr() + l.nonZeros());
+  const int* cs = l.outerIndexPtr();
+  const int* row = l.innerIndexPtr();
+  const double* value = l.valuePtr();
   inv_diag_.resize(static_cast<std::size_t>(n));
   for (int j = 0; j < n; ++j) {
-    if (row_[static_cast<std::size_t>(col_start_[static_cast<std::size_t>(j)])] != j) return false;
-    const double d = values_[static_cast<std::size_t>(col_start_[static_cast<std::size_t>(j)])];
+    if (row[cs[j]] != j) return false;
+    const double d = value[cs[j]];
     if (!(d > 0.0) || !std::isfinite(d)) return false;
     inv_diag_[static_cast<std::size_t>(j)] = 1.0 / d;
+  }
+  // Column j-1 continues the supernode of column j when its structure is j's plus j itself: a column's
+  // structure below its parent is a subset of the parent's, so equal counts and the parent j suffice.
+  auto count = [&](int j) { return cs[j + 1] - cs[j]; };
+  first_column_.assign(1, 0);
+  for (int j = 1; j < n; ++j)
+    if (!(count(j - 1) == count(j) + 1 && row[cs[j - 1] + 1] == j)) first_column_.push_back(j);
+  first_column_.push_back(n);
+  const int nodes = supernodes();
+  row_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
+  value_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
+  for (int s = 0; s < nodes; ++s) {
+    const int c0 = first_column_[static_cast<std::size_t>(s)], k = first_column_[static_cast<std::size_t>(s) + 1] - c0;
+    const int below = count(c0 + k - 1) - 1;
+    row_start_[static_cast<std::size_t>(s) + 1] = row_start_[static_cast<std::size_t>(s)] + below;
+    value_start_[static_cast<std::size_t>(s) + 1] = value_start_[static_cast<std::size_t>(s)] + triangle(static_cast<std::size_t>(k)) +
+                                                    static_cast<std::size_t>(below) * static_cast<std::size_t>(k);
+  }
+  rows_.resize(static_cast<std::size_t>(row_start_.back()));
+  values_.resize(value_start_.back());
+  for (int s = 0; s < nodes; ++s) {
+    const int c0 = first_column_[static_cast<std::size_t>(s)], k = first_column_[static_cast<std::size_t>(s) + 1] - c0;
+    const int last = c0 + k - 1;
+    std::copy(row + cs[last] + 1, row + cs[last + 1], rows_.begin() + row_start_[static_cast<std::size_t>(s)]);
+    double* diagonal = values_.data() + value_start_[static_cast<std::size_t>(s)];
+    double* block = diagonal + triangle(static_cast<std::size_t>(k));
+    for (int b = 0; b < k; ++b) {
+      // Column c0+b: the diagonal, rows c0+b+1 .. c0+k-1 of the triangle, then the rows below.
+      const double* column = value + cs[c0 + b] + 1;
+      for (int a = b + 1; a < k; ++a) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = *column++;
+      for (int r = 0; r < count(last) - 1; ++r) block[static_cast<std::size_t>(r) * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] = *column++;
+    }
   }
   plan(parts);
   return true;
 }
 
+Factor::Layout Factor::layout() const {
+  return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data()};
+}
+
 void Factor::plan(int parts) {
-  const int n = rows();
-  part_columns_.assign(static_cast<std::size_t>(std::max(parts, 1)), {});
+  const int nodes = supernodes();
+  part_nodes_.assign(static_cast<std::size_t>(std::max(parts, 1)), {});
+  top_nodes_.clear();
   top_columns_.clear();
-  top_slot_.assign(static_cast<std::size_t>(n), -1);
-  split_.assign(static_cast<std::size_t>(n), 0);
-  if (parts <= 1 || n < 4096) {  // serial: everything is "top"
-    top_columns_.resize(static_cast<std::size_t>(n));
-    std::iota(top_columns_.begin(), top_columns_.end(), 0);
+  top_slot_.assign(static_cast<std::size_t>(rows()), -1);
+  split_.assign(static_cast<std::size_t>(nodes), 0);
+  top_buffers_.clear();
+  if (parts <= 1 || rows() < 4096) {  // serial: everything is "top"
+    top_nodes_.resize(static_cast<std::size_t>(nodes));
+    std::iota(top_nodes_.begin(), top_nodes_.end(), 0);
     return;
   }
-  // Elimination tree: a column's parent is its first off-diagonal row. Work: nonzeros in the subtree.
-  std::vector<int> parent(static_cast<std::size_t>(n), -1);
-  std::vector<double> work(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) {
-    const int begin = col_start_[static_cast<std::size_t>(j)], end = col_start_[static_cast<std::size_t>(j) + 1];
-    if (end - begin > 1) parent[static_cast<std::size_t>(j)] = row_[static_cast<std::size_t>(begin) + 1];
-    work[static_cast<std::size_t>(j)] += end - begin;
-    if (parent[static_cast<std::size_t>(j)] >= 0) work[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])] += work[static_cast<std::size_t>(j)];
+  auto width = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)]; };
+  auto below = [&](int s) { return row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)]; };
+  std::vector<int> node_of(static_cast<std::size_t>(rows()));
+  for (int s = 0; s < nodes; ++s)
+    std::fill(node_of.begin() + first_column_[static_cast<std::size_t>(s)], node_of.begin() + first_column_[static_cast<std::size_t>(s) + 1], s);
+  // Supernodal elimination tree: a supernode's parent holds its first row below. Work: nonzeros in the subtree.
+  std::vector<int> parent(static_cast<std::size_t>(nodes), -1);
+  std::vector<double> own(static_cast<std::size_t>(nodes)), work(static_cast<std::size_t>(nodes), 0.0);
+  for (int s = 0; s < nodes; ++s) {
+    own[static_cast<std::size_t>(s)] = static_cast<double>(value_start_[static_cast<std::size_t>(s) + 1] - value_start_[static_cast<std::size_t>(s)] + static_cast<std::size_t>(width(s)));
+    work[static_cast<std::size_t>(s)] += own[static_cast<std::size_t>(s)];
+    if (below(s) > 0) {
+      const int p = node_of[static_cast<std::size_t>(rows_[static_cast<std::size_t>(row_start_[static_cast<std::size_t>(s)])])];
+      parent[static_cast<std::size_t>(s)] = p;
+      work[static_cast<std::size_t>(p)] += work[static_cast<std::size_t>(s)];
+    }
   }
-  std::vector<std::vector<int>> children(static_cast<std::size_t>(n));
+  std::vector<std::vector<int>> children(static_cast<std::size_t>(nodes));
   std::vector<int> roots;
-  for (int j = 0; j < n; ++j) {
-    if (parent[static_cast<std::size_t>(j)] >= 0) children[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])].push_back(j);
-    else roots.push_back(j);
+  for (int s = 0; s < nodes; ++s) {
+    if (parent[static_cast<std::size_t>(s)] >= 0) children[static_cast<std::size_t>(parent[static_cast<std::size_t>(s)])].push_back(s);
+    else roots.push_back(s);
   }
-  const double total = std::accumulate(roots.begin(), roots.end(), 0.0, [&](double s, int r) { return s + work[static_cast<std::size_t>(r)]; });
+  const double total = std::accumulate(roots.begin(), roots.end(), 0.0, [&](double sum, int r) { return sum + work[static_cast<std::size_t>(r)]; });
   // Split the largest subtree of the frontier until a greedy assignment to the parts is balanced.
   auto by_work = [&](int a, int b) { return work[static_cast<std::size_t>(a)] < work[static_cast<std::size_t>(b)]; };
   std::vector<int> frontier = roots;
-  std::vector<char> is_top(static_cast<std::size_t>(n), 0);
+  std::vector<char> is_top(static_cast<std::size_t>(nodes), 0);
   double top_work = 0.0;
   std::vector<std::vector<int>> assignment;
   for (int step = 0; step < 100000; ++step) {
@@ -76,98 +128,157 @@ void Factor::plan(int parts) {
     const int split = frontier.back();  // the largest
     frontier.pop_back();
     is_top[static_cast<std::size_t>(split)] = 1;
-    top_work += static_cast<double>(col_start_[static_cast<std::size_t>(split) + 1] - col_start_[static_cast<std::size_t>(split)]);
+    top_work += own[static_cast<std::size_t>(split)];
     for (int c : children[static_cast<std::size_t>(split)]) frontier.push_back(c);
   }
-  // Each part's columns: the nodes of its subtrees, in increasing order (descendants before ancestors).
-  std::vector<int> owner(static_cast<std::size_t>(n), -1);
+  // Each part's supernodes: the nodes of its subtrees, in increasing order (descendants before ancestors).
+  std::vector<int> owner(static_cast<std::size_t>(nodes), -1);
   for (std::size_t p = 0; p < assignment.size(); ++p)
     for (int root : assignment[p]) owner[static_cast<std::size_t>(root)] = static_cast<int>(p);
-  for (int j = n - 1; j >= 0; --j)  // parents have larger indices: inherit the owner top-down
-    if (owner[static_cast<std::size_t>(j)] < 0 && !is_top[static_cast<std::size_t>(j)] && parent[static_cast<std::size_t>(j)] >= 0)
-      owner[static_cast<std::size_t>(j)] = owner[static_cast<std::size_t>(parent[static_cast<std::size_t>(j)])];
-  for (int j = 0; j < n; ++j) {
-    if (is_top[static_cast<std::size_t>(j)]) {
-      top_slot_[static_cast<std::size_t>(j)] = static_cast<int>(top_columns_.size());
-      top_columns_.push_back(j);
+  for (int s = nodes - 1; s >= 0; --s)  // parents have larger indices: inherit the owner top-down
+    if (owner[static_cast<std::size_t>(s)] < 0 && !is_top[static_cast<std::size_t>(s)] && parent[static_cast<std::size_t>(s)] >= 0)
+      owner[static_cast<std::size_t>(s)] = owner[static_cast<std::size_t>(parent[static_cast<std::size_t>(s)])];
+  for (int s = 0; s < nodes; ++s) {
+    if (is_top[static_cast<std::size_t>(s)]) {
+      top_nodes_.push_back(s);
+      for (int c = first_column_[static_cast<std::size_t>(s)]; c < first_column_[static_cast<std::size_t>(s) + 1]; ++c) {
+        top_slot_[static_cast<std::size_t>(c)] = static_cast<int>(top_columns_.size());
+        top_columns_.push_back(c);
+      }
     } else {
-      part_columns_[static_cast<std::size_t>(owner[static_cast<std::size_t>(j)])].push_back(j);
+      part_nodes_[static_cast<std::size_t>(owner[static_cast<std::size_t>(s)])].push_back(s);
     }
   }
-  // Nonzeros of a subtree column are its ancestors, in increasing order: local ones first, then top ones.
-  for (int j = 0; j < n; ++j) {
-    int q = col_start_[static_cast<std::size_t>(j)] + 1;
-    while (q < col_start_[static_cast<std::size_t>(j) + 1] && top_slot_[static_cast<std::size_t>(row_[static_cast<std::size_t>(q)])] < 0) ++q;
-    split_[static_cast<std::size_t>(j)] = q;
+  // A subtree supernode's rows are its ancestors' columns, in increasing order: local ones first, then top ones.
+  for (int s = 0; s < nodes; ++s) {
+    int r = 0;
+    while (r < below(s) && top_slot_[static_cast<std::size_t>(rows_[static_cast<std::size_t>(row_start_[static_cast<std::size_t>(s)] + r)])] < 0) ++r;
+    split_[static_cast<std::size_t>(s)] = r;
   }
   top_buffers_.assign(static_cast<std::size_t>(parts), Vec4Array(top_columns_.size()));
 }
 
 namespace {
 
-// L y' = y over `columns`: x_j = y_j / L_jj, then y_i -= L_ij x_j below the diagonal. Rows at or past
-// split[j] are top rows: with a buffer they collect there instead (+= L_ij x_j).
-ARAP_SIMD_CLONES void forward_columns(const int* columns, std::size_t count, const int* cs, const int* rows,
-                                      const double* v, const double* inv_diag, const int* split,
-                                      const int* top_slot, Vec4* y, Vec4* top) {
+// sum over b < k of row[b] x[b], with four accumulators so that consecutive multiply-adds do not wait
+// on each other (the rows of wide supernodes are long).
+ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
+  Vec4 s0 = {}, s1 = {}, s2 = {}, s3 = {};
+  int b = 0;
+  for (; b + 3 < k; b += 4) {
+    s0 += row[b] * x[b];
+    s1 += row[b + 1] * x[b + 1];
+    s2 += row[b + 2] * x[b + 2];
+    s3 += row[b + 3] * x[b + 3];
+  }
+  for (; b < k; ++b) s0 += row[b] * x[b];
+  return (s0 + s1) + (s2 + s3);
+}
+
+// L y' = y over the supernodes `nodes`, in order: the diagonal block row by row (x_a = (y_a - sum_b L_ab
+// x_b) / L_aa), then each row i below subtracts its row of the block times x. Rows at or past split[s]
+// are top rows: with a buffer they collect there instead (+=).
+ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split,
+                                    const int* top_slot, Vec4* y, Vec4* top) {
   for (std::size_t c = 0; c < count; ++c) {
-    const int j = columns[c];
-    const Vec4 x = y[j] * inv_diag[j];
-    y[j] = x;
-    const int end = top != nullptr ? split[j] : cs[j + 1];
-    for (int q = cs[j] + 1; q < end; ++q) y[rows[q]] -= v[q] * x;
-    for (int q = end; q < cs[j + 1]; ++q) top[top_slot[rows[q]]] += v[q] * x;
+    const int s = nodes[c];
+    const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
+    const double* diagonal = f.values + f.value_start[s];
+    Vec4* x = y + c0;
+    for (int a = 0; a < k; ++a) x[a] = (x[a] - dot(diagonal + triangle(static_cast<std::size_t>(a)), x, a)) * f.inv_diag[c0 + a];
+    const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+    const int* rows = f.rows + f.row_start[s];
+    const int m = f.row_start[s + 1] - f.row_start[s], end = top != nullptr ? split[s] : m;
+    int r = 0;
+    if (k == 1) {  // a single column: one multiply-add per row
+      for (; r < end; ++r) y[rows[r]] -= block[r] * x[0];
+      for (; r < m; ++r) top[top_slot[rows[r]]] += block[r] * x[0];
+      continue;
+    }
+    for (; r < end; ++r) y[rows[r]] -= dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
+    for (; r < m; ++r) top[top_slot[rows[r]]] += dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
   }
 }
 
-// L^T x = y' over `columns`, from the last up: x_j = (y_j - sum_i L_ij x_i) / L_jj, with two
-// accumulators so that consecutive nonzeros do not wait on each other's addition.
-ARAP_SIMD_CLONES void backward_columns(const int* columns, std::size_t count, const int* cs, const int* rows,
-                                       const double* v, const double* inv_diag, Vec4* y) {
-  for (std::size_t c = count; c-- > 0;) {
-    const int j = columns[c];
-    Vec4 s0 = y[j], s1 = {};
-    int q = cs[j] + 1;
-    for (; q + 1 < cs[j + 1]; q += 2) {
-      s0 -= v[q] * y[rows[q]];
-      s1 -= v[q + 1] * y[rows[q + 1]];
+// x[b] -= sum over the m rows r of block[r k + b] y[rows[r]], for b < W: W columns of a block at once,
+// their sums in registers, two rows at a time.
+template <int W>
+ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int m, const Vec4* y, Vec4* x) {
+  Vec4 s0[W] = {}, s1[W] = {};
+  int r = 0;
+  for (; r + 1 < m; r += 2) {
+    const Vec4 y0 = y[rows[r]], y1 = y[rows[r + 1]];
+    const double* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
+    const double* p1 = p0 + k;
+    for (int b = 0; b < W; ++b) {
+      s0[b] += p0[b] * y0;
+      s1[b] += p1[b] * y1;
     }
-    if (q < cs[j + 1]) s0 -= v[q] * y[rows[q]];
-    y[j] = (s0 + s1) * inv_diag[j];
+  }
+  if (r < m) {
+    const Vec4 y0 = y[rows[r]];
+    const double* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
+    for (int b = 0; b < W; ++b) s0[b] += p0[b] * y0;
+  }
+  for (int b = 0; b < W; ++b) x[b] -= s0[b] + s1[b];
+}
+
+// L^T x = y' over the supernodes `nodes`, from the last: each supernode first subtracts its block's
+// columns against the rows below (already solved), then solves its diagonal block from the bottom row up.
+ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
+  for (std::size_t c = count; c-- > 0;) {
+    const int s = nodes[c];
+    const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
+    const double* diagonal = f.values + f.value_start[s];
+    const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+    const int* rows = f.rows + f.row_start[s];
+    const int m = f.row_start[s + 1] - f.row_start[s];
+    Vec4* x = y + c0;
+    int b = 0;
+    for (; b + 4 <= k; b += 4) gather_columns<4>(block + b, k, rows, m, y, x + b);
+    switch (k - b) {
+      case 3: gather_columns<3>(block + b, k, rows, m, y, x + b); break;
+      case 2: gather_columns<2>(block + b, k, rows, m, y, x + b); break;
+      case 1: gather_columns<1>(block + b, k, rows, m, y, x + b); break;
+      default: break;
+    }
+    for (int a = k - 1; a >= 0; --a) {
+      x[a] *= f.inv_diag[c0 + a];
+      const double* row = diagonal + triangle(static_cast<std::size_t>(a));
+      for (int e = 0; e < a; ++e) x[e] -= row[e] * x[a];
+    }
   }
 }
 
 }  // namespace
 
 void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
-  const auto forward = [&](const std::vector<int>& columns, Vec4* top) {
-    forward_columns(columns.data(), columns.size(), col_start_.data(), row_.data(), values_.data(), inv_diag_.data(),
-                    split_.data(), top_slot_.data(), y, top);
+  const Layout f = layout();
+  const auto forward = [&](const std::vector<int>& nodes, Vec4* top) {
+    forward_nodes(nodes.data(), nodes.size(), f, split_.data(), top_slot_.data(), y, top);
   };
-  const auto backward = [&](const std::vector<int>& columns) {
-    backward_columns(columns.data(), columns.size(), col_start_.data(), row_.data(), values_.data(), inv_diag_.data(), y);
-  };
-  const std::size_t parts = part_columns_.size();
+  const auto backward = [&](const std::vector<int>& nodes) { backward_nodes(nodes.data(), nodes.size(), f, y); };
+  const std::size_t parts = part_nodes_.size();
   const bool parallel = pool != nullptr && parts > 1 && !top_buffers_.empty() && pool->threads() >= static_cast<int>(parts);
   if (parallel) {
     pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
-        forward(part_columns_[p], top_buffers_[p].data());
+        forward(part_nodes_[p], top_buffers_[p].data());
       }
     }, 0);
     for (std::size_t t = 0; t < top_columns_.size(); ++t)
       for (const auto& buffer : top_buffers_) y[top_columns_[t]] -= buffer[t];
-    forward(top_columns_, nullptr);
-    backward(top_columns_);
+    forward(top_nodes_, nullptr);
+    backward(top_nodes_);
     pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t p = begin; p < end; ++p) backward(part_columns_[p]);
+      for (std::size_t p = begin; p < end; ++p) backward(part_nodes_[p]);
     }, 0);
   } else {
-    for (const auto& columns : part_columns_) forward(columns, nullptr);
-    forward(top_columns_, nullptr);
-    backward(top_columns_);
-    for (const auto& columns : part_columns_) backward(columns);
+    for (const auto& nodes : part_nodes_) forward(nodes, nullptr);
+    forward(top_nodes_, nullptr);
+    backward(top_nodes_);
+    for (const auto& nodes : part_nodes_) backward(nodes);
   }
 }
 

@@ -1,13 +1,21 @@
 #pragma once
-// The global step's sparse Cholesky factor, with a back-substitution that solves the three coordinates
-// in one pass over the factor: the right-hand side is one padded Vec4 per row, so each nonzero is one
-// vector operation. The matrix comes in a fill-reducing order already (the solver numbers its vertices
-// that way, ordering.h), so there is no permutation.
+// The global step's sparse Cholesky factor, stored by supernodes for the back-substitution, which
+// solves the three coordinates in one pass over the factor: the right-hand side is one padded Vec4 per
+// row, so each nonzero is one vector multiply-add. The matrix comes in a fill-reducing order already
+// (the solver numbers its vertices that way, ordering.h), so there is no permutation.
 //
-// With a thread pool, the two triangular solves run in parallel over disjoint subtrees of the elimination
-// tree: a column's nonzeros lie on its path to the root, so subtrees are independent except for the
-// "top" columns above them, which go serially (after the subtrees going forward, before them going back).
-// Forward updates from a subtree into top rows collect in a per-thread buffer and are merged.
+// A supernode is a run of consecutive columns c0 .. c0+k-1 whose nonzeros below the run share one row
+// set R (each column's structure is the next column's plus that column): a dense k x k lower triangle
+// and a dense |R| x k block. Stored row by row, the block costs one row index per row instead of one per
+// nonzero, and each of its rows is one gather or scatter of the right-hand side instead of k: in
+// nested-dissection order the separators form wide supernodes, and the solve streams about a quarter
+// fewer bytes than Eigen's column-by-column layout.
+//
+// With a thread pool, the two triangular solves run in parallel over disjoint subtrees of the
+// supernodal elimination tree: a supernode's rows lie on its path to the root, so subtrees are
+// independent except for the "top" supernodes above them, which go serially (after the subtrees going
+// forward, before them going back). Forward updates from a subtree into top rows collect in a
+// per-thread buffer and are merged.
 #include <Eigen/SparseCore>
 #include <vector>
 
@@ -27,19 +35,37 @@ class Factor {
   // The same for a #rows by 3 B (tests).
   void solve_in_place(Positions& b, ThreadPool* pool = nullptr) const;
   int rows() const { return static_cast<int>(inv_diag_.size()); }
-  long long nonzeros() const { return static_cast<long long>(values_.size()); }
+  // Nonzeros of the factor, diagonal included.
+  long long nonzeros() const { return static_cast<long long>(values_.size() + inv_diag_.size()); }
+  int supernodes() const { return static_cast<int>(first_column_.size()) - 1; }
+
+  // The raw arrays, for the kernels.
+  struct Layout {
+    const int* first_column;
+    const int* row_start;
+    const int* rows;
+    const std::size_t* value_start;
+    const double* values;
+    const double* inv_diag;
+  };
 
  private:
   void plan(int parts);
+  Layout layout() const;
 
-  std::vector<int> col_start_, row_;
+  // Supernode s: columns first_column_[s] .. first_column_[s+1]-1 (k of them); rows below them
+  // rows_[row_start_[s] .. row_start_[s+1]-1], increasing; from values_[value_start_[s]]: the strict
+  // lower triangle of its diagonal block row by row (row a holds its a entries), then the block below,
+  // row by row (k entries each). The diagonal is kept inverted.
+  std::vector<int> first_column_, row_start_, rows_;
+  std::vector<std::size_t> value_start_;
   std::vector<double> values_, inv_diag_;
-  // The parallel plan: per part, its subtrees' columns in increasing order; the top columns; and where
-  // each subtree column's nonzeros cross into top rows.
-  std::vector<std::vector<int>> part_columns_;
-  std::vector<int> top_columns_;
-  std::vector<int> top_slot_;    // factor row -> index among the top columns, or -1
-  std::vector<int> split_;       // per column: the first nonzero (position in row_) that is a top row
+  // The parallel plan: per part, its subtrees' supernodes in increasing order; the top supernodes and
+  // their columns; where each subtree supernode's rows cross into top rows.
+  std::vector<std::vector<int>> part_nodes_;
+  std::vector<int> top_nodes_, top_columns_;
+  std::vector<int> top_slot_;  // column -> index among the top columns, or -1
+  std::vector<int> split_;     // per supernode: the first of its rows (index into its rows) that is a top row
   mutable std::vector<Vec4Array> top_buffers_;
 };
 

@@ -174,6 +174,8 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   Factor serial, parallel;
   ASSERT_TRUE(serial.compute(grid, 1));
   ASSERT_TRUE(parallel.compute(grid, 2));
+  // The separators of nested dissection form supernodes of many columns (dense blocks in the solve).
+  EXPECT_LT(serial.supernodes(), m * 3 / 4);
   ThreadPool pool(2);
   Positions x = Positions::Random(m, 3), y = x;
   const Eigen::MatrixXd rhs = x;
