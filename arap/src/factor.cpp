@@ -1,7 +1,6 @@
 #include "factor.h"
 
-#include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -14,53 +13,201 @@ std::size_t triangle(std::size_t k) { return k * (k - 1) / 2; }  // strict lower
 
 }  // namespace
 
+namespace {
+
+// Four doubles at any 8-byte address (the rows of a block column start anywhere).
+typedef double Vec4u __attribute__((vector_size(32), aligned(8)));
+
+// The update of a descendant supernode d to supernode s, with d's block below its columns stored
+// column by column (`rows_d` rows each, from `block`): its rows p .. p+height-1 (`rows`, global
+// indices) against its rows p .. p+width-1, which are columns of s. F (s's dense block, column-major
+// with `h` rows, its rows numbered by `relative`) loses the lower part of L_d L_d^T there. Four rows
+// by four columns at a time, the rows in one vector: kd multiply-adds of a column and four broadcasts.
+// It reads up to three values past a column's end (padding at the end of the array; the extra lanes
+// are dropped).
+ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, int p, int height, int width,
+                                       const int* rows, const int* relative, int c0, double* f, int h) {
+  for (int t0 = 0; t0 < width; t0 += 4) {
+    const int tw = std::min(4, width - t0);
+    double* column[4];
+    for (int i = 0; i < tw; ++i) column[i] = f + static_cast<std::size_t>(rows[t0 + i] - c0) * static_cast<std::size_t>(h);
+    for (int v0 = t0; v0 < height; v0 += 4) {
+      Vec4 acc0 = {}, acc1 = {}, acc2 = {}, acc3 = {};
+      for (int b = 0; b < kd; ++b) {
+        const double* col = block + static_cast<std::size_t>(b) * static_cast<std::size_t>(rows_d) + p;
+        Vec4u load;
+        __builtin_memcpy(&load, col + v0, sizeof load);
+        const Vec4 lv = load;
+        acc0 += lv * col[t0];
+        acc1 += lv * (tw > 1 ? col[t0 + 1] : 0.0);
+        acc2 += lv * (tw > 2 ? col[t0 + 2] : 0.0);
+        acc3 += lv * (tw > 3 ? col[t0 + 3] : 0.0);
+      }
+      const Vec4 acc[4] = {acc0, acc1, acc2, acc3};
+      const int lanes = std::min(4, height - v0);
+      int at[4];
+      for (int lane = 0; lane < lanes; ++lane) at[lane] = relative[rows[v0 + lane]];
+      for (int i = 0; i < tw; ++i)
+        for (int lane = std::max(0, t0 + i - v0); lane < lanes; ++lane) column[i][at[lane]] -= acc[i][lane];
+    }
+  }
+}
+
+}  // namespace
+
 bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
-  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> llt(matrix);
-  if (llt.info() != Eigen::Success) return false;
-  // Eigen's factor is column-major with the diagonal first in each column and the rows increasing.
-  const Eigen::SparseMatrix<double>& l = llt.matrixL().nestedExpression();
-  const int n = static_cast<int>(l.cols());
-  const int* cs = l.outerIndexPtr();
-  const int* row = l.innerIndexPtr();
-  const double* value = l.valuePtr();
-  inv_diag_.resize(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) {
-    if (row[cs[j]] != j) return false;
-    const double d = value[cs[j]];
-    if (!(d > 0.0) || !std::isfinite(d)) return false;
-    inv_diag_[static_cast<std::size_t>(j)] = 1.0 / d;
+  const int n = static_cast<int>(matrix.cols());
+  if (matrix.rows() != n) return false;
+  // The lower triangle by columns, and by rows (row k: the columns c < k of its entries).
+  std::vector<int> lower_start(static_cast<std::size_t>(n) + 1, 0), lower_row;
+  std::vector<double> lower_value;
+  lower_row.reserve(static_cast<std::size_t>(matrix.nonZeros()));
+  lower_value.reserve(static_cast<std::size_t>(matrix.nonZeros()));
+  std::vector<int> by_row_start(static_cast<std::size_t>(n) + 1, 0);
+  for (int c = 0; c < n; ++c) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(matrix, c); it; ++it)
+      if (it.row() >= c) {
+        lower_row.push_back(static_cast<int>(it.row()));
+        lower_value.push_back(it.value());
+        if (it.row() > c) ++by_row_start[static_cast<std::size_t>(it.row()) + 1];
+      }
+    lower_start[static_cast<std::size_t>(c) + 1] = static_cast<int>(lower_row.size());
+  }
+  std::partial_sum(by_row_start.begin(), by_row_start.end(), by_row_start.begin());
+  std::vector<int> by_row(static_cast<std::size_t>(by_row_start.back())), fill(by_row_start.begin(), by_row_start.end() - 1);
+  for (int c = 0; c < n; ++c)
+    for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
+      if (const int r = lower_row[static_cast<std::size_t>(q)]; r > c) by_row[static_cast<std::size_t>(fill[static_cast<std::size_t>(r)]++)] = c;
+
+  // Elimination tree and column counts of L (diagonal included): row k of L is the union of the paths
+  // from its entries' columns up the tree to k (the row subtree), walked once each with a mark.
+  std::vector<int> parent(static_cast<std::size_t>(n), -1), count(static_cast<std::size_t>(n), 1), mark(static_cast<std::size_t>(n), -1);
+  for (int k = 0; k < n; ++k) {
+    mark[static_cast<std::size_t>(k)] = k;
+    for (int q = by_row_start[static_cast<std::size_t>(k)]; q < by_row_start[static_cast<std::size_t>(k) + 1]; ++q)
+      for (int i = by_row[static_cast<std::size_t>(q)]; mark[static_cast<std::size_t>(i)] != k; i = parent[static_cast<std::size_t>(i)]) {
+        if (parent[static_cast<std::size_t>(i)] < 0) parent[static_cast<std::size_t>(i)] = k;
+        ++count[static_cast<std::size_t>(i)];
+        mark[static_cast<std::size_t>(i)] = k;
+      }
   }
   // Column j-1 continues the supernode of column j when its structure is j's plus j itself: a column's
-  // structure below its parent is a subset of the parent's, so equal counts and the parent j suffice.
-  auto count = [&](int j) { return cs[j + 1] - cs[j]; };
+  // structure below its parent is a subset of the parent's, so the parent j and one more entry suffice.
   first_column_.assign(1, 0);
   for (int j = 1; j < n; ++j)
-    if (!(count(j - 1) == count(j) + 1 && row[cs[j - 1] + 1] == j)) first_column_.push_back(j);
-  first_column_.push_back(n);
+    if (!(parent[static_cast<std::size_t>(j) - 1] == j && count[static_cast<std::size_t>(j) - 1] == count[static_cast<std::size_t>(j)] + 1))
+      first_column_.push_back(j);
+  if (n > 0) first_column_.push_back(n);
   const int nodes = supernodes();
+  std::vector<int> node_of(static_cast<std::size_t>(n));
   row_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
   value_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
   for (int s = 0; s < nodes; ++s) {
-    const int c0 = first_column_[static_cast<std::size_t>(s)], k = first_column_[static_cast<std::size_t>(s) + 1] - c0;
-    const int below = count(c0 + k - 1) - 1;
+    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1], k = c1 - c0;
+    std::fill(node_of.begin() + c0, node_of.begin() + c1, s);
+    const int below = count[static_cast<std::size_t>(c1) - 1] - 1;
     row_start_[static_cast<std::size_t>(s) + 1] = row_start_[static_cast<std::size_t>(s)] + below;
     value_start_[static_cast<std::size_t>(s) + 1] = value_start_[static_cast<std::size_t>(s)] + triangle(static_cast<std::size_t>(k)) +
                                                     static_cast<std::size_t>(below) * static_cast<std::size_t>(k);
   }
+  // Each supernode's rows: its columns' entries of A below it and its children's rows below it.
   rows_.resize(static_cast<std::size_t>(row_start_.back()));
-  values_.resize(value_start_.back());
+  std::vector<int> child_head(static_cast<std::size_t>(nodes), -1), child_next(static_cast<std::size_t>(nodes), -1);
+  std::fill(mark.begin(), mark.end(), -1);
   for (int s = 0; s < nodes; ++s) {
-    const int c0 = first_column_[static_cast<std::size_t>(s)], k = first_column_[static_cast<std::size_t>(s) + 1] - c0;
-    const int last = c0 + k - 1;
-    std::copy(row + cs[last] + 1, row + cs[last + 1], rows_.begin() + row_start_[static_cast<std::size_t>(s)]);
+    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1];
+    int* out = rows_.data() + row_start_[static_cast<std::size_t>(s)];
+    const int room = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)];
+    int len = 0;
+    auto add = [&](int r) {
+      if (r < c1 || mark[static_cast<std::size_t>(r)] == s) return;
+      mark[static_cast<std::size_t>(r)] = s;
+      if (len < room) out[len] = r;
+      ++len;
+    };
+    for (int q = lower_start[static_cast<std::size_t>(c0)]; q < lower_start[static_cast<std::size_t>(c1)]; ++q) add(lower_row[static_cast<std::size_t>(q)]);
+    for (int d = child_head[static_cast<std::size_t>(s)]; d >= 0; d = child_next[static_cast<std::size_t>(d)])
+      for (int q = row_start_[static_cast<std::size_t>(d)]; q < row_start_[static_cast<std::size_t>(d) + 1]; ++q) add(rows_[static_cast<std::size_t>(q)]);
+    if (len != room) return false;  // cannot happen: the counts are this structure's sizes
+    std::sort(out, out + len);
+    if (len > 0) {
+      const int p = node_of[static_cast<std::size_t>(out[0])];
+      child_next[static_cast<std::size_t>(s)] = child_head[static_cast<std::size_t>(p)];
+      child_head[static_cast<std::size_t>(p)] = s;
+    }
+  }
+
+  // Left-looking supernodal factorization. Supernode s gathers A's columns and the updates of every
+  // descendant d whose rows reach its columns into a dense (k + m) x k block F, factors the top k x k
+  // by dense Cholesky and solves the m rows below against it. Descendants wait in per-supernode lists:
+  // when d has updated s it moves on to the supernode of its next row.
+  values_.assign(value_start_.back() + 4, 0.0);  // padding: the update kernel reads past a column's end
+  inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
+  std::vector<int> relative(static_cast<std::size_t>(n)), head(static_cast<std::size_t>(nodes), -1), next(static_cast<std::size_t>(nodes), -1),
+      position(static_cast<std::size_t>(nodes), 0);
+  std::vector<double> work;
+  auto wait_for = [&](int d, int target) {
+    next[static_cast<std::size_t>(d)] = head[static_cast<std::size_t>(target)];
+    head[static_cast<std::size_t>(target)] = d;
+  };
+  for (int s = 0; s < nodes; ++s) {
+    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1], k = c1 - c0;
+    const int* rows = rows_.data() + row_start_[static_cast<std::size_t>(s)];
+    const int m = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)], h = k + m;
+    for (int a = 0; a < k; ++a) relative[static_cast<std::size_t>(c0 + a)] = a;
+    for (int i = 0; i < m; ++i) relative[static_cast<std::size_t>(rows[i])] = k + i;
+    work.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(k), 0.0);
+    Eigen::Map<Eigen::MatrixXd> f(work.data(), h, k);
+    for (int c = c0; c < c1; ++c)
+      for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
+        f(relative[static_cast<std::size_t>(lower_row[static_cast<std::size_t>(q)])], c - c0) += lower_value[static_cast<std::size_t>(q)];
+    for (int d = head[static_cast<std::size_t>(s)]; d >= 0;) {
+      const int after = next[static_cast<std::size_t>(d)];
+      const int kd = first_column_[static_cast<std::size_t>(d) + 1] - first_column_[static_cast<std::size_t>(d)];
+      const int* rd = rows_.data() + row_start_[static_cast<std::size_t>(d)];
+      const int md = row_start_[static_cast<std::size_t>(d) + 1] - row_start_[static_cast<std::size_t>(d)];
+      const int p = position[static_cast<std::size_t>(d)];
+      int q = p;
+      while (q < md && rd[q] < c1) ++q;
+      const double* ld = values_.data() + value_start_[static_cast<std::size_t>(d)] + triangle(static_cast<std::size_t>(kd));
+      update_supernode(ld, md, kd, p, md - p, q - p, rd + p, relative.data(), c0, f.data(), h);
+      position[static_cast<std::size_t>(d)] = q;
+      if (q < md) wait_for(d, node_of[static_cast<std::size_t>(rd[q])]);
+      d = after;
+    }
+    // Dense Cholesky of the diagonal block, then the rows below: X L^T = F_below.
+    if (k == 1) {
+      const double d = f(0, 0);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      f.col(0) /= std::sqrt(d);
+    } else {
+      Eigen::Ref<Eigen::MatrixXd> top = f.topRows(k);
+      const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(top);  // in place
+      if (llt.info() != Eigen::Success) return false;
+      if (m > 0) top.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(f.bottomRows(m));
+    }
     double* diagonal = values_.data() + value_start_[static_cast<std::size_t>(s)];
     double* block = diagonal + triangle(static_cast<std::size_t>(k));
-    for (int b = 0; b < k; ++b) {
-      // Column c0+b: the diagonal, rows c0+b+1 .. c0+k-1 of the triangle, then the rows below.
-      const double* column = value + cs[c0 + b] + 1;
-      for (int a = b + 1; a < k; ++a) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = *column++;
-      for (int r = 0; r < count(last) - 1; ++r) block[static_cast<std::size_t>(r) * static_cast<std::size_t>(k) + static_cast<std::size_t>(b)] = *column++;
+    for (int a = 0; a < k; ++a) {
+      const double d = f(a, a);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      inv_diag_[static_cast<std::size_t>(c0 + a)] = 1.0 / d;
+      for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = f(a, b);
     }
+    for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
+      std::copy_n(&f(k, b), m, block + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
+    if (m > 0) wait_for(s, node_of[static_cast<std::size_t>(rows[0])]);
+  }
+  for (double v : values_)
+    if (!std::isfinite(v)) return false;
+  // The solve reads the blocks row by row.
+  for (int s = 0; s < nodes; ++s) {
+    const int k = first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)];
+    const int m = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)];
+    if (k == 1 || m == 0) continue;
+    double* block = values_.data() + value_start_[static_cast<std::size_t>(s)] + triangle(static_cast<std::size_t>(k));
+    work.assign(block, block + static_cast<std::size_t>(m) * static_cast<std::size_t>(k));
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(block, m, k) = Eigen::Map<const Eigen::MatrixXd>(work.data(), m, k);
   }
   plan(parts);
   return true;

@@ -36,7 +36,7 @@ class Factor {
   void solve_in_place(Positions& b, ThreadPool* pool = nullptr) const;
   int rows() const { return static_cast<int>(inv_diag_.size()); }
   // Nonzeros of the factor, diagonal included.
-  long long nonzeros() const { return static_cast<long long>(values_.size() + inv_diag_.size()); }
+  long long nonzeros() const { return value_start_.empty() ? 0 : static_cast<long long>(value_start_.back() + inv_diag_.size()); }
   int supernodes() const { return static_cast<int>(first_column_.size()) - 1; }
 
   // The raw arrays, for the kernels.
