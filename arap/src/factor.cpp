@@ -195,7 +195,7 @@ bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
       for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = f(a, b);
     }
     for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
-      std::copy_n(&f(k, b), m, block + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
+      std::copy_n(f.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m, block + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
     if (m > 0) wait_for(s, node_of[static_cast<std::size_t>(rows[0])]);
   }
   for (double v : values_)
@@ -322,28 +322,52 @@ ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
   return (s0 + s1) + (s2 + s3);
 }
 
-// L y' = y over the supernodes `nodes`, in order: the diagonal block row by row (x_a = (y_a - sum_b L_ab
-// x_b) / L_aa), then each row i below subtracts its row of the block times x. Rows at or past split[s]
-// are top rows: with a buffer they collect there instead (+=).
+// One supernode of L y' = y: the diagonal block row by row (x_a = (y_a - sum_b L_ab x_b) / L_aa), then
+// each row i below subtracts its row of the block times x from y_i, or adds it to the top buffer from
+// `end` on. K > 0 is k known at compile time: most supernodes are one to four columns wide, where
+// loops over k would be mostly overhead; K = 0 is any k.
+template <int K>
+ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int end,
+                              int m, const int* top_slot, Vec4* x, Vec4* y, Vec4* top) {
+  const int k = K > 0 ? K : k_any;
+  for (int a = 0; a < k; ++a) x[a] = (x[a] - dot(diagonal + triangle(static_cast<std::size_t>(a)), x, a)) * inv_diag[a];
+  const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+  int r = 0;
+  if constexpr (K > 0) {
+    Vec4 xs[K];
+    for (int b = 0; b < K; ++b) xs[b] = x[b];
+    const auto row_dot = [&](int i) {
+      const double* row = block + static_cast<std::size_t>(i) * K;
+      Vec4 sum = row[0] * xs[0];
+      for (int b = 1; b < K; ++b) sum += row[b] * xs[b];
+      return sum;
+    };
+    for (; r < end; ++r) y[rows[r]] -= row_dot(r);
+    for (; r < m; ++r) top[top_slot[rows[r]]] += row_dot(r);
+  } else {
+    for (; r < end; ++r) y[rows[r]] -= dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
+    for (; r < m; ++r) top[top_slot[rows[r]]] += dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
+  }
+}
+
+// L y' = y over the supernodes `nodes`, in order. Rows at or past split[s] are top rows: with a buffer
+// they collect there instead.
 ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split,
                                     const int* top_slot, Vec4* y, Vec4* top) {
   for (std::size_t c = 0; c < count; ++c) {
     const int s = nodes[c];
     const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
-    const double* diagonal = f.values + f.value_start[s];
-    Vec4* x = y + c0;
-    for (int a = 0; a < k; ++a) x[a] = (x[a] - dot(diagonal + triangle(static_cast<std::size_t>(a)), x, a)) * f.inv_diag[c0 + a];
-    const double* block = diagonal + triangle(static_cast<std::size_t>(k));
-    const int* rows = f.rows + f.row_start[s];
     const int m = f.row_start[s + 1] - f.row_start[s], end = top != nullptr ? split[s] : m;
-    int r = 0;
-    if (k == 1) {  // a single column: one multiply-add per row
-      for (; r < end; ++r) y[rows[r]] -= block[r] * x[0];
-      for (; r < m; ++r) top[top_slot[rows[r]]] += block[r] * x[0];
-      continue;
+    const double* diagonal = f.values + f.value_start[s];
+    const double* inv_diag = f.inv_diag + c0;
+    const int* rows = f.rows + f.row_start[s];
+    switch (k) {
+      case 1: forward_node<1>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
+      case 2: forward_node<2>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
+      case 3: forward_node<3>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
+      case 4: forward_node<4>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
+      default: forward_node<0>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
     }
-    for (; r < end; ++r) y[rows[r]] -= dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
-    for (; r < m; ++r) top[top_slot[rows[r]]] += dot(block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k), x, k);
   }
 }
 
@@ -370,17 +394,16 @@ ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int
   for (int b = 0; b < W; ++b) x[b] -= s0[b] + s1[b];
 }
 
-// L^T x = y' over the supernodes `nodes`, from the last: each supernode first subtracts its block's
-// columns against the rows below (already solved), then solves its diagonal block from the bottom row up.
-ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
-  for (std::size_t c = count; c-- > 0;) {
-    const int s = nodes[c];
-    const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
-    const double* diagonal = f.values + f.value_start[s];
-    const double* block = diagonal + triangle(static_cast<std::size_t>(k));
-    const int* rows = f.rows + f.row_start[s];
-    const int m = f.row_start[s + 1] - f.row_start[s];
-    Vec4* x = y + c0;
+// One supernode of L^T x = y': its block's columns against the rows below (already solved), then its
+// diagonal block from the bottom row up. K as in forward_node.
+template <int K>
+ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int m,
+                               Vec4* x, const Vec4* y) {
+  const int k = K > 0 ? K : k_any;
+  const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+  if constexpr (K > 0) {
+    gather_columns<K>(block, K, rows, m, y, x);
+  } else {
     int b = 0;
     for (; b + 4 <= k; b += 4) gather_columns<4>(block + b, k, rows, m, y, x + b);
     switch (k - b) {
@@ -389,10 +412,29 @@ ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor
       case 1: gather_columns<1>(block + b, k, rows, m, y, x + b); break;
       default: break;
     }
-    for (int a = k - 1; a >= 0; --a) {
-      x[a] *= f.inv_diag[c0 + a];
-      const double* row = diagonal + triangle(static_cast<std::size_t>(a));
-      for (int e = 0; e < a; ++e) x[e] -= row[e] * x[a];
+  }
+  for (int a = k - 1; a >= 0; --a) {
+    x[a] *= inv_diag[a];
+    const double* row = diagonal + triangle(static_cast<std::size_t>(a));
+    for (int e = 0; e < a; ++e) x[e] -= row[e] * x[a];
+  }
+}
+
+// L^T x = y' over the supernodes `nodes`, from the last.
+ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
+  for (std::size_t c = count; c-- > 0;) {
+    const int s = nodes[c];
+    const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
+    const int m = f.row_start[s + 1] - f.row_start[s];
+    const double* diagonal = f.values + f.value_start[s];
+    const double* inv_diag = f.inv_diag + c0;
+    const int* rows = f.rows + f.row_start[s];
+    switch (k) {
+      case 1: backward_node<1>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
+      case 2: backward_node<2>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
+      case 3: backward_node<3>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
+      case 4: backward_node<4>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
+      default: backward_node<0>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
     }
   }
 }
