@@ -188,5 +188,32 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
 }
 
+TEST(Factor, RejectsWhatIsNotPositiveDefiniteAndSolvesTheSmallest) {
+  Eigen::SparseMatrix<double> one(1, 1);
+  one.insert(0, 0) = 4.0;
+  Factor f;
+  ASSERT_TRUE(f.compute(one));
+  Positions b(1, 3);
+  b << 2.0, -4.0, 8.0;
+  f.solve_in_place(b);
+  EXPECT_DOUBLE_EQ(b(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(b(0, 2), 2.0);
+  // A path graph's Laplacian plus a diagonal, then broken four ways.
+  const int n = 50;
+  Eigen::MatrixXd good = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i + 1 < n; ++i) good(i, i) += 1, good(i + 1, i + 1) += 1, good(i, i + 1) = good(i + 1, i) = -1;
+  good.diagonal().array() += 0.01;
+  ASSERT_TRUE(f.compute(Eigen::SparseMatrix<double>(good.sparseView())));
+  Eigen::MatrixXd negative = good, not_finite = good, singular = good;
+  negative(n - 1, n - 1) = -0.5;   // fails in the last supernode, after all updates
+  not_finite(10, 9) = not_finite(9, 10) = std::nan("");
+  singular.diagonal().array() -= 0.01;  // a Laplacian: positive semi-definite only
+  for (const Eigen::MatrixXd* m : {&negative, &not_finite, &singular})
+    EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(m->sparseView())));
+  Eigen::SparseMatrix<double> empty_column = good.sparseView();
+  empty_column.prune([](Eigen::Index r, Eigen::Index c, double) { return r != 7 && c != 7; });
+  EXPECT_FALSE(f.compute(empty_column));
+}
+
 }  // namespace
 }  // namespace arap
