@@ -66,11 +66,20 @@ ARAP_INLINE double newton_step(const M3& s, double& w, double& x, double& y, dou
 
 }  // namespace
 
+namespace {
+
+ARAP_INLINE M3 lane_covariance(const RotationBatch& batch, int lane) {
+  return {batch.s[0][lane], batch.s[1][lane], batch.s[2][lane], batch.s[3][lane], batch.s[4][lane],
+          batch.s[5][lane], batch.s[6][lane], batch.s[7][lane], batch.s[8][lane]};
+}
+
+}  // namespace
+
 ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
+  // The first step for every lane; `trace` holds its squared length until the end.
 #pragma omp simd
   for (int lane = 0; lane < count; ++lane) {
-    const M3 s{batch.s[0][lane], batch.s[1][lane], batch.s[2][lane], batch.s[3][lane], batch.s[4][lane],
-               batch.s[5][lane], batch.s[6][lane], batch.s[7][lane], batch.s[8][lane]};
+    const M3 s = lane_covariance(batch, lane);
     // The warm start w (p* w), p* w being the last change.
     const double qw = batch.q[0][lane], qx = batch.q[1][lane], qy = batch.q[2][lane], qz = batch.q[3][lane];
     const double pw = batch.p[0][lane], px = -batch.p[1][lane], py = -batch.p[2][lane], pz = -batch.p[3][lane];
@@ -84,18 +93,36 @@ ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
     double z = qw * cz + cw * qz + qx * cy - qy * cx;
     batch.p[0][lane] = w, batch.p[1][lane] = x, batch.p[2][lane] = y, batch.p[3][lane] = z;
     double ok = 1.0;
-    newton_step(s, w, x, y, z, ok);
-    const double last = newton_step(s, w, x, y, z, ok);
-    ok = last < 1e-12 ? ok : 0.0;
-    const M3 r = to_matrix(w, x, y, z);
+    batch.trace[lane] = newton_step(s, w, x, y, z, ok);
+    batch.q[0][lane] = w, batch.q[1][lane] = x, batch.q[2][lane] = y, batch.q[3][lane] = z;
+    batch.accepted[lane] = ok;
+  }
+  // Newton converges quadratically: a step below 1e-6 rad leaves an error of order 1e-12. When every
+  // lane's first step was that small (late iterations, whose warm starts are close), the batch is done;
+  // otherwise every lane takes the second step and is accepted when that one is small.
+  bool done = true;
+  for (int lane = 0; lane < count; ++lane) done &= batch.accepted[lane] != 0.0 && batch.trace[lane] < 1e-12;
+  if (!done) {
+#pragma omp simd
+    for (int lane = 0; lane < count; ++lane) {
+      const M3 s = lane_covariance(batch, lane);
+      double w = batch.q[0][lane], x = batch.q[1][lane], y = batch.q[2][lane], z = batch.q[3][lane];
+      double ok = batch.accepted[lane];
+      const double last = newton_step(s, w, x, y, z, ok);
+      batch.q[0][lane] = w, batch.q[1][lane] = x, batch.q[2][lane] = y, batch.q[3][lane] = z;
+      batch.accepted[lane] = last < 1e-12 ? ok : 0.0;
+    }
+  }
+#pragma omp simd
+  for (int lane = 0; lane < count; ++lane) {
+    const M3 s = lane_covariance(batch, lane);
+    const M3 r = to_matrix(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
     batch.r[0][lane] = r.a00, batch.r[1][lane] = r.a01, batch.r[2][lane] = r.a02;
     batch.r[3][lane] = r.a10, batch.r[4][lane] = r.a11, batch.r[5][lane] = r.a12;
     batch.r[6][lane] = r.a20, batch.r[7][lane] = r.a21, batch.r[8][lane] = r.a22;
-    batch.q[0][lane] = w, batch.q[1][lane] = x, batch.q[2][lane] = y, batch.q[3][lane] = z;
     // tr(R S) = sum_ij R_ij S_ji.
     batch.trace[lane] = r.a00 * s.a00 + r.a01 * s.a10 + r.a02 * s.a20 + r.a10 * s.a01 + r.a11 * s.a11 +
                         r.a12 * s.a21 + r.a20 * s.a02 + r.a21 * s.a12 + r.a22 * s.a22;
-    batch.accepted[lane] = ok;
   }
 }
 

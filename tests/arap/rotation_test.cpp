@@ -66,12 +66,15 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   std::normal_distribution<double> n;
   std::uniform_real_distribution<double> scale(0.01, 10), angle(0.0, 1.0);
   int accepted_near = 0, near = 0, accepted_far = 0, far = 0, degenerate_lanes = 0, rejected_degenerate = 0;
+  int close = 0, accepted_close = 0;
   auto rotation_about = [&](double radians) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(radians, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()));
   };
   for (int round = 0; round < 200; ++round) {
     RotationBatch batch;
     const int count = 1 + round % RotationBatch::size;
+    // Every fourth batch starts all its lanes within 1e-8 rad of the answer: one Newton step settles it.
+    const bool close_round = round % 4 == 3;
     std::vector<Eigen::Matrix3d> cov(static_cast<std::size_t>(count));
     std::vector<Eigen::Quaterniond> start(static_cast<std::size_t>(count));
     for (int lane = 0; lane < count; ++lane) {
@@ -80,10 +83,10 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
       c = random_rotation(rng) * s.asDiagonal() * random_rotation(rng) * std::pow(10.0, n(rng));
       const Eigen::Quaterniond answer(fit_rotation_svd(c));  // before the degenerate lanes spoil c
-      if (lane == 5) c.setZero();
-      if (lane == 6) c(1, 2) = std::numeric_limits<double>::quiet_NaN();
+      if (lane == 5 && !close_round) c.setZero();
+      if (lane == 6 && !close_round) c(1, 2) = std::numeric_limits<double>::quiet_NaN();
       // The last rotation q and the one before p, so that q (p* q) lands `off` radians from the answer.
-      const double off = lane % 2 ? 1e-3 * angle(rng) : 3.0 * angle(rng);
+      const double off = close_round ? 1e-8 * angle(rng) : lane % 2 ? 1e-3 * angle(rng) : 3.0 * angle(rng);
       const Eigen::Quaterniond step = rotation_about(0.05 * angle(rng));
       const Eigen::Quaterniond target = answer * rotation_about(off);
       const Eigen::Quaterniond q = target * step.conjugate(), p = q * step.conjugate();
@@ -98,16 +101,18 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       const Eigen::Quaterniond& st = start[static_cast<std::size_t>(lane)];
       EXPECT_LT(std::abs(std::abs(st.dot(Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane],
                                                              batch.p[3][lane]))) - 1.0), 1e-12) << "the start is reported: round " << round << " lane " << lane;
-      const bool degenerate = lane == 5 || lane == 6;
+      const bool degenerate = !close_round && (lane == 5 || lane == 6);
       if (degenerate) {
         ++degenerate_lanes;
         rejected_degenerate += batch.accepted[lane] == 0.0;
         continue;
       }
       const bool is_near = lane % 2 == 1;
-      (is_near ? near : far) += 1;
+      if (close_round) ++close;
+      else (is_near ? near : far) += 1;
       if (batch.accepted[lane] == 0.0) continue;
-      (is_near ? accepted_near : accepted_far) += 1;
+      if (close_round) ++accepted_close;
+      else (is_near ? accepted_near : accepted_far) += 1;
       Eigen::Matrix3d r;
       for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = batch.r[k][lane];
       expect_rotation(r);
@@ -120,6 +125,7 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   }
   EXPECT_EQ(rejected_degenerate, degenerate_lanes) << "zero and non-finite covariances go to the scalar fit";
   EXPECT_GT(accepted_near, 0.95 * near);
+  EXPECT_EQ(accepted_close, close);
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
