@@ -77,7 +77,10 @@ struct Solver::Impl {
   Vec4Array current;
   // The last two rotations of each cell. They only start Newton's method, which converges to double
   // precision from them, so single precision serves and halves their memory traffic.
-  std::vector<Eigen::Quaternionf> warm, previous;
+  // rotations[newest] holds the last ones, rotations[1 - newest] the ones before, which the next local
+  // step overwrites with its own (then newest flips): no copy.
+  std::vector<Eigen::Quaternionf> rotations[2];
+  int newest = 0;
   std::vector<Rotation> r;
   std::vector<double> deformed_sq, traces;
 
@@ -131,7 +134,7 @@ struct Solver::Impl {
         }
         for (int lane = 0; lane < count; ++lane) {
           const std::size_t i = first + static_cast<std::size_t>(lane);
-          const Eigen::Quaternionf &q = warm[i], &o = previous[i];
+          const Eigen::Quaternionf &q = rotations[newest][i], &o = rotations[1 - newest][i];
           batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
           batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
         }
@@ -139,6 +142,7 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) take_lane(batch, lane, first + static_cast<std::size_t>(lane));
       }
     });
+    if (!exact) newest = 1 - newest;
     return cells->rest_sq() + std::accumulate(deformed_sq.begin(), deformed_sq.end(), 0.0) -
            2.0 * std::accumulate(traces.begin(), traces.end(), 0.0);
   }
@@ -152,19 +156,19 @@ struct Solver::Impl {
   // The lane's result, or the scalar fit from the same warm start (which falls back to the SVD) where the
   // batch did not accept it.
   void take_lane(const RotationBatch& batch, int lane, std::size_t i) {
-    previous[i] = warm[i];
-    Eigen::Matrix3d rotation;
+    Eigen::Quaternionf& out = rotations[1 - newest][i];
     if (batch.accepted[lane] != 0.0) {
-      for (int k = 0; k < 9; ++k) rotation(k / 3, k % 3) = batch.r[k][lane];
-      warm[i] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]).cast<float>();
+      out = Eigen::Quaternionf(static_cast<float>(batch.q[0][lane]), static_cast<float>(batch.q[1][lane]),
+                               static_cast<float>(batch.q[2][lane]), static_cast<float>(batch.q[3][lane]));
       traces[i] = batch.trace[lane];
-    } else {
-      const Eigen::Matrix3d s = covariance(batch, lane);
-      Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
-      rotation = fit_rotation(s, start);
-      warm[i] = start.cast<float>();
-      traces[i] = rotation.cwiseProduct(s.transpose()).sum();
+      for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{batch.r[c][lane], batch.r[3 + c][lane], batch.r[6 + c][lane], 0.0};
+      return;
     }
+    const Eigen::Matrix3d s = covariance(batch, lane);
+    Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
+    const Eigen::Matrix3d rotation = fit_rotation(s, start);
+    out = start.cast<float>();
+    traces[i] = rotation.cwiseProduct(s.transpose()).sum();
     for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{rotation(0, c), rotation(1, c), rotation(2, c), 0.0};
   }
 
@@ -278,8 +282,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
 
   m.current.resize(static_cast<std::size_t>(n));
   m.set_rest();
-  m.warm.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
-  m.previous = m.warm;
+  for (auto& q : m.rotations) q.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
   m.r.assign(static_cast<std::size_t>(n), Rotation{{Vec4{1, 0, 0, 0}, Vec4{0, 1, 0, 0}, Vec4{0, 0, 1, 0}}});
   m.deformed_sq.resize(static_cast<std::size_t>(n));
   m.traces.resize(static_cast<std::size_t>(n));
@@ -411,8 +414,7 @@ SolveResult Solver::solve(const Progress& progress) {
 
 void Solver::reset() {
   impl_->set_rest();
-  std::fill(impl_->warm.begin(), impl_->warm.end(), Eigen::Quaternionf::Identity());
-  impl_->previous = impl_->warm;
+  for (auto& q : impl_->rotations) std::fill(q.begin(), q.end(), Eigen::Quaternionf::Identity());
 }
 
 void Solver::set_pose(const Positions& pose) {
