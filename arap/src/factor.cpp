@@ -23,8 +23,6 @@ typedef double Vec4u __attribute__((vector_size(32), aligned(8)));
 // indices) against its rows p .. p+width-1, which are columns of s. F (s's dense block, column-major
 // with `h` rows, its rows numbered by `relative`) loses the lower part of L_d L_d^T there. Four rows
 // by four columns at a time, the rows in one vector: kd multiply-adds of a column and four broadcasts.
-// It reads up to three values past a column's end (padding at the end of the array; the extra lanes
-// are dropped).
 ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, int p, int height, int width,
                                        const int* rows, const int* relative, int c0, double* f, int h) {
   for (int t0 = 0; t0 < width; t0 += 4) {
@@ -32,19 +30,24 @@ ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, 
     double* column[4];
     for (int i = 0; i < tw; ++i) column[i] = f + static_cast<std::size_t>(rows[t0 + i] - c0) * static_cast<std::size_t>(h);
     for (int v0 = t0; v0 < height; v0 += 4) {
+      const int lanes = std::min(4, height - v0);
       Vec4 acc0 = {}, acc1 = {}, acc2 = {}, acc3 = {};
       for (int b = 0; b < kd; ++b) {
         const double* col = block + static_cast<std::size_t>(b) * static_cast<std::size_t>(rows_d) + p;
-        Vec4u load;
-        __builtin_memcpy(&load, col + v0, sizeof load);
-        const Vec4 lv = load;
+        Vec4 lv = {};
+        if (lanes == 4) {
+          Vec4u load;
+          __builtin_memcpy(&load, col + v0, sizeof load);
+          lv = load;
+        } else {  // the last rows: not past the block, which may be another thread's
+          for (int lane = 0; lane < lanes; ++lane) lv[lane] = col[v0 + lane];
+        }
         acc0 += lv * col[t0];
         acc1 += lv * (tw > 1 ? col[t0 + 1] : 0.0);
         acc2 += lv * (tw > 2 ? col[t0 + 2] : 0.0);
         acc3 += lv * (tw > 3 ? col[t0 + 3] : 0.0);
       }
       const Vec4 acc[4] = {acc0, acc1, acc2, acc3};
-      const int lanes = std::min(4, height - v0);
       int at[4];
       for (int lane = 0; lane < lanes; ++lane) at[lane] = relative[rows[v0 + lane]];
       for (int i = 0; i < tw; ++i)
@@ -55,7 +58,125 @@ ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, 
 
 }  // namespace
 
-bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
+// Left-looking supernodal factorization. Supernode s gathers A's columns and the updates of every
+// descendant d whose rows reach its columns into a dense (k + m) x k block F, factors the top k x k by
+// dense Cholesky and solves the m rows below against it. Descendants wait in per-supernode lists: when d
+// has updated s it moves on to the supernode of its next row. With the parallel plan, each part factors
+// its subtrees on its own thread (their descendants are in the same part), the links from a part into
+// the top supernodes wait in the part's list until the parts join, and the top supernodes go serially.
+struct Factor::Numeric {
+  Factor& f;
+  const std::vector<int>& lower_start;
+  const std::vector<int>& lower_row;
+  const std::vector<double>& lower_value;
+  const std::vector<int>& node_of;
+  std::vector<int> head, next, position;
+  std::vector<char> is_top;  // per supernode, with a parallel plan
+  struct Workspace {
+    std::vector<int> relative;
+    std::vector<double> block;
+    std::vector<std::pair<int, int>> deferred;  // (descendant, top supernode) links
+  };
+
+  bool run(ThreadPool* pool) {
+    const int nodes = f.supernodes();
+    head.assign(static_cast<std::size_t>(nodes), -1);
+    next.assign(static_cast<std::size_t>(nodes), -1);
+    position.assign(static_cast<std::size_t>(nodes), 0);
+    const std::size_t parts = f.part_nodes_.size();
+    const bool parallel = pool != nullptr && !f.top_buffers_.empty() && pool->threads() >= static_cast<int>(parts);
+    std::vector<Workspace> spaces(parallel ? parts : 1);
+    for (Workspace& w : spaces) w.relative.resize(static_cast<std::size_t>(f.rows()));
+    if (!parallel) {
+      for (const auto& part : f.part_nodes_)
+        for (int s : part)
+          if (!factor_node(s, spaces[0])) return false;
+    } else {
+      is_top.assign(static_cast<std::size_t>(nodes), 0);
+      for (int s : f.top_nodes_) is_top[static_cast<std::size_t>(s)] = 1;
+      std::vector<char> ok(parts, 1);
+      pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t p = begin; p < end; ++p)
+          for (int s : f.part_nodes_[p])
+            if (!factor_node(s, spaces[p])) {
+              ok[p] = 0;
+              break;
+            }
+      }, 0);
+      if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return false;
+      is_top.clear();
+      for (const Workspace& w : spaces)
+        for (const auto& [d, target] : w.deferred) link(d, target, spaces[0]);
+    }
+    for (int s : f.top_nodes_)
+      if (!factor_node(s, spaces[0])) return false;
+    return true;
+  }
+
+  void link(int d, int target, Workspace& w) {
+    if (!is_top.empty() && is_top[static_cast<std::size_t>(target)]) {
+      w.deferred.emplace_back(d, target);
+      return;
+    }
+    next[static_cast<std::size_t>(d)] = head[static_cast<std::size_t>(target)];
+    head[static_cast<std::size_t>(target)] = d;
+  }
+
+  bool factor_node(int s, Workspace& w) {
+    const auto& first_column = f.first_column_;
+    const auto& row_start = f.row_start_;
+    const int c0 = first_column[static_cast<std::size_t>(s)], c1 = first_column[static_cast<std::size_t>(s) + 1], k = c1 - c0;
+    const int* rows = f.rows_.data() + row_start[static_cast<std::size_t>(s)];
+    const int m = row_start[static_cast<std::size_t>(s) + 1] - row_start[static_cast<std::size_t>(s)], h = k + m;
+    int* relative = w.relative.data();
+    for (int a = 0; a < k; ++a) relative[c0 + a] = a;
+    for (int i = 0; i < m; ++i) relative[rows[i]] = k + i;
+    w.block.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(k), 0.0);
+    Eigen::Map<Eigen::MatrixXd> block(w.block.data(), h, k);
+    for (int c = c0; c < c1; ++c)
+      for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
+        block(relative[lower_row[static_cast<std::size_t>(q)]], c - c0) += lower_value[static_cast<std::size_t>(q)];
+    for (int d = head[static_cast<std::size_t>(s)]; d >= 0;) {
+      const int after = next[static_cast<std::size_t>(d)];
+      const int kd = first_column[static_cast<std::size_t>(d) + 1] - first_column[static_cast<std::size_t>(d)];
+      const int* rd = f.rows_.data() + row_start[static_cast<std::size_t>(d)];
+      const int md = row_start[static_cast<std::size_t>(d) + 1] - row_start[static_cast<std::size_t>(d)];
+      const int p = position[static_cast<std::size_t>(d)];
+      int q = p;
+      while (q < md && rd[q] < c1) ++q;
+      const double* ld = f.values_.data() + f.value_start_[static_cast<std::size_t>(d)] + triangle(static_cast<std::size_t>(kd));
+      update_supernode(ld, md, kd, p, md - p, q - p, rd + p, relative, c0, block.data(), h);
+      position[static_cast<std::size_t>(d)] = q;
+      if (q < md) link(d, node_of[static_cast<std::size_t>(rd[q])], w);
+      d = after;
+    }
+    // Dense Cholesky of the diagonal block, then the rows below: X L^T = F_below.
+    if (k == 1) {
+      const double d = block(0, 0);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      block.col(0) /= std::sqrt(d);
+    } else {
+      Eigen::Ref<Eigen::MatrixXd> top = block.topRows(k);
+      const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(top);  // in place
+      if (llt.info() != Eigen::Success) return false;
+      if (m > 0) top.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(block.bottomRows(m));
+    }
+    double* diagonal = f.values_.data() + f.value_start_[static_cast<std::size_t>(s)];
+    double* below = diagonal + triangle(static_cast<std::size_t>(k));
+    for (int a = 0; a < k; ++a) {
+      const double d = block(a, a);
+      if (!(d > 0.0) || !std::isfinite(d)) return false;
+      f.inv_diag_[static_cast<std::size_t>(c0 + a)] = 1.0 / d;
+      for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = block(a, b);
+    }
+    for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
+      std::copy_n(w.block.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m, below + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
+    if (m > 0) link(s, node_of[static_cast<std::size_t>(rows[0])], w);
+    return true;
+  }
+};
+
+bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool) {
   const int n = static_cast<int>(matrix.cols());
   if (matrix.rows() != n) return false;
   // The lower triangle by columns, and by rows (row k: the columns c < k of its entries).
@@ -137,70 +258,15 @@ bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
     }
   }
 
-  // Left-looking supernodal factorization. Supernode s gathers A's columns and the updates of every
-  // descendant d whose rows reach its columns into a dense (k + m) x k block F, factors the top k x k
-  // by dense Cholesky and solves the m rows below against it. Descendants wait in per-supernode lists:
-  // when d has updated s it moves on to the supernode of its next row.
-  values_.assign(value_start_.back() + 4, 0.0);  // padding: the update kernel reads past a column's end
+  values_.assign(value_start_.back(), 0.0);
   inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
-  std::vector<int> relative(static_cast<std::size_t>(n)), head(static_cast<std::size_t>(nodes), -1), next(static_cast<std::size_t>(nodes), -1),
-      position(static_cast<std::size_t>(nodes), 0);
-  std::vector<double> work;
-  auto wait_for = [&](int d, int target) {
-    next[static_cast<std::size_t>(d)] = head[static_cast<std::size_t>(target)];
-    head[static_cast<std::size_t>(target)] = d;
-  };
-  for (int s = 0; s < nodes; ++s) {
-    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1], k = c1 - c0;
-    const int* rows = rows_.data() + row_start_[static_cast<std::size_t>(s)];
-    const int m = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)], h = k + m;
-    for (int a = 0; a < k; ++a) relative[static_cast<std::size_t>(c0 + a)] = a;
-    for (int i = 0; i < m; ++i) relative[static_cast<std::size_t>(rows[i])] = k + i;
-    work.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(k), 0.0);
-    Eigen::Map<Eigen::MatrixXd> f(work.data(), h, k);
-    for (int c = c0; c < c1; ++c)
-      for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
-        f(relative[static_cast<std::size_t>(lower_row[static_cast<std::size_t>(q)])], c - c0) += lower_value[static_cast<std::size_t>(q)];
-    for (int d = head[static_cast<std::size_t>(s)]; d >= 0;) {
-      const int after = next[static_cast<std::size_t>(d)];
-      const int kd = first_column_[static_cast<std::size_t>(d) + 1] - first_column_[static_cast<std::size_t>(d)];
-      const int* rd = rows_.data() + row_start_[static_cast<std::size_t>(d)];
-      const int md = row_start_[static_cast<std::size_t>(d) + 1] - row_start_[static_cast<std::size_t>(d)];
-      const int p = position[static_cast<std::size_t>(d)];
-      int q = p;
-      while (q < md && rd[q] < c1) ++q;
-      const double* ld = values_.data() + value_start_[static_cast<std::size_t>(d)] + triangle(static_cast<std::size_t>(kd));
-      update_supernode(ld, md, kd, p, md - p, q - p, rd + p, relative.data(), c0, f.data(), h);
-      position[static_cast<std::size_t>(d)] = q;
-      if (q < md) wait_for(d, node_of[static_cast<std::size_t>(rd[q])]);
-      d = after;
-    }
-    // Dense Cholesky of the diagonal block, then the rows below: X L^T = F_below.
-    if (k == 1) {
-      const double d = f(0, 0);
-      if (!(d > 0.0) || !std::isfinite(d)) return false;
-      f.col(0) /= std::sqrt(d);
-    } else {
-      Eigen::Ref<Eigen::MatrixXd> top = f.topRows(k);
-      const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(top);  // in place
-      if (llt.info() != Eigen::Success) return false;
-      if (m > 0) top.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(f.bottomRows(m));
-    }
-    double* diagonal = values_.data() + value_start_[static_cast<std::size_t>(s)];
-    double* block = diagonal + triangle(static_cast<std::size_t>(k));
-    for (int a = 0; a < k; ++a) {
-      const double d = f(a, a);
-      if (!(d > 0.0) || !std::isfinite(d)) return false;
-      inv_diag_[static_cast<std::size_t>(c0 + a)] = 1.0 / d;
-      for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = f(a, b);
-    }
-    for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
-      std::copy_n(f.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m, block + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
-    if (m > 0) wait_for(s, node_of[static_cast<std::size_t>(rows[0])]);
-  }
+  plan(parts);
+  Numeric numeric{*this, lower_start, lower_row, lower_value, node_of, {}, {}, {}, {}};
+  if (!numeric.run(pool)) return false;
   for (double v : values_)
     if (!std::isfinite(v)) return false;
   // The solve reads the blocks row by row.
+  std::vector<double> work;
   for (int s = 0; s < nodes; ++s) {
     const int k = first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)];
     const int m = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)];
@@ -209,7 +275,6 @@ bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts) {
     work.assign(block, block + static_cast<std::size_t>(m) * static_cast<std::size_t>(k));
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(block, m, k) = Eigen::Map<const Eigen::MatrixXd>(work.data(), m, k);
   }
-  plan(parts);
   return true;
 }
 

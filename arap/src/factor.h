@@ -28,15 +28,16 @@ namespace arap {
 class Factor {
  public:
   // Factors the symmetric positive definite `matrix` (lower triangle used) in its own order and plans
-  // the parallel solve for `parts` threads; false when it is not positive definite.
-  bool compute(const Eigen::SparseMatrix<double>& matrix, int parts = 1);
+  // the parallel solve for `parts` threads (factoring in parallel too with a pool of as many); false
+  // when it is not positive definite.
+  bool compute(const Eigen::SparseMatrix<double>& matrix, int parts = 1, ThreadPool* pool = nullptr);
   // Solves A X = B in place for B given as rows() padded rows (the fourth lane is carried along).
   void solve_in_place(Vec4* b, ThreadPool* pool = nullptr) const;
   // The same for a #rows by 3 B (tests).
   void solve_in_place(Positions& b, ThreadPool* pool = nullptr) const;
   int rows() const { return static_cast<int>(inv_diag_.size()); }
   // Nonzeros of the factor, diagonal included.
-  long long nonzeros() const { return value_start_.empty() ? 0 : static_cast<long long>(value_start_.back() + inv_diag_.size()); }
+  long long nonzeros() const { return static_cast<long long>(values_.size() + inv_diag_.size()); }
   int supernodes() const { return static_cast<int>(first_column_.size()) - 1; }
 
   // The raw arrays, for the kernels.
@@ -50,6 +51,7 @@ class Factor {
   };
 
  private:
+  struct Numeric;  // the numeric factorization (factor.cpp)
   void plan(int parts);
   Layout layout() const;
 

@@ -212,7 +212,7 @@ struct Solver::Impl {
     const Eigen::SparseMatrix<double> l = Eigen::Map<const Eigen::SparseMatrix<double>>(
         n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
     ++factorizations;
-    if (!factor.compute(l, options.threads)) diagnose_failure(l);
+    if (!factor.compute(l, options.threads, &pool)) diagnose_failure(l);
     factor_ms = ms_since(t0);
   }
 
