@@ -82,7 +82,9 @@ struct Solver::Impl {
   std::vector<Eigen::Quaternionf> rotations[2];
   int newest = 0;
   std::vector<Rotation> r;
-  std::vector<double> deformed_sq, traces;
+  // Per batch of cells, the sum of its cells' sum c |e'|^2 - 2 tr(R S): the energy is their sum in batch
+  // order (no per-cell arrays to write and read again, and the same sum for any thread count).
+  std::vector<double> batch_energy;
 
   Impl(const Mesh& m, SolverOptions o)
       : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
@@ -120,31 +122,36 @@ struct Solver::Impl {
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
   // SVD and leaves the iteration state alone (energy_of).
   double local_step(const Vec4* p, bool exact) {
-    pool.parallel_for(r.size(), [&](std::size_t begin, std::size_t end) {
+    const std::size_t n = r.size();
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
-      for (std::size_t first = begin; first < end; first += RotationBatch::size) {
-        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, end - first));
-        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq.data() + first);
+      double deformed_sq[RotationBatch::size], traces[RotationBatch::size];
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq);
         if (exact) {
           for (int lane = 0; lane < count; ++lane) {
             const Eigen::Matrix3d s = covariance(batch, lane);
-            traces[first + static_cast<std::size_t>(lane)] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
+            traces[lane] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
           }
-          continue;
+        } else {
+          for (int lane = 0; lane < count; ++lane) {
+            const std::size_t i = first + static_cast<std::size_t>(lane);
+            const Eigen::Quaternionf &q = rotations[newest][i], &o = rotations[1 - newest][i];
+            batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
+            batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
+          }
+          fit_rotations(batch, count);
+          for (int lane = 0; lane < count; ++lane) traces[lane] = take_lane(batch, lane, first + static_cast<std::size_t>(lane));
         }
-        for (int lane = 0; lane < count; ++lane) {
-          const std::size_t i = first + static_cast<std::size_t>(lane);
-          const Eigen::Quaternionf &q = rotations[newest][i], &o = rotations[1 - newest][i];
-          batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
-          batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
-        }
-        fit_rotations(batch, count);
-        for (int lane = 0; lane < count; ++lane) take_lane(batch, lane, first + static_cast<std::size_t>(lane));
+        double sum = 0.0;
+        for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
+        batch_energy[index] = sum;
       }
-    });
+    }, 2048 / RotationBatch::size);
     if (!exact) newest = 1 - newest;
-    return cells->rest_sq() + std::accumulate(deformed_sq.begin(), deformed_sq.end(), 0.0) -
-           2.0 * std::accumulate(traces.begin(), traces.end(), 0.0);
+    return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
   }
 
   static Eigen::Matrix3d covariance(const RotationBatch& batch, int lane) {
@@ -154,22 +161,21 @@ struct Solver::Impl {
   }
 
   // The lane's result, or the scalar fit from the same warm start (which falls back to the SVD) where the
-  // batch did not accept it.
-  void take_lane(const RotationBatch& batch, int lane, std::size_t i) {
+  // batch did not accept it; returns tr(R S).
+  double take_lane(const RotationBatch& batch, int lane, std::size_t i) {
     Eigen::Quaternionf& out = rotations[1 - newest][i];
     if (batch.accepted[lane] != 0.0) {
       out = Eigen::Quaternionf(static_cast<float>(batch.q[0][lane]), static_cast<float>(batch.q[1][lane]),
                                static_cast<float>(batch.q[2][lane]), static_cast<float>(batch.q[3][lane]));
-      traces[i] = batch.trace[lane];
       for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{batch.r[c][lane], batch.r[3 + c][lane], batch.r[6 + c][lane], 0.0};
-      return;
+      return batch.trace[lane];
     }
     const Eigen::Matrix3d s = covariance(batch, lane);
     Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
     const Eigen::Matrix3d rotation = fit_rotation(s, start);
     out = start.cast<float>();
-    traces[i] = rotation.cwiseProduct(s.transpose()).sum();
     for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{rotation(0, c), rotation(1, c), rotation(2, c), 0.0};
+    return rotation.cwiseProduct(s.transpose()).sum();
   }
 
   void build_system() {
@@ -284,8 +290,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   m.set_rest();
   for (auto& q : m.rotations) q.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
   m.r.assign(static_cast<std::size_t>(n), Rotation{{Vec4{1, 0, 0, 0}, Vec4{0, 1, 0, 0}, Vec4{0, 0, 1, 0}}});
-  m.deformed_sq.resize(static_cast<std::size_t>(n));
-  m.traces.resize(static_cast<std::size_t>(n));
+  m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
