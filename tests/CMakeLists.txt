@@ -24,8 +24,9 @@ arap_test(arap_solver_tests
   arap/rotation_test.cpp
   arap/solver_test.cpp
 )
-# The factor test reaches one internal header.
+# The factor and rotation-batch tests reach internal headers (and their Vec4, see arap/CMakeLists.txt on -Wpsabi).
 target_include_directories(arap_solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/src)
+target_compile_options(arap_solver_tests PRIVATE -Wno-psabi)
 arap_test(arap_cli_tests tools/cli_test.cpp)
 add_dependencies(arap_cli_tests arap)
 

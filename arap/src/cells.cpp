@@ -115,15 +115,17 @@ ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* 
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
     // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
-    Vec4 a0 = r[i].column[0] * self[i].x, a1 = r[i].column[1] * self[i].y, a2 = r[i].column[2] * self[i].z;
+    Vec4 a0 = r[i].column(0) * self[i].x, a1 = r[i].column(1) * self[i].y, a2 = r[i].column(2) * self[i].z;
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const Rotation& rm = r[neighbour[q]];
-      a0 += rm.column[0] * terms[q].x;
-      a1 += rm.column[1] * terms[q].y;
-      a2 += rm.column[2] * terms[q].z;
+      a0 += rm.column(0) * terms[q].x;
+      a1 += rm.column(1) * terms[q].y;
+      a2 += rm.column(2) * terms[q].z;
     }
     for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) a0 += coupling[q].w * p[coupling[q].vertex];
-    out[i] = a0 + a1 + a2;
+    Vec4 b = a0 + a1 + a2;
+    b[3] = 0.0;  // the rotations' loads carried other values there
+    out[i] = b;
   }
 }
 

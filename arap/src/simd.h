@@ -47,9 +47,22 @@ struct Vec3 {
   double x, y, z;
 };
 
-// A rotation by its columns, for R v = c0 v_x + c1 v_y + c2 v_z in three vector operations.
+// Four doubles at any 8-byte address.
+typedef double Vec4u __attribute__((vector_size(32), aligned(8)));
+ARAP_INLINE Vec4 load4(const double* p) {
+  Vec4u v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+
+// A rotation by its columns, unpadded (72 bytes: the local step writes one per cell and the right-hand
+// side reads them back, both bound by memory traffic): R v = c0 v_x + c1 v_y + c2 v_z in three vector
+// operations, column k loaded from c + 3k with the next value in its fourth lane (`column` says what the
+// caller must do about it). An array of them needs one more element at its end for the last load.
 struct Rotation {
-  Vec4 column[3];
+  double c[9];  // column-major
+  // Column k in lanes 0-2; lane 3 holds whatever follows (the next column's first value).
+  Vec4 column(int k) const { return load4(c + 3 * k); }
 };
 
 }  // namespace arap

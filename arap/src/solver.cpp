@@ -122,7 +122,7 @@ struct Solver::Impl {
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
   // SVD and leaves the iteration state alone (energy_of).
   double local_step(const Vec4* p, bool exact) {
-    const std::size_t n = r.size();
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
       double deformed_sq[RotationBatch::size], traces[RotationBatch::size];
@@ -167,14 +167,14 @@ struct Solver::Impl {
     if (batch.accepted[lane] != 0.0) {
       out = Eigen::Quaternionf(static_cast<float>(batch.q[0][lane]), static_cast<float>(batch.q[1][lane]),
                                static_cast<float>(batch.q[2][lane]), static_cast<float>(batch.q[3][lane]));
-      for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{batch.r[c][lane], batch.r[3 + c][lane], batch.r[6 + c][lane], 0.0};
+      for (int k = 0; k < 9; ++k) r[i].c[k] = batch.r[3 * (k % 3) + k / 3][lane];
       return batch.trace[lane];
     }
     const Eigen::Matrix3d s = covariance(batch, lane);
     Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
     const Eigen::Matrix3d rotation = fit_rotation(s, start);
     out = start.cast<float>();
-    for (int c = 0; c < 3; ++c) r[i].column[c] = Vec4{rotation(0, c), rotation(1, c), rotation(2, c), 0.0};
+    for (int k = 0; k < 9; ++k) r[i].c[k] = rotation(k % 3, k / 3);
     return rotation.cwiseProduct(s.transpose()).sum();
   }
 
@@ -289,7 +289,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   m.current.resize(static_cast<std::size_t>(n));
   m.set_rest();
   for (auto& q : m.rotations) q.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
-  m.r.assign(static_cast<std::size_t>(n), Rotation{{Vec4{1, 0, 0, 0}, Vec4{0, 1, 0, 0}, Vec4{0, 0, 1, 0}}});
+  m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
   m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
