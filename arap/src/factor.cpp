@@ -470,6 +470,7 @@ ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* 
     gather_columns<K>(block, K, rows, m, y, x);
   } else {
     int b = 0;
+    for (; b + 8 <= k; b += 8) gather_columns<8>(block + b, k, rows, m, y, x + b);
     for (; b + 4 <= k; b += 4) gather_columns<4>(block + b, k, rows, m, y, x + b);
     switch (k - b) {
       case 3: gather_columns<3>(block + b, k, rows, m, y, x + b); break;
