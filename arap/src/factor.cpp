@@ -11,13 +11,6 @@ namespace {
 
 std::size_t triangle(std::size_t k) { return k * (k - 1) / 2; }  // strict lower entries of a k x k block
 
-}  // namespace
-
-namespace {
-
-// Four doubles at any 8-byte address (the rows of a block column start anywhere).
-typedef double Vec4u __attribute__((vector_size(32), aligned(8)));
-
 // The update of a descendant supernode d to supernode s, with d's block below its columns stored
 // column by column (`rows_d` rows each, from `block`): its rows p .. p+height-1 (`rows`, global
 // indices) against its rows p .. p+width-1, which are columns of s. F (s's dense block, column-major
@@ -36,9 +29,7 @@ ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, 
         const double* col = block + static_cast<std::size_t>(b) * static_cast<std::size_t>(rows_d) + p;
         Vec4 lv = {};
         if (lanes == 4) {
-          Vec4u load;
-          __builtin_memcpy(&load, col + v0, sizeof load);
-          lv = load;
+          lv = load4(col + v0);  // a column's rows start anywhere
         } else {  // the last rows: not past the block, which may be another thread's
           for (int lane = 0; lane < lanes; ++lane) lv[lane] = col[v0 + lane];
         }
