@@ -168,6 +168,12 @@ struct Factor::Numeric {
 };
 
 bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool) {
+  if (build(matrix, parts, pool)) return true;
+  *this = Factor{};  // a failed factorization leaves nothing half built behind
+  return false;
+}
+
+bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool) {
   const int n = static_cast<int>(matrix.cols());
   if (matrix.rows() != n) return false;
   // The lower triangle by columns, and by rows (row k: the columns c < k of its entries).

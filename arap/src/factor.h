@@ -52,6 +52,7 @@ class Factor {
 
  private:
   struct Numeric;  // the numeric factorization (factor.cpp)
+  bool build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool);
   void plan(int parts);
   Layout layout() const;
 

@@ -72,6 +72,7 @@ struct Solver::Impl {
   // right-hand side is its position, which the solve leaves as it is, so one array holds the pose, the
   // right-hand side and the solution in turn, with no gather or scatter around the solve.
   Factor factor;
+  bool system_ready = true;  // false after set_constraints failed to factor, until it succeeds
 
   // Iteration state: the pose and the warm start.
   Vec4Array current;
@@ -339,9 +340,11 @@ void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<in
     for (std::size_t h = 0; h < m.handles.size(); ++h) m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(m.handles[h]);
   }
   m.any_constraint = !fixed.empty() || !handles.empty();
-  if (constrained != m.constrained || m.factorizations == 0) {
+  if (constrained != m.constrained || m.factorizations == 0 || !m.system_ready) {
     m.constrained = std::move(constrained);
-    if (m.any_constraint) m.build_system();
+    m.system_ready = false;
+    if (m.any_constraint) m.build_system();  // throws when the system cannot be factored
+    m.system_ready = true;
   }
 }
 
@@ -368,6 +371,8 @@ SolveResult Solver::solve(const Progress& progress) {
   const auto t_start = Clock::now();
   SolveResult result;
   result.timings.precompute_ms = m.setup_ms + m.factor_ms;
+  if (!m.system_ready)
+    throw Error("the last constraints could not be factored (see that error); set other constraints first");
   if (!m.any_constraint) {
     m.set_rest();
     result.positions = m.to_caller(m.current);

@@ -395,6 +395,14 @@ TEST(Solver, AFailedFactorizationNamesTheComponent) {
   Solver solver(m);
   const std::string message = error_of([&] { solver.set_constraints({0}, {base}); });
   EXPECT_NE(message.find("connected component 1 (2 free vertices, e.g. vertex 43) is not positive definite"), std::string::npos) << message;
+  // The failed set is not taken as factored: solving says so, asking again fails again, and a set that
+  // holds the loose triangle factors and solves.
+  EXPECT_NE(error_of([&] { solver.solve(); }).find("could not be factored"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_constraints({0}, {base}); }).find("not positive definite"), std::string::npos);
+  solver.set_constraints({0, base + 1, base + 2}, {base});
+  const SolveResult result = solver.solve();
+  EXPECT_TRUE(result.positions.allFinite());
+  EXPECT_NEAR((result.positions.row(base) - m.positions.row(base)).norm(), 0.0, 1e-12);
 }
 
 }  // namespace
