@@ -75,7 +75,7 @@ struct Factor::Numeric {
     next.assign(static_cast<std::size_t>(nodes), -1);
     position.assign(static_cast<std::size_t>(nodes), 0);
     const std::size_t parts = f.part_nodes_.size();
-    const bool parallel = pool != nullptr && !f.top_buffers_.empty() && pool->threads() >= static_cast<int>(parts);
+    const bool parallel = f.runs_parallel(pool);
     std::vector<Workspace> spaces(parallel ? parts : 1);
     for (Workspace& w : spaces) w.relative.resize(static_cast<std::size_t>(f.rows()));
     if (!parallel) {
@@ -143,9 +143,7 @@ struct Factor::Numeric {
     }
     // Dense Cholesky of the diagonal block, then the rows below: X L^T = F_below.
     if (k == 1) {
-      const double d = block(0, 0);
-      if (!(d > 0.0) || !std::isfinite(d)) return false;
-      block.col(0) /= std::sqrt(d);
+      block.col(0) /= std::sqrt(block(0, 0));  // a pivot <= 0 or not finite fails the check below
     } else {
       Eigen::Ref<Eigen::MatrixXd> top = block.topRows(k);
       const Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(top);  // in place
@@ -154,6 +152,7 @@ struct Factor::Numeric {
     }
     double* diagonal = f.values_.data() + f.value_start_[static_cast<std::size_t>(s)];
     double* below = diagonal + triangle(static_cast<std::size_t>(k));
+    // Every entry L_ij adds L_ij^2 to the pivot of row i, so a non-finite entry anywhere shows in a pivot.
     for (int a = 0; a < k; ++a) {
       const double d = block(a, a);
       if (!(d > 0.0) || !std::isfinite(d)) return false;
@@ -257,11 +256,9 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
 
   values_.assign(value_start_.back(), 0.0);
   inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
-  plan(parts);
+  plan(parts, node_of);
   Numeric numeric{*this, lower_start, lower_row, lower_value, node_of, {}, {}, {}, {}};
   if (!numeric.run(pool)) return false;
-  for (double v : values_)
-    if (!std::isfinite(v)) return false;
   // The solve reads the blocks row by row.
   std::vector<double> work;
   for (int s = 0; s < nodes; ++s) {
@@ -279,7 +276,11 @@ Factor::Layout Factor::layout() const {
   return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data()};
 }
 
-void Factor::plan(int parts) {
+bool Factor::runs_parallel(const ThreadPool* pool) const {
+  return pool != nullptr && !top_buffers_.empty() && pool->threads() >= static_cast<int>(part_nodes_.size());
+}
+
+void Factor::plan(int parts, const std::vector<int>& node_of) {
   const int nodes = supernodes();
   part_nodes_.assign(static_cast<std::size_t>(std::max(parts, 1)), {});
   top_nodes_.clear();
@@ -294,9 +295,6 @@ void Factor::plan(int parts) {
   }
   auto width = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)]; };
   auto below = [&](int s) { return row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)]; };
-  std::vector<int> node_of(static_cast<std::size_t>(rows()));
-  for (int s = 0; s < nodes; ++s)
-    std::fill(node_of.begin() + first_column_[static_cast<std::size_t>(s)], node_of.begin() + first_column_[static_cast<std::size_t>(s) + 1], s);
   // Supernodal elimination tree: a supernode's parent holds its first row below. Work: nonzeros in the subtree.
   std::vector<int> parent(static_cast<std::size_t>(nodes), -1);
   std::vector<double> own(static_cast<std::size_t>(nodes)), work(static_cast<std::size_t>(nodes), 0.0);
@@ -511,8 +509,7 @@ void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
   };
   const auto backward = [&](const std::vector<int>& nodes) { backward_nodes(nodes.data(), nodes.size(), f, y); };
   const std::size_t parts = part_nodes_.size();
-  const bool parallel = pool != nullptr && parts > 1 && !top_buffers_.empty() && pool->threads() >= static_cast<int>(parts);
-  if (parallel) {
+  if (runs_parallel(pool)) {
     pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
       for (std::size_t p = begin; p < end; ++p) {
         std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});

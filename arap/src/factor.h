@@ -53,7 +53,10 @@ class Factor {
  private:
   struct Numeric;  // the numeric factorization (factor.cpp)
   bool build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool);
-  void plan(int parts);
+  // node_of: the supernode of each column.
+  void plan(int parts, const std::vector<int>& node_of);
+  // Whether the plan has parts for the pool's threads (top_buffers_ exist only for more than one part).
+  bool runs_parallel(const ThreadPool* pool) const;
   Layout layout() const;
 
   // Supernode s: columns first_column_[s] .. first_column_[s+1]-1 (k of them); rows below them
