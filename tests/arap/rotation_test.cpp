@@ -178,11 +178,11 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   Eigen::SparseMatrix<double> grid(m, m);
   grid = natural.twistedBy(to_new);
   Factor serial, parallel;
+  ThreadPool pool(2);
   ASSERT_TRUE(serial.compute(grid, 1));
-  ASSERT_TRUE(parallel.compute(grid, 2));
+  ASSERT_TRUE(parallel.compute(grid, 2, &pool));  // factored on two threads too
   // The separators of nested dissection form supernodes of many columns (dense blocks in the solve).
   EXPECT_LT(serial.supernodes(), m * 3 / 4);
-  ThreadPool pool(2);
   Positions x = Positions::Random(m, 3), y = x;
   const Eigen::MatrixXd rhs = x;
   serial.solve_in_place(x);
