@@ -9,6 +9,7 @@ using Eigen::Vector3d;
 Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   const int n = rest.vertex_count(), nf = rest.triangle_count();
   const bool spokes = energy == Energy::spokes;
+  spokes_ = spokes;
   const double cells_per_term = spokes ? 2.0 : 3.0;
   half_k_ = cells_per_term / 2.0;
   // The triangles around each vertex.
@@ -22,10 +23,16 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
 
   auto p = [&](int v) -> Vector3d { return rest.positions.row(v).transpose(); };
   start_.assign(static_cast<std::size_t>(n) + 1, 0);
-  self_v_.assign(static_cast<std::size_t>(n), {});
   neighbour_.reserve(static_cast<std::size_t>(nf) * 3);
-  covariance_.reserve(static_cast<std::size_t>(nf) * 3);
-  rhs_.reserve(static_cast<std::size_t>(nf) * 3);
+  weight_.reserve(static_cast<std::size_t>(nf) * 3);
+  if (spokes) {
+    rest_.resize(static_cast<std::size_t>(n));
+    for (int v = 0; v < n; ++v) rest_[static_cast<std::size_t>(v)] = Vec4{rest.positions(v, 0), rest.positions(v, 1), rest.positions(v, 2), 0.0};
+  } else {
+    self_v_.assign(static_cast<std::size_t>(n), {});
+    covariance_.reserve(static_cast<std::size_t>(nf) * 3);
+    rhs_.reserve(static_cast<std::size_t>(nf) * 3);
+  }
   std::vector<Neighbour> ring;
   for (int i = 0; i < n; ++i) {
     Vector3d self = Vector3d::Zero();
@@ -46,17 +53,8 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
         const Vector3d e = p(a) - p(b);
         const bool spoke = a == i || b == i;
         if (spoke) {
-          const int m = a == i ? b : a;
-          const Vector3d out = a == i ? e : Vector3d(-e);  // p_i - p_m
-          at(m).w += w;
+          at(a == i ? b : a).w += w;
           rest_sq_ += 0.5 * cells_per_term * w * e.squaredNorm();  // each end adds half of the edge's terms
-          if (spokes) {
-            // Cell i holds w (p_i - p_m)(p'_i - p'_m)^T = -w out (p'_m - p'_i)^T; the right-hand side
-            // 1/2 w (R_i + R_m) out.
-            at(m).u -= w * out;
-            at(m).v += 0.5 * w * out;
-            self += 0.5 * w * out;
-          }
         }
         if (!spokes) {
           // Cell i owns the term w e (p'_a - p'_b)^T = w e ((p'_a - p'_i) - (p'_b - p'_i))^T.
@@ -76,11 +74,13 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
     std::sort(ring.begin(), ring.end(), [](const Neighbour& x, const Neighbour& y) { return x.m < y.m; });
     for (const Neighbour& nb : ring) {
       neighbour_.push_back(nb.m);
+      weight_.push_back(nb.w);
+      if (spokes) continue;
       covariance_.push_back(Vec4{nb.u.x(), nb.u.y(), nb.u.z(), nb.w});
       rhs_.push_back({nb.v.x(), nb.v.y(), nb.v.z()});
     }
-    self_v_[static_cast<std::size_t>(i)] = {self.x(), self.y(), self.z()};
-    start_[static_cast<std::size_t>(i) + 1] = static_cast<int>(covariance_.size());
+    if (!spokes) self_v_[static_cast<std::size_t>(i)] = {self.x(), self.y(), self.z()};
+    start_[static_cast<std::size_t>(i) + 1] = static_cast<int>(neighbour_.size());
   }
 }
 
@@ -109,6 +109,61 @@ ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start,
   }
 }
 
+// Spokes: u_im = w_im e_im with the rest edge e_im = p_m - p_i, so row r of S_i is sum e_r (w d).
+ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* start, const int* neighbour,
+                                               const double* weight, const Vec4* rest, const Vec4* p,
+                                               RotationBatch& batch, double* deformed_sq) {
+  for (int lane = 0; lane < count; ++lane) {
+    const int i = first + lane;
+    const Vec4 pi = p[i], ri = rest[i];
+    Vec4 s0 = {}, s1 = {}, s2 = {}, sq = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const int m = neighbour[q];
+      const Vec4 d = p[m] - pi;
+      const Vec4 e = rest[m] - ri;
+      const Vec4 a = weight[q] * d;
+      s0 += e[0] * a;
+      s1 += e[1] * a;
+      s2 += e[2] * a;
+      sq += a * d;
+    }
+    batch.s[0][lane] = s0[0], batch.s[1][lane] = s0[1], batch.s[2][lane] = s0[2];
+    batch.s[3][lane] = s1[0], batch.s[4][lane] = s1[1], batch.s[5][lane] = s1[2];
+    batch.s[6][lane] = s2[0], batch.s[7][lane] = s2[1], batch.s[8][lane] = s2[2];
+    deformed_sq[lane] = sum3(sq);
+  }
+}
+
+// Spokes: b_i = sum 1/2 w_im (R_i + R_m)(p_i - p_m) = -1/2 (R_i g + sum R_m (w e)), g = sum w e, with the
+// rest edges e = p_m - p_i.
+ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                       const double* weight, const Vec4* rest, const Rotation* r,
+                                       const int* coupling_start, const Coupling* coupling, const Vec4* p,
+                                       Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    const Vec4 ri = rest[i];
+    // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
+    Vec4 a0 = {}, a1 = {}, a2 = {}, g = {}, c = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const int m = neighbour[q];
+      const Vec4 we = weight[q] * (rest[m] - ri);
+      const Rotation& rm = r[m];
+      g += we;
+      a0 += rm.column(0) * we[0];
+      a1 += rm.column(1) * we[1];
+      a2 += rm.column(2) * we[2];
+    }
+    a0 += r[i].column(0) * g[0];
+    a1 += r[i].column(1) * g[1];
+    a2 += r[i].column(2) * g[2];
+    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) c += coupling[q].w * p[coupling[q].vertex];
+    Vec4 b = c - 0.5 * (a0 + a1 + a2);
+    b[3] = 0.0;  // the rotations' loads carried other values there
+    out[i] = b;
+  }
+}
+
 ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
                                  const Vec3* terms, const Vec3* self, const Rotation* r,
                                  const int* coupling_start, const Coupling* coupling, const Vec4* p, Vec4* out) {
@@ -132,11 +187,17 @@ ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* 
 }  // namespace
 
 void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {
+  if (spokes_)
+    return gather_spoke_covariances(first, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), p,
+                                    batch, deformed_sq);
   gather_covariances(first, count, start_.data(), neighbour_.data(), covariance_.data(), p, half_k_, batch, deformed_sq);
 }
 
 void Cells::right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
                              const Coupling* coupling, const Vec4* p, Vec4* out) const {
+  if (spokes_)
+    return gather_spoke_rhs(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r,
+                            coupling_start, coupling, p, out);
   gather_rhs(rows, count, start_.data(), neighbour_.data(), rhs_.data(), self_v_.data(), r, coupling_start, coupling,
              p, out);
 }

@@ -44,7 +44,7 @@ class Cells {
   void for_each_neighbour(const F& f) const {
     for (std::size_t i = 0; i + 1 < start_.size(); ++i)
       for (int q = start_[i]; q < start_[i + 1]; ++q)
-        f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)], covariance_[static_cast<std::size_t>(q)][3]);
+        f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)], weight_[static_cast<std::size_t>(q)]);
   }
 
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
@@ -57,13 +57,19 @@ class Cells {
     Eigen::Vector3d u;  // covariance vector
     Eigen::Vector3d v;  // right-hand-side vector
   };
-  // Each pass streams only what it reads: the covariance pass (u, w) as one vector and the neighbour's
-  // index, the right-hand side v and the same index. Both gathers are bound by memory traffic.
+  // Both passes are bound by memory traffic, so each streams only what it reads. Spokes: u_im and v_im
+  // are w_im times the rest edge, which the passes form from the rest positions (gathered next to the
+  // deformed ones, mostly from cache), so they stream only m and w_im: 12 bytes per neighbour instead of
+  // 36 and 28. Spokes and rims: the covariance pass streams (u, w) as one vector and m, the right-hand
+  // side v and m.
+  bool spokes_ = true;
   std::vector<int> start_;      // vertex i's neighbours are entries start_[i] .. start_[i+1] of each array
   std::vector<int> neighbour_;  // m
-  Vec4Array covariance_;  // (u, w)
-  std::vector<Vec3> rhs_;
-  std::vector<Vec3> self_v_;
+  std::vector<double> weight_;  // w_im
+  Vec4Array rest_;              // spokes: the rest positions
+  Vec4Array covariance_;        // spokes and rims: (u, w)
+  std::vector<Vec3> rhs_;       // spokes and rims: v
+  std::vector<Vec3> self_v_;    // spokes and rims: v_ii
   double half_k_ = 1.0;
   double rest_sq_ = 0.0;
 };
