@@ -24,8 +24,8 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   auto p = [&](int v) -> Vector3d { return rest.positions.row(v).transpose(); };
   start_.assign(static_cast<std::size_t>(n) + 1, 0);
   neighbour_.reserve(static_cast<std::size_t>(nf) * 3);
-  weight_.reserve(static_cast<std::size_t>(nf) * 3);
   if (spokes) {
+    weight_.reserve(static_cast<std::size_t>(nf) * 3);
     rest_.resize(static_cast<std::size_t>(n));
     for (int v = 0; v < n; ++v) rest_[static_cast<std::size_t>(v)] = Vec4{rest.positions(v, 0), rest.positions(v, 1), rest.positions(v, 2), 0.0};
   } else {
@@ -74,8 +74,10 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
     std::sort(ring.begin(), ring.end(), [](const Neighbour& x, const Neighbour& y) { return x.m < y.m; });
     for (const Neighbour& nb : ring) {
       neighbour_.push_back(nb.m);
-      weight_.push_back(nb.w);
-      if (spokes) continue;
+      if (spokes) {
+        weight_.push_back(nb.w);
+        continue;
+      }
       covariance_.push_back(Vec4{nb.u.x(), nb.u.y(), nb.u.z(), nb.w});
       rhs_.push_back({nb.v.x(), nb.v.y(), nb.v.z()});
     }

@@ -44,7 +44,8 @@ class Cells {
   void for_each_neighbour(const F& f) const {
     for (std::size_t i = 0; i + 1 < start_.size(); ++i)
       for (int q = start_[i]; q < start_[i + 1]; ++q)
-        f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)], weight_[static_cast<std::size_t>(q)]);
+        f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)],
+          spokes_ ? weight_[static_cast<std::size_t>(q)] : covariance_[static_cast<std::size_t>(q)][3]);
   }
 
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
@@ -65,7 +66,7 @@ class Cells {
   bool spokes_ = true;
   std::vector<int> start_;      // vertex i's neighbours are entries start_[i] .. start_[i+1] of each array
   std::vector<int> neighbour_;  // m
-  std::vector<double> weight_;  // w_im
+  std::vector<double> weight_;  // spokes: w_im
   Vec4Array rest_;              // spokes: the rest positions
   Vec4Array covariance_;        // spokes and rims: (u, w)
   std::vector<Vec3> rhs_;       // spokes and rims: v

@@ -1,6 +1,10 @@
 #include "rotation_batch.h"
 
+#include <algorithm>
 #include <cmath>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 #include "simd.h"
 
@@ -124,6 +128,63 @@ ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
     batch.trace[lane] = r.a00 * s.a00 + r.a01 * s.a10 + r.a02 * s.a20 + r.a10 * s.a01 + r.a11 * s.a11 +
                         r.a12 * s.a21 + r.a20 * s.a02 + r.a21 * s.a12 + r.a22 * s.a22;
   }
+}
+
+ARAP_SIMD_CLONES void load_quaternions(const float* last, const float* before, RotationBatch& batch) {
+  constexpr int n = RotationBatch::size;
+  for (int c = 0; c < 4; ++c) {
+#pragma omp simd
+    for (int lane = 0; lane < n; ++lane) {
+      batch.q[c][lane] = last[c * n + lane];
+      batch.p[c][lane] = before[c * n + lane];
+    }
+  }
+}
+
+ARAP_SIMD_CLONES void store_rotations(const RotationBatch& batch, int count, float* quaternions, Rotation* r,
+                                      double* traces) {
+  constexpr int n = RotationBatch::size;
+  for (int c = 0; c < 4; ++c) {
+#pragma omp simd
+    for (int lane = 0; lane < count; ++lane) quaternions[c * n + lane] = static_cast<float>(batch.q[c][lane]);
+  }
+  for (int lane = 0; lane < count; ++lane) {
+    // Rotation is column-major, batch.r row-major.
+    double* out = r[lane].c;
+    out[0] = batch.r[0][lane], out[1] = batch.r[3][lane], out[2] = batch.r[6][lane];
+    out[3] = batch.r[1][lane], out[4] = batch.r[4][lane], out[5] = batch.r[7][lane];
+    out[6] = batch.r[2][lane], out[7] = batch.r[5][lane], out[8] = batch.r[8][lane];
+    traces[lane] = batch.trace[lane];
+  }
+}
+
+void stream_rotations(const Rotation* fitted, int count, Rotation* out) {
+  if (count < RotationBatch::size) {
+    std::copy_n(fitted, count, out);
+    return;
+  }
+#ifdef __SSE2__
+  static_assert(sizeof(Rotation) * RotationBatch::size % 64 == 0, "a batch of rotations is whole cache lines");
+  const double* from = fitted[0].c;
+  double* to = out[0].c;
+  for (std::size_t k = 0; k < sizeof(Rotation) * RotationBatch::size / sizeof(double); k += 2)
+    _mm_stream_pd(to + k, _mm_load_pd(from + k));
+#else
+  std::copy_n(fitted, count, out);
+#endif
+}
+
+void stream_fence() {
+#ifdef __SSE2__
+  _mm_sfence();
+#endif
+}
+
+std::vector<float> identity_quaternions(std::size_t batches) {
+  std::vector<float> q(batches * 4 * RotationBatch::size, 0.0f);
+  for (std::size_t b = 0; b < batches; ++b)
+    std::fill_n(q.begin() + static_cast<std::ptrdiff_t>(b * 4 * RotationBatch::size), RotationBatch::size, 1.0f);
+  return q;
 }
 
 }  // namespace arap

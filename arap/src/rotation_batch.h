@@ -7,6 +7,9 @@
 // the error left is of order 1e-12, the scalar fit's own acceptance). Cells that are not accepted (far
 // from their warm start, a zero or non-finite covariance) are marked for the scalar fit.
 #include <cstddef>
+#include <vector>
+
+#include "simd.h"
 
 namespace arap {
 
@@ -27,5 +30,20 @@ struct RotationBatch {
 // Fits lanes [0, count) of the batch, each from the warm start w (p* w): the last rotation w advanced
 // by the last change from the one before, p (rotations drift smoothly over the iterations).
 void fit_rotations(RotationBatch& batch, int count);
+
+// Quaternions stored the way batches read them: per batch, `size` w's, then as many x's, y's and z's
+// (single precision). A batch's last rotations and the ones before into q and p, all lanes.
+void load_quaternions(const float* last, const float* before, RotationBatch& batch);
+// Lanes [0, count) of a fitted batch: its quaternions over `quaternions`, its rotations to r[0 .. count-1]
+// and tr(R S) to traces. Lanes the batch did not accept are written too (the caller refits them).
+void store_rotations(const RotationBatch& batch, int count, float* quaternions, Rotation* r, double* traces);
+// Copies a batch's rotations out past the caches when it is whole (the local step writes 72 bytes per
+// cell that the right-hand side reads only after all of them, so reading the lines in before writing
+// them is wasted traffic): `out` must start on a cache line. A thread calls stream_fence before others
+// read what it streamed.
+void stream_rotations(const Rotation* fitted, int count, Rotation* out);
+void stream_fence();
+// The identity for `batches` batches of cells.
+std::vector<float> identity_quaternions(std::size_t batches);
 
 }  // namespace arap

@@ -76,13 +76,15 @@ struct Solver::Impl {
 
   // Iteration state: the pose and the warm start.
   Vec4Array current;
-  // The last two rotations of each cell. They only start Newton's method, which converges to double
-  // precision from them, so single precision serves and halves their memory traffic.
+  // The last two rotations of each cell as quaternions (w, x, y, z). They only start Newton's method,
+  // which converges to double precision from them, so single precision serves and halves their memory
+  // traffic. Laid out as the batches read them: per batch of cells, its w's, then its x's, y's and z's
+  // (RotationBatch::size each), so a batch loads and stores them as contiguous vectors.
   // rotations[newest] holds the last ones, rotations[1 - newest] the ones before, which the next local
   // step overwrites with its own (then newest flips): no copy.
-  std::vector<Eigen::Quaternionf> rotations[2];
+  std::vector<float> rotations[2];
   int newest = 0;
-  std::vector<Rotation> r;
+  std::vector<Rotation, CacheAligned<Rotation>> r;  // batches start on cache lines (stream_rotations)
   // Per batch of cells, the sum of its cells' sum c |e'|^2 - 2 tr(R S): the energy is their sum in batch
   // order (no per-cell arrays to write and read again, and the same sum for any thread count).
   std::vector<double> batch_energy;
@@ -137,19 +139,21 @@ struct Solver::Impl {
             traces[lane] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
           }
         } else {
-          for (int lane = 0; lane < count; ++lane) {
-            const std::size_t i = first + static_cast<std::size_t>(lane);
-            const Eigen::Quaternionf &q = rotations[newest][i], &o = rotations[1 - newest][i];
-            batch.q[0][lane] = q.w(), batch.q[1][lane] = q.x(), batch.q[2][lane] = q.y(), batch.q[3][lane] = q.z();
-            batch.p[0][lane] = o.w(), batch.p[1][lane] = o.x(), batch.p[2][lane] = o.y(), batch.p[3][lane] = o.z();
-          }
+          const float* last = rotations[newest].data() + 4 * first;
+          float* next = rotations[1 - newest].data() + 4 * first;  // holds the ones before, until overwritten
+          load_quaternions(last, next, batch);
           fit_rotations(batch, count);
-          for (int lane = 0; lane < count; ++lane) traces[lane] = take_lane(batch, lane, first + static_cast<std::size_t>(lane));
+          alignas(64) Rotation fitted[RotationBatch::size];
+          store_rotations(batch, count, next, fitted, traces);
+          for (int lane = 0; lane < count; ++lane)
+            if (batch.accepted[lane] == 0.0) traces[lane] = fit_lane(batch, lane, next, fitted[lane]);
+          stream_rotations(fitted, count, r.data() + first);
         }
         double sum = 0.0;
         for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
         batch_energy[index] = sum;
       }
+      if (!exact) stream_fence();
     }, 2048 / RotationBatch::size);
     if (!exact) newest = 1 - newest;
     return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
@@ -161,21 +165,15 @@ struct Solver::Impl {
     return s;
   }
 
-  // The lane's result, or the scalar fit from the same warm start (which falls back to the SVD) where the
-  // batch did not accept it; returns tr(R S).
-  double take_lane(const RotationBatch& batch, int lane, std::size_t i) {
-    Eigen::Quaternionf& out = rotations[1 - newest][i];
-    if (batch.accepted[lane] != 0.0) {
-      out = Eigen::Quaternionf(static_cast<float>(batch.q[0][lane]), static_cast<float>(batch.q[1][lane]),
-                               static_cast<float>(batch.q[2][lane]), static_cast<float>(batch.q[3][lane]));
-      for (int k = 0; k < 9; ++k) r[i].c[k] = batch.r[3 * (k % 3) + k / 3][lane];
-      return batch.trace[lane];
-    }
+  // For a lane the batch did not accept: the scalar fit from the same warm start (which falls back to the
+  // SVD), over what store_rotations wrote; returns tr(R S).
+  static double fit_lane(const RotationBatch& batch, int lane, float* quaternions, Rotation& out) {
     const Eigen::Matrix3d s = covariance(batch, lane);
     Eigen::Quaterniond start(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
     const Eigen::Matrix3d rotation = fit_rotation(s, start);
-    out = start.cast<float>();
-    for (int k = 0; k < 9; ++k) r[i].c[k] = rotation(k % 3, k / 3);
+    const double q[4] = {start.w(), start.x(), start.y(), start.z()};
+    for (int c = 0; c < 4; ++c) quaternions[c * RotationBatch::size + lane] = static_cast<float>(q[c]);
+    for (int k = 0; k < 9; ++k) out.c[k] = rotation(k % 3, k / 3);
     return rotation.cwiseProduct(s.transpose()).sum();
   }
 
@@ -289,9 +287,9 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
 
   m.current.resize(static_cast<std::size_t>(n));
   m.set_rest();
-  for (auto& q : m.rotations) q.assign(static_cast<std::size_t>(n), Eigen::Quaternionf::Identity());
-  m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
   m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
+  for (auto& q : m.rotations) q = identity_quaternions(m.batch_energy.size());
+  m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
@@ -424,7 +422,7 @@ SolveResult Solver::solve(const Progress& progress) {
 
 void Solver::reset() {
   impl_->set_rest();
-  for (auto& q : impl_->rotations) std::fill(q.begin(), q.end(), Eigen::Quaternionf::Identity());
+  for (auto& q : impl_->rotations) q = identity_quaternions(impl_->batch_energy.size());
 }
 
 void Solver::set_pose(const Positions& pose) {
