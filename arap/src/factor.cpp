@@ -272,8 +272,16 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
   return true;
 }
 
+namespace {
+constexpr std::ptrdiff_t prefetch_distance = 16384;  // bytes: 8k and 32k measured the same at 416k
+}  // namespace
+
 Factor::Layout Factor::layout() const {
-  return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data()};
+  // Where the values fit in a cache the prefetches are only overhead (in the bench: 44k vertices, 9 MB of
+  // values, 10% slower with them; 104k vertices, 30 MB, 20-25% faster).
+  const std::ptrdiff_t prefetch = values_.size() * sizeof(double) > (16u << 20) ? prefetch_distance : 0;
+  return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data(),
+          prefetch};
 }
 
 bool Factor::runs_parallel(const ThreadPool* pool) const {
@@ -367,6 +375,15 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
 
 namespace {
 
+// The solve streams the factor's values in order (backward: in reverse), but a supernode at a time, in
+// short runs between which the hardware prefetcher loses track: each supernode asks for the lines of
+// its own values shifted by `distance` bytes (Layout::prefetch), so that the stream stays that far ahead.
+ARAP_INLINE void prefetch_values(const double* begin, const double* end, std::ptrdiff_t distance) {
+  const auto first = (reinterpret_cast<std::uintptr_t>(begin) + static_cast<std::uintptr_t>(distance)) & ~std::uintptr_t(63);
+  const auto last = reinterpret_cast<std::uintptr_t>(end) + static_cast<std::uintptr_t>(distance);
+  for (std::uintptr_t line = first; line < last; line += 64) __builtin_prefetch(reinterpret_cast<const void*>(line));
+}
+
 // sum over b < k of row[b] x[b], with four accumulators so that consecutive multiply-adds do not wait
 // on each other (the rows of wide supernodes are long).
 ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
@@ -421,6 +438,7 @@ ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor:
     const double* diagonal = f.values + f.value_start[s];
     const double* inv_diag = f.inv_diag + c0;
     const int* rows = f.rows + f.row_start[s];
+    if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], f.prefetch);
     switch (k) {
       case 1: forward_node<1>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
       case 2: forward_node<2>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
@@ -490,6 +508,7 @@ ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor
     const double* diagonal = f.values + f.value_start[s];
     const double* inv_diag = f.inv_diag + c0;
     const int* rows = f.rows + f.row_start[s];
+    if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], -f.prefetch);
     switch (k) {
       case 1: backward_node<1>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
       case 2: backward_node<2>(k, diagonal, inv_diag, rows, m, y + c0, y); break;

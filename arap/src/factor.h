@@ -48,6 +48,7 @@ class Factor {
     const std::size_t* value_start;
     const double* values;
     const double* inv_diag;
+    std::ptrdiff_t prefetch;  // bytes ahead of each supernode's values to prefetch, 0 for none
   };
 
  private:
