@@ -85,6 +85,10 @@ struct Solver::Impl {
   std::vector<float> rotations[2];
   int newest = 0;
   std::vector<Rotation, CacheAligned<Rotation>> r;  // batches start on cache lines (stream_rotations)
+  // Whether the local step writes r past the caches: only where r could not stay in them until the
+  // right-hand side reads it (armadillo, 1.9 MB: the right-hand side 0.5 -> 0.8 ms when streamed; 416k
+  // vertices, 30 MB: the local step 2-3 ms faster).
+  bool stream_r = false;
   // Per batch of cells, the sum of its cells' sum c |e'|^2 - 2 tr(R S): the energy is their sum in batch
   // order (no per-cell arrays to write and read again, and the same sum for any thread count).
   std::vector<double> batch_energy;
@@ -147,13 +151,14 @@ struct Solver::Impl {
           store_rotations(batch, count, next, fitted, traces);
           for (int lane = 0; lane < count; ++lane)
             if (batch.accepted[lane] == 0.0) traces[lane] = fit_lane(batch, lane, next, fitted[lane]);
-          stream_rotations(fitted, count, r.data() + first);
+          if (stream_r) stream_rotations(fitted, count, r.data() + first);
+          else std::copy_n(fitted, count, r.data() + first);
         }
         double sum = 0.0;
         for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
         batch_energy[index] = sum;
       }
-      if (!exact) stream_fence();
+      if (!exact && stream_r) stream_fence();
     }, 2048 / RotationBatch::size);
     if (!exact) newest = 1 - newest;
     return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
@@ -290,6 +295,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
   for (auto& q : m.rotations) q = identity_quaternions(m.batch_energy.size());
   m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
+  m.stream_r = m.r.size() * sizeof(Rotation) > (16u << 20);
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
