@@ -68,6 +68,8 @@ ARAP_INLINE double newton_step(const M3& s, double& w, double& x, double& y, dou
   return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
+constexpr int max_steps = 8;
+
 }  // namespace
 
 namespace {
@@ -103,19 +105,37 @@ ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
   }
   // Newton converges quadratically: a step below 1e-6 rad leaves an error of order 1e-12. When every
   // lane's first step was that small (late iterations, whose warm starts are close), the batch is done;
-  // otherwise every lane takes the second step and is accepted when that one is small.
+  // otherwise the lanes still moving take more steps, up to max_steps in all as the scalar fit does
+  // (early iterations, far from their warm starts, need three to six), and each is accepted once a step
+  // is that small. A lane that fails the positive-definiteness test stops, not accepted; so does one
+  // still moving when the batch stops.
   bool done = true;
   for (int lane = 0; lane < count; ++lane) done &= batch.accepted[lane] != 0.0 && batch.trace[lane] < 1e-12;
   if (!done) {
+    alignas(64) double moving[RotationBatch::size];
 #pragma omp simd
-    for (int lane = 0; lane < count; ++lane) {
-      const M3 s = lane_covariance(batch, lane);
-      double w = batch.q[0][lane], x = batch.q[1][lane], y = batch.q[2][lane], z = batch.q[3][lane];
-      double ok = batch.accepted[lane];
-      const double last = newton_step(s, w, x, y, z, ok);
-      batch.q[0][lane] = w, batch.q[1][lane] = x, batch.q[2][lane] = y, batch.q[3][lane] = z;
-      batch.accepted[lane] = last < 1e-12 ? ok : 0.0;
+    for (int lane = 0; lane < count; ++lane) moving[lane] = batch.accepted[lane] != 0.0 && batch.trace[lane] >= 1e-12 ? 1.0 : 0.0;
+    for (int step = 1; step < max_steps; ++step) {
+      // The first two steps go to every lane; later ones only while an eighth of them still moves
+      // (early iterations): a step costs the whole batch, and the scalar fit takes a few lanes for less.
+      int still = 0;
+      for (int lane = 0; lane < count; ++lane) still += moving[lane] != 0.0;
+      if (still == 0 || (step > 1 && 8 * still < count)) break;
+#pragma omp simd
+      for (int lane = 0; lane < count; ++lane) {
+        const M3 s = lane_covariance(batch, lane);
+        double w = batch.q[0][lane], x = batch.q[1][lane], y = batch.q[2][lane], z = batch.q[3][lane];
+        double ok = 1.0;
+        const double last = newton_step(s, w, x, y, z, ok);
+        const bool move = moving[lane] != 0.0;
+        batch.q[0][lane] = move ? w : batch.q[0][lane], batch.q[1][lane] = move ? x : batch.q[1][lane];
+        batch.q[2][lane] = move ? y : batch.q[2][lane], batch.q[3][lane] = move ? z : batch.q[3][lane];
+        batch.accepted[lane] = move ? ok : batch.accepted[lane];
+        moving[lane] = move && ok != 0.0 && last >= 1e-12 ? 1.0 : 0.0;
+      }
     }
+#pragma omp simd
+    for (int lane = 0; lane < count; ++lane) batch.accepted[lane] = moving[lane] != 0.0 ? 0.0 : batch.accepted[lane];
   }
 #pragma omp simd
   for (int lane = 0; lane < count; ++lane) {

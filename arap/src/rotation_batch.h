@@ -1,11 +1,12 @@
 #pragma once
 // The local step's rotation fits, many cells at a time. The scalar fit (arap/rotation.h) takes 1.3
-// Newton steps on average and mispredicts the branch that decides how many; here every cell of a batch
-// takes exactly two steps from its warm start, in structure-of-arrays lanes that the compiler turns into
-// SIMD (AVX2 or AVX-512 where the CPU has them, chosen at run time), and a cell is accepted when both
-// steps passed the positive-definiteness test and the second was below 1e-6 rad (Newton is quadratic, so
-// the error left is of order 1e-12, the scalar fit's own acceptance). Cells that are not accepted (far
-// from their warm start, a zero or non-finite covariance) are marked for the scalar fit.
+// Newton steps on average and mispredicts the branch that decides how many; here the cells of a batch
+// take their steps together, in structure-of-arrays lanes that the compiler turns into SIMD (AVX2 or
+// AVX-512 where the CPU has them, chosen at run time): one step for all from the warm start, and while
+// some lane still moves, another for those lanes, up to the scalar fit's eight. A lane is accepted once
+// a step below 1e-6 rad passed the positive-definiteness test (Newton is quadratic, so the error left is
+// of order 1e-12, the scalar fit's own acceptance). Lanes that are not accepted (outside the region
+// where Newton's M is positive definite, a zero or non-finite covariance) are marked for the scalar fit.
 #include <cstddef>
 #include <vector>
 

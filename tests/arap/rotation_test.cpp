@@ -66,7 +66,7 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   std::normal_distribution<double> n;
   std::uniform_real_distribution<double> scale(0.01, 10), angle(0.0, 1.0);
   int accepted_near = 0, near = 0, accepted_far = 0, far = 0, degenerate_lanes = 0, rejected_degenerate = 0;
-  int close = 0, accepted_close = 0;
+  int close = 0, accepted_close = 0, mid = 0, accepted_mid = 0;
   auto rotation_about = [&](double radians) {
     return Eigen::Quaterniond(Eigen::AngleAxisd(radians, Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()));
   };
@@ -86,7 +86,12 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       if (lane == 5 && !close_round) c.setZero();
       if (lane == 6 && !close_round) c(1, 2) = std::numeric_limits<double>::quiet_NaN();
       // The last rotation q and the one before p, so that q (p* q) lands `off` radians from the answer.
-      const double off = close_round ? 1e-8 * angle(rng) : lane % 2 ? 1e-3 * angle(rng) : 3.0 * angle(rng);
+      // Lanes alternate near (1e-3 rad), then middling (0.05-0.5 rad: three to six Newton steps) or far
+      // (up to 3 rad: often outside the region where Newton's M is positive definite).
+      const double off = close_round ? 1e-8 * angle(rng)
+                         : lane % 2   ? 1e-3 * angle(rng)
+                         : lane % 4 == 2 ? 0.05 + 0.45 * angle(rng)
+                                         : 3.0 * angle(rng);
       const Eigen::Quaterniond step = rotation_about(0.05 * angle(rng));
       const Eigen::Quaterniond target = answer * rotation_about(off);
       const Eigen::Quaterniond q = target * step.conjugate(), p = q * step.conjugate();
@@ -107,12 +112,12 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
         rejected_degenerate += batch.accepted[lane] == 0.0;
         continue;
       }
-      const bool is_near = lane % 2 == 1;
+      const bool is_near = lane % 2 == 1, is_mid = lane % 4 == 2;
       if (close_round) ++close;
-      else (is_near ? near : far) += 1;
+      else (is_near ? near : is_mid ? mid : far) += 1;
       if (batch.accepted[lane] == 0.0) continue;
       if (close_round) ++accepted_close;
-      else (is_near ? accepted_near : accepted_far) += 1;
+      else (is_near ? accepted_near : is_mid ? accepted_mid : accepted_far) += 1;
       Eigen::Matrix3d r;
       for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = batch.r[k][lane];
       expect_rotation(r);
@@ -126,6 +131,7 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   EXPECT_EQ(rejected_degenerate, degenerate_lanes) << "zero and non-finite covariances go to the scalar fit";
   EXPECT_GT(accepted_near, 0.95 * near);
   EXPECT_EQ(accepted_close, close);
+  EXPECT_GT(accepted_mid, 0.95 * mid) << "the batch takes the steps a middling start needs";
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
