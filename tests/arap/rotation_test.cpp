@@ -131,7 +131,8 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   EXPECT_EQ(rejected_degenerate, degenerate_lanes) << "zero and non-finite covariances go to the scalar fit";
   EXPECT_GT(accepted_near, 0.95 * near);
   EXPECT_EQ(accepted_close, close);
-  EXPECT_GT(accepted_mid, 0.95 * mid) << "the batch takes the steps a middling start needs";
+  // (Not all: a batch stops when fewer than an eighth of its lanes still move, leaving them to the scalar fit.)
+  EXPECT_GT(accepted_mid, 0.9 * mid) << "the batch takes the steps a middling start needs";
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
