@@ -136,6 +136,28 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
+TEST(RotationBatch, StreamedRotationsArriveWhole) {
+  // A whole batch goes out by non-temporal stores, a partial one by copy; both must land exactly, and
+  // leave what follows alone.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Rotation, CacheAligned<Rotation>> out(3 * RotationBatch::size);
+  for (const int count : {RotationBatch::size, 17}) {
+    alignas(64) Rotation fitted[RotationBatch::size];
+    for (Rotation& r : fitted)
+      for (double& c : r.c) c = u(rng);
+    const Rotation marker{{9, 9, 9, 9, 9, 9, 9, 9, 9}};
+    std::fill(out.begin(), out.end(), marker);
+    stream_rotations(fitted, count, out.data() + RotationBatch::size);
+    stream_fence();
+    for (int i = 0; i < 3 * RotationBatch::size; ++i) {
+      const bool inside = i >= RotationBatch::size && i < RotationBatch::size + count;
+      const Rotation& want = inside ? fitted[i - RotationBatch::size] : marker;
+      for (int k = 0; k < 9; ++k) ASSERT_EQ(out[static_cast<std::size_t>(i)].c[k], want.c[k]) << count << " " << i;
+    }
+  }
+}
+
 TEST(Rotation, ZeroCovarianceKeepsTheWarmStart) {
   Eigen::Quaterniond warm(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
   const Eigen::Matrix3d r = fit_rotation(Eigen::Matrix3d::Zero(), warm);
