@@ -279,7 +279,7 @@ constexpr std::ptrdiff_t prefetch_distance = 16384;  // bytes: 8k and 32k measur
 Factor::Layout Factor::layout() const {
   // Where the values fit in a cache the prefetches are only overhead (in the bench: 44k vertices, 9 MB of
   // values, 10% slower with them; 104k vertices, 30 MB, 20-25% faster).
-  const std::ptrdiff_t prefetch = values_.size() * sizeof(double) > (16u << 20) ? prefetch_distance : 0;
+  const std::ptrdiff_t prefetch = values_.size() * sizeof(double) > cache_resident_bytes ? prefetch_distance : 0;
   return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data(),
           prefetch};
 }

@@ -42,6 +42,13 @@ using Vec4Array = std::vector<Vec4, CacheAligned<Vec4>>;
 
 ARAP_INLINE double sum3(Vec4 v) { return v[0] + v[1] + v[2]; }
 
+// Arrays larger than this are taken to leave the caches between the passes that write and read them
+// (this machine: about 26 GB/s up to 32 MB, 10 GB/s beyond), and get the streaming treatment: prefetches
+// ahead of the factor's values, non-temporal stores of the rotations. Smaller ones are left to stay
+// cached, where those cost time (10% of the solve at 44k vertices; the right-hand side 0.5 -> 0.8 ms on
+// armadillo).
+inline constexpr std::size_t cache_resident_bytes = std::size_t{16} << 20;
+
 // Three doubles where the fourth lane would only cost memory traffic (streamed, read-only terms).
 struct Vec3 {
   double x, y, z;

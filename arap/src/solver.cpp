@@ -295,7 +295,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
   for (auto& q : m.rotations) q = identity_quaternions(m.batch_energy.size());
   m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
-  m.stream_r = m.r.size() * sizeof(Rotation) > (16u << 20);
+  m.stream_r = m.r.size() * sizeof(Rotation) > cache_resident_bytes;
   m.constrained.assign(static_cast<std::size_t>(n), 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
