@@ -88,6 +88,13 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
 
 namespace {
 
+// Lane `lane` of the batch's covariance from its three rows.
+ARAP_INLINE void store_covariance(RotationBatch& batch, int lane, Vec4 s0, Vec4 s1, Vec4 s2) {
+  batch.s[0][lane] = s0[0], batch.s[1][lane] = s0[1], batch.s[2][lane] = s0[2];
+  batch.s[3][lane] = s1[0], batch.s[4][lane] = s1[1], batch.s[5][lane] = s1[2];
+  batch.s[6][lane] = s2[0], batch.s[7][lane] = s2[1], batch.s[8][lane] = s2[2];
+}
+
 // S_i = sum u (p_m - p_i)^T row by row: row r is sum u_r d, with the fourth lane of (u, w) weighing |d|^2.
 ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start, const int* neighbour,
                                          const Vec4* terms, const Vec4* p, double half_k, RotationBatch& batch,
@@ -104,9 +111,7 @@ ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start,
       s2 += t[2] * d;
       sq += t[3] * (d * d);
     }
-    batch.s[0][lane] = s0[0], batch.s[1][lane] = s0[1], batch.s[2][lane] = s0[2];
-    batch.s[3][lane] = s1[0], batch.s[4][lane] = s1[1], batch.s[5][lane] = s1[2];
-    batch.s[6][lane] = s2[0], batch.s[7][lane] = s2[1], batch.s[8][lane] = s2[2];
+    store_covariance(batch, lane, s0, s1, s2);
     deformed_sq[lane] = half_k * sum3(sq);
   }
 }
@@ -129,9 +134,7 @@ ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* 
       s2 += e[2] * a;
       sq += a * d;
     }
-    batch.s[0][lane] = s0[0], batch.s[1][lane] = s0[1], batch.s[2][lane] = s0[2];
-    batch.s[3][lane] = s1[0], batch.s[4][lane] = s1[1], batch.s[5][lane] = s1[2];
-    batch.s[6][lane] = s2[0], batch.s[7][lane] = s2[1], batch.s[8][lane] = s2[2];
+    store_covariance(batch, lane, s0, s1, s2);
     deformed_sq[lane] = sum3(sq);
   }
 }

@@ -147,12 +147,13 @@ struct Solver::Impl {
           float* next = rotations[1 - newest].data() + 4 * first;  // holds the ones before, until overwritten
           load_quaternions(last, next, batch);
           fit_rotations(batch, count);
-          alignas(64) Rotation fitted[RotationBatch::size];
+          // Straight into r, or staged and streamed out whole.
+          alignas(64) Rotation staged[RotationBatch::size];
+          Rotation* fitted = stream_r ? staged : r.data() + first;
           store_rotations(batch, count, next, fitted, traces);
           for (int lane = 0; lane < count; ++lane)
             if (batch.accepted[lane] == 0.0) traces[lane] = fit_lane(batch, lane, next, fitted[lane]);
-          if (stream_r) stream_rotations(fitted, count, r.data() + first);
-          else std::copy_n(fitted, count, r.data() + first);
+          if (stream_r) stream_rotations(staged, count, r.data() + first);
         }
         double sum = 0.0;
         for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
