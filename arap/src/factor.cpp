@@ -281,7 +281,7 @@ Factor::Layout Factor::layout() const {
   // values, 10% slower with them; 104k vertices, 30 MB, 20-25% faster).
   const std::ptrdiff_t prefetch = values_.size() * sizeof(double) > cache_resident_bytes ? prefetch_distance : 0;
   return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data(),
-          prefetch};
+          run_.data(), run_back_.data(), prefetch};
 }
 
 bool Factor::runs_parallel(const ThreadPool* pool) const {
@@ -299,6 +299,7 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
   if (parts <= 1 || rows() < 4096) {  // serial: everything is "top"
     top_nodes_.resize(static_cast<std::size_t>(nodes));
     std::iota(top_nodes_.begin(), top_nodes_.end(), 0);
+    find_runs();
     return;
   }
   auto width = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)]; };
@@ -371,6 +372,30 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
     split_[static_cast<std::size_t>(s)] = r;
   }
   top_buffers_.assign(static_cast<std::size_t>(parts), Vec4Array(top_columns_.size()));
+  find_runs();
+}
+
+void Factor::find_runs() {
+  const auto nodes = static_cast<std::size_t>(supernodes());
+  run_.assign(nodes, 0);
+  run_back_.assign(nodes, 0);
+  auto narrow = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)] == 1; };
+  auto mark = [&](const std::vector<int>& list) {
+    for (std::size_t c = 0; c < list.size(); ++c) {
+      const int s = list[c];
+      if (!narrow(s)) continue;
+      const bool follows = c > 0 && list[c - 1] == s - 1 && narrow(s - 1);
+      run_back_[static_cast<std::size_t>(s)] = follows ? run_back_[static_cast<std::size_t>(s) - 1] + 1 : 1;
+    }
+    for (std::size_t c = list.size(); c-- > 0;) {
+      const int s = list[c];
+      if (!narrow(s)) continue;
+      const bool followed = c + 1 < list.size() && list[c + 1] == s + 1 && narrow(s + 1);
+      run_[static_cast<std::size_t>(s)] = followed ? run_[static_cast<std::size_t>(s) + 1] + 1 : 1;
+    }
+  };
+  for (const auto& list : part_nodes_) mark(list);
+  mark(top_nodes_);
 }
 
 namespace {
@@ -402,7 +427,7 @@ ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
 // One supernode of L y' = y: the diagonal block row by row (x_a = (y_a - sum_b L_ab x_b) / L_aa), then
 // each row i below subtracts its row of the block times x from y_i, or adds it to the top buffer from
 // `end` on. K > 0 is k known at compile time: most supernodes are one to four columns wide, where
-// loops over k would be mostly overhead; K = 0 is any k.
+// loops over k would be mostly overhead; K = 0 is any k. (One-column supernodes go by runs instead.)
 template <int K>
 ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int end,
                               int m, const int* top_slot, Vec4* x, Vec4* y, Vec4* top) {
@@ -427,12 +452,35 @@ ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* i
   }
 }
 
+// A run of `length` one-column supernodes from s0 (their columns and values follow each other): for
+// each, x = y_c / L_cc, then y_r -= L_rc x for its rows r (from split[s] on into the top buffer, if any).
+ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* split, const int* top_slot, Vec4* y,
+                             Vec4* top) {
+  const int c0 = f.first_column[s0];
+  const int* row_start = f.row_start + s0;
+  const double* value = f.values + f.value_start[s0] - row_start[0];  // value[q] belongs to row q
+  if (f.prefetch != 0) prefetch_values(value + row_start[0], value + row_start[length], f.prefetch);
+  for (int j = 0; j < length; ++j) {
+    const Vec4 x = y[c0 + j] * f.inv_diag[c0 + j];
+    y[c0 + j] = x;
+    const int q1 = row_start[j + 1], end = top != nullptr ? row_start[j] + split[s0 + j] : q1;
+    int q = row_start[j];
+    for (; q < end; ++q) y[f.rows[q]] -= value[q] * x;
+    for (; q < q1; ++q) top[top_slot[f.rows[q]]] += value[q] * x;
+  }
+}
+
 // L y' = y over the supernodes `nodes`, in order. Rows at or past split[s] are top rows: with a buffer
 // they collect there instead.
 ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split,
                                     const int* top_slot, Vec4* y, Vec4* top) {
   for (std::size_t c = 0; c < count; ++c) {
     const int s = nodes[c];
+    if (const int length = f.run[s]; length > 0) {
+      forward_run(s, length, f, split, top_slot, y, top);
+      c += static_cast<std::size_t>(length) - 1;
+      continue;
+    }
     const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
     const int m = f.row_start[s + 1] - f.row_start[s], end = top != nullptr ? split[s] : m;
     const double* diagonal = f.values + f.value_start[s];
@@ -440,7 +488,6 @@ ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor:
     const int* rows = f.rows + f.row_start[s];
     if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], f.prefetch);
     switch (k) {
-      case 1: forward_node<1>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
       case 2: forward_node<2>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
       case 3: forward_node<3>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
       case 4: forward_node<4>(k, diagonal, inv_diag, rows, end, m, top_slot, y + c0, y, top); break;
@@ -499,10 +546,35 @@ ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* 
   }
 }
 
+// The run of `length` one-column supernodes that ends at s1, from there back: x_c = (y_c - sum over its
+// rows r of L_rc x_r) / L_cc.
+ARAP_INLINE void backward_run(int s1, int length, Factor::Layout f, Vec4* y) {
+  const int s0 = s1 - length + 1, c0 = f.first_column[s0];
+  const int* row_start = f.row_start + s0;
+  const double* value = f.values + f.value_start[s0] - row_start[0];
+  if (f.prefetch != 0) prefetch_values(value + row_start[0], value + row_start[length], -f.prefetch);
+  for (int j = length - 1; j >= 0; --j) {
+    Vec4 s0_sum = {}, s1_sum = {};
+    const int q0 = row_start[j], q1 = row_start[j + 1];
+    int q = q0;
+    for (; q + 1 < q1; q += 2) {
+      s0_sum += value[q] * y[f.rows[q]];
+      s1_sum += value[q + 1] * y[f.rows[q + 1]];
+    }
+    if (q < q1) s0_sum += value[q] * y[f.rows[q]];
+    y[c0 + j] = (y[c0 + j] - (s0_sum + s1_sum)) * f.inv_diag[c0 + j];
+  }
+}
+
 // L^T x = y' over the supernodes `nodes`, from the last.
 ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
   for (std::size_t c = count; c-- > 0;) {
     const int s = nodes[c];
+    if (const int length = f.run_back[s]; length > 0) {
+      backward_run(s, length, f, y);
+      c -= static_cast<std::size_t>(length) - 1;
+      continue;
+    }
     const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
     const int m = f.row_start[s + 1] - f.row_start[s];
     const double* diagonal = f.values + f.value_start[s];
@@ -510,7 +582,6 @@ ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor
     const int* rows = f.rows + f.row_start[s];
     if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], -f.prefetch);
     switch (k) {
-      case 1: backward_node<1>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
       case 2: backward_node<2>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
       case 3: backward_node<3>(k, diagonal, inv_diag, rows, m, y + c0, y); break;
       case 4: backward_node<4>(k, diagonal, inv_diag, rows, m, y + c0, y); break;

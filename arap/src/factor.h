@@ -48,6 +48,8 @@ class Factor {
     const std::size_t* value_start;
     const double* values;
     const double* inv_diag;
+    const int* run;       // per supernode, see run_
+    const int* run_back;  // per supernode, see run_back_
     std::ptrdiff_t prefetch;  // bytes ahead of each supernode's values to prefetch, 0 for none
   };
 
@@ -56,6 +58,7 @@ class Factor {
   bool build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool);
   // node_of: the supernode of each column.
   void plan(int parts, const std::vector<int>& node_of);
+  void find_runs();  // run_ and run_back_ for the plan
   // Whether the plan has parts for the pool's threads (top_buffers_ exist only for more than one part).
   bool runs_parallel(const ThreadPool* pool) const;
   Layout layout() const;
@@ -73,6 +76,10 @@ class Factor {
   std::vector<int> top_nodes_, top_columns_;
   std::vector<int> top_slot_;  // column -> index among the top columns, or -1
   std::vector<int> split_;     // per supernode: the first of its rows (index into its rows) that is a top row
+  // Runs of one-column supernodes that follow each other in one list of the plan (at 416k, 185k of the
+  // 239k supernodes are one column wide): run_[s], how many start at s, run_back_[s], how many end at s
+  // (0 for a wider one). The solve takes a run in one loop, with no dispatch on the width.
+  std::vector<int> run_, run_back_;
   mutable std::vector<Vec4Array> top_buffers_;
 };
 
