@@ -51,6 +51,23 @@ struct DenseCase {
 Mesh small_mesh(const std::string& name) {
   if (name == "bar") return make_bar(2, 6, 2, 1.0, 3.0, 1.0);
   if (name == "grid") return make_grid(6);
+  if (name == "nonmanifold") {
+    // The grid with a fin on an inner edge (three triangles there), a triangle hanging from a boundary
+    // vertex by that vertex alone (two fans around it), and one triangle turned the other way.
+    Mesh m = make_grid(6);
+    const auto id = [](int i, int j) { return j * 7 + i; };
+    const int base = m.vertex_count();
+    m.positions.conservativeResize(base + 3, 3);
+    m.positions.row(base) = 0.5 * (m.positions.row(id(3, 3)) + m.positions.row(id(4, 3))) + Eigen::RowVector3d(0.05, 0.1, 0.4);
+    m.positions.row(base + 1) = m.positions.row(id(0, 3)) + Eigen::RowVector3d(-0.3, 0.1, 0.2);
+    m.positions.row(base + 2) = m.positions.row(id(0, 3)) + Eigen::RowVector3d(-0.25, -0.15, -0.2);
+    const int f = m.triangle_count();
+    m.triangles.conservativeResize(f + 2, 3);
+    m.triangles.row(f) << id(3, 3), id(4, 3), base;
+    m.triangles.row(f + 1) << id(0, 3), base + 1, base + 2;
+    std::swap(m.triangles(7, 1), m.triangles(7, 2));
+    return m;
+  }
   Mesh m = make_icosphere(1);  // a slightly irregular sphere, so that cotangents differ
   for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 0) *= 1.0 + 0.2 * m.positions(v, 1);
   return m;
@@ -94,7 +111,9 @@ TEST_P(MatchesDenseReference, IteratesAndEnergies) {
 INSTANTIATE_TEST_SUITE_P(Small, MatchesDenseReference,
                          ::testing::Values(DenseCase{"bar", Energy::spokes}, DenseCase{"bar", Energy::spokes_and_rims},
                                            DenseCase{"grid", Energy::spokes}, DenseCase{"grid", Energy::spokes_and_rims},
-                                           DenseCase{"sphere", Energy::spokes}, DenseCase{"sphere", Energy::spokes_and_rims}));
+                                           DenseCase{"sphere", Energy::spokes}, DenseCase{"sphere", Energy::spokes_and_rims},
+                                           DenseCase{"nonmanifold", Energy::spokes},
+                                           DenseCase{"nonmanifold", Energy::spokes_and_rims}));
 
 TEST(Solver, ConstraintsAreMetExactly) {
   const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
