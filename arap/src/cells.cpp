@@ -37,35 +37,37 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   for (int i = 0; i < n; ++i) {
     Vector3d self = Vector3d::Zero();
     ring.clear();
-    auto at = [&](int m) -> Neighbour& {
-      for (Neighbour& nb : ring)
-        if (nb.m == m) return nb;
+    auto slot = [&](int m) {  // m's place in the ring, added if new; -1 for i itself
+      if (m == i) return -1;
+      for (std::size_t k = 0; k < ring.size(); ++k)
+        if (ring[k].m == m) return static_cast<int>(k);
       ring.push_back({m, 0.0, Vector3d::Zero(), Vector3d::Zero()});
-      return ring.back();
+      return static_cast<int>(ring.size()) - 1;
     };
     for (int q = tri_start[static_cast<std::size_t>(i)]; q < tri_start[static_cast<std::size_t>(i) + 1]; ++q) {
       const int f = tris[static_cast<std::size_t>(q)];
       const int t[3] = {rest.triangles(f, 0), rest.triangles(f, 1), rest.triangles(f, 2)};
+      const int at[3] = {slot(t[0]), slot(t[1]), slot(t[2])};
       for (int k = 0; k < 3; ++k) {
         // Edge k is opposite corner k, from b = corner k+2 to a = corner k+1, with weight w.
-        const int a = t[(k + 1) % 3], b = t[(k + 2) % 3];
+        const int ka = (k + 1) % 3, kb = (k + 2) % 3, a = t[ka], b = t[kb];
         const double w = c(f, k);
         const Vector3d e = p(a) - p(b);
         const bool spoke = a == i || b == i;
         if (spoke) {
-          at(a == i ? b : a).w += w;
+          if (a != b) ring[static_cast<std::size_t>(a == i ? at[kb] : at[ka])].w += w;
           rest_sq_ += 0.5 * cells_per_term * w * e.squaredNorm();  // each end adds half of the edge's terms
         }
         if (!spokes) {
           // Cell i owns the term w e (p'_a - p'_b)^T = w e ((p'_a - p'_i) - (p'_b - p'_i))^T.
-          if (a != i) at(a).u += w * e;
-          if (b != i) at(b).u -= w * e;
+          if (a != i) ring[static_cast<std::size_t>(at[ka])].u += w * e;
+          if (b != i) ring[static_cast<std::size_t>(at[kb])].u -= w * e;
           // Right-hand side: vertex i at an end of edge k gets 1/3 w (R_0 + R_1 + R_2) (p_i - p_other).
           if (spoke) {
             const Vector3d g = (w / 3.0) * (a == i ? e : Vector3d(-e));
-            for (int r : t) {
-              if (r == i) self += g;
-              else at(r).v += g;
+            for (int r = 0; r < 3; ++r) {
+              if (at[r] < 0) self += g;
+              else ring[static_cast<std::size_t>(at[r])].v += g;
             }
           }
         }
