@@ -18,7 +18,7 @@ void cpu_relax() {
 ThreadPool::ThreadPool(int threads) {
   parts_ = static_cast<std::size_t>(std::max(threads, 1));
   spin_ = threads <= static_cast<int>(std::thread::hardware_concurrency());
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(static_cast<std::size_t>(i)); });
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
 }
 
 ThreadPool::~ThreadPool() {
@@ -54,11 +54,13 @@ void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_
     std::lock_guard lock(mutex_);
     job_ = &fn;
     n_ = n;
+    chunks_ = std::min(n, parts * chunks_per_thread);
+    next_chunk_.store(0, std::memory_order_relaxed);
     pending_.store(parts - 1, std::memory_order_relaxed);
     generation_.fetch_add(1, std::memory_order_release);
   }
   wake_.notify_all();
-  fn(0, n / parts);
+  run_chunks(fn, n, chunks_);
   const auto finished = [this] { return pending_.load(std::memory_order_acquire) == 0; };
   if (!spin_until(finished)) {
     std::unique_lock lock(mutex_);
@@ -66,9 +68,12 @@ void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_
   }
 }
 
-void ThreadPool::work(std::size_t index) {
+void ThreadPool::run_chunks(const std::function<void(std::size_t, std::size_t)>& fn, std::size_t n, std::size_t chunks) {
+  for (std::size_t c; (c = next_chunk_.fetch_add(1, std::memory_order_relaxed)) < chunks;) fn(n * c / chunks, n * (c + 1) / chunks);
+}
+
+void ThreadPool::work() {
   std::size_t seen = 0;
-  const std::size_t parts = parts_;
   while (true) {
     const auto woken = [&] { return stop_.load(std::memory_order_acquire) || generation_.load(std::memory_order_acquire) != seen; };
     if (!spin_until(woken)) {
@@ -77,14 +82,15 @@ void ThreadPool::work(std::size_t index) {
     }
     if (stop_.load(std::memory_order_acquire)) return;
     const std::function<void(std::size_t, std::size_t)>* job;
-    std::size_t n;
+    std::size_t n, chunks;
     {
       std::lock_guard lock(mutex_);
       seen = generation_.load(std::memory_order_relaxed);
       job = job_;
       n = n_;
+      chunks = chunks_;
     }
-    (*job)(n * index / parts, n * (index + 1) / parts);
+    run_chunks(*job, n, chunks);
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
       std::lock_guard lock(mutex_);  // the caller may be between its check and its wait
       done_.notify_one();

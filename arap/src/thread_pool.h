@@ -1,9 +1,13 @@
 #pragma once
-// A fork-join pool for the solver's loops: parallel_for splits [0, n) into one contiguous chunk per
-// thread, runs the first on the caller, and returns when all are done. An iteration calls it four times
-// within a few milliseconds, so both sides spin briefly before sleeping (a futex wake-up costs tens of
-// microseconds, as much as a whole loop on a small mesh); workers sleep between solves. Spinning is off
-// when there are more threads than cores.
+// A fork-join pool for the solver's loops: parallel_for splits [0, n) into contiguous chunks, 16 per
+// thread, which the caller and the workers take in turn from a shared counter until none is left, and
+// returns when all are done. On this shared machine one core can run a third slower than the other for
+// minutes (armadillo's iteration pinned to each in turn: 2.55-2.65 against 3.53-3.55 ms); with one fixed
+// share each, the fast thread then waits for the slow one (416k vertices, two threads: 49-56 -> 48-52 ms
+// per iteration, alternating). The solve's subtrees stay one per thread (factor.h). An iteration calls
+// it four times within a few milliseconds, so both sides spin briefly before sleeping (a futex wake-up
+// costs tens of microseconds, as much as a whole loop on a small mesh); workers sleep between solves.
+// Spinning is off when there are more threads than cores.
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
@@ -27,7 +31,9 @@ class ThreadPool {
                     std::size_t serial_below = 2048);
 
  private:
-  void work(std::size_t index);
+  static constexpr std::size_t chunks_per_thread = 16;
+  void work();
+  void run_chunks(const std::function<void(std::size_t, std::size_t)>& fn, std::size_t n, std::size_t chunks);
   // Spins until `done` holds or the spin budget is spent; true if it holds.
   template <class Done>
   bool spin_until(const Done& done) const;
@@ -38,7 +44,8 @@ class ThreadPool {
   std::mutex mutex_;
   std::condition_variable wake_, done_;
   const std::function<void(std::size_t, std::size_t)>* job_ = nullptr;
-  std::size_t n_ = 0;
+  std::size_t n_ = 0, chunks_ = 0;
+  std::atomic<std::size_t> next_chunk_{0};
   std::atomic<std::size_t> generation_{0};
   std::atomic<std::size_t> pending_{0};
   std::atomic<bool> stop_{false};
