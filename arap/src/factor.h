@@ -15,7 +15,7 @@
 // supernodal elimination tree: a supernode's rows lie on its path to the root, so subtrees are
 // independent except for the "top" supernodes above them, which go serially (after the subtrees going
 // forward, before them going back). Forward updates from a subtree into top rows collect in a
-// per-thread buffer and are merged.
+// buffer per subtree part and are merged in the parts' order, whichever thread ran them.
 #include <Eigen/SparseCore>
 #include <vector>
 
