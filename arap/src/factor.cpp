@@ -257,6 +257,7 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
   values_.assign(value_start_.back(), 0.0);
   inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
   plan(parts, node_of);
+  find_runs();
   Numeric numeric{*this, lower_start, lower_row, lower_value, node_of, {}, {}, {}, {}};
   if (!numeric.run(pool)) return false;
   // The solve reads the blocks row by row.
@@ -299,7 +300,6 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
   if (parts <= 1 || rows() < 4096) {  // serial: everything is "top"
     top_nodes_.resize(static_cast<std::size_t>(nodes));
     std::iota(top_nodes_.begin(), top_nodes_.end(), 0);
-    find_runs();
     return;
   }
   auto width = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)]; };
@@ -372,7 +372,6 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
     split_[static_cast<std::size_t>(s)] = r;
   }
   top_buffers_.assign(static_cast<std::size_t>(parts), Vec4Array(top_columns_.size()));
-  find_runs();
 }
 
 void Factor::find_runs() {

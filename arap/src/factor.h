@@ -58,7 +58,7 @@ class Factor {
   bool build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool);
   // node_of: the supernode of each column.
   void plan(int parts, const std::vector<int>& node_of);
-  void find_runs();  // run_ and run_back_ for the plan
+  void find_runs();  // run_ and run_back_, for the lists of the plan
   // Whether the plan has parts for the pool's threads (top_buffers_ exist only for more than one part).
   bool runs_parallel(const ThreadPool* pool) const;
   Layout layout() const;
