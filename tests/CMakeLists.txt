@@ -29,6 +29,8 @@ target_include_directories(arap_solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/
 target_compile_options(arap_solver_tests PRIVATE -Wno-psabi)
 arap_test(arap_cli_tests tools/cli_test.cpp)
 add_dependencies(arap_cli_tests arap)
+target_include_directories(arap_cli_tests PRIVATE /usr/include/stb)
+target_link_libraries(arap_cli_tests PRIVATE ${STB_LIBRARY})
 
 # Vulkan tests: lavapipe, validation layers on (the fixture fails a test on any message).
 arap_test(arap_render_tests engine/render_test.cpp)
@@ -41,6 +43,10 @@ add_executable(arap_window_tests engine/window_test.cpp)
 target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
 add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_window_tests>)
 set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
+
+# The editor's gestures, with a CPU pick and no window.
+arap_test(arap_editor_state_tests engine/editor_state_test.cpp)
+target_link_libraries(arap_editor_state_tests PRIVATE arap_engine)
 
 arap_test(arap_worker_tests engine/worker_test.cpp)
 target_link_libraries(arap_worker_tests PRIVATE arap_engine)

@@ -37,12 +37,10 @@ inline std::string read_file(const std::filesystem::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// A real mesh from assets/external/ (tools/fetch-meshes). Missing: the test fails under CI, else skips.
-#define ARAP_REQUIRE_EXTERNAL(path_var, file)                                                        \
-  const std::filesystem::path path_var = ::arap::test::source_dir() / "assets/external" / (file);    \
-  if (!std::filesystem::exists(path_var)) {                                                          \
-    if (std::getenv("CI") != nullptr) FAIL() << path_var << " is missing: run tools/fetch-meshes";   \
-    GTEST_SKIP() << path_var << " is missing: run tools/fetch-meshes";                               \
-  }
+// A real mesh from assets/external/, which tools/setup (and so tools/test) fetches: missing, the test
+// fails rather than skips, so that a run that did not fetch them cannot pass for a full one.
+#define ARAP_REQUIRE_EXTERNAL(path_var, file)                                                            \
+  const std::filesystem::path path_var = ::arap::test::source_dir() / "assets/external" / (file);        \
+  if (!std::filesystem::exists(path_var)) FAIL() << path_var << " is missing: run tools/fetch-meshes";
 
 }  // namespace arap::test

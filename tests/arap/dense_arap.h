@@ -1,8 +1,10 @@
 #pragma once
-// An independent dense ARAP reference for small meshes: its own cotangents, an explicit list of energy
-// terms, Eigen's JacobiSVD for the rotations, and a dense solve of the constrained system. Slow and plain
-// on purpose; the solver's iterates must match it.
+// An independent ARAP reference: its own weights, an explicit list of energy terms, Eigen's JacobiSVD for
+// the rotations, and the constrained system solved densely (small meshes) or by Eigen's SimplicialLDLT
+// (larger ones). Slow and plain on purpose; the solver's iterates must match it.
 #include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <vector>
 
 #include "arap/mesh.h"
@@ -20,12 +22,14 @@ struct DenseArap {
   std::vector<int> constrained;  // per vertex: 0 free, 1 constrained
   std::vector<Eigen::Matrix3d> rotations;
 
-  DenseArap(const Mesh& m, Energy energy) : rest(m) {
+  DenseArap(const Mesh& m, Energy energy, Weights weights = Weights::cotangent) : rest(m) {
     for (int f = 0; f < m.triangle_count(); ++f)
       for (int corner = 0; corner < 3; ++corner) {
         const int a = m.triangles(f, corner), j = m.triangles(f, (corner + 1) % 3), k = m.triangles(f, (corner + 2) % 3);
         const Eigen::Vector3d u = m.positions.row(j) - m.positions.row(a), v = m.positions.row(k) - m.positions.row(a);
-        const double c = 0.5 * u.dot(v) / u.cross(v).norm();  // half the cotangent of the angle opposite jk
+        double c = 0.5 * u.dot(v) / u.cross(v).norm();  // half the cotangent of the angle opposite jk
+        if (weights == Weights::cotangent_clamped) c = std::max(c, 0.0);
+        if (weights == Weights::uniform) c = 0.5;
         if (energy == Energy::spokes) {
           terms.push_back({j, j, k, c});
           terms.push_back({k, j, k, c});
@@ -83,6 +87,43 @@ struct DenseArap {
     for (int a = 0; a < nf; ++a) out.row(free[static_cast<std::size_t>(a)]) = x.row(a);
     return out;
   }
+
+  // The same global step assembled sparse and solved by Eigen's SimplicialLDLT, for meshes too large for
+  // the dense one; the factor is kept while the constrained set stays the same.
+  Positions sparse_global_step(const Positions& deformed) {
+    const int n = rest.vertex_count();
+    if (index.empty()) {
+      index.assign(static_cast<std::size_t>(n), -1);
+      int nf = 0;
+      for (int v = 0; v < n; ++v)
+        if (!constrained[static_cast<std::size_t>(v)]) index[static_cast<std::size_t>(v)] = nf++;
+      std::vector<Eigen::Triplet<double>> entries;
+      for (const Term& t : terms) {
+        const int a = index[static_cast<std::size_t>(t.j)], b = index[static_cast<std::size_t>(t.k)];
+        if (a >= 0) entries.emplace_back(a, a, t.c);
+        if (b >= 0) entries.emplace_back(b, b, t.c);
+        if (a >= 0 && b >= 0) entries.emplace_back(a, b, -t.c), entries.emplace_back(b, a, -t.c);
+      }
+      Eigen::SparseMatrix<double> l(nf, nf);
+      l.setFromTriplets(entries.begin(), entries.end());
+      ldlt.compute(l);
+    }
+    Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(ldlt.rows(), 3);
+    for (const Term& t : terms) {
+      const Eigen::RowVector3d g = (t.c * rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).transpose();
+      const int a = index[static_cast<std::size_t>(t.j)], b = index[static_cast<std::size_t>(t.k)];
+      // Free rows get the rotated edge; a constrained neighbour's coupling moves to the right-hand side.
+      if (a >= 0) rhs.row(a) += g + (b < 0 ? Eigen::RowVector3d(t.c * deformed.row(t.k)) : Eigen::RowVector3d::Zero());
+      if (b >= 0) rhs.row(b) += -g + (a < 0 ? Eigen::RowVector3d(t.c * deformed.row(t.j)) : Eigen::RowVector3d::Zero());
+    }
+    const Eigen::MatrixXd x = ldlt.solve(rhs);
+    Positions out = deformed;
+    for (int v = 0; v < n; ++v)
+      if (index[static_cast<std::size_t>(v)] >= 0) out.row(v) = x.row(index[static_cast<std::size_t>(v)]);
+    return out;
+  }
+  std::vector<int> index;  // per vertex: its row among the free vertices, or -1
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
 };
 
 }  // namespace arap::test

@@ -45,12 +45,24 @@ Solver make_solver(const Mesh& m, const Pinning& s, SolverOptions o = {}) {
 struct DenseCase {
   const char* mesh;
   Energy energy;
-  friend std::ostream& operator<<(std::ostream& os, const DenseCase& c) { return os << c.mesh << " " << to_string(c.energy); }
+  Weights weights = Weights::cotangent;
+  int threads = 1;
+  friend std::ostream& operator<<(std::ostream& os, const DenseCase& c) {
+    return os << c.mesh << " " << to_string(c.energy) << " " << to_string(c.weights) << " " << c.threads << " thread(s)";
+  }
 };
 
 Mesh small_mesh(const std::string& name) {
   if (name == "bar") return make_bar(2, 6, 2, 1.0, 3.0, 1.0);
   if (name == "grid") return make_grid(6);
+  if (name == "needle") {
+    // The grid with one vertex pushed almost onto its neighbour: a needle (an angle of about a degree,
+    // cotangents near 60) and the obtuse triangles beside it, whose cotangents are negative.
+    Mesh m = make_grid(6);
+    m.positions(16, 0) += 0.97 * (m.positions(17, 0) - m.positions(16, 0));
+    m.positions(16, 1) += 0.01;
+    return m;
+  }
   if (name == "nonmanifold") {
     // The grid with a fin on an inner edge (three triangles there), a triangle hanging from a boundary
     // vertex by that vertex alone (two fans around it), and one triangle turned the other way.
@@ -73,6 +85,16 @@ Mesh small_mesh(const std::string& name) {
   return m;
 }
 
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 class MatchesDenseReference : public ::testing::TestWithParam<DenseCase> {};
 
 TEST_P(MatchesDenseReference, IteratesAndEnergies) {
@@ -82,11 +104,13 @@ TEST_P(MatchesDenseReference, IteratesAndEnergies) {
                        Eigen::RowVector3d(0.6, -0.2, 0.3));
   SolverOptions o;
   o.energy = c.energy;
+  o.weights = c.weights;
+  o.threads = c.threads;
   o.max_iterations = 1;
   o.tolerance = 0;
   Solver solver = make_solver(m, s, o);
 
-  test::DenseArap dense(m, c.energy);
+  test::DenseArap dense(m, c.energy, c.weights);
   dense.constrained.assign(static_cast<std::size_t>(m.vertex_count()), 0);
   Positions p = m.positions;
   for (int v : s.fixed) dense.constrained[static_cast<std::size_t>(v)] = 1;
@@ -113,7 +137,148 @@ INSTANTIATE_TEST_SUITE_P(Small, MatchesDenseReference,
                                            DenseCase{"grid", Energy::spokes}, DenseCase{"grid", Energy::spokes_and_rims},
                                            DenseCase{"sphere", Energy::spokes}, DenseCase{"sphere", Energy::spokes_and_rims},
                                            DenseCase{"nonmanifold", Energy::spokes},
-                                           DenseCase{"nonmanifold", Energy::spokes_and_rims}));
+                                           DenseCase{"nonmanifold", Energy::spokes_and_rims},
+                                           DenseCase{"needle", Energy::spokes}, DenseCase{"needle", Energy::spokes_and_rims},
+                                           DenseCase{"needle", Energy::spokes, Weights::cotangent_clamped},
+                                           DenseCase{"sphere", Energy::spokes, Weights::cotangent_clamped},
+                                           DenseCase{"sphere", Energy::spokes_and_rims, Weights::cotangent_clamped},
+                                           DenseCase{"bar", Energy::spokes, Weights::uniform},
+                                           DenseCase{"nonmanifold", Energy::spokes_and_rims, Weights::uniform},
+                                           DenseCase{"sphere", Energy::spokes, Weights::cotangent, 2},
+                                           DenseCase{"needle", Energy::spokes_and_rims, Weights::cotangent, 2},
+                                           DenseCase{"bar", Energy::spokes_and_rims, Weights::uniform, 3}));
+
+TEST(MatchesSparseReference, TenThousandVerticesOnTwoThreads) {
+  // Large enough for the parallel plan of the factorization and the solve, against Eigen's SimplicialLDLT
+  // on the test's own Laplacian.
+  Mesh m = make_icosphere(5);
+  for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 0) *= 1.0 + 0.3 * m.positions(v, 1);  // irregular cotangents
+  ASSERT_GT(m.vertex_count(), 10000);
+  const Pinning s = bend(m, -0.7, 0.7, Eigen::RowVector3d(0.5, -0.2, 0.3));
+  SolverOptions o;
+  o.threads = 2;
+  o.max_iterations = 1;
+  o.tolerance = 0;
+  Solver solver = make_solver(m, s, o);
+  test::DenseArap reference(m, o.energy, o.weights);
+  reference.constrained.assign(static_cast<std::size_t>(m.vertex_count()), 0);
+  Positions p = m.positions;
+  for (int v : s.fixed) reference.constrained[static_cast<std::size_t>(v)] = 1;
+  for (std::size_t h = 0; h < s.handles.size(); ++h) {
+    reference.constrained[static_cast<std::size_t>(s.handles[h])] = 1;
+    p.row(s.handles[h]) = s.targets.row(static_cast<Eigen::Index>(h));
+  }
+  reference.fit_rotations(p);
+  for (int k = 1; k <= 4; ++k) {
+    p = reference.sparse_global_step(p);
+    reference.fit_rotations(p);
+    const double e = reference.energy(p);
+    const SolveResult r = solver.solve();
+    EXPECT_NEAR(r.energy[1], e, 1e-9 * e) << "iteration " << k;
+    EXPECT_LT((r.positions - p).cwiseAbs().maxCoeff(), 1e-8) << "iteration " << k;
+  }
+}
+
+// The solver's state: reset, set_pose, current_positions, and a progress callback that stops the solve.
+class SolverState : public ::testing::Test {
+ protected:
+  SolverState() : mesh(small_mesh("sphere")), pinning(bend(mesh, -0.5, 0.5, Eigen::RowVector3d(0.4, 0.1, -0.3))) {
+    options.max_iterations = 40;
+    options.tolerance = 0;
+  }
+  Mesh mesh;
+  Pinning pinning;
+  SolverOptions options;
+};
+
+TEST_F(SolverState, ResetStartsAgainFromTheRestPose) {
+  Solver used = make_solver(mesh, pinning, options);
+  used.solve();
+  Pinning moved = pinning;
+  moved.targets.rowwise() += Eigen::RowVector3d(0.2, 0, 0);
+  used.set_targets(moved.targets);
+  used.solve();
+  used.set_targets(pinning.targets);
+  used.reset();
+  EXPECT_TRUE((used.current_positions().array() == mesh.positions.array()).all());
+  const SolveResult again = used.solve();
+  const SolveResult fresh = make_solver(mesh, pinning, options).solve();
+  EXPECT_TRUE((again.positions.array() == fresh.positions.array()).all()) << "a reset solver repeats a fresh one";
+  EXPECT_EQ(again.energy, fresh.energy);
+}
+
+TEST_F(SolverState, SetPoseIsTheNextStart) {
+  // A pose from elsewhere: the dense reference's first step from it is the solver's.
+  Positions start = mesh.positions;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  for (int v = 0; v < mesh.vertex_count(); ++v)
+    for (int k = 0; k < 3; ++k) start(v, k) += noise(rng);
+  options.max_iterations = 1;
+  Solver solver = make_solver(mesh, pinning, options);
+  solver.set_pose(start);
+  EXPECT_TRUE((solver.current_positions().array() == start.array()).all());
+  test::DenseArap dense(mesh, options.energy);
+  dense.constrained.assign(static_cast<std::size_t>(mesh.vertex_count()), 0);
+  Positions p = start;
+  for (int v : pinning.fixed) dense.constrained[static_cast<std::size_t>(v)] = 1, p.row(v) = mesh.positions.row(v);
+  for (std::size_t h = 0; h < pinning.handles.size(); ++h) {
+    dense.constrained[static_cast<std::size_t>(pinning.handles[h])] = 1;
+    p.row(pinning.handles[h]) = pinning.targets.row(static_cast<Eigen::Index>(h));
+  }
+  dense.fit_rotations(p);
+  const double e0 = dense.energy(p);
+  p = dense.global_step(p);
+  const SolveResult r = solver.solve();
+  EXPECT_NEAR(r.energy[0], e0, 1e-9 * e0) << "E_0 is the energy of the given pose with its constraints met";
+  EXPECT_LT((r.positions - p).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NE(error_of([&] { solver.set_pose(Positions(3, 3)); }).find("wrong vertex count"), std::string::npos);
+  Positions bad = start;
+  bad(4, 1) = std::nan("");
+  EXPECT_NE(error_of([&] { solver.set_pose(bad); }).find("non-finite"), std::string::npos);
+}
+
+TEST_F(SolverState, ProgressSeesEachIterateAndCanStopTheSolve) {
+  Solver solver = make_solver(mesh, pinning, options);
+  std::vector<Positions> seen;
+  std::vector<double> energies;
+  const SolveResult r = solver.solve([&](int iteration, double energy) {
+    EXPECT_EQ(iteration, static_cast<int>(seen.size()) + 1);
+    seen.push_back(solver.current_positions());
+    energies.push_back(energy);
+    return iteration < 3;
+  });
+  EXPECT_EQ(r.iterations, 3);
+  ASSERT_EQ(r.energy.size(), 4u);
+  EXPECT_FALSE(r.converged);
+  ASSERT_EQ(seen.size(), 3u);
+  EXPECT_TRUE((seen.back().array() == r.positions.array()).all()) << "the callback saw the iterate the solve returned";
+  for (std::size_t k = 0; k < seen.size(); ++k) {
+    EXPECT_EQ(energies[k], r.energy[k + 1]);
+    EXPECT_NEAR(Solver(mesh, options).energy_of(seen[k]), energies[k], 1e-9 * energies[k]) << "iteration " << k + 1;
+  }
+  // The stopped solve is a warm start: the next solve begins where it stopped.
+  const SolveResult more = solver.solve();
+  EXPECT_EQ(more.iterations, 40);
+  EXPECT_NEAR(more.energy.front(), r.energy.back(), 1e-9 * r.energy.back());
+  EXPECT_LT(more.energy.back(), r.energy.back());
+}
+
+TEST_F(SolverState, EnergyOfIsTheReferenceEnergy) {
+  Solver solver(mesh, options);
+  for (Weights w : {Weights::cotangent, Weights::cotangent_clamped, Weights::uniform})
+    for (Energy e : {Energy::spokes, Energy::spokes_and_rims}) {
+      SolverOptions o = options;
+      o.weights = w;
+      o.energy = e;
+      Positions pose = mesh.positions;
+      pose.col(1) *= 1.3;
+      pose.col(0) += 0.2 * pose.col(2);
+      test::DenseArap dense(mesh, e, w);
+      dense.fit_rotations(pose);
+      EXPECT_NEAR(Solver(mesh, o).energy_of(pose), dense.energy(pose), 1e-10 * dense.energy(pose)) << to_string(e) << " " << to_string(w);
+    }
+}
 
 TEST(Solver, ConstraintsAreMetExactly) {
   const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
@@ -338,15 +503,6 @@ TEST(Solver, ComponentWithoutConstraintsKeepsItsRestPose) {
   EXPECT_GT((r.positions.topRows(a.vertex_count()) - a.positions).rowwise().norm().maxCoeff(), 0.1);
 }
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
 
 TEST(Solver, BadConstraintsAreClearErrors) {
   const Mesh m = make_grid(4);

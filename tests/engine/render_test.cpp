@@ -12,6 +12,7 @@
 #include "arap/solver.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
+#include "pinhole.h"
 #include "test_support.h"
 #include "vulkan_fixture.h"
 
@@ -57,13 +58,18 @@ class Render : public test::VulkanTest {
 
 arap::Mesh asset(const char* name) { return arap::load_mesh(arap::test::source_dir() / "assets" / name).mesh; }
 
+Eigen::Vector3d eigen(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+// The test's own model of a camera's parameters (the numbers, not camera.h's matrices or rays).
+test::Pinhole pinhole_of(const Camera& c, int w, int h) { return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, w, h); }
+
 // Which pixel centres the triangles cover, projected on the CPU in double precision.
 std::vector<char> cpu_coverage(const arap::Mesh& m, const Camera& camera, int w, int h) {
-  const glm::dmat4 vp = camera.view_projection(static_cast<double>(w) / h);
+  const test::Pinhole model = pinhole_of(camera, w, h);
   std::vector<glm::dvec2> screen(static_cast<std::size_t>(m.vertex_count()));
   for (int v = 0; v < m.vertex_count(); ++v) {
-    const glm::dvec4 clip = vp * glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
-    screen[static_cast<std::size_t>(v)] = {(clip.x / clip.w + 1.0) * 0.5 * w, (clip.y / clip.w + 1.0) * 0.5 * h};
+    const Eigen::Vector2d px = model.pixel(m.positions.row(v).transpose());
+    screen[static_cast<std::size_t>(v)] = {px.x(), px.y()};
   }
   std::vector<char> mask(static_cast<std::size_t>(w) * h, 0);
   for (int f = 0; f < m.triangle_count(); ++f) {
@@ -155,32 +161,6 @@ TEST_F(Render, BackgroundIsExactEverywhereNoTriangleCovers) {
   EXPECT_GT(background, 5000u);
 }
 
-// CPU ray cast in double precision: the nearest triangle along the ray, or -1.
-struct CpuHit {
-  int triangle = -1;
-  double t = 0;
-};
-
-CpuHit cpu_pick(const arap::Positions& p, const arap::Triangles& tris, const Ray& ray) {
-  CpuHit best;
-  const Eigen::Vector3d o(ray.origin.x, ray.origin.y, ray.origin.z), d(ray.direction.x, ray.direction.y, ray.direction.z);
-  for (int f = 0; f < tris.rows(); ++f) {
-    const Eigen::Vector3d a = p.row(tris(f, 0)), b = p.row(tris(f, 1)), c = p.row(tris(f, 2));
-    const Eigen::Vector3d e1 = b - a, e2 = c - a, q = d.cross(e2);
-    const double det = e1.dot(q);
-    if (std::abs(det) < 1e-300) continue;
-    const Eigen::Vector3d s = o - a;
-    const double u = s.dot(q) / det;
-    if (u < 0 || u > 1) continue;
-    const Eigen::Vector3d r = s.cross(e1);
-    const double v = d.dot(r) / det;
-    if (v < 0 || u + v > 1) continue;
-    const double t = e2.dot(r) / det;
-    if (t > 0 && (best.triangle < 0 || t < best.t)) best = {f, t};
-  }
-  return best;
-}
-
 class Pick : public Render, public ::testing::WithParamInterface<const char*> {};
 
 TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
@@ -217,7 +197,10 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
       const Ray ray = camera.ray(x, y, w, h);
       ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray); });
       const gpu::PickResult g = s.renderer.pick_result(0);
-      const CpuHit cpu = cpu_pick(*pose, rest.triangles, ray);
+      // The reference ray is the test's own, through the same pixel: a ray of camera.h's that missed its
+      // pixel would disagree here.
+      const test::Pinhole model = pinhole_of(camera, w, h);
+      const test::RayHit cpu = test::cast_ray(*pose, rest.triangles, model.eye, model.direction(x, y));
       if ((g.hit != 0) != (cpu.triangle >= 0)) {
         ++disagreements;
         continue;
@@ -242,6 +225,36 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, Pick, ::testing::Values("cactus.obj", "bar.obj", "icosphere.obj"));
+
+TEST_P(Pick, FindsExactlyTheVertexUnderItsPixel) {
+  // Each vertex in plain view, projected by the test's own camera model, is the pick's answer at its
+  // pixel: the nearest corner of the hit triangle, not just one of its corners.
+  const arap::Mesh m = asset(GetParam());
+  const int w = 240, h = 180;
+  Scene& s = scene(m, w, h);
+  const Box box = box_of(m);
+  for (const char* view : {"", "eye=2,3,4", "eye=-3,-1,2 up=0,0,1"}) {
+    Camera camera = default_camera(box.lo, box.hi);
+    if (*view) {
+      camera = parse_camera(view, camera);
+      fit_clip_planes(camera, box.lo, box.hi);
+    }
+    const test::Pinhole model = pinhole_of(camera, w, h);
+    const std::vector<int> visible = test::visible_vertices(m.positions, m.triangles, model, 4.0);
+    ASSERT_GT(visible.size(), 40u) << view;
+    int checked = 0;
+    for (std::size_t i = 0; i < visible.size(); i += std::max<std::size_t>(1, visible.size() / 150)) {
+      const int v = visible[i];
+      const Eigen::Vector2d px = model.pixel(m.positions.row(v).transpose());
+      ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, camera.ray(px.x(), px.y(), w, h), false); });
+      const gpu::PickResult g = s.renderer.pick_result(0);
+      ASSERT_EQ(g.hit, 1u) << "vertex " << v << " at pixel " << px.transpose() << " [" << view << "]";
+      EXPECT_EQ(static_cast<int>(g.vertex), v) << "at pixel " << px.transpose() << " [" << view << "]";
+      ++checked;
+    }
+    EXPECT_GT(checked, 40);
+  }
+}
 
 TEST_F(Render, PicksThroughVerticesAndEdgesHit) {
   // Rays aimed exactly at the grid's vertices and edge midpoints (shared by two to six triangles) must

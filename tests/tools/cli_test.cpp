@@ -2,11 +2,17 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <stb_image.h>
+
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "arap/constraints.h"
+#include "arap/dense_arap.h"
+#include "arap/mesh_io.h"
+#include "engine/pinhole.h"
 #include "test_support.h"
 
 namespace {
@@ -37,7 +43,7 @@ std::string quoted(const std::filesystem::path& p) {
 }
 
 TEST(Cli, HelpForEverySubcommand) {
-  for (const char* sub : {"", "info ", "convert ", "generate "}) {
+  for (const char* sub : {"", "info ", "convert ", "generate ", "deform ", "bench ", "render ", "edit "}) {
     const Result r = run(std::string(sub) + "--help");
     EXPECT_EQ(r.code, 0) << sub << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
@@ -123,6 +129,35 @@ TEST(Cli, DeformWritesThePoseAndTheReport) {
   EXPECT_EQ(nlohmann::json::parse(info.out)["vertices"], 650);
 }
 
+TEST(Cli, DeformWritesTheSolvedPose) {
+  // The written pose meets the constraints and has the energy the report ends with, measured by the
+  // test's own reference (its cotangents, JacobiSVD rotations), so a rest pose or a stale iterate shows.
+  const auto bar_path = arap::test::source_dir() / "assets/bar.obj";
+  const arap::Mesh bar = arap::load_mesh(bar_path).mesh;
+  const auto constraints = arap::test::write_file(
+      "bend.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}, {"vertex": 640, "position": [1.2, 3.6, 0.4]}]})");
+  for (const char* format : {"obj", "off", "ply"}) {
+    const auto out = arap::test::scratch_dir() / (std::string("bent.") + format);
+    const auto report = arap::test::scratch_dir() / "bent.json";
+    const Result r = run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --iterations 40 --tolerance 0 --out " +
+                         quoted(out) + " --report " + quoted(report));
+    ASSERT_EQ(r.code, 0) << r.out;
+    const arap::Mesh posed = arap::load_mesh(out).mesh;
+    ASSERT_EQ(posed.vertex_count(), bar.vertex_count());
+    EXPECT_TRUE((posed.triangles.array() == bar.triangles.array()).all()) << format;
+    for (int v = 0; v <= 6; ++v) EXPECT_EQ(posed.positions.row(v), bar.positions.row(v)) << format << ": fixed vertex " << v;
+    EXPECT_LT((posed.positions.row(649) - Eigen::RowVector3d(1.0, 4.0, 0.5)).norm(), 1e-12) << format;
+    EXPECT_LT((posed.positions.row(640) - Eigen::RowVector3d(1.2, 3.6, 0.4)).norm(), 1e-12) << format;
+    const auto j = nlohmann::json::parse(arap::test::read_file(report));
+    ASSERT_EQ(j["iterations"], 40);
+    const double last = j["energy"].back().get<double>(), first = j["energy"].front().get<double>();
+    arap::test::DenseArap reference(bar, arap::Energy::spokes_and_rims);
+    reference.fit_rotations(posed.positions);
+    EXPECT_NEAR(reference.energy(posed.positions), last, 1e-8 * last) << format << ": the written pose has the report's last energy";
+    EXPECT_LT(last, 0.5 * first);
+  }
+}
+
 TEST(Cli, DeformErrors) {
   const std::string bar = quoted(arap::test::source_dir() / "assets/bar.obj");
   const auto bad = arap::test::write_file("bad.json", R"({"fixed": [0, 650]})");
@@ -179,6 +214,93 @@ TEST(Cli, RenderWritesAPngAndPicks) {
   EXPECT_EQ(picks[0]["hit"], true);  // the image centre is the trunk
   for (const char* key : {"triangle", "vertex", "barycentric", "position", "depth"}) EXPECT_TRUE(picks[0].contains(key)) << key;
   EXPECT_EQ(picks[1], nlohmann::json({{"hit", false}}));  // a corner is empty
+}
+
+TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
+  // Deform the bar, then draw the posed mesh with its constraints: the fixed vertices show blue and the
+  // handles orange at the pixels where the test's own camera model puts their posed positions.
+  const auto bar_path = arap::test::source_dir() / "assets/bar.obj";
+  const arap::Mesh bar = arap::load_mesh(bar_path).mesh;
+  nlohmann::json c{{"fixed", nlohmann::json::array()}, {"handles", nlohmann::json::array()}};
+  for (int v = 0; v < bar.vertex_count(); ++v) {
+    if (bar.positions(v, 1) < 0.4) c["fixed"].push_back(v);
+    if (bar.positions(v, 1) > 3.6)
+      c["handles"].push_back({{"vertex", v}, {"position", {bar.positions(v, 0) + 1.5, bar.positions(v, 1) - 0.5, bar.positions(v, 2)}}});
+  }
+  const auto constraints = arap::test::write_file("render-bend.json", c.dump());
+  const auto posed_path = arap::test::scratch_dir() / "render-bent.obj";
+  ASSERT_EQ(run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --out " + quoted(posed_path)).code, 0);
+  const auto png = arap::test::scratch_dir() / "render-bent.png";
+  const int w = 240, h = 200;
+  const Result r = run("render " + quoted(bar_path) + " --positions " + quoted(posed_path) + " --constraints " + quoted(constraints) +
+                       " --width 240 --height 200 --background 0,0,0 --validation --out " + quoted(png));
+  ASSERT_EQ(r.code, 0) << r.out;
+  int iw = 0, ih = 0, channels = 0;
+  unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
+  ASSERT_NE(image, nullptr);
+  ASSERT_EQ(iw, w);
+  ASSERT_EQ(ih, h);
+  const arap::Mesh posed = arap::load_mesh(posed_path).mesh;
+  const engine::test::Pinhole camera = engine::test::Pinhole::default_for(posed.positions, w, h);
+  const arap::Constraints loaded = arap::load_constraints(constraints, bar.vertex_count());
+  std::vector<int> role(static_cast<std::size_t>(bar.vertex_count()), 0);
+  for (int v : loaded.fixed) role[static_cast<std::size_t>(v)] = 1;
+  for (const auto& hv : loaded.handles) role[static_cast<std::size_t>(hv.vertex)] = 2;
+  int checked[3] = {0, 0, 0};
+  for (int v : engine::test::visible_vertices(posed.positions, posed.triangles, camera, 2.0)) {
+    const Eigen::Vector2d px = camera.pixel(posed.positions.row(v).transpose());
+    const unsigned char* rgb = image + 3 * (static_cast<int>(px.y()) * w + static_cast<int>(px.x()));
+    const int red = rgb[0], blue = rgb[2], top = std::max({rgb[0], rgb[1], rgb[2]});
+    const int k = role[static_cast<std::size_t>(v)];
+    ++checked[k];
+    if (k == 1) {
+      EXPECT_GT(blue - red, top / 3) << "fixed vertex " << v << " at " << px.transpose();
+    } else if (k == 2) {
+      EXPECT_GT(red - blue, top / 3) << "handle vertex " << v << " at " << px.transpose();
+    } else {
+      EXPECT_LT(std::abs(red - blue), top / 4 + 2) << "free vertex " << v << " at " << px.transpose();
+    }
+  }
+  stbi_image_free(image);
+  EXPECT_GT(checked[0], 20);
+  EXPECT_GT(checked[1], 5);
+  EXPECT_GT(checked[2], 5);
+}
+
+TEST(Cli, GenerateWritesEveryKind) {
+  const auto dir = arap::test::scratch_dir() / "generated";
+  const Result r = run("generate all --dir " + quoted(dir));
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* kind : {"bar", "cactus", "icosphere", "grid"}) {
+    // What `generate` writes is what the project bundles.
+    const std::string name = std::string(kind) + ".obj";
+    EXPECT_EQ(arap::test::read_file(dir / name), arap::test::read_file(arap::test::source_dir() / "assets" / name)) << name;
+  }
+  const auto one = arap::test::scratch_dir() / "grid.off";
+  ASSERT_EQ(run("generate grid --out " + quoted(one)).code, 0);
+  EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(one)).out)["vertices"], 441);
+}
+
+TEST(Cli, BenchRenderReportsFrameTimes) {
+  const Result r = run("bench --render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --width 64 --height 48 --frames 4 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
+  ASSERT_EQ(j["rows"].size(), 1u);
+  const auto& row = j["rows"][0];
+  EXPECT_EQ(row["vertices"], 1768);
+  EXPECT_EQ(row["frames"], 4);
+  EXPECT_EQ(row["width"], 64);
+  EXPECT_GT(row["frame_ms_median"].get<double>(), 0.0);
+  EXPECT_GE(row["frame_ms_p95"].get<double>(), row["frame_ms_median"].get<double>());
+  EXPECT_GT(row["mesh_ms_median"].get<double>(), 0.0);
+}
+
+TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {
+  // No display is needed to be told what is wrong with the input.
+  const Result missing = run("edit /nonexistent/mesh.off");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.out.find("/nonexistent/mesh.off"), std::string::npos) << missing.out;
+  EXPECT_EQ(run("edit --width 0").code, 2);
 }
 
 TEST(Cli, RenderErrors) {

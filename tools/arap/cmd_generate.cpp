@@ -32,6 +32,9 @@ void add_generate(CLI::App& app) {
     };
     if (opts->kind == "all") {
       if (opts->dir.empty()) throw Error("generate all needs --dir DIR");
+      std::error_code ec;
+      std::filesystem::create_directories(opts->dir, ec);
+      if (ec) throw Error(fmt::format("{}: cannot create the folder: {}", opts->dir, ec.message()));
       for (const std::string& kind : generator_names())
         write(kind, (std::filesystem::path(opts->dir) / (kind + ".obj")).string());
     } else {

@@ -78,7 +78,7 @@ class App {
   int run();
 
  private:
-  void open(const std::string& path, bool fatal);  // synchronous (start-up, scripts)
+  void open(const std::string& path);  // synchronous (scripts); a failure keeps the session
   void install(const arap::Mesh& mesh, const std::string& name);
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
@@ -119,23 +119,21 @@ void App::finish_loading() {
   }
 }
 
-void App::open(const std::string& path, bool fatal) {
+// The mesh at `path`, or the bundled cactus for an empty path; prints the loader's warnings.
+arap::Mesh load_for_editing(const std::string& path) {
+  if (path.empty()) {
+    const fs::path cactus = fs::path(ARAP_SOURCE_DIR) / "assets/cactus.obj";
+    return fs::exists(cactus) ? arap::load_mesh(cactus).mesh : arap::make_cactus();
+  }
+  const arap::LoadedMesh loaded = arap::load_mesh(path);
+  for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
+  return loaded.mesh;
+}
+
+void App::open(const std::string& path) {
   try {
-    arap::Mesh mesh;
-    std::string name;
-    if (path.empty()) {
-      const fs::path cactus = fs::path(ARAP_SOURCE_DIR) / "assets/cactus.obj";
-      mesh = fs::exists(cactus) ? arap::load_mesh(cactus).mesh : arap::make_cactus();
-      name = "cactus";
-    } else {
-      const arap::LoadedMesh loaded = arap::load_mesh(path);
-      for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
-      mesh = loaded.mesh;
-      name = path;
-    }
-    install(mesh, name);
+    install(load_for_editing(path), path.empty() ? "cactus" : path);
   } catch (const std::exception& e) {
-    if (fatal) throw;
     error_ = e.what();
   }
 }
@@ -312,7 +310,7 @@ bool App::run_script() {
     } else if (e.type == "save_constraints") {
       arap::save_constraints(e.path, ed.constraints());
     } else if (e.type == "open") {
-      open(e.path, false);  // a failure shows the error and keeps the session
+      open(e.path);  // a failure shows the error and keeps the session
       if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
     } else if (e.type == "load_constraints") {
       try {
@@ -329,6 +327,12 @@ bool App::run_script() {
 }
 
 int App::run() {
+  // The input first, so that a bad mesh, constraints file or script is reported before any window opens.
+  if (!options_.script.empty()) script_ = load_script(options_.script);
+  const arap::Mesh first = load_for_editing(options_.mesh);
+  std::optional<arap::Constraints> constraints;
+  if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
+
   window_ = std::make_unique<Window>(options_.width, options_.height, "arap", options_.script.empty());
   auto log = std::make_shared<vk::ValidationLog>();
   vk::ContextOptions co;
@@ -339,10 +343,8 @@ int App::run() {
   co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
   ctx_ = std::make_unique<vk::Context>(co);
   target_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
-  if (!options_.script.empty()) script_ = load_script(options_.script);
-  open(options_.mesh, true);
-  if (!options_.constraints.empty())
-    session_.editor->set_constraints(arap::load_constraints(options_.constraints, session_.editor->mesh().vertex_count()));
+  install(first, options_.mesh.empty() ? "cactus" : options_.mesh);
+  if (constraints) session_.editor->set_constraints(*constraints);
 
   // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
   glfwSetWindowUserPointer(window_->handle(), this);

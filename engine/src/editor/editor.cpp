@@ -103,7 +103,9 @@ void Editor::clear_constraints() {
 void Editor::reset_pose() {
   push_undo();
   state_.target = mesh_.positions;
-  post(true, std::nullopt, false);
+  // With every target at rest the rest pose is the solution (zero energy): publish it exactly rather than
+  // iterate to it through rounding.
+  post(true, mesh_.positions, true);
 }
 
 void Editor::set_constraints(const arap::Constraints& c) {

@@ -22,7 +22,7 @@ void init_glfw() {
   if (glfw_ready) return;
   glfwSetErrorCallback(on_glfw_error);
   if (!glfwInit())
-    throw std::runtime_error(fmt::format("no display: run under xvfb-run, or use arap render / arap profile ({})",
+    throw std::runtime_error(fmt::format("no display: run under xvfb-run, or use arap render ({})",
                                          last_glfw_error.empty() ? "glfwInit failed" : last_glfw_error));
   if (!glfwVulkanSupported()) {
     glfwTerminate();

@@ -1,0 +1,347 @@
+// The editor's gestures without a window or a GPU: Editor driven through its input methods (the ones the
+// GLFW callbacks and scripts call), with a CPU ray cast as its pick. Every expectation is measured with
+// the tests' own camera model (pinhole.h): a drag moves the handle with the cursor by the world size of
+// the pixels at the grab depth, an alt-drag turns the group by the angle the cursor turns on screen, the
+// camera gestures move the picture with the mouse, and paint, erase and groups touch the vertices under
+// the brush only.
+#include <GLFW/glfw3.h>
+#include <gtest/gtest.h>
+
+#include <map>
+#include <memory>
+#include <set>
+
+#include "arap/mesh_io.h"
+#include "engine/editor/editor.h"
+#include "pinhole.h"
+#include "test_support.h"
+
+namespace engine {
+namespace {
+
+constexpr int width = 800, height = 600;
+
+Eigen::Vector3d eigen(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+class EditorState : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    mesh_ = arap::load_mesh(arap::test::source_dir() / "assets/bar.obj").mesh;
+    editor_ = std::make_unique<Editor>(mesh_, [this](double x, double y) { return pick(x, y); });
+    editor_->set_viewport(width, height);
+  }
+
+  test::Pinhole model() const {
+    const Camera c = editor_->camera();
+    return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, width, height);
+  }
+  arap::Positions pose() const {
+    const std::vector<float>& p = editor_->positions();
+    arap::Positions out(mesh_.vertex_count(), 3);
+    for (int v = 0; v < mesh_.vertex_count(); ++v)
+      for (int k = 0; k < 3; ++k) out(v, k) = p[static_cast<std::size_t>(3 * v + k)];
+    return out;
+  }
+  // The pick the editor gets: the nearest triangle under the pixel and its corner nearest the hit.
+  std::optional<PickHit> pick(double x, double y) const {
+    const test::Pinhole cam = model();
+    const arap::Positions p = pose();
+    const Eigen::Vector3d d = cam.direction(x, y);
+    const test::RayHit hit = test::cast_ray(p, mesh_.triangles, cam.eye, d);
+    if (hit.triangle < 0) return std::nullopt;
+    const Eigen::Vector3d at = cam.eye + hit.t * d;
+    PickHit out;
+    out.triangle = hit.triangle;
+    double best = 1e300;
+    for (int k = 0; k < 3; ++k) {
+      const int v = mesh_.triangles(hit.triangle, k);
+      const double dist = (p.row(v).transpose() - at).norm();
+      if (dist < best) best = dist, out.vertex = v;
+    }
+    out.position = {at.x(), at.y(), at.z()};
+    return out;
+  }
+
+  Eigen::Vector2d pixel_of(int v) const { return model().pixel(pose().row(v).transpose()); }
+  // The vertex of the bar's front face (largest z) nearest its centre line at height y.
+  int front_vertex(double y) const {
+    const double front = mesh_.positions.col(2).maxCoeff();
+    int best = -1;
+    for (int v = 0; v < mesh_.vertex_count(); ++v)
+      if (mesh_.positions(v, 2) == front &&
+          (best < 0 || std::abs(mesh_.positions(v, 0)) + std::abs(mesh_.positions(v, 1) - y) <
+                           std::abs(mesh_.positions(best, 0)) + std::abs(mesh_.positions(best, 1) - y)))
+        best = v;
+    EXPECT_GE(best, 0);
+    return best;
+  }
+
+  void press(const Eigen::Vector2d& at, MouseButton b = MouseButton::left, Mods mods = {}) {
+    editor_->mouse_move(at.x(), at.y());
+    editor_->mouse_button(b, true, mods);
+  }
+  // Moves in ten steps from the current press to `to`, then releases.
+  void drag_to(const Eigen::Vector2d& from, const Eigen::Vector2d& to, MouseButton b = MouseButton::left) {
+    for (int k = 1; k <= 10; ++k) {
+      const Eigen::Vector2d p = from + (to - from) * (k / 10.0);
+      editor_->mouse_move(p.x(), p.y());
+    }
+    editor_->mouse_button(b, false, {});
+  }
+  // A brush stroke with `tool` along the given pixels; returns them.
+  std::vector<Eigen::Vector2d> stroke(int glfw_key, const std::vector<Eigen::Vector2d>& points) {
+    editor_->key(glfw_key, {});
+    press(points.front());
+    for (const auto& p : points) editor_->mouse_move(p.x(), p.y());
+    editor_->mouse_button(MouseButton::left, false, {});
+    editor_->key(GLFW_KEY_0, {});
+    return points;
+  }
+  std::vector<Eigen::Vector2d> line_through(int v, double half_width, int steps = 6) const {
+    std::vector<Eigen::Vector2d> out;
+    const Eigen::Vector2d c = pixel_of(v);
+    for (int k = -steps; k <= steps; ++k) out.push_back(c + Eigen::Vector2d(half_width * k / steps, 0));
+    return out;
+  }
+  double distance_to(const Eigen::Vector2d& px, const std::vector<Eigen::Vector2d>& points) const {
+    double d = 1e300;
+    for (const auto& p : points) d = std::min(d, (p - px).norm());
+    return d;
+  }
+  std::set<int> fixed() const {
+    const arap::Constraints c = editor_->constraints();
+    return {c.fixed.begin(), c.fixed.end()};
+  }
+  std::map<int, Eigen::Vector3d> handles() const {
+    std::map<int, Eigen::Vector3d> out;
+    for (const auto& h : editor_->constraints().handles) out[h.vertex] = h.position;
+    return out;
+  }
+
+  // Fixed at the bottom, a handle at the top: returns the top vertex the handle was painted on.
+  int paint_bar() {
+    stroke(GLFW_KEY_1, line_through(front_vertex(0.1), 60));
+    const int top = front_vertex(3.9);
+
+    stroke(GLFW_KEY_2, line_through(top, 10, 2));
+    return top;
+  }
+
+  arap::Mesh mesh_;
+  std::unique_ptr<Editor> editor_;
+};
+
+TEST_F(EditorState, PaintTouchesOnlyTheVerticesUnderTheBrush) {
+  const std::vector<Eigen::Vector2d> path = stroke(GLFW_KEY_1, line_through(front_vertex(1.0), 60));
+  const std::set<int> painted = fixed();
+  ASSERT_GT(painted.size(), 5u);
+  for (int v : painted) EXPECT_LE(distance_to(pixel_of(v), path), editor_->brush_radius + 1e-6) << "vertex " << v << " outside the brush";
+  // Every vertex in plain view well inside the brush was painted.
+  const test::Pinhole cam = model();
+  int inside = 0;
+  for (int v : test::visible_vertices(pose(), mesh_.triangles, cam, 2.0))
+    if (distance_to(cam.pixel(pose().row(v).transpose()), path) < editor_->brush_radius - 1.0) {
+      ++inside;
+      EXPECT_TRUE(painted.count(v)) << "vertex " << v << " under the brush was not painted";
+    }
+  EXPECT_GE(inside, 5);
+  EXPECT_TRUE(handles().empty());
+}
+
+TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {
+  const int top = paint_bar();
+  const std::set<int> fixed_set = fixed();
+  const std::map<int, Eigen::Vector3d> before = handles();
+  ASSERT_FALSE(before.empty());
+  for (const auto& [v, target] : before) {
+    EXPECT_LE(distance_to(pixel_of(v), line_through(top, 10, 2)), editor_->brush_radius + 1e-6);
+    EXPECT_EQ(target, mesh_.positions.row(v).transpose()) << "a new handle stays where it is";
+    EXPECT_FALSE(fixed_set.count(v));
+  }
+  for (int v : fixed_set) EXPECT_LT(mesh_.positions(v, 1), 1.0) << "fixed vertex " << v << " is outside the painted bottom";
+  ASSERT_TRUE(editor_->wait_solver(60));
+
+  // +120 px right and then 60 px down: the handle moves by that many pixels' world size at the grab
+  // depth, along the camera's right and down.
+  const test::Pinhole cam = model();
+  const Eigen::Vector2d start = pixel_of(top);
+  const std::optional<PickHit> grab = pick(start.x(), start.y());
+  ASSERT_TRUE(grab);
+  const double pixel = cam.pixel_size(cam.depth(eigen(grab->position)));
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(120, 60));
+  const std::map<int, Eigen::Vector3d> after = handles();
+  ASSERT_EQ(after.size(), before.size());
+  const Eigen::Vector3d expected = pixel * (120 * cam.right - 60 * cam.up);
+  for (const auto& [v, target] : after) {
+    const Eigen::Vector3d moved = target - before.at(v);
+    EXPECT_LE((moved - expected).norm(), 0.1 * expected.norm()) << "vertex " << v << " moved " << moved.transpose() << ", expected "
+                                                                 << expected.transpose();
+  }
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  for (int v : fixed_set) EXPECT_EQ(p->exact.row(v), mesh_.positions.row(v)) << "fixed vertex " << v;
+  for (const auto& [v, target] : after) EXPECT_LT((p->exact.row(v).transpose() - target).norm(), 1e-9) << "handle " << v;
+}
+
+TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {
+  const int top = paint_bar();
+  const std::map<int, Eigen::Vector3d> before = handles();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& [v, t] : before) centroid += t;
+  centroid /= static_cast<double>(before.size());
+  const test::Pinhole cam = model();
+  // Press on the handle vertex in view farthest from the centroid's pixel, then carry the cursor 60
+  // degrees around that pixel (clockwise on a screen whose y points down).
+  const Eigen::Vector2d c = cam.pixel(centroid);
+  Eigen::Vector2d offset(0, 0);
+  for (int v : test::visible_vertices(pose(), mesh_.triangles, cam, 2.0))
+    if (before.count(v) && (pixel_of(v) - c).norm() > offset.norm()) offset = pixel_of(v) - c;
+  ASSERT_GT(offset.norm(), 5.0);
+  (void)top;
+  const double turn = M_PI / 3;
+  Mods alt;
+  alt.alt = true;
+  press(c + offset, MouseButton::left, alt);
+  for (int k = 1; k <= 10; ++k) {
+    const Eigen::Vector2d p = c + Eigen::Rotation2Dd(turn * k / 10) * offset;
+    editor_->mouse_move(p.x(), p.y());
+  }
+  editor_->mouse_button(MouseButton::left, false, {});
+  // Clockwise as seen from the eye is a right-handed turn about the viewing direction (up goes to right).
+  const Eigen::Matrix3d expected = Eigen::AngleAxisd(turn, cam.forward).toRotationMatrix();
+  ASSERT_LT((Eigen::AngleAxisd(M_PI / 2, cam.forward) * cam.up - cam.right).norm(), 1e-12);
+  const std::map<int, Eigen::Vector3d> after = handles();
+  ASSERT_EQ(after.size(), before.size());
+  for (const auto& [v, t] : after)
+    EXPECT_LT((t - centroid - expected * (before.at(v) - centroid)).norm(), 1e-6) << "vertex " << v;
+}
+
+TEST_F(EditorState, EraseFreesOnlyTheVerticesUnderTheBrush) {
+  stroke(GLFW_KEY_1, line_through(front_vertex(0.5), 60));
+  const std::set<int> painted = fixed();
+  ASSERT_GT(painted.size(), 10u);
+  const std::vector<Eigen::Vector2d> eraser = stroke(GLFW_KEY_3, {pixel_of(front_vertex(0.5)) + Eigen::Vector2d(-50, 0)});
+  const std::set<int> left = fixed();
+  EXPECT_LT(left.size(), painted.size());
+  EXPECT_GT(left.size(), 0u);
+  for (int v : painted) {
+    const bool under = distance_to(pixel_of(v), eraser) <= editor_->brush_radius + 1e-6;
+    if (!under) {
+      EXPECT_TRUE(left.count(v)) << "vertex " << v << " was erased away from the brush";
+    }
+  }
+  for (int v : left) EXPECT_TRUE(painted.count(v));
+}
+
+TEST_F(EditorState, HandleGroupsAreDraggedOneAtATime) {
+  const int top = paint_bar();
+  const std::map<int, Eigen::Vector3d> first = handles();
+  editor_->key(GLFW_KEY_N, {});
+  EXPECT_EQ(editor_->handle_groups(), 2);
+  const int middle = front_vertex(2.0);
+  stroke(GLFW_KEY_2, line_through(middle, 10, 2));
+  const std::map<int, Eigen::Vector3d> both = handles();
+  ASSERT_GT(both.size(), first.size());
+  ASSERT_TRUE(editor_->wait_solver(60));
+  // Drag the second group: the first stays where it is.
+  const Eigen::Vector2d start = pixel_of(middle);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(-80, 0));
+  const std::map<int, Eigen::Vector3d> after = handles();
+  for (const auto& [v, t] : after) {
+    if (first.count(v)) EXPECT_EQ(t, first.at(v)) << "group 0 vertex " << v << " moved with group 1";
+    else EXPECT_LT((t - both.at(v)).dot(model().right), -0.1) << "group 1 vertex " << v << " did not follow the cursor left";
+  }
+  // And dragging the first group leaves the second.
+  const std::map<int, Eigen::Vector3d> second = handles();
+  const Eigen::Vector2d top_px = pixel_of(top);
+  press(top_px);
+  drag_to(top_px, top_px + Eigen::Vector2d(0, -50));
+  for (const auto& [v, t] : handles()) {
+    if (!first.count(v)) {
+      EXPECT_EQ(t, second.at(v)) << "group 1 vertex " << v << " moved with group 0";
+    }
+  }
+}
+
+TEST_F(EditorState, OrbitTurnsTheViewWithTheMouse) {
+  const test::Pinhole rest = model();
+  const Eigen::Vector3d target = eigen(editor_->camera().target);
+  // A point in front of the target, between it and the eye: dragged right, it moves right on screen;
+  // dragged down, it moves down (the surface follows the mouse).
+  const Eigen::Vector3d front = target + 0.3 * (rest.eye - target);
+  ASSERT_NEAR(rest.pixel(front).x(), width / 2.0, 1e-9);
+  press({5, 5});  // empty space
+  drag_to({5, 5}, {105, 5});
+  test::Pinhole cam = model();
+  EXPECT_NEAR((cam.eye - target).norm(), (rest.eye - target).norm(), 1e-9) << "orbits at a fixed distance";
+  EXPECT_EQ(eigen(editor_->camera().target), target);
+  EXPECT_NEAR(cam.eye.y(), rest.eye.y(), 1e-9) << "a horizontal drag turns about the vertical";
+  EXPECT_GT(cam.pixel(front).x(), width / 2.0 + 5);
+  const double y_before = cam.pixel(front).y();
+  press({5, 5});
+  drag_to({5, 5}, {5, 65});
+  cam = model();
+  EXPECT_GT(cam.eye.y(), rest.eye.y()) << "dragging down looks from above";
+  EXPECT_GT(cam.pixel(front).y(), y_before + 5);
+}
+
+TEST_F(EditorState, PanCarriesThePictureWithTheMouse) {
+  const Eigen::Vector3d target = eigen(editor_->camera().target);
+  ASSERT_LT((model().pixel(target) - Eigen::Vector2d(width / 2.0, height / 2.0)).norm(), 1e-9);
+  press({400, 300}, MouseButton::right);
+  drag_to({400, 300}, {440, 330}, MouseButton::right);
+  EXPECT_LT((model().pixel(target) - Eigen::Vector2d(440, 330)).norm(), 0.05) << "the point under the cursor stays under it";
+  Mods shift;
+  shift.shift = true;
+  press({440, 330}, MouseButton::left, shift);
+  drag_to({440, 330}, {420, 300});
+  EXPECT_LT((model().pixel(target) - Eigen::Vector2d(420, 300)).norm(), 0.05) << "shift + left-drag pans too";
+}
+
+TEST_F(EditorState, WheelZoomsTowardsTheTargetAndFrameRestores) {
+  const test::Pinhole rest = model();
+  const Eigen::Vector3d target = eigen(editor_->camera().target);
+  const Eigen::Vector3d corner = mesh_.positions.row(0).transpose();
+  const double spread = (rest.pixel(corner) - Eigen::Vector2d(width / 2.0, height / 2.0)).norm();
+  editor_->scroll(2);
+  const test::Pinhole near = model();
+  EXPECT_LT((near.eye - target).norm(), (rest.eye - target).norm()) << "wheel up moves closer";
+  EXPECT_LT((near.forward - rest.forward).norm(), 1e-12) << "along the viewing direction";
+  EXPECT_GT((near.pixel(corner) - Eigen::Vector2d(width / 2.0, height / 2.0)).norm(), spread * 1.1) << "the mesh looks larger";
+  editor_->scroll(-2);
+  EXPECT_LT((model().eye - rest.eye).norm(), 1e-9 * rest.eye.norm()) << "wheel down undoes it";
+  // After orbit, pan and zoom, F frames the mesh as the default camera does.
+  press({5, 5});
+  drag_to({5, 5}, {60, 40});
+  editor_->scroll(3);
+  editor_->key(GLFW_KEY_F, {});
+  const test::Pinhole framed = model(), documented = test::Pinhole::default_for(mesh_.positions, width, height);
+  EXPECT_LT((framed.eye - documented.eye).norm(), 1e-9);
+  EXPECT_LT((framed.forward - documented.forward).norm(), 1e-12);
+}
+
+TEST_F(EditorState, ResetAndClearKeys) {
+  const int top = paint_bar();
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const Eigen::Vector2d start = pixel_of(top);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(100, 0));
+  ASSERT_TRUE(editor_->wait_solver(60));
+  ASSERT_GT((editor_->last_pose()->exact - mesh_.positions).cwiseAbs().maxCoeff(), 0.1);
+  editor_->key(GLFW_KEY_R, {});  // the handles return to rest, and so does the pose, exactly
+  ASSERT_TRUE(editor_->wait_solver(60));
+  for (const auto& [v, t] : handles()) EXPECT_EQ(t, mesh_.positions.row(v).transpose());
+  EXPECT_TRUE((editor_->last_pose()->exact.array() == mesh_.positions.array()).all());
+  editor_->key(GLFW_KEY_C, {});
+  EXPECT_TRUE(fixed().empty());
+  EXPECT_TRUE(handles().empty());
+  editor_->key(GLFW_KEY_Z, Mods{false, true, false});  // ctrl+Z brings the constraints back
+  EXPECT_FALSE(fixed().empty());
+  EXPECT_FALSE(handles().empty());
+}
+
+}  // namespace
+}  // namespace engine
