@@ -1,5 +1,4 @@
-# The real-time application: the thin Vulkan layer (vk/), the renderer (render/). The editor and the
-# profiler arrive with the next issues.
+# The real-time application: the thin Vulkan layer (vk/), the renderer (render/), the editor (editor/).
 find_package(Vulkan REQUIRED)
 find_package(glm REQUIRED)
 find_library(STB_LIBRARY stb REQUIRED)
@@ -7,6 +6,7 @@ find_package(glfw3 3.3 REQUIRED)
 find_library(IMGUI_LIBRARY imgui REQUIRED)
 
 add_library(arap_engine
+  src/vk/barrier.cpp
   src/vk/check.cpp
   src/vk/context.cpp
   src/vk/pipeline.cpp

@@ -2,9 +2,9 @@
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
-layout(location = 0) in vec3 in_position;
-layout(location = 1) in vec4 in_normal;
-layout(location = 2) in uint in_flags;
+layout(location = MESH_INPUT_POSITION) in vec3 in_position;
+layout(location = MESH_INPUT_NORMAL) in vec4 in_normal;
+layout(location = MESH_INPUT_FLAGS) in uint in_flags;
 layout(push_constant) uniform Constants { DrawConstants pc; };
 
 layout(location = 0) out vec3 out_position;

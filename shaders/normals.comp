@@ -5,11 +5,11 @@
 #include "shared.h"
 
 layout(local_size_x = NORMALS_GROUP) in;
-layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
-layout(std430, binding = 1) readonly buffer Triangles { uint triangles[]; };
-layout(std430, binding = 2) readonly buffer Offsets { uint offsets[]; };
-layout(std430, binding = 3) readonly buffer Incident { uint incident[]; };
-layout(std430, binding = 4) writeonly buffer Normals { vec4 normals[]; };
+layout(std430, binding = NORMALS_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
+layout(std430, binding = NORMALS_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = NORMALS_BINDING_OFFSETS) readonly buffer Offsets { uint offsets[]; };
+layout(std430, binding = NORMALS_BINDING_INCIDENT) readonly buffer Incident { uint incident[]; };
+layout(std430, binding = NORMALS_BINDING_NORMALS) writeonly buffer Normals { vec4 normals[]; };
 layout(push_constant) uniform Constants { NormalsConstants pc; };
 
 vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }

@@ -9,9 +9,9 @@
 #include "ray_triangle.glsl"
 
 layout(local_size_x = PICK_GROUP) in;
-layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
-layout(std430, binding = 1) readonly buffer Triangles { uint triangles[]; };
-layout(std430, binding = 2) buffer Nearest { uint64_t nearest; };
+layout(std430, binding = PICK_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
+layout(std430, binding = PICK_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = PICK_BINDING_NEAREST) buffer Nearest { uint64_t nearest; };
 layout(push_constant) uniform Constants { PickConstants pc; };
 
 vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }

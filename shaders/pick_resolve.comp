@@ -6,10 +6,10 @@
 #include "ray_triangle.glsl"
 
 layout(local_size_x = 1) in;
-layout(std430, binding = 0) readonly buffer Positions { float positions[]; };
-layout(std430, binding = 1) readonly buffer Triangles { uint triangles[]; };
-layout(std430, binding = 2) readonly buffer Nearest { uint64_t nearest; };
-layout(std430, binding = 3) writeonly buffer Result { PickResult result; };
+layout(std430, binding = RESOLVE_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
+layout(std430, binding = RESOLVE_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = RESOLVE_BINDING_NEAREST) readonly buffer Nearest { uint64_t nearest; };
+layout(std430, binding = RESOLVE_BINDING_RESULT) writeonly buffer Result { PickResult result; };
 layout(push_constant) uniform Constants { PickConstants pc; };
 
 vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }

@@ -48,11 +48,16 @@ Events button(const char* type) { return {{"type", type}, {"button", "left"}}; }
 int run_editor(const std::vector<Events>& events, const std::string& name, const std::string& mesh = "cactus.obj",
                const std::string& extra = "--tolerance 1e-10 --iterations 20000") {
   const auto script = arap::test::write_file(name + ".json", nlohmann::json{{"events", events}}.dump(1));
+  const auto log = arap::test::scratch_dir() / (name + ".log");
   const std::string command = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets" / mesh).string() + "' " + extra + " --validation --width " + std::to_string(width) +
-                              " --height " + std::to_string(height) + " --script '" + script.string() + "' 2>&1";
+                              " --height " + std::to_string(height) + " --script '" + script.string() + "' > '" + log.string() + "' 2>&1";
   const int status = std::system(command.c_str());
+  std::cerr << arap::test::read_file(log);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
+
+// What the last run_editor(..., name) printed.
+std::string editor_output(const std::string& name) { return arap::test::read_file(arap::test::scratch_dir() / (name + ".log")); }
 
 // Paint the bottom fixed and the top as a handle, then drag the handle 120 pixels right.
 struct Aim {
@@ -175,6 +180,16 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
   const arap::Positions kept = arap::load_mesh(dir + "/kept.obj").mesh.positions;
   EXPECT_TRUE((kept.array() == after.array()).all()) << "the pose survived the failed loads";
   EXPECT_EQ(arap::test::read_file(dir + "/kept.json"), arap::test::read_file(dir + "/constraints.json"));
+}
+
+TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {
+  // An export into a missing folder throws out of the frame loop: the editor reports it and exits 1, and
+  // everything (ImGui's backends, the renderer, the device) is still torn down: no validation message.
+  const std::vector<Events> events = {{{"type", "export"}, {"path", "/nonexistent/folder/pose.obj"}}, {{"type", "quit"}}};
+  EXPECT_EQ(run_editor(events, "throws"), 1);
+  const std::string out = editor_output("throws");
+  EXPECT_NE(out.find("/nonexistent/folder/pose.obj"), std::string::npos) << out;
+  EXPECT_EQ(out.find("vulkan"), std::string::npos) << out;
 }
 
 TEST(Editor, BadCommandLineInputIsAClearError) {

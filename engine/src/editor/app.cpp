@@ -25,6 +25,7 @@
 #include "engine/render/offscreen.h"
 #include "engine/render/swapchain.h"
 #include "engine/vk/check.h"
+#include "engine/vk/pipeline.h"
 
 namespace engine {
 
@@ -72,12 +73,72 @@ struct FileBrowser {
   }
 };
 
+// Dear ImGui's context with its GLFW and Vulkan backends (and their descriptor pool): shut down in reverse
+// order whatever happens, including a throw halfway through the set-up or from a script event.
+class ImGuiLayer {
+ public:
+  ImGuiLayer(GLFWwindow* window, const vk::Context& ctx, VkRenderPass render_pass) : device_(ctx.device()) {
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    try {
+      ImGui::GetIO().IniFilename = nullptr;
+      ImGui::StyleColorsDark();
+      glfw_ = ImGui_ImplGlfw_InitForVulkan(window, true);
+      if (!glfw_) throw std::runtime_error("Dear ImGui's GLFW backend did not start");
+      pool_ = vk::make_descriptor_pool(device_, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}}, 16,
+                                       VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT);
+      ImGui_ImplVulkan_InitInfo info{};
+      info.Instance = ctx.instance();
+      info.PhysicalDevice = ctx.physical_device();
+      info.Device = device_;
+      info.QueueFamily = ctx.queue_family();
+      info.Queue = ctx.queue();
+      info.DescriptorPool = pool_;
+      info.MinImageCount = 2;
+      info.ImageCount = 3;
+      info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
+      vulkan_ = ImGui_ImplVulkan_Init(&info, render_pass);
+      if (!vulkan_) throw std::runtime_error("Dear ImGui's Vulkan backend did not start");
+      ctx.immediate_submit([](VkCommandBuffer c) { ImGui_ImplVulkan_CreateFontsTexture(c); });
+      ImGui_ImplVulkan_DestroyFontUploadObjects();
+    } catch (...) {
+      shutdown();
+      throw;
+    }
+  }
+  ~ImGuiLayer() { shutdown(); }
+  ImGuiLayer(const ImGuiLayer&) = delete;
+  ImGuiLayer& operator=(const ImGuiLayer&) = delete;
+
+ private:
+  void shutdown() {
+    vkDeviceWaitIdle(device_);  // frames in flight may still read the backend's buffers
+    if (vulkan_) ImGui_ImplVulkan_Shutdown();
+    if (glfw_) ImGui_ImplGlfw_Shutdown();
+    vulkan_ = glfw_ = false;
+    if (ImGui::GetCurrentContext() != nullptr) ImGui::DestroyContext();
+    pool_.reset();
+  }
+  VkDevice device_;
+  vk::DescriptorPool pool_;
+  bool glfw_ = false, vulkan_ = false;
+};
+
 class App {
  public:
   explicit App(const EditOptions& o) : options_(o) {}
-  int run();
+  // Set-up, the frame loop, and the teardown; a throw from any of them still shuts everything down in
+  // order (the members' destructors), ImGui first.
+  int run() {
+    setup();
+    loop();
+    return teardown();
+  }
 
  private:
+  void setup();
+  void loop();
+  int teardown();
   void open(const std::string& path);  // synchronous (scripts); a failure keeps the session
   void install(const arap::Mesh& mesh, const std::string& name);
   std::optional<PickHit> pick(double x, double y);
@@ -86,12 +147,14 @@ class App {
   bool run_script();  // false when the script asked to quit
   void screenshot_now(const std::string& path);
 
+  // Declared in the order of their dependencies: destroyed in reverse, ImGui first and the window last.
   EditOptions options_;
   std::unique_ptr<Window> window_;
+  std::shared_ptr<vk::ValidationLog> log_ = std::make_shared<vk::ValidationLog>();
   std::unique_ptr<vk::Context> ctx_;
   std::unique_ptr<SwapchainTarget> target_;
   Session session_;
-  VkDescriptorPool imgui_pool_ = VK_NULL_HANDLE;
+  std::unique_ptr<ImGuiLayer> imgui_;
   int last_frame_ = 0;
   std::string message_, error_;
   std::string pending_open_;
@@ -326,7 +389,7 @@ bool App::run_script() {
   return true;
 }
 
-int App::run() {
+void App::setup() {
   // The input first, so that a bad mesh, constraints file or script is reported before any window opens.
   if (!options_.script.empty()) script_ = load_script(options_.script);
   const arap::Mesh first = load_for_editing(options_.mesh);
@@ -334,10 +397,9 @@ int App::run() {
   if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
 
   window_ = std::make_unique<Window>(options_.width, options_.height, "arap", options_.script.empty());
-  auto log = std::make_shared<vk::ValidationLog>();
   vk::ContextOptions co;
   co.validation = options_.validation;
-  co.log = log;
+  co.log = log_;
   co.instance_extensions = Window::instance_extensions();
   co.swapchain = true;
   co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
@@ -345,7 +407,6 @@ int App::run() {
   target_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
   install(first, options_.mesh.empty() ? "cactus" : options_.mesh);
   if (constraints) session_.editor->set_constraints(*constraints);
-
   // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
   glfwSetWindowUserPointer(window_->handle(), this);
   glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
@@ -365,33 +426,10 @@ int App::run() {
     if (count > 0) static_cast<App*>(glfwGetWindowUserPointer(w))->pending_open_ = paths[0];
   });
 
-  IMGUI_CHECKVERSION();
-  ImGui::CreateContext();
-  ImGui::GetIO().IniFilename = nullptr;
-  ImGui::StyleColorsDark();
-  ImGui_ImplGlfw_InitForVulkan(window_->handle(), true);
-  VkDescriptorPoolSize sizes[] = {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}};
-  VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  pool.flags = VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT;
-  pool.maxSets = 16;
-  pool.poolSizeCount = 1;
-  pool.pPoolSizes = sizes;
-  VK_CHECK(vkCreateDescriptorPool(ctx_->device(), &pool, nullptr, &imgui_pool_));
-  ImGui_ImplVulkan_InitInfo info{};
-  info.Instance = ctx_->instance();
-  info.PhysicalDevice = ctx_->physical_device();
-  info.Device = ctx_->device();
-  info.QueueFamily = ctx_->queue_family();
-  info.Queue = ctx_->queue();
-  info.DescriptorPool = imgui_pool_;
-  info.MinImageCount = 2;
-  info.ImageCount = 3;
-  info.MSAASamples = VK_SAMPLE_COUNT_1_BIT;
-  ImGui_ImplVulkan_Init(&info, target_->render_pass());
-  ctx_->immediate_submit([](VkCommandBuffer c) { ImGui_ImplVulkan_CreateFontsTexture(c); });
-  ImGui_ImplVulkan_DestroyFontUploadObjects();
+  imgui_ = std::make_unique<ImGuiLayer>(window_->handle(), *ctx_, target_->render_pass());
+}
 
-  int code = 0;
+void App::loop() {
   bool screenshot_pending_quit = false;
   auto last = std::chrono::steady_clock::now();
   while (!window_->should_close() && !quit_) {
@@ -454,6 +492,9 @@ int App::run() {
     if (frame_times_.size() < 100000) frame_times_.push_back(ms);
     last = now;
   }
+}
+
+int App::teardown() {
   if (!frame_times_.empty()) {
     std::vector<double> t = frame_times_;
     std::sort(t.begin(), t.end());
@@ -465,20 +506,18 @@ int App::run() {
       std::cerr << fmt::format("arap edit: last pose: request {}, {} iterations, {}\n", p->request_id, p->iterations,
                                p->converged ? "converged" : "not converged");
   }
-  vkDeviceWaitIdle(ctx_->device());
-  ImGui_ImplVulkan_Shutdown();
-  ImGui_ImplGlfw_Shutdown();
-  ImGui::DestroyContext();
-  vkDestroyDescriptorPool(ctx_->device(), imgui_pool_, nullptr);
+  // In order, so that the messages of destruction (leaks) are counted before the verdict.
+  imgui_.reset();
   session_ = {};
   target_.reset();
   ctx_.reset();
-  if (log->errors + log->warnings > 0) {
-    std::cerr << fmt::format("arap: {} Vulkan validation errors and {} warnings\n", log->errors.load(), log->warnings.load());
-    code = 1;
+  if (log_->errors + log_->warnings > 0) {
+    std::cerr << fmt::format("arap: {} Vulkan validation errors and {} warnings\n", log_->errors.load(), log_->warnings.load());
+    return 1;
   }
-  return code;
+  return 0;
 }
+
 
 }  // namespace
 

@@ -2,6 +2,7 @@
 
 #include <vector>
 
+#include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
 #include "mesh_frag.spv.h"
@@ -14,14 +15,19 @@ namespace engine {
 
 namespace {
 
-void write_storage_set(VkDevice device, VkDescriptorSet set, std::initializer_list<VkBuffer> buffers) {
+struct Binding {
+  uint32_t index;  // a *_BINDING_* name of shared.h
+  VkBuffer buffer;
+};
+
+void write_storage_set(VkDevice device, VkDescriptorSet set, std::initializer_list<Binding> bindings) {
   std::vector<VkDescriptorBufferInfo> infos;
-  for (VkBuffer b : buffers) infos.push_back({b, 0, VK_WHOLE_SIZE});
+  for (const Binding& b : bindings) infos.push_back({b.buffer, 0, VK_WHOLE_SIZE});
   std::vector<VkWriteDescriptorSet> writes;
-  for (uint32_t i = 0; i < infos.size(); ++i) {
+  for (std::size_t i = 0; i < infos.size(); ++i) {
     VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     w.dstSet = set;
-    w.dstBinding = i;
+    w.dstBinding = bindings.begin()[i].index;
     w.descriptorCount = 1;
     w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
     w.pBufferInfo = &infos[i];
@@ -40,12 +46,7 @@ VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescripto
   return set;
 }
 
-void compute_to_compute(VkCommandBuffer cmd, VkAccessFlags dst_access, VkPipelineStageFlags dst_stage) {
-  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  b.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-  b.dstAccessMask = dst_access;
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, dst_stage, 0, 1, &b, 0, nullptr, 0, nullptr);
-}
+constexpr vk::Scope compute_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT};
 
 }  // namespace
 
@@ -68,17 +69,12 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
-  normals_layout_ = {device, vk::make_storage_layout(device, 5, VK_SHADER_STAGE_COMPUTE_BIT)};
-  pick_layout_ = {device, vk::make_storage_layout(device, 3, VK_SHADER_STAGE_COMPUTE_BIT)};
-  resolve_layout_ = {device, vk::make_storage_layout(device, 4, VK_SHADER_STAGE_COMPUTE_BIT)};
-  VkDescriptorPoolSize size{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 12 * frames_in_flight};
-  VkDescriptorPoolCreateInfo pool{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  pool.maxSets = 3 * frames_in_flight;
-  pool.poolSizeCount = 1;
-  pool.pPoolSizes = &size;
-  VkDescriptorPool raw_pool;
-  VK_CHECK(vkCreateDescriptorPool(device, &pool, nullptr, &raw_pool));
-  pool_ = {device, raw_pool};
+  normals_layout_ = vk::make_storage_layout(device, NORMALS_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  pick_layout_ = vk::make_storage_layout(device, PICK_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_layout_ = vk::make_storage_layout(device, RESOLVE_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  pool_ = vk::make_descriptor_pool(
+      device, {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (NORMALS_BINDINGS + PICK_BINDINGS + RESOLVE_BINDINGS) * frames_in_flight}},
+      3 * frames_in_flight);
 
   for (Frame& fr : frames_) {
     fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
@@ -91,45 +87,46 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     fr.normals_set = allocate_set(device, pool_, normals_layout_);
     fr.pick_set = allocate_set(device, pool_, pick_layout_);
     fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
-    write_storage_set(device, fr.normals_set, {fr.positions.handle(), triangles_.handle(), offsets_.handle(), incident_.handle(), fr.normals.handle()});
-    write_storage_set(device, fr.pick_set, {fr.positions.handle(), triangles_.handle(), fr.nearest.handle()});
-    write_storage_set(device, fr.resolve_set, {fr.positions.handle(), triangles_.handle(), fr.nearest.handle(), fr.pick_result.handle()});
+    write_storage_set(device, fr.normals_set,
+                      {{NORMALS_BINDING_POSITIONS, fr.positions.handle()}, {NORMALS_BINDING_TRIANGLES, triangles_.handle()},
+                       {NORMALS_BINDING_OFFSETS, offsets_.handle()}, {NORMALS_BINDING_INCIDENT, incident_.handle()},
+                       {NORMALS_BINDING_NORMALS, fr.normals.handle()}});
+    write_storage_set(device, fr.pick_set,
+                      {{PICK_BINDING_POSITIONS, fr.positions.handle()}, {PICK_BINDING_TRIANGLES, triangles_.handle()},
+                       {PICK_BINDING_NEAREST, fr.nearest.handle()}});
+    write_storage_set(device, fr.resolve_set,
+                      {{RESOLVE_BINDING_POSITIONS, fr.positions.handle()}, {RESOLVE_BINDING_TRIANGLES, triangles_.handle()},
+                       {RESOLVE_BINDING_NEAREST, fr.nearest.handle()}, {RESOLVE_BINDING_RESULT, fr.pick_result.handle()}});
     set_positions(static_cast<int>(&fr - frames_.data()), mesh.positions);
   }
 
-  normals_pipeline_layout_ = {device, vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
-  pick_pipeline_layout_ = {device, vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
-  resolve_pipeline_layout_ = {device, vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT)};
-  normals_pipeline_ = {device, vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv)};
-  pick_pipeline_ = {device, vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv)};
-  resolve_pipeline_ = {device, vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv)};
+  normals_pipeline_layout_ = vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_pipeline_layout_ = vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
+  pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
+  resolve_pipeline_ = vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
 
-  draw_layout_ = {device, vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
-                                                   VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT)};
-  VkShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
-  VkShaderModule frag = vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
+  draw_layout_ = vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
+                                          VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+  const vk::ShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
+  const vk::ShaderModule frag = vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
   vk::GraphicsPipelineDesc desc;
   desc.render_pass = render_pass;
   desc.layout = draw_layout_;
   desc.vertex = vert;
   desc.fragment = frag;
-  desc.bindings = {{12, VK_FORMAT_R32G32B32_SFLOAT}, {16, VK_FORMAT_R32G32B32A32_SFLOAT}, {4, VK_FORMAT_R32_UINT}};
+  desc.bindings.resize(3);
+  desc.bindings[MESH_INPUT_POSITION] = {12, VK_FORMAT_R32G32B32_SFLOAT};
+  desc.bindings[MESH_INPUT_NORMAL] = {16, VK_FORMAT_R32G32B32A32_SFLOAT};
+  desc.bindings[MESH_INPUT_FLAGS] = {4, VK_FORMAT_R32_UINT};
   desc.depth_bias = true;
-  fill_pipeline_ = {device, vk::make_graphics_pipeline(device, desc)};
+  fill_pipeline_ = vk::make_graphics_pipeline(device, desc);
   desc.polygon_mode = VK_POLYGON_MODE_LINE;
   desc.depth_bias = false;
   desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
-  wire_pipeline_ = {device, vk::make_graphics_pipeline(device, desc)};
-  vkDestroyShaderModule(device, vert, nullptr);
-  vkDestroyShaderModule(device, frag, nullptr);
-
-  VkQueryPoolCreateInfo q{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-  q.queryType = VK_QUERY_TYPE_TIMESTAMP;
-  q.queryCount = 8 * frames_in_flight;
-  VkQueryPool raw_queries;
-  VK_CHECK(vkCreateQueryPool(device, &q, nullptr, &raw_queries));
-  queries_ = {device, raw_queries};
-  vkResetQueryPool(device, queries_, 0, q.queryCount);
+  wire_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  queries_ = vk::make_timestamp_pool(device, QUERIES_PER_FRAME * frames_in_flight);
 }
 
 MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
@@ -142,35 +139,34 @@ void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
 
 void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(8 * f);
-  vkCmdResetQueryPool(cmd, queries_, q, 8);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q);
+  const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
+  vkCmdResetQueryPool(cmd, queries_, q, QUERIES_PER_FRAME);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_NORMALS_BEGIN);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_layout_, 0, 1, &fr.normals_set, 0, nullptr);
   const gpu::NormalsConstants pc{static_cast<uint32_t>(vertex_count_), 0, 0, 0};
   vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, (static_cast<uint32_t>(vertex_count_) + NORMALS_GROUP - 1) / NORMALS_GROUP, 1, 1);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 1);
-  compute_to_compute(cmd, VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT,
-                     VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_NORMALS_END);
+  vk::buffer_barrier(cmd, fr.normals.handle(), compute_write,
+                     {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                      VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT});
   // Until a pick is recorded, its two timestamps mark the same instant. (The overlay's are written by
   // record_overlay_*, inside the render pass, where a query cannot be reset again.)
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 4);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_BEGIN);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_END);
 }
 
 void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(8 * f);
+  const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
   if (timed) {
-    vkCmdResetQueryPool(cmd, queries_, q + 4, 2);
-    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 4);
+    vkCmdResetQueryPool(cmd, queries_, q + QUERY_PICK_BEGIN, 2);
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_PICK_BEGIN);
   }
   vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, 0xffffffffu);
-  VkMemoryBarrier b{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-  b.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  b.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &b, 0, nullptr, 0, nullptr);
+  vk::buffer_barrier(cmd, fr.nearest.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT});
   gpu::PickConstants pc{};
   pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
   pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
@@ -179,20 +175,23 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool 
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_layout_, 0, 1, &fr.pick_set, 0, nullptr);
   vkCmdPushConstants(cmd, pick_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, (static_cast<uint32_t>(triangle_count_) + PICK_GROUP - 1) / PICK_GROUP, 1, 1);
-  compute_to_compute(cmd, VK_ACCESS_SHADER_READ_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+  vk::buffer_barrier(cmd, fr.nearest.handle(), compute_write, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT});
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
   vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, 1, 1, 1);
-  compute_to_compute(cmd, VK_ACCESS_HOST_READ_BIT, VK_PIPELINE_STAGE_HOST_BIT);
-  if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + 5);
+  vk::buffer_barrier(cmd, fr.pick_result.handle(), compute_write, {VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT});
+  if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_END);
 }
 
 void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s) const {
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
-  const uint32_t q = static_cast<uint32_t>(8 * f);
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + 2);
-  const VkBuffer buffers[3] = {fr.positions.handle(), fr.normals.handle(), fr.flags.handle()};
+  const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_MESH_BEGIN);
+  VkBuffer buffers[3];
+  buffers[MESH_INPUT_POSITION] = fr.positions.handle();
+  buffers[MESH_INPUT_NORMAL] = fr.normals.handle();
+  buffers[MESH_INPUT_FLAGS] = fr.flags.handle();
   const VkDeviceSize offsets[3] = {0, 0, 0};
   vkCmdBindVertexBuffers(cmd, 0, 3, buffers, offsets);
   vkCmdBindIndexBuffer(cmd, triangles_.handle(), 0, VK_INDEX_TYPE_UINT32);
@@ -210,7 +209,7 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
     vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
     vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
   }
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, q + 3);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, q + QUERY_MESH_END);
 }
 
 std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
@@ -225,25 +224,29 @@ std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
 }
 
 void MeshRenderer::record_overlay_begin(VkCommandBuffer cmd, int f) const {
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, static_cast<uint32_t>(8 * f) + 6);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_BEGIN);
 }
 
 void MeshRenderer::record_overlay_end(VkCommandBuffer cmd, int f) const {
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(8 * f) + 7);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_END);
 }
 
 PassTimes MeshRenderer::pass_times(int f) const {
-  uint64_t t[8] = {};
-  const auto first = static_cast<uint32_t>(8 * f);
-  if (vkGetQueryPoolResults(ctx_.device(), queries_, first, 6, 6 * sizeof(uint64_t), t, sizeof(uint64_t),
+  uint64_t t[QUERIES_PER_FRAME] = {};
+  const auto first = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
+  // Every pass but the overlay writes its pair in each frame (an unrecorded pick marks one instant).
+  constexpr uint32_t always = QUERY_OVERLAY_BEGIN;
+  if (vkGetQueryPoolResults(ctx_.device(), queries_, first, always, always * sizeof(uint64_t), t, sizeof(uint64_t),
                             VK_QUERY_RESULT_64_BIT) != VK_SUCCESS)
     return {};
   const double period = ctx_.properties().limits.timestampPeriod * 1e-6;  // ns per tick -> ms
-  PassTimes times{(t[1] - t[0]) * period, (t[3] - t[2]) * period, (t[5] - t[4]) * period, 0.0};
+  const auto span = [&](int begin, int end) { return static_cast<double>(t[end] - t[begin]) * period; };
+  PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_MESH_BEGIN, QUERY_MESH_END),
+                  span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
   // The overlay pair exists only in frames that drew one.
-  if (vkGetQueryPoolResults(ctx_.device(), queries_, first + 6, 2, 2 * sizeof(uint64_t), t + 6, sizeof(uint64_t),
-                            VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
-    times.overlay_ms = (t[7] - t[6]) * period;
+  if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t), t + QUERY_OVERLAY_BEGIN,
+                            sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
+    times.overlay_ms = span(QUERY_OVERLAY_BEGIN, QUERY_OVERLAY_END);
   return times;
 }
 

@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "engine/vk/check.h"
+#include "engine/vk/barrier.h"
 #include "engine/vk/pipeline.h"
 
 namespace engine {
@@ -21,23 +21,11 @@ OffscreenTarget::OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_
                       VK_IMAGE_ASPECT_COLOR_BIT);
   depth_ = vk::Image(ctx, extent_, vk::depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
   render_pass_ = vk::make_render_pass(ctx.device(), colour_format, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
-  VkImageView views[2] = {colour_.view(), depth_.view()};
-  VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
-  fb.renderPass = render_pass_;
-  fb.attachmentCount = 2;
-  fb.pAttachments = views;
-  fb.width = width;
-  fb.height = height;
-  fb.layers = 1;
-  VK_CHECK(vkCreateFramebuffer(ctx.device(), &fb, nullptr, &framebuffer_));
+  framebuffer_ = vk::make_framebuffer(ctx.device(), render_pass_, {colour_.view(), depth_.view()}, extent_);
   readback_ = vk::Buffer(ctx, VkDeviceSize{width} * height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
 }
 
-OffscreenTarget::~OffscreenTarget() {
-  vkDeviceWaitIdle(ctx_.device());
-  if (framebuffer_ != VK_NULL_HANDLE) vkDestroyFramebuffer(ctx_.device(), framebuffer_, nullptr);
-  if (render_pass_ != VK_NULL_HANDLE) vkDestroyRenderPass(ctx_.device(), render_pass_, nullptr);
-}
+OffscreenTarget::~OffscreenTarget() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
 
 void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_pass,
                              const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
@@ -65,10 +53,8 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {extent_.width, extent_.height, 1};
     vkCmdCopyImageToBuffer(cmd, colour_.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, readback_.handle(), 1, &region);
-    VkMemoryBarrier to_host{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-    to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &to_host, 0, nullptr, 0, nullptr);
+    vk::buffer_barrier(cmd, readback_.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                       {VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT});
   });
   if (!readback) return;
   pixels_.resize(static_cast<std::size_t>(extent_.width) * extent_.height * 4);

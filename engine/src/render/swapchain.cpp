@@ -4,11 +4,11 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
 
 namespace engine {
-
 
 SwapchainTarget::SwapchainTarget(const vk::Context& ctx, const Window& window) : ctx_(ctx), window_(window) {
   if (ctx.surface() == VK_NULL_HANDLE) throw std::invalid_argument("SwapchainTarget needs a context made with the window's surface");
@@ -22,49 +22,31 @@ SwapchainTarget::SwapchainTarget(const vk::Context& ctx, const Window& window) :
     if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) format_ = f.format;
 
   render_pass_ = vk::make_render_pass(ctx.device(), format_, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR);
-
   for (Frame& f : frames_) {
-    VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-    alloc.commandPool = ctx.command_pool();
-    alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    alloc.commandBufferCount = 1;
-    VK_CHECK(vkAllocateCommandBuffers(ctx.device(), &alloc, &f.cmd));
-    VkFenceCreateInfo fence{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-    fence.flags = VK_FENCE_CREATE_SIGNALED_BIT;
-    VK_CHECK(vkCreateFence(ctx.device(), &fence, nullptr, &f.done));
-    VkSemaphoreCreateInfo sem{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
-    VK_CHECK(vkCreateSemaphore(ctx.device(), &sem, nullptr, &f.acquired));
+    f.cmd = vk::CommandBuffer(ctx.device(), ctx.command_pool());
+    f.done = vk::make_fence(ctx.device(), true);
+    f.acquired = vk::make_semaphore(ctx.device());
   }
   rebuild();
 }
 
 SwapchainTarget::~SwapchainTarget() {
-  VkDevice device = ctx_.device();
-  vkDeviceWaitIdle(device);
+  vkDeviceWaitIdle(ctx_.device());
   for (Frame& f : frames_) {
     for (auto& d : f.deferred) d();
     f.deferred.clear();
-    f.readback.reset();
-    vkDestroyFence(device, f.done, nullptr);
-    vkDestroySemaphore(device, f.acquired, nullptr);
-    vkFreeCommandBuffers(device, ctx_.command_pool(), 1, &f.cmd);
   }
   destroy_swapchain();
-  vkDestroyRenderPass(device, render_pass_, nullptr);
-}
+}  // the owners release the rest, frames first
 
 void SwapchainTarget::destroy_swapchain() {
-  VkDevice device = ctx_.device();
-  for (VkFramebuffer fb : framebuffers_) vkDestroyFramebuffer(device, fb, nullptr);
-  for (VkImageView v : views_) vkDestroyImageView(device, v, nullptr);
-  for (VkSemaphore s : rendered_) vkDestroySemaphore(device, s, nullptr);
+  // Views and framebuffers of the swapchain's images go before the swapchain itself.
   framebuffers_.clear();
   views_.clear();
   rendered_.clear();
   images_.clear();
   depth_.reset();
-  if (swapchain_ != VK_NULL_HANDLE) vkDestroySwapchainKHR(device, swapchain_, nullptr);
-  swapchain_ = VK_NULL_HANDLE;
+  swapchain_.reset();
 }
 
 bool SwapchainTarget::rebuild() {
@@ -81,8 +63,6 @@ bool SwapchainTarget::rebuild() {
     for (auto& d : f.deferred) d();
     f.deferred.clear();
   }
-  VkSwapchainKHR old = swapchain_;
-  swapchain_ = VK_NULL_HANDLE;
   VkSwapchainCreateInfoKHR info{VK_STRUCTURE_TYPE_SWAPCHAIN_CREATE_INFO_KHR};
   info.surface = ctx_.surface();
   info.minImageCount = std::max(caps.minImageCount, 2u);
@@ -98,15 +78,12 @@ bool SwapchainTarget::rebuild() {
   if (!(caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR)) info.compositeAlpha = VK_COMPOSITE_ALPHA_INHERIT_BIT_KHR;
   info.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available; the frame rate follows the display
   info.clipped = VK_TRUE;
-  info.oldSwapchain = old;
-  const VkResult r = vkCreateSwapchainKHR(device, &info, nullptr, &swapchain_);
-  if (old != VK_NULL_HANDLE) {
-    VkSwapchainKHR keep = swapchain_;
-    swapchain_ = old;
-    destroy_swapchain();
-    swapchain_ = keep;
-  }
+  info.oldSwapchain = swapchain_;
+  VkSwapchainKHR created = VK_NULL_HANDLE;
+  const VkResult r = vkCreateSwapchainKHR(device, &info, nullptr, &created);
+  destroy_swapchain();  // the old one is retired either way
   if (r != VK_SUCCESS) throw_vulkan_error("vkCreateSwapchainKHR", r, __FILE__, __LINE__);
+  swapchain_ = vk::Swapchain(device, created);
   extent_ = extent;
   uint32_t count = 0;
   VK_CHECK(vkGetSwapchainImagesKHR(device, swapchain_, &count, nullptr));
@@ -114,29 +91,9 @@ bool SwapchainTarget::rebuild() {
   VK_CHECK(vkGetSwapchainImagesKHR(device, swapchain_, &count, images_.data()));
   depth_ = vk::Image(ctx_, extent_, vk::depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
   for (VkImage image : images_) {
-    VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
-    view.image = image;
-    view.viewType = VK_IMAGE_VIEW_TYPE_2D;
-    view.format = format_;
-    view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    VkImageView v;
-    VK_CHECK(vkCreateImageView(device, &view, nullptr, &v));
-    views_.push_back(v);
-    VkImageView attachments[2] = {v, depth_.view()};
-    VkFramebufferCreateInfo fb{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
-    fb.renderPass = render_pass_;
-    fb.attachmentCount = 2;
-    fb.pAttachments = attachments;
-    fb.width = extent_.width;
-    fb.height = extent_.height;
-    fb.layers = 1;
-    VkFramebuffer framebuffer;
-    VK_CHECK(vkCreateFramebuffer(device, &fb, nullptr, &framebuffer));
-    framebuffers_.push_back(framebuffer);
-    VkSemaphoreCreateInfo sem{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
-    VkSemaphore s;
-    VK_CHECK(vkCreateSemaphore(device, &sem, nullptr, &s));
-    rendered_.push_back(s);
+    views_.push_back(vk::make_image_view(device, image, format_, VK_IMAGE_ASPECT_COLOR_BIT));
+    framebuffers_.push_back(vk::make_framebuffer(device, render_pass_, {views_.back(), depth_.view()}, extent_));
+    rendered_.push_back(vk::make_semaphore(device));
   }
   stale_ = false;
   ++rebuilds_;
@@ -144,7 +101,8 @@ bool SwapchainTarget::rebuild() {
 }
 
 void SwapchainTarget::wait_frame(Frame& f) {
-  VK_CHECK(vkWaitForFences(ctx_.device(), 1, &f.done, VK_TRUE, UINT64_MAX));
+  const VkFence done = f.done;
+  VK_CHECK(vkWaitForFences(ctx_.device(), 1, &done, VK_TRUE, UINT64_MAX));
   for (auto& d : f.deferred) d();
   f.deferred.clear();
   if (f.screenshot_pending) {
@@ -179,7 +137,8 @@ bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array
   }
   if (r != VK_SUCCESS && r != VK_SUBOPTIMAL_KHR) throw_vulkan_error("vkAcquireNextImageKHR", r, __FILE__, __LINE__);
   if (r == VK_SUBOPTIMAL_KHR) stale_ = true;  // present this one, rebuild before the next
-  VK_CHECK(vkResetFences(ctx_.device(), 1, &f.done));
+  const VkFence done = f.done;
+  VK_CHECK(vkResetFences(ctx_.device(), 1, &done));
   VK_CHECK(vkResetCommandBuffer(f.cmd, 0));
   VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -204,36 +163,39 @@ bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array
   if (screenshot_requested_) {
     const VkDeviceSize bytes = VkDeviceSize{extent_.width} * extent_.height * 4;
     if (f.readback.size() != bytes) f.readback = vk::Buffer(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
-    vk::transition(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
-                   VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT,
-                   VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT);
+    vk::image_barrier(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
+                      VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, {VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT},
+                      {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT});
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
     region.imageExtent = {extent_.width, extent_.height, 1};
     vkCmdCopyImageToBuffer(f.cmd, images_[image], VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, f.readback.handle(), 1, &region);
-    vk::transition(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
-                   VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT,
-                   VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0);
+    vk::image_barrier(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                      VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT},
+                      {VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, 0});
     f.screenshot_pending = true;
     f.screenshot_extent = extent_;
     screenshot_requested_ = false;
   }
   VK_CHECK(vkEndCommandBuffer(f.cmd));
   const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+  const VkSemaphore acquired = f.acquired, rendered = rendered_[image];
+  const VkCommandBuffer cmd = f.cmd;
+  const VkSwapchainKHR swapchain = swapchain_;
   VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   submit.waitSemaphoreCount = 1;
-  submit.pWaitSemaphores = &f.acquired;
+  submit.pWaitSemaphores = &acquired;
   submit.pWaitDstStageMask = &wait_stage;
   submit.commandBufferCount = 1;
-  submit.pCommandBuffers = &f.cmd;
+  submit.pCommandBuffers = &cmd;
   submit.signalSemaphoreCount = 1;
-  submit.pSignalSemaphores = &rendered_[image];
+  submit.pSignalSemaphores = &rendered;
   VK_CHECK(vkQueueSubmit(ctx_.queue(), 1, &submit, f.done));
   VkPresentInfoKHR present{VK_STRUCTURE_TYPE_PRESENT_INFO_KHR};
   present.waitSemaphoreCount = 1;
-  present.pWaitSemaphores = &rendered_[image];
+  present.pWaitSemaphores = &rendered;
   present.swapchainCount = 1;
-  present.pSwapchains = &swapchain_;
+  present.pSwapchains = &swapchain;
   present.pImageIndices = &image;
   r = vkQueuePresentKHR(ctx_.queue(), &present);
   if (r == VK_ERROR_OUT_OF_DATE_KHR || r == VK_SUBOPTIMAL_KHR) stale_ = true;

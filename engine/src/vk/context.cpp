@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "engine/vk/check.h"
+#include "engine/vk/pipeline.h"
 
 namespace engine::vk {
 
@@ -100,12 +101,13 @@ Context::Context(const ContextOptions& options)
   info.ppEnabledExtensionNames = extensions.data();
   if (validation) info.pNext = &messenger;  // also covers instance creation and destruction
   VK_CHECK(vkCreateInstance(&info, nullptr, &instance_));
-  if (validation) {
-    auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
-        vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
-    VK_CHECK(create(instance_, &messenger, nullptr, &messenger_));
-  }
-  try {
+  try {  // from here on, whatever fails releases what was made before it
+    if (validation) {
+      auto create = reinterpret_cast<PFN_vkCreateDebugUtilsMessengerEXT>(
+          vkGetInstanceProcAddr(instance_, "vkCreateDebugUtilsMessengerEXT"));
+      if (create == nullptr) throw std::runtime_error("vkCreateDebugUtilsMessengerEXT is missing from the validation layer");
+      VK_CHECK(create(instance_, &messenger, nullptr, &messenger_));
+    }
     if (options.make_surface) surface_ = options.make_surface(instance_);
     choose_device(options.swapchain);
   } catch (...) {
@@ -228,28 +230,20 @@ uint32_t Context::memory_type(uint32_t type_bits, VkMemoryPropertyFlags required
 }
 
 void Context::immediate_submit(const std::function<void(VkCommandBuffer)>& record) const {
-  VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-  alloc.commandPool = pool_;
-  alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  alloc.commandBufferCount = 1;
-  VkCommandBuffer cmd;
-  VK_CHECK(vkAllocateCommandBuffers(device_, &alloc, &cmd));
+  const CommandBuffer cmd(device_, pool_);
   VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   VK_CHECK(vkBeginCommandBuffer(cmd, &begin));
   record(cmd);
   VK_CHECK(vkEndCommandBuffer(cmd));
-  VkFenceCreateInfo fence_info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-  VkFence fence;
-  VK_CHECK(vkCreateFence(device_, &fence_info, nullptr, &fence));
+  const Fence fence = make_fence(device_, false);
+  const VkCommandBuffer raw = cmd;
   VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   submit.commandBufferCount = 1;
-  submit.pCommandBuffers = &cmd;
-  const VkResult r = vkQueueSubmit(queue_, 1, &submit, fence);
-  if (r == VK_SUCCESS) vkWaitForFences(device_, 1, &fence, VK_TRUE, UINT64_MAX);
-  vkDestroyFence(device_, fence, nullptr);
-  vkFreeCommandBuffers(device_, pool_, 1, &cmd);
-  if (r != VK_SUCCESS) throw_vulkan_error("vkQueueSubmit", r, __FILE__, __LINE__);
+  submit.pCommandBuffers = &raw;
+  VK_CHECK(vkQueueSubmit(queue_, 1, &submit, fence));
+  const VkFence wait = fence;
+  VK_CHECK(vkWaitForFences(device_, 1, &wait, VK_TRUE, UINT64_MAX));
 }
 
 }  // namespace engine::vk

@@ -4,16 +4,16 @@
 
 namespace engine::vk {
 
-VkShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t bytes) {
+ShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t bytes) {
   VkShaderModuleCreateInfo info{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
   info.codeSize = bytes;
   info.pCode = code;
   VkShaderModule module;
   VK_CHECK(vkCreateShaderModule(device, &info, nullptr, &module));
-  return module;
+  return {device, module};
 }
 
-VkDescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages) {
+DescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages) {
   std::vector<VkDescriptorSetLayoutBinding> bindings(count);
   for (uint32_t i = 0; i < count; ++i) bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr};
   VkDescriptorSetLayoutCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
@@ -21,11 +21,11 @@ VkDescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkSha
   info.pBindings = bindings.data();
   VkDescriptorSetLayout layout;
   VK_CHECK(vkCreateDescriptorSetLayout(device, &info, nullptr, &layout));
-  return layout;
+  return {device, layout};
 }
 
-VkPipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
-                                      VkShaderStageFlags push_stages) {
+PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
+                                    VkShaderStageFlags push_stages) {
   VkPushConstantRange range{push_stages, 0, push_bytes};
   VkPipelineLayoutCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
   info.setLayoutCount = set != VK_NULL_HANDLE ? 1 : 0;
@@ -34,22 +34,81 @@ VkPipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set
   info.pPushConstantRanges = &range;
   VkPipelineLayout layout;
   VK_CHECK(vkCreatePipelineLayout(device, &info, nullptr, &layout));
-  return layout;
+  return {device, layout};
 }
 
-VkPipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes) {
-  VkShaderModule module = make_shader(device, code, bytes);
+Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes) {
+  const ShaderModule module = make_shader(device, code, bytes);
   VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
   info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
   info.layout = layout;
   VkPipeline pipeline;
-  const VkResult r = vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline);
-  vkDestroyShaderModule(device, module, nullptr);
-  if (r != VK_SUCCESS) throw_vulkan_error("vkCreateComputePipelines", r, __FILE__, __LINE__);
-  return pipeline;
+  VK_CHECK(vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
+  return {device, pipeline};
 }
 
-VkPipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d) {
+DescriptorPool make_descriptor_pool(VkDevice device, std::initializer_list<VkDescriptorPoolSize> sizes, uint32_t max_sets,
+                                    VkDescriptorPoolCreateFlags flags) {
+  VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  info.flags = flags;
+  info.maxSets = max_sets;
+  info.poolSizeCount = static_cast<uint32_t>(sizes.size());
+  info.pPoolSizes = sizes.begin();
+  VkDescriptorPool pool;
+  VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
+  return {device, pool};
+}
+
+QueryPool make_timestamp_pool(VkDevice device, uint32_t count) {
+  VkQueryPoolCreateInfo info{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+  info.queryType = VK_QUERY_TYPE_TIMESTAMP;
+  info.queryCount = count;
+  VkQueryPool pool;
+  VK_CHECK(vkCreateQueryPool(device, &info, nullptr, &pool));
+  vkResetQueryPool(device, pool, 0, count);
+  return {device, pool};
+}
+
+Fence make_fence(VkDevice device, bool signalled) {
+  VkFenceCreateInfo info{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  if (signalled) info.flags = VK_FENCE_CREATE_SIGNALED_BIT;
+  VkFence fence;
+  VK_CHECK(vkCreateFence(device, &info, nullptr, &fence));
+  return {device, fence};
+}
+
+Semaphore make_semaphore(VkDevice device) {
+  VkSemaphoreCreateInfo info{VK_STRUCTURE_TYPE_SEMAPHORE_CREATE_INFO};
+  VkSemaphore semaphore;
+  VK_CHECK(vkCreateSemaphore(device, &info, nullptr, &semaphore));
+  return {device, semaphore};
+}
+
+ImageView make_image_view(VkDevice device, VkImage image, VkFormat format, VkImageAspectFlags aspect) {
+  VkImageViewCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+  info.image = image;
+  info.viewType = VK_IMAGE_VIEW_TYPE_2D;
+  info.format = format;
+  info.subresourceRange = {aspect, 0, 1, 0, 1};
+  VkImageView view;
+  VK_CHECK(vkCreateImageView(device, &info, nullptr, &view));
+  return {device, view};
+}
+
+Framebuffer make_framebuffer(VkDevice device, VkRenderPass pass, std::initializer_list<VkImageView> attachments, VkExtent2D extent) {
+  VkFramebufferCreateInfo info{VK_STRUCTURE_TYPE_FRAMEBUFFER_CREATE_INFO};
+  info.renderPass = pass;
+  info.attachmentCount = static_cast<uint32_t>(attachments.size());
+  info.pAttachments = attachments.begin();
+  info.width = extent.width;
+  info.height = extent.height;
+  info.layers = 1;
+  VkFramebuffer framebuffer;
+  VK_CHECK(vkCreateFramebuffer(device, &info, nullptr, &framebuffer));
+  return {device, framebuffer};
+}
+
+Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d) {
   VkPipelineShaderStageCreateInfo stages[2] = {
       {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_VERTEX_BIT, d.vertex, "main", nullptr},
       {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_FRAGMENT_BIT, d.fragment, "main", nullptr}};
@@ -107,10 +166,10 @@ VkPipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d
   info.renderPass = d.render_pass;
   VkPipeline pipeline;
   VK_CHECK(vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
-  return pipeline;
+  return {device, pipeline};
 }
 
-VkRenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout) {
+RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout) {
   VkAttachmentDescription attachments[2] = {};
   attachments[0].format = colour_format;
   attachments[0].samples = VK_SAMPLE_COUNT_1_BIT;
@@ -155,7 +214,15 @@ VkRenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLa
   rp.pDependencies = deps;
   VkRenderPass pass;
   VK_CHECK(vkCreateRenderPass(device, &rp, nullptr, &pass));
-  return pass;
+  return {device, pass};
+}
+
+CommandBuffer::CommandBuffer(VkDevice device, VkCommandPool pool) : device_(device), pool_(pool) {
+  VkCommandBufferAllocateInfo alloc{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  alloc.commandPool = pool;
+  alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+  alloc.commandBufferCount = 1;
+  VK_CHECK(vkAllocateCommandBuffers(device, &alloc, &handle_));
 }
 
 }  // namespace engine::vk

@@ -75,7 +75,7 @@ class MeshRenderer {
   vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_;
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_;
   vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_;
-  vk::QueryPool queries_;  // 8 timestamps per frame: normals, mesh, pick, overlay (begin, end)
+  vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
 
 }  // namespace engine

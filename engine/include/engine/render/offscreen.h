@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "engine/render/target.h"
+#include "engine/vk/owned.h"
 #include "engine/vk/resources.h"
 
 namespace engine {
@@ -39,8 +40,8 @@ class OffscreenTarget final : public RenderTarget {
   const vk::Context& ctx_;
   VkExtent2D extent_;
   vk::Image colour_, depth_;
-  VkRenderPass render_pass_ = VK_NULL_HANDLE;
-  VkFramebuffer framebuffer_ = VK_NULL_HANDLE;
+  vk::RenderPass render_pass_;
+  vk::Framebuffer framebuffer_;
   vk::Buffer readback_;
   std::vector<uint8_t> pixels_;
 };

@@ -8,6 +8,7 @@
 
 #include "engine/render/target.h"
 #include "engine/render/window.h"
+#include "engine/vk/owned.h"
 #include "engine/vk/resources.h"
 
 namespace engine {
@@ -38,9 +39,9 @@ class SwapchainTarget final : public RenderTarget {
 
  private:
   struct Frame {
-    VkCommandBuffer cmd = VK_NULL_HANDLE;
-    VkFence done = VK_NULL_HANDLE;
-    VkSemaphore acquired = VK_NULL_HANDLE;
+    vk::CommandBuffer cmd;
+    vk::Fence done;
+    vk::Semaphore acquired;
     std::vector<std::function<void()>> deferred;
     vk::Buffer readback;  // the screenshot copy, when one was asked for
     bool screenshot_pending = false;
@@ -52,14 +53,15 @@ class SwapchainTarget final : public RenderTarget {
 
   const vk::Context& ctx_;
   const Window& window_;
-  VkSwapchainKHR swapchain_ = VK_NULL_HANDLE;
+  // Declared so that the reverse order destroys what depends on a thing before it.
+  vk::Swapchain swapchain_;
   VkFormat format_ = VK_FORMAT_B8G8R8A8_UNORM;
   VkExtent2D extent_{0, 0};
-  VkRenderPass render_pass_ = VK_NULL_HANDLE;
-  std::vector<VkImage> images_;
-  std::vector<VkImageView> views_;
-  std::vector<VkFramebuffer> framebuffers_;
-  std::vector<VkSemaphore> rendered_;  // per swapchain image: presentation waits on it
+  vk::RenderPass render_pass_;
+  std::vector<VkImage> images_;  // owned by the swapchain
+  std::vector<vk::ImageView> views_;
+  std::vector<vk::Framebuffer> framebuffers_;
+  std::vector<vk::Semaphore> rendered_;  // per swapchain image: presentation waits on it
   vk::Image depth_;
   Frame frames_[2];
   int frame_ = 0;

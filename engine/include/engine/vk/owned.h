@@ -1,6 +1,9 @@
 #pragma once
-// A move-only owner for any Vulkan object destroyed by vkDestroyX(device, handle, allocator): pipelines,
-// layouts, descriptor pools, query pools, render passes, framebuffers.
+// The engine's one ownership convention: every Vulkan handle it creates is held, from the moment it is
+// created, by a move-only owner that destroys it: Owned<> for objects destroyed by vkDestroyX(device,
+// handle, allocator), CommandBuffer for command buffers, Buffer and Image (resources.h) for memory-backed
+// ones, and Context for the instance, its messenger and surface, the device and the command pool. So
+// nothing leaks when a later call throws, and destruction order is the members' reverse declaration order.
 #include <vulkan/vulkan.h>
 
 #include <utility>
@@ -37,6 +40,7 @@ class Owned {
   T handle_ = VK_NULL_HANDLE;
 };
 
+using ShaderModule = Owned<VkShaderModule, vkDestroyShaderModule>;
 using Pipeline = Owned<VkPipeline, vkDestroyPipeline>;
 using PipelineLayout = Owned<VkPipelineLayout, vkDestroyPipelineLayout>;
 using DescriptorSetLayout = Owned<VkDescriptorSetLayout, vkDestroyDescriptorSetLayout>;
@@ -44,5 +48,43 @@ using DescriptorPool = Owned<VkDescriptorPool, vkDestroyDescriptorPool>;
 using QueryPool = Owned<VkQueryPool, vkDestroyQueryPool>;
 using RenderPass = Owned<VkRenderPass, vkDestroyRenderPass>;
 using Framebuffer = Owned<VkFramebuffer, vkDestroyFramebuffer>;
+using ImageView = Owned<VkImageView, vkDestroyImageView>;
+using Fence = Owned<VkFence, vkDestroyFence>;
+using Semaphore = Owned<VkSemaphore, vkDestroySemaphore>;
+using Swapchain = Owned<VkSwapchainKHR, vkDestroySwapchainKHR>;
+
+// A primary command buffer from a pool, freed back to it.
+class CommandBuffer {
+ public:
+  CommandBuffer() = default;
+  CommandBuffer(VkDevice device, VkCommandPool pool);  // allocates one
+  ~CommandBuffer() { reset(); }
+  CommandBuffer(CommandBuffer&& o) noexcept
+      : device_(std::exchange(o.device_, VK_NULL_HANDLE)), pool_(std::exchange(o.pool_, VK_NULL_HANDLE)),
+        handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
+  CommandBuffer& operator=(CommandBuffer&& o) noexcept {
+    if (this != &o) {
+      reset();
+      device_ = std::exchange(o.device_, VK_NULL_HANDLE);
+      pool_ = std::exchange(o.pool_, VK_NULL_HANDLE);
+      handle_ = std::exchange(o.handle_, VK_NULL_HANDLE);
+    }
+    return *this;
+  }
+  CommandBuffer(const CommandBuffer&) = delete;
+  CommandBuffer& operator=(const CommandBuffer&) = delete;
+
+  VkCommandBuffer get() const { return handle_; }
+  operator VkCommandBuffer() const { return handle_; }  // NOLINT: passes straight into Vulkan calls
+  void reset() {
+    if (handle_ != VK_NULL_HANDLE) vkFreeCommandBuffers(device_, pool_, 1, &handle_);
+    handle_ = VK_NULL_HANDLE;
+  }
+
+ private:
+  VkDevice device_ = VK_NULL_HANDLE;
+  VkCommandPool pool_ = VK_NULL_HANDLE;
+  VkCommandBuffer handle_ = VK_NULL_HANDLE;
+};
 
 }  // namespace engine::vk

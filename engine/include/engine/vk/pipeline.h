@@ -1,23 +1,35 @@
 #pragma once
-// Shader modules from embedded SPIR-V, and the few pipelines the renderer needs.
+// Shader modules from embedded SPIR-V, the few pipelines the renderer needs, and the small objects around
+// them. Every make_* returns an owner (owned.h), so a throw between two of them leaks nothing.
 #include <vulkan/vulkan.h>
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
+
+#include "engine/vk/owned.h"
 
 namespace engine::vk {
 
-VkShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t bytes);
+ShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t bytes);
 
 // A descriptor set layout of `count` storage buffers at bindings 0..count-1, for `stages`.
-VkDescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages);
+DescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages);
 
 // A pipeline layout with one set layout (or none) and one push-constant range of `push_bytes`.
-VkPipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
-                                      VkShaderStageFlags push_stages);
+PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
+                                    VkShaderStageFlags push_stages);
 
-VkPipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes);
+Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes);
+
+DescriptorPool make_descriptor_pool(VkDevice device, std::initializer_list<VkDescriptorPoolSize> sizes, uint32_t max_sets,
+                                    VkDescriptorPoolCreateFlags flags = 0);
+QueryPool make_timestamp_pool(VkDevice device, uint32_t count);  // reset from the host, ready to write
+Fence make_fence(VkDevice device, bool signalled);
+Semaphore make_semaphore(VkDevice device);
+ImageView make_image_view(VkDevice device, VkImage image, VkFormat format, VkImageAspectFlags aspect);
+Framebuffer make_framebuffer(VkDevice device, VkRenderPass pass, std::initializer_list<VkImageView> attachments, VkExtent2D extent);
 
 struct VertexBinding {
   uint32_t stride;
@@ -34,12 +46,12 @@ struct GraphicsPipelineDesc {
   VkCompareOp depth_compare = VK_COMPARE_OP_LESS;
 };
 
-VkPipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& desc);
+Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& desc);
 
 // The classic render pass both targets use (and Dear ImGui 1.86's backend needs): one colour attachment,
 // cleared, stored, ending in `colour_final_layout`; one D32 depth attachment, cleared, not stored; one
 // subpass; dependencies that order it after earlier attachment writes and transfers and before a copy.
 inline constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
-VkRenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout);
+RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout);
 
 }  // namespace engine::vk

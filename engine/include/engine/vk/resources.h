@@ -62,11 +62,6 @@ class Image {
   VkExtent2D extent_{};
 };
 
-// Records a layout transition with a full pipeline barrier between the given stages.
-void transition(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to,
-                VkPipelineStageFlags src_stage, VkAccessFlags src_access, VkPipelineStageFlags dst_stage,
-                VkAccessFlags dst_access);
-
 // A buffer filled from host data through a staging copy (device-local when the device has such memory).
 Buffer upload_buffer(const Context& ctx, const void* data, VkDeviceSize size, VkBufferUsageFlags usage);
 
