@@ -1,5 +1,5 @@
-# The mathematics: mesh, mesh I/O, diagnostics, generators (and, next, the ARAP solver). Eigen only in its
-# public interface; the I/O uses tinyobjloader and fmt privately.
+# The mathematics: mesh, mesh I/O, diagnostics, generators, constraints files and the ARAP solver. Eigen
+# only in its public interface; tinyobjloader, fmt, nlohmann/json and METIS privately.
 add_library(arap_core
   src/diagnostics.cpp
   src/generate.cpp

@@ -20,11 +20,14 @@ arap_test(arap_mesh_tests
   arap/real_meshes_test.cpp
 )
 arap_test(arap_solver_tests
+  arap/cells_test.cpp
   arap/constraints_test.cpp
+  arap/factor_test.cpp
   arap/rotation_test.cpp
   arap/solver_test.cpp
+  arap/thread_pool_test.cpp
 )
-# The factor and rotation-batch tests reach internal headers (and their Vec4, see arap/CMakeLists.txt on -Wpsabi).
+# The cells, factor, thread pool and rotation-batch tests reach internal headers (and their Vec4, see arap/CMakeLists.txt on -Wpsabi).
 target_include_directories(arap_solver_tests PRIVATE ${PROJECT_SOURCE_DIR}/arap/src)
 target_compile_options(arap_solver_tests PRIVATE -Wno-psabi)
 arap_test(arap_cli_tests tools/cli_test.cpp)
@@ -58,7 +61,8 @@ option(ARAP_TSAN_TESTS "Build and run the worker tests under ThreadSanitizer too
 if(ARAP_TSAN_TESTS AND NOT ARAP_SANITIZE)
   get_target_property(arap_core_sources arap_core SOURCES)
   list(TRANSFORM arap_core_sources PREPEND ${PROJECT_SOURCE_DIR}/arap/)
-  add_executable(arap_worker_tests_tsan engine/worker_test.cpp ${PROJECT_SOURCE_DIR}/engine/src/editor/solver_worker.cpp ${arap_core_sources})
+  add_executable(arap_worker_tests_tsan engine/worker_test.cpp arap/thread_pool_test.cpp
+                 ${PROJECT_SOURCE_DIR}/engine/src/editor/solver_worker.cpp ${arap_core_sources})
   target_include_directories(arap_worker_tests_tsan PRIVATE ${PROJECT_SOURCE_DIR}/arap/include ${PROJECT_SOURCE_DIR}/arap/src
                              ${PROJECT_SOURCE_DIR}/engine/include)
   target_compile_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread -g -O1 ${ARAP_KERNEL_OPTIONS})

@@ -7,7 +7,8 @@
 // and both reduce to gathers over each vertex's one-ring with precomputed rest-pose vectors:
 //   S_i = sum_{m in N(i)} u_im (p'_m - p'_i)^T           (covariance)
 //   b_i = R_i v_ii + sum_{m in N(i)} R_m v_im             (right-hand side of L_w p' = b)
-//   deformed_sq_i = K/2 sum_{m in N(i)} w_im |p'_m - p'_i|^2 = sum of the cell's c |e'|^2
+//   deformed_sq_i = K/2 sum_{m in N(i)} w_im |p'_m - p'_i|^2   (summed over i: the sum of c |e'|^2 over
+//                                                           all terms; per cell only for spokes)
 // with K the number of cells a term belongs to per triangle (2 for spokes, 3 for spokes and rims). One
 // pass per vertex and no scatter: the loops run in parallel without conflicts, and each vertex's result
 // is the same whatever the thread count.

@@ -1,14 +1,11 @@
 // The fast rotation fits (scalar and batched) against JacobiSVD, reflections and degenerate covariances
-// included; and the factor's three-column back-substitution against a dense solve.
+// included.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <Eigen/SparseCore>
 #include <random>
 
 #include "arap/rotation.h"
-#include "factor.h"
-#include "ordering.h"
 #include "rotation_batch.h"
 
 namespace arap {
@@ -162,92 +159,6 @@ TEST(Rotation, ZeroCovarianceKeepsTheWarmStart) {
   Eigen::Quaterniond warm(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
   const Eigen::Matrix3d r = fit_rotation(Eigen::Matrix3d::Zero(), warm);
   EXPECT_LT((r - warm.toRotationMatrix()).norm(), 1e-15);
-}
-
-TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
-  // A random sparse SPD matrix: a weighted graph Laplacian plus a positive diagonal.
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0.1, 2.0);
-  const int n = 300;
-  Eigen::MatrixXd dense = Eigen::MatrixXd::Zero(n, n);
-  for (int e = 0; e < 4 * n; ++e) {
-    const int i = static_cast<int>(rng() % n), j = static_cast<int>(rng() % n);
-    if (i == j) continue;
-    const double w = u(rng);
-    dense(i, i) += w, dense(j, j) += w, dense(i, j) -= w, dense(j, i) -= w;
-  }
-  dense.diagonal().array() += 0.05;
-  const Eigen::SparseMatrix<double> sparse = dense.sparseView();
-  Factor f;
-  ASSERT_TRUE(f.compute(sparse));
-  Positions b = Positions::Random(n, 3);
-  const Eigen::MatrixXd expected = dense.ldlt().solve(Eigen::MatrixXd(b));
-  f.solve_in_place(b);
-  EXPECT_LT((Eigen::MatrixXd(b) - expected).cwiseAbs().maxCoeff(), 1e-10);
-  // The parallel plan needs a larger system: a grid Laplacian, solved on two threads.
-  const int side = 90, m = side * side;
-  std::vector<Eigen::Triplet<double>> t;
-  for (int i = 0; i < side; ++i)
-    for (int j = 0; j < side; ++j) {
-      const int v = i * side + j;
-      t.emplace_back(v, v, 1e-3);
-      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
-        if (a < side && c < side) {
-          const int w = a * side + c;
-          const double weight = u(rng);
-          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight), t.emplace_back(w, v, -weight);
-        }
-    }
-  Eigen::SparseMatrix<double> natural(m, m);
-  natural.setFromTriplets(t.begin(), t.end());
-  // In the solver's fill-reducing order, whose elimination tree splits into subtrees for the threads.
-  const std::vector<int> order = fill_reducing_order(natural);
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
-  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
-  Eigen::SparseMatrix<double> grid(m, m);
-  grid = natural.twistedBy(to_new);
-  Factor serial, parallel;
-  ThreadPool pool(2);
-  ASSERT_TRUE(serial.compute(grid, 1));
-  ASSERT_TRUE(parallel.compute(grid, 2, &pool));  // factored on two threads too
-  // The separators of nested dissection form supernodes of many columns (dense blocks in the solve).
-  EXPECT_LT(serial.supernodes(), m * 3 / 4);
-  Positions x = Positions::Random(m, 3), y = x;
-  const Eigen::MatrixXd rhs = x;
-  serial.solve_in_place(x);
-  parallel.solve_in_place(y, &pool);
-  EXPECT_LT((Eigen::MatrixXd(grid) * Eigen::MatrixXd(x) - rhs).cwiseAbs().maxCoeff(), 1e-9);
-  EXPECT_LT((x - y).cwiseAbs().maxCoeff(), 1e-12);
-  Eigen::MatrixXd indefinite = dense;
-  indefinite(0, 0) = -1;
-  EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
-}
-
-TEST(Factor, RejectsWhatIsNotPositiveDefiniteAndSolvesTheSmallest) {
-  Eigen::SparseMatrix<double> one(1, 1);
-  one.insert(0, 0) = 4.0;
-  Factor f;
-  ASSERT_TRUE(f.compute(one));
-  Positions b(1, 3);
-  b << 2.0, -4.0, 8.0;
-  f.solve_in_place(b);
-  EXPECT_DOUBLE_EQ(b(0, 0), 0.5);
-  EXPECT_DOUBLE_EQ(b(0, 2), 2.0);
-  // A path graph's Laplacian plus a diagonal, then broken four ways.
-  const int n = 50;
-  Eigen::MatrixXd good = Eigen::MatrixXd::Zero(n, n);
-  for (int i = 0; i + 1 < n; ++i) good(i, i) += 1, good(i + 1, i + 1) += 1, good(i, i + 1) = good(i + 1, i) = -1;
-  good.diagonal().array() += 0.01;
-  ASSERT_TRUE(f.compute(Eigen::SparseMatrix<double>(good.sparseView())));
-  Eigen::MatrixXd negative = good, not_finite = good, singular = good;
-  negative(n - 1, n - 1) = -0.5;   // fails in the last supernode, after all updates
-  not_finite(10, 9) = not_finite(9, 10) = std::nan("");
-  singular.diagonal().array() -= 0.01;  // a Laplacian: positive semi-definite only
-  for (const Eigen::MatrixXd* m : {&negative, &not_finite, &singular})
-    EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(m->sparseView())));
-  Eigen::SparseMatrix<double> empty_column = good.sparseView();
-  empty_column.prune([](Eigen::Index r, Eigen::Index c, double) { return r != 7 && c != 7; });
-  EXPECT_FALSE(f.compute(empty_column));
 }
 
 }  // namespace

@@ -432,6 +432,27 @@ TEST(Solver, WarmStartConvergesQuicklyAfterATinyMove) {
   EXPECT_EQ(solver.factorizations(), 1);
 }
 
+TEST(Solver, ConvergenceIsRelativeSoScaleDoesNotMatter) {
+  // The stop test is on the relative energy change: the same bend of the cactus at a thousandth and a
+  // thousand times its size takes the same iterations (energies scale with the square of the size).
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  SolverOptions o;
+  o.tolerance = 1e-4;
+  o.max_iterations = 1000;
+  std::vector<int> iterations;
+  for (double scale : {1e-3, 1.0, 1e3}) {
+    Mesh scaled = m;
+    scaled.positions *= scale;
+    const Pinning s = bend(scaled, 0.2 * scale, 1.9 * scale, Eigen::RowVector3d(0.8, -0.3, 0.2) * scale);
+    const SolveResult r = make_solver(scaled, s, o).solve();
+    EXPECT_TRUE(r.converged) << "scale " << scale;
+    iterations.push_back(r.iterations);
+  }
+  EXPECT_GT(iterations[1], 5);
+  EXPECT_NEAR(iterations[0], iterations[1], 1);
+  EXPECT_NEAR(iterations[2], iterations[1], 1);
+}
+
 TEST(Solver, FactorsOnlyWhenTheConstrainedSetChanges) {
   const Mesh m = make_bar();
   const Pinning s = bend(m, 0.01, 3.99, Eigen::RowVector3d(1, 0, 0));

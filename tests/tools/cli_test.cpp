@@ -214,6 +214,9 @@ TEST(Cli, RenderWritesAPngAndPicks) {
   EXPECT_EQ(picks[0]["hit"], true);  // the image centre is the trunk
   for (const char* key : {"triangle", "vertex", "barycentric", "position", "depth"}) EXPECT_TRUE(picks[0].contains(key)) << key;
   EXPECT_EQ(picks[1], nlohmann::json({{"hit", false}}));  // a corner is empty
+  const Result verbose = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --pick 1,1 --verbose");
+  ASSERT_EQ(verbose.code, 0) << verbose.out;
+  EXPECT_NE(verbose.out.find("(cpu): chosen"), std::string::npos) << "lavapipe is listed as chosen: " << verbose.out;
 }
 
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {

@@ -32,7 +32,7 @@ void add_render(CLI::App& app) {
     std::string mesh, positions, constraints, camera, background = "255,255,255", out;
     std::vector<std::string> picks;
     int width = 800, height = 600;
-    bool wireframe = false, validation = false;
+    bool wireframe = false, validation = false, verbose = false;
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("render", "Render a mesh offscreen to a PNG and pick pixels on the GPU");
@@ -47,6 +47,7 @@ void add_render(CLI::App& app) {
   cmd->add_option("--out", opts->out, "Write the image (.png)");
   cmd->add_option("--pick", opts->picks, "Pixel X,Y (top-left origin, centres at +0.5): prints the hit as JSON");
   cmd->add_flag("--validation", opts->validation, "Enable the Vulkan validation layers; any message fails the run");
+  cmd->add_flag("--verbose", opts->verbose, "Print every Vulkan device found, which was chosen and why others were not");
   cmd->callback([opts] {
     if (opts->out.empty() && opts->picks.empty()) throw CLI::ValidationError("render", "nothing to do: give --out or --pick");
     int rgb[3];
@@ -88,6 +89,10 @@ void add_render(CLI::App& app) {
     engine::vk::ContextOptions context_options;
     context_options.validation = opts->validation || std::getenv("ARAP_VALIDATION") != nullptr;
     engine::vk::Context ctx(context_options);
+    if (opts->verbose)
+      for (const auto& d : ctx.device_reports())
+        std::cerr << fmt::format("arap: device {} ({}): {}\n", d.name, d.type,
+                                 d.chosen ? "chosen" : d.rejected_because.empty() ? "usable, ranked lower" : d.rejected_because);
     engine::OffscreenTarget target(ctx, static_cast<uint32_t>(opts->width), static_cast<uint32_t>(opts->height));
     engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
     uint32_t* flags = renderer.flags(0);

@@ -22,6 +22,7 @@ enum class Energy {
   spokes_and_rims,  // Chao et al. 2010: cell i holds every edge of the triangles around i
 };
 
+inline constexpr Energy energies[] = {Energy::spokes, Energy::spokes_and_rims};
 const char* to_string(Energy e);
 bool parse_energy(const std::string& text, Energy& out);
 

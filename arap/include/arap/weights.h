@@ -24,6 +24,7 @@ inline constexpr double max_cotangent = 1e4;
 
 CornerWeights corner_weights(const Mesh& mesh, Weights weights);
 
+inline constexpr Weights weight_kinds[] = {Weights::cotangent, Weights::cotangent_clamped, Weights::uniform};
 const char* to_string(Weights w);
 bool parse_weights(const std::string& text, Weights& out);
 

@@ -124,6 +124,17 @@ class ImGuiLayer {
   bool glfw_ = false, vulkan_ = false;
 };
 
+// A combo box over an enum's values, labelled by their to_string names; true when the choice changed.
+template <class Enum, std::size_t N>
+bool combo(const char* label, int& index, const Enum (&values)[N]) {
+  return ImGui::Combo(
+      label, &index, [](void* data, int i, const char** out) {
+        *out = to_string(static_cast<const Enum*>(data)[i]);
+        return true;
+      },
+      const_cast<Enum*>(values), static_cast<int>(N));
+}
+
 class App {
  public:
   explicit App(const EditOptions& o) : options_(o) {}
@@ -281,9 +292,12 @@ void App::panel() {
   }
   if (ImGui::CollapsingHeader("Solver")) {
     arap::SolverOptions o = ed.solver_options();
-    int energy = static_cast<int>(o.energy), weights = static_cast<int>(o.weights);
-    bool changed = ImGui::Combo("energy", &energy, "spokes\0spokes-and-rims\0");
-    changed |= ImGui::Combo("weights", &weights, "cotangent\0cotangent-clamped\0uniform\0");
+    const auto position = [](const auto& values, auto value) {
+      return static_cast<int>(std::find(std::begin(values), std::end(values), value) - std::begin(values));
+    };
+    int energy = position(arap::energies, o.energy), weights = position(arap::weight_kinds, o.weights);
+    bool changed = combo("energy", energy, arap::energies);
+    changed |= combo("weights", weights, arap::weight_kinds);
     changed |= ImGui::SliderInt("iterations", &o.max_iterations, 1, 1000);
     float log_tol = static_cast<float>(std::log10(std::max(o.tolerance, 1e-12)));
     if (ImGui::SliderFloat("log10 tolerance", &log_tol, -12.0f, -1.0f)) {
@@ -292,8 +306,8 @@ void App::panel() {
     }
     changed |= ImGui::SliderInt("threads", &o.threads, 1, 8);
     if (changed) {
-      o.energy = static_cast<arap::Energy>(energy);
-      o.weights = static_cast<arap::Weights>(weights);
+      o.energy = arap::energies[energy];
+      o.weights = arap::weight_kinds[weights];
       ed.set_solver_options(o);
     }
   }
@@ -354,36 +368,34 @@ bool App::run_script() {
     if (!screenshot_path_.empty()) return true;  // a screenshot in flight holds the script
     Editor& ed = *session_.editor;
     ++next_event_;
-    if (e.type == "mouse_move") {
-      glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
-      ed.mouse_move(e.x, e.y);
-    } else if (e.type == "mouse_down" || e.type == "mouse_up") {
-      ed.mouse_button(e.button, e.type == "mouse_down", e.mods);
-    } else if (e.type == "key") {
-      ed.key(e.key, e.mods);
-    } else if (e.type == "scroll") {
-      ed.scroll(e.dy);
-    } else if (e.type == "wait_solver") {
-      if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
-    } else if (e.type == "screenshot") {
-      screenshot_now(e.path);
-      return true;
-    } else if (e.type == "export") {
-      ed.export_pose(e.path);
-    } else if (e.type == "save_constraints") {
-      arap::save_constraints(e.path, ed.constraints());
-    } else if (e.type == "open") {
-      open(e.path);  // a failure shows the error and keeps the session
-      if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
-    } else if (e.type == "load_constraints") {
-      try {
-        ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
-      } catch (const std::exception& ex) {
-        error_ = ex.what();
-        std::cerr << "arap: error: " << error_ << '\n';
-      }
-    } else if (e.type == "quit") {
-      return false;
+    switch (e.type) {
+      case EventType::mouse_move:
+        glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
+        ed.mouse_move(e.x, e.y);
+        break;
+      case EventType::mouse_down:
+      case EventType::mouse_up: ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods); break;
+      case EventType::key: ed.key(e.key, e.mods); break;
+      case EventType::scroll: ed.scroll(e.dy); break;
+      case EventType::wait_solver:
+        if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
+        break;
+      case EventType::screenshot: screenshot_now(e.path); return true;
+      case EventType::export_pose: ed.export_pose(e.path); break;
+      case EventType::save_constraints: arap::save_constraints(e.path, ed.constraints()); break;
+      case EventType::open:
+        open(e.path);  // a failure shows the error and keeps the session
+        if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
+        break;
+      case EventType::load_constraints:
+        try {
+          ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
+        } catch (const std::exception& ex) {
+          error_ = ex.what();
+          std::cerr << "arap: error: " << error_ << '\n';
+        }
+        break;
+      case EventType::quit: return false;
     }
   }
   return true;

@@ -3,6 +3,7 @@
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -24,6 +25,29 @@ int key_code(const std::string& name) {
 }
 
 }  // namespace
+
+const char* to_string(EventType t) {
+  switch (t) {
+    case EventType::mouse_move: return "mouse_move";
+    case EventType::mouse_down: return "mouse_down";
+    case EventType::mouse_up: return "mouse_up";
+    case EventType::key: return "key";
+    case EventType::scroll: return "scroll";
+    case EventType::wait_solver: return "wait_solver";
+    case EventType::screenshot: return "screenshot";
+    case EventType::export_pose: return "export";
+    case EventType::save_constraints: return "save_constraints";
+    case EventType::load_constraints: return "load_constraints";
+    case EventType::open: return "open";
+    case EventType::quit: return "quit";
+  }
+  return "?";
+}
+
+bool takes_path(EventType t) {
+  return t == EventType::screenshot || t == EventType::export_pose || t == EventType::save_constraints ||
+         t == EventType::load_constraints || t == EventType::open;
+}
 
 std::vector<ScriptEvent> load_script(const std::string& path) {
   std::ifstream in(path);
@@ -55,7 +79,14 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
         throw std::runtime_error(fmt::format("{}: 'frame' must be a non-negative integer", where));
       ev.frame = e["frame"].get<int>();
     }
-    ev.type = text("type");
+    const std::string type = text("type");
+    const auto* found = std::find_if(std::begin(event_types), std::end(event_types), [&](EventType t) { return type == to_string(t); });
+    if (found == std::end(event_types)) {
+      std::string known;
+      for (EventType t : event_types) known += fmt::format("{}{}", known.empty() ? "" : ", ", to_string(t));
+      throw std::runtime_error(fmt::format("{}: unknown event type '{}' ({})", where, type, known));
+    }
+    ev.type = *found;
     if (e.contains("mods")) {
       if (!e["mods"].is_array()) throw std::runtime_error(fmt::format("{}: 'mods' must be an array", where));
       for (const auto& m : e["mods"]) {
@@ -66,26 +97,23 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
         else throw std::runtime_error(fmt::format("{}: unknown modifier {} (shift, ctrl, alt)", where, m.dump()));
       }
     }
-    if (ev.type == "mouse_move") {
+    if (ev.type == EventType::mouse_move) {
       ev.x = number("x");
       ev.y = number("y");
-    } else if (ev.type == "mouse_down" || ev.type == "mouse_up") {
+    } else if (ev.type == EventType::mouse_down || ev.type == EventType::mouse_up) {
       const std::string b = e.contains("button") ? text("button") : "left";
       if (b == "left") ev.button = MouseButton::left;
       else if (b == "right") ev.button = MouseButton::right;
       else if (b == "middle") ev.button = MouseButton::middle;
       else throw std::runtime_error(fmt::format("{}: unknown button '{}'", where, b));
-    } else if (ev.type == "key") {
+    } else if (ev.type == EventType::key) {
       const std::string k = text("key");
       ev.key = key_code(k);
       if (ev.key < 0) throw std::runtime_error(fmt::format("{}: unknown key '{}' (A-Z, 0-9, escape, space)", where, k));
-    } else if (ev.type == "scroll") {
+    } else if (ev.type == EventType::scroll) {
       ev.dy = number("dy");
-    } else if (ev.type == "screenshot" || ev.type == "export" || ev.type == "save_constraints" || ev.type == "open" ||
-               ev.type == "load_constraints") {
+    } else if (takes_path(ev.type)) {
       ev.path = text("path");
-    } else if (ev.type != "wait_solver" && ev.type != "quit") {
-      throw std::runtime_error(fmt::format("{}: unknown event type '{}'", where, ev.type));
     }
     events.push_back(ev);
   }
