@@ -71,9 +71,9 @@ struct Factor::Numeric {
 
   bool run(ThreadPool* pool) {
     const int nodes = f.supernodes();
-    head.assign(static_cast<std::size_t>(nodes), -1);
-    next.assign(static_cast<std::size_t>(nodes), -1);
-    position.assign(static_cast<std::size_t>(nodes), 0);
+    head.assign(nodes, -1);
+    next.assign(nodes, -1);
+    position.assign(nodes, 0);
     const std::size_t parts = f.part_nodes_.size();
     const bool parallel = f.runs_parallel(pool);
     std::vector<Workspace> spaces(parallel ? parts : 1);
@@ -83,8 +83,8 @@ struct Factor::Numeric {
         for (int s : part)
           if (!factor_node(s, spaces[0])) return false;
     } else {
-      is_top.assign(static_cast<std::size_t>(nodes), 0);
-      for (int s : f.top_nodes_) is_top[static_cast<std::size_t>(s)] = 1;
+      is_top.assign(nodes, 0);
+      for (int s : f.top_nodes_) is_top[s] = 1;
       std::vector<char> ok(parts, 1);
       pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
         for (std::size_t p = begin; p < end; ++p)
@@ -105,40 +105,40 @@ struct Factor::Numeric {
   }
 
   void link(int d, int target, Workspace& w) {
-    if (!is_top.empty() && is_top[static_cast<std::size_t>(target)]) {
+    if (!is_top.empty() && is_top[target]) {
       w.deferred.emplace_back(d, target);
       return;
     }
-    next[static_cast<std::size_t>(d)] = head[static_cast<std::size_t>(target)];
-    head[static_cast<std::size_t>(target)] = d;
+    next[d] = head[target];
+    head[target] = d;
   }
 
   bool factor_node(int s, Workspace& w) {
     const auto& first_column = f.first_column_;
     const auto& row_start = f.row_start_;
-    const int c0 = first_column[static_cast<std::size_t>(s)], c1 = first_column[static_cast<std::size_t>(s) + 1], k = c1 - c0;
-    const int* rows = f.rows_.data() + row_start[static_cast<std::size_t>(s)];
-    const int m = row_start[static_cast<std::size_t>(s) + 1] - row_start[static_cast<std::size_t>(s)], h = k + m;
+    const int c0 = first_column[s], c1 = first_column[s + 1], k = c1 - c0;
+    const int* rows = f.rows_.data() + row_start[s];
+    const int m = row_start[s + 1] - row_start[s], h = k + m;
     int* relative = w.relative.data();
     for (int a = 0; a < k; ++a) relative[c0 + a] = a;
     for (int i = 0; i < m; ++i) relative[rows[i]] = k + i;
     w.block.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(k), 0.0);
     Eigen::Map<Eigen::MatrixXd> block(w.block.data(), h, k);
     for (int c = c0; c < c1; ++c)
-      for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
-        block(relative[lower_row[static_cast<std::size_t>(q)]], c - c0) += lower_value[static_cast<std::size_t>(q)];
-    for (int d = head[static_cast<std::size_t>(s)]; d >= 0;) {
-      const int after = next[static_cast<std::size_t>(d)];
-      const int kd = first_column[static_cast<std::size_t>(d) + 1] - first_column[static_cast<std::size_t>(d)];
-      const int* rd = f.rows_.data() + row_start[static_cast<std::size_t>(d)];
-      const int md = row_start[static_cast<std::size_t>(d) + 1] - row_start[static_cast<std::size_t>(d)];
-      const int p = position[static_cast<std::size_t>(d)];
+      for (int q = lower_start[c]; q < lower_start[c + 1]; ++q)
+        block(relative[lower_row[q]], c - c0) += lower_value[q];
+    for (int d = head[s]; d >= 0;) {
+      const int after = next[d];
+      const int kd = first_column[d + 1] - first_column[d];
+      const int* rd = f.rows_.data() + row_start[d];
+      const int md = row_start[d + 1] - row_start[d];
+      const int p = position[d];
       int q = p;
       while (q < md && rd[q] < c1) ++q;
-      const double* ld = f.values_.data() + f.value_start_[static_cast<std::size_t>(d)] + triangle(static_cast<std::size_t>(kd));
+      const double* ld = f.values_.data() + f.value_start_[d] + triangle(static_cast<std::size_t>(kd));
       update_supernode(ld, md, kd, p, md - p, q - p, rd + p, relative, c0, block.data(), h);
-      position[static_cast<std::size_t>(d)] = q;
-      if (q < md) link(d, node_of[static_cast<std::size_t>(rd[q])], w);
+      position[d] = q;
+      if (q < md) link(d, node_of[rd[q]], w);
       d = after;
     }
     // Dense Cholesky of the diagonal block, then the rows below: X L^T = F_below.
@@ -150,18 +150,18 @@ struct Factor::Numeric {
       if (llt.info() != Eigen::Success) return false;
       if (m > 0) top.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(block.bottomRows(m));
     }
-    double* diagonal = f.values_.data() + f.value_start_[static_cast<std::size_t>(s)];
+    double* diagonal = f.values_.data() + f.value_start_[s];
     double* below = diagonal + triangle(static_cast<std::size_t>(k));
     // Every entry L_ij adds L_ij^2 to the pivot of row i, so a non-finite entry anywhere shows in a pivot.
     for (int a = 0; a < k; ++a) {
       const double d = block(a, a);
       if (!(d > 0.0) || !std::isfinite(d)) return false;
-      f.inv_diag_[static_cast<std::size_t>(c0 + a)] = 1.0 / d;
+      f.inv_diag_[c0 + a] = 1.0 / d;
       for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = block(a, b);
     }
     for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
       std::copy_n(w.block.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m, below + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
-    if (m > 0) link(s, node_of[static_cast<std::size_t>(rows[0])], w);
+    if (m > 0) link(s, node_of[rows[0]], w);
     return true;
   }
 };
@@ -188,74 +188,74 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
         lower_value.push_back(it.value());
         if (it.row() > c) ++by_row_start[static_cast<std::size_t>(it.row()) + 1];
       }
-    lower_start[static_cast<std::size_t>(c) + 1] = static_cast<int>(lower_row.size());
+    lower_start[c + 1] = static_cast<int>(lower_row.size());
   }
   std::partial_sum(by_row_start.begin(), by_row_start.end(), by_row_start.begin());
   std::vector<int> by_row(static_cast<std::size_t>(by_row_start.back())), fill(by_row_start.begin(), by_row_start.end() - 1);
   for (int c = 0; c < n; ++c)
-    for (int q = lower_start[static_cast<std::size_t>(c)]; q < lower_start[static_cast<std::size_t>(c) + 1]; ++q)
-      if (const int r = lower_row[static_cast<std::size_t>(q)]; r > c) by_row[static_cast<std::size_t>(fill[static_cast<std::size_t>(r)]++)] = c;
+    for (int q = lower_start[c]; q < lower_start[c + 1]; ++q)
+      if (const int r = lower_row[q]; r > c) by_row[fill[r]++] = c;
 
   // Elimination tree and column counts of L (diagonal included): row k of L is the union of the paths
   // from its entries' columns up the tree to k (the row subtree), walked once each with a mark.
-  std::vector<int> parent(static_cast<std::size_t>(n), -1), count(static_cast<std::size_t>(n), 1), mark(static_cast<std::size_t>(n), -1);
+  std::vector<int> parent(n, -1), count(n, 1), mark(n, -1);
   for (int k = 0; k < n; ++k) {
-    mark[static_cast<std::size_t>(k)] = k;
-    for (int q = by_row_start[static_cast<std::size_t>(k)]; q < by_row_start[static_cast<std::size_t>(k) + 1]; ++q)
-      for (int i = by_row[static_cast<std::size_t>(q)]; mark[static_cast<std::size_t>(i)] != k; i = parent[static_cast<std::size_t>(i)]) {
-        if (parent[static_cast<std::size_t>(i)] < 0) parent[static_cast<std::size_t>(i)] = k;
-        ++count[static_cast<std::size_t>(i)];
-        mark[static_cast<std::size_t>(i)] = k;
+    mark[k] = k;
+    for (int q = by_row_start[k]; q < by_row_start[k + 1]; ++q)
+      for (int i = by_row[q]; mark[i] != k; i = parent[i]) {
+        if (parent[i] < 0) parent[i] = k;
+        ++count[i];
+        mark[i] = k;
       }
   }
   // Column j-1 continues the supernode of column j when its structure is j's plus j itself: a column's
   // structure below its parent is a subset of the parent's, so the parent j and one more entry suffice.
   first_column_.assign(1, 0);
   for (int j = 1; j < n; ++j)
-    if (!(parent[static_cast<std::size_t>(j) - 1] == j && count[static_cast<std::size_t>(j) - 1] == count[static_cast<std::size_t>(j)] + 1))
+    if (!(parent[static_cast<std::size_t>(j) - 1] == j && count[static_cast<std::size_t>(j) - 1] == count[j] + 1))
       first_column_.push_back(j);
   if (n > 0) first_column_.push_back(n);
   const int nodes = supernodes();
   std::vector<int> node_of(static_cast<std::size_t>(n));
-  row_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
-  value_start_.assign(static_cast<std::size_t>(nodes) + 1, 0);
+  row_start_.assign(nodes + 1, 0);
+  value_start_.assign(nodes + 1, 0);
   for (int s = 0; s < nodes; ++s) {
-    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1], k = c1 - c0;
+    const int c0 = first_column_[s], c1 = first_column_[s + 1], k = c1 - c0;
     std::fill(node_of.begin() + c0, node_of.begin() + c1, s);
     const int below = count[static_cast<std::size_t>(c1) - 1] - 1;
-    row_start_[static_cast<std::size_t>(s) + 1] = row_start_[static_cast<std::size_t>(s)] + below;
-    value_start_[static_cast<std::size_t>(s) + 1] = value_start_[static_cast<std::size_t>(s)] + triangle(static_cast<std::size_t>(k)) +
+    row_start_[s + 1] = row_start_[s] + below;
+    value_start_[s + 1] = value_start_[s] + triangle(static_cast<std::size_t>(k)) +
                                                     static_cast<std::size_t>(below) * static_cast<std::size_t>(k);
   }
   // Each supernode's rows: its columns' entries of A below it and its children's rows below it.
   rows_.resize(static_cast<std::size_t>(row_start_.back()));
-  std::vector<int> child_head(static_cast<std::size_t>(nodes), -1), child_next(static_cast<std::size_t>(nodes), -1);
+  std::vector<int> child_head(nodes, -1), child_next(nodes, -1);
   std::fill(mark.begin(), mark.end(), -1);
   for (int s = 0; s < nodes; ++s) {
-    const int c0 = first_column_[static_cast<std::size_t>(s)], c1 = first_column_[static_cast<std::size_t>(s) + 1];
-    int* out = rows_.data() + row_start_[static_cast<std::size_t>(s)];
-    const int room = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)];
+    const int c0 = first_column_[s], c1 = first_column_[s + 1];
+    int* out = rows_.data() + row_start_[s];
+    const int room = row_start_[s + 1] - row_start_[s];
     int len = 0;
     auto add = [&](int r) {
-      if (r < c1 || mark[static_cast<std::size_t>(r)] == s) return;
-      mark[static_cast<std::size_t>(r)] = s;
+      if (r < c1 || mark[r] == s) return;
+      mark[r] = s;
       if (len < room) out[len] = r;
       ++len;
     };
-    for (int q = lower_start[static_cast<std::size_t>(c0)]; q < lower_start[static_cast<std::size_t>(c1)]; ++q) add(lower_row[static_cast<std::size_t>(q)]);
-    for (int d = child_head[static_cast<std::size_t>(s)]; d >= 0; d = child_next[static_cast<std::size_t>(d)])
-      for (int q = row_start_[static_cast<std::size_t>(d)]; q < row_start_[static_cast<std::size_t>(d) + 1]; ++q) add(rows_[static_cast<std::size_t>(q)]);
+    for (int q = lower_start[c0]; q < lower_start[c1]; ++q) add(lower_row[q]);
+    for (int d = child_head[s]; d >= 0; d = child_next[d])
+      for (int q = row_start_[d]; q < row_start_[d + 1]; ++q) add(rows_[q]);
     if (len != room) return false;  // cannot happen: the counts are this structure's sizes
     std::sort(out, out + len);
     if (len > 0) {
-      const int p = node_of[static_cast<std::size_t>(out[0])];
-      child_next[static_cast<std::size_t>(s)] = child_head[static_cast<std::size_t>(p)];
-      child_head[static_cast<std::size_t>(p)] = s;
+      const int p = node_of[out[0]];
+      child_next[s] = child_head[p];
+      child_head[p] = s;
     }
   }
 
   values_.assign(value_start_.back(), 0.0);
-  inv_diag_.assign(static_cast<std::size_t>(n), 0.0);
+  inv_diag_.assign(n, 0.0);
   plan(parts, node_of);
   find_runs();
   Numeric numeric{*this, lower_start, lower_row, lower_value, node_of, {}, {}, {}, {}};
@@ -263,10 +263,10 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
   // The solve reads the blocks row by row.
   std::vector<double> work;
   for (int s = 0; s < nodes; ++s) {
-    const int k = first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)];
-    const int m = row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)];
+    const int k = first_column_[s + 1] - first_column_[s];
+    const int m = row_start_[s + 1] - row_start_[s];
     if (k == 1 || m == 0) continue;
-    double* block = values_.data() + value_start_[static_cast<std::size_t>(s)] + triangle(static_cast<std::size_t>(k));
+    double* block = values_.data() + value_start_[s] + triangle(static_cast<std::size_t>(k));
     work.assign(block, block + static_cast<std::size_t>(m) * static_cast<std::size_t>(k));
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(block, m, k) = Eigen::Map<const Eigen::MatrixXd>(work.data(), m, k);
   }
@@ -295,47 +295,47 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
   top_nodes_.clear();
   top_columns_.clear();
   top_slot_.assign(static_cast<std::size_t>(rows()), -1);
-  split_.assign(static_cast<std::size_t>(nodes), 0);
+  split_.assign(nodes, 0);
   top_buffers_.clear();
   if (parts <= 1 || rows() < 4096) {  // serial: everything is "top"
-    top_nodes_.resize(static_cast<std::size_t>(nodes));
+    top_nodes_.resize(nodes);
     std::iota(top_nodes_.begin(), top_nodes_.end(), 0);
     return;
   }
-  auto width = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)]; };
-  auto below = [&](int s) { return row_start_[static_cast<std::size_t>(s) + 1] - row_start_[static_cast<std::size_t>(s)]; };
+  auto width = [&](int s) { return first_column_[s + 1] - first_column_[s]; };
+  auto below = [&](int s) { return row_start_[s + 1] - row_start_[s]; };
   // Supernodal elimination tree: a supernode's parent holds its first row below. Work: nonzeros in the subtree.
-  std::vector<int> parent(static_cast<std::size_t>(nodes), -1);
-  std::vector<double> own(static_cast<std::size_t>(nodes)), work(static_cast<std::size_t>(nodes), 0.0);
+  std::vector<int> parent(nodes, -1);
+  std::vector<double> own(static_cast<std::size_t>(nodes)), work(nodes, 0.0);
   for (int s = 0; s < nodes; ++s) {
-    own[static_cast<std::size_t>(s)] = static_cast<double>(value_start_[static_cast<std::size_t>(s) + 1] - value_start_[static_cast<std::size_t>(s)] + static_cast<std::size_t>(width(s)));
-    work[static_cast<std::size_t>(s)] += own[static_cast<std::size_t>(s)];
+    own[s] = static_cast<double>(value_start_[s + 1] - value_start_[s] + static_cast<std::size_t>(width(s)));
+    work[s] += own[s];
     if (below(s) > 0) {
-      const int p = node_of[static_cast<std::size_t>(rows_[static_cast<std::size_t>(row_start_[static_cast<std::size_t>(s)])])];
-      parent[static_cast<std::size_t>(s)] = p;
-      work[static_cast<std::size_t>(p)] += work[static_cast<std::size_t>(s)];
+      const int p = node_of[rows_[row_start_[s]]];
+      parent[s] = p;
+      work[p] += work[s];
     }
   }
   std::vector<std::vector<int>> children(static_cast<std::size_t>(nodes));
   std::vector<int> roots;
   for (int s = 0; s < nodes; ++s) {
-    if (parent[static_cast<std::size_t>(s)] >= 0) children[static_cast<std::size_t>(parent[static_cast<std::size_t>(s)])].push_back(s);
+    if (parent[s] >= 0) children[parent[s]].push_back(s);
     else roots.push_back(s);
   }
-  const double total = std::accumulate(roots.begin(), roots.end(), 0.0, [&](double sum, int r) { return sum + work[static_cast<std::size_t>(r)]; });
+  const double total = std::accumulate(roots.begin(), roots.end(), 0.0, [&](double sum, int r) { return sum + work[r]; });
   // Split the largest subtree of the frontier until a greedy assignment to the parts is balanced.
-  auto by_work = [&](int a, int b) { return work[static_cast<std::size_t>(a)] < work[static_cast<std::size_t>(b)]; };
+  auto by_work = [&](int a, int b) { return work[a] < work[b]; };
   std::vector<int> frontier = roots;
-  std::vector<char> is_top(static_cast<std::size_t>(nodes), 0);
+  std::vector<char> is_top(nodes, 0);
   double top_work = 0.0;
   std::vector<std::vector<int>> assignment;
   for (int step = 0; step < 100000; ++step) {
     std::sort(frontier.begin(), frontier.end(), by_work);
-    std::vector<double> load(static_cast<std::size_t>(parts), 0.0);
-    assignment.assign(static_cast<std::size_t>(parts), {});
+    std::vector<double> load(parts, 0.0);
+    assignment.assign(parts, {});
     for (auto it = frontier.rbegin(); it != frontier.rend(); ++it) {
       const auto lightest = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
-      load[lightest] += work[static_cast<std::size_t>(*it)];
+      load[lightest] += work[*it];
       assignment[lightest].push_back(*it);
     }
     const double heaviest = *std::max_element(load.begin(), load.end());
@@ -343,54 +343,54 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
     if (heaviest <= 1.05 * ideal || top_work > 0.2 * total || frontier.empty()) break;
     const int split = frontier.back();  // the largest
     frontier.pop_back();
-    is_top[static_cast<std::size_t>(split)] = 1;
-    top_work += own[static_cast<std::size_t>(split)];
-    for (int c : children[static_cast<std::size_t>(split)]) frontier.push_back(c);
+    is_top[split] = 1;
+    top_work += own[split];
+    for (int c : children[split]) frontier.push_back(c);
   }
   // Each part's supernodes: the nodes of its subtrees, in increasing order (descendants before ancestors).
-  std::vector<int> owner(static_cast<std::size_t>(nodes), -1);
+  std::vector<int> owner(nodes, -1);
   for (std::size_t p = 0; p < assignment.size(); ++p)
-    for (int root : assignment[p]) owner[static_cast<std::size_t>(root)] = static_cast<int>(p);
+    for (int root : assignment[p]) owner[root] = static_cast<int>(p);
   for (int s = nodes - 1; s >= 0; --s)  // parents have larger indices: inherit the owner top-down
-    if (owner[static_cast<std::size_t>(s)] < 0 && !is_top[static_cast<std::size_t>(s)] && parent[static_cast<std::size_t>(s)] >= 0)
-      owner[static_cast<std::size_t>(s)] = owner[static_cast<std::size_t>(parent[static_cast<std::size_t>(s)])];
+    if (owner[s] < 0 && !is_top[s] && parent[s] >= 0)
+      owner[s] = owner[parent[s]];
   for (int s = 0; s < nodes; ++s) {
-    if (is_top[static_cast<std::size_t>(s)]) {
+    if (is_top[s]) {
       top_nodes_.push_back(s);
-      for (int c = first_column_[static_cast<std::size_t>(s)]; c < first_column_[static_cast<std::size_t>(s) + 1]; ++c) {
-        top_slot_[static_cast<std::size_t>(c)] = static_cast<int>(top_columns_.size());
+      for (int c = first_column_[s]; c < first_column_[s + 1]; ++c) {
+        top_slot_[c] = static_cast<int>(top_columns_.size());
         top_columns_.push_back(c);
       }
     } else {
-      part_nodes_[static_cast<std::size_t>(owner[static_cast<std::size_t>(s)])].push_back(s);
+      part_nodes_[owner[s]].push_back(s);
     }
   }
   // A subtree supernode's rows are its ancestors' columns, in increasing order: local ones first, then top ones.
   for (int s = 0; s < nodes; ++s) {
     int r = 0;
-    while (r < below(s) && top_slot_[static_cast<std::size_t>(rows_[static_cast<std::size_t>(row_start_[static_cast<std::size_t>(s)] + r)])] < 0) ++r;
-    split_[static_cast<std::size_t>(s)] = r;
+    while (r < below(s) && top_slot_[rows_[row_start_[s] + r]] < 0) ++r;
+    split_[s] = r;
   }
-  top_buffers_.assign(static_cast<std::size_t>(parts), Vec4Array(top_columns_.size()));
+  top_buffers_.assign(parts, Vec4Array(top_columns_.size()));
 }
 
 void Factor::find_runs() {
   const auto nodes = static_cast<std::size_t>(supernodes());
   run_.assign(nodes, 0);
   run_back_.assign(nodes, 0);
-  auto narrow = [&](int s) { return first_column_[static_cast<std::size_t>(s) + 1] - first_column_[static_cast<std::size_t>(s)] == 1; };
+  auto narrow = [&](int s) { return first_column_[s + 1] - first_column_[s] == 1; };
   auto mark = [&](const std::vector<int>& list) {
     for (std::size_t c = 0; c < list.size(); ++c) {
       const int s = list[c];
       if (!narrow(s)) continue;
       const bool follows = c > 0 && list[c - 1] == s - 1 && narrow(s - 1);
-      run_back_[static_cast<std::size_t>(s)] = follows ? run_back_[static_cast<std::size_t>(s) - 1] + 1 : 1;
+      run_back_[s] = follows ? run_back_[static_cast<std::size_t>(s) - 1] + 1 : 1;
     }
     for (std::size_t c = list.size(); c-- > 0;) {
       const int s = list[c];
       if (!narrow(s)) continue;
       const bool followed = c + 1 < list.size() && list[c + 1] == s + 1 && narrow(s + 1);
-      run_[static_cast<std::size_t>(s)] = followed ? run_[static_cast<std::size_t>(s) + 1] + 1 : 1;
+      run_[s] = followed ? run_[s + 1] + 1 : 1;
     }
   };
   for (const auto& list : part_nodes_) mark(list);
@@ -622,10 +622,10 @@ void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
 
 void Factor::solve_in_place(Positions& b, ThreadPool* pool) const {
   Vec4Array y(static_cast<std::size_t>(rows()));
-  for (int i = 0; i < rows(); ++i) y[static_cast<std::size_t>(i)] = Vec4{b(i, 0), b(i, 1), b(i, 2), 0.0};
+  for (int i = 0; i < rows(); ++i) y[i] = Vec4{b(i, 0), b(i, 1), b(i, 2), 0.0};
   solve_in_place(y.data(), pool);
   for (int i = 0; i < rows(); ++i)
-    for (int k = 0; k < 3; ++k) b(i, k) = y[static_cast<std::size_t>(i)][k];
+    for (int k = 0; k < 3; ++k) b(i, k) = y[i][k];
 }
 
 }  // namespace arap

@@ -97,7 +97,7 @@ struct Solver::Impl {
       : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
     rank.resize(order.size());
-    for (std::size_t k = 0; k < order.size(); ++k) rank[static_cast<std::size_t>(order[k])] = static_cast<int>(k);
+    for (std::size_t k = 0; k < order.size(); ++k) rank[order[k]] = static_cast<int>(k);
   }
 
   static Vec4 padded(const Eigen::Ref<const Eigen::RowVector3d>& v) { return Vec4{v[0], v[1], v[2], 0.0}; }
@@ -116,14 +116,14 @@ struct Solver::Impl {
     return out;
   }
   void set_rest() {
-    for (int v = 0; v < rest.vertex_count(); ++v) current[static_cast<std::size_t>(v)] = padded(rest.positions.row(v));
+    for (int v = 0; v < rest.vertex_count(); ++v) current[v] = padded(rest.positions.row(v));
   }
 
   void place_constraints() {
     for (int v = 0; v < rest.vertex_count(); ++v)
-      if (constrained[static_cast<std::size_t>(v)]) current[static_cast<std::size_t>(v)] = padded(rest.positions.row(v));
+      if (constrained[v]) current[v] = padded(rest.positions.row(v));
     for (std::size_t h = 0; h < handles.size(); ++h)
-      current[static_cast<std::size_t>(handles[h])] = padded(targets.row(static_cast<Eigen::Index>(h)));
+      current[handles[h]] = padded(targets.row(static_cast<Eigen::Index>(h)));
   }
 
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
@@ -186,11 +186,11 @@ struct Solver::Impl {
   void build_system() {
     const auto t0 = Clock::now();
     const int n = rest.vertex_count();
-    std::vector<int> row_of(static_cast<std::size_t>(n), -1);  // index in free_vertices
+    std::vector<int> row_of(n, -1);  // index in free_vertices
     free_vertices.clear();
     for (int v = 0; v < n; ++v)
-      if (!constrained[static_cast<std::size_t>(v)]) {
-        row_of[static_cast<std::size_t>(v)] = static_cast<int>(free_vertices.size());
+      if (!constrained[v]) {
+        row_of[v] = static_cast<int>(free_vertices.size());
         free_vertices.push_back(v);
       }
     // The lower triangle column by column, straight from the sorted edges: column v holds its diagonal,
@@ -202,17 +202,17 @@ struct Solver::Impl {
     values.reserve(inner.capacity());
     std::size_t e = 0;
     for (int v = 0; v < n; ++v) {
-      const bool free_v = !constrained[static_cast<std::size_t>(v)];
+      const bool free_v = !constrained[v];
       inner.push_back(v);
-      values.push_back(free_v ? weight_sum[static_cast<std::size_t>(v)] : 1.0);
+      values.push_back(free_v ? weight_sum[v] : 1.0);
       for (; e < edges.size() && edges[e].i == v; ++e) {
         const Edge& edge = edges[e];
-        const bool free_j = !constrained[static_cast<std::size_t>(edge.j)];
+        const bool free_j = !constrained[edge.j];
         if (free_v && free_j) inner.push_back(edge.j), values.push_back(-edge.w);
-        else if (free_v) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(v)])].push_back({edge.j, edge.w});
-        else if (free_j) couple[static_cast<std::size_t>(row_of[static_cast<std::size_t>(edge.j)])].push_back({v, edge.w});
+        else if (free_v) couple[row_of[v]].push_back({edge.j, edge.w});
+        else if (free_j) couple[row_of[edge.j]].push_back({v, edge.w});
       }
-      outer[static_cast<std::size_t>(v) + 1] = static_cast<int>(inner.size());
+      outer[v + 1] = static_cast<int>(inner.size());
     }
     coupling_start.assign(free_vertices.size() + 1, 0);
     coupling.clear();
@@ -232,15 +232,15 @@ struct Solver::Impl {
     for (int c = 0; c < component_count; ++c) {
       std::vector<int> rows;
       for (int v : free_vertices)
-        if (component[static_cast<std::size_t>(v)] == c) rows.push_back(v);
+        if (component[v] == c) rows.push_back(v);
       if (rows.empty()) continue;
       std::vector<int> local(static_cast<std::size_t>(l.rows()), -1);
-      for (std::size_t k = 0; k < rows.size(); ++k) local[static_cast<std::size_t>(rows[k])] = static_cast<int>(k);
+      for (std::size_t k = 0; k < rows.size(); ++k) local[rows[k]] = static_cast<int>(k);
       std::vector<Eigen::Triplet<double>> t;
       for (int col = 0; col < l.outerSize(); ++col)
         for (Eigen::SparseMatrix<double>::InnerIterator it(l, col); it; ++it)
-          if (local[static_cast<std::size_t>(it.row())] >= 0 && local[static_cast<std::size_t>(it.col())] >= 0)
-            t.emplace_back(local[static_cast<std::size_t>(it.row())], local[static_cast<std::size_t>(it.col())], it.value());
+          if (local[it.row()] >= 0 && local[it.col()] >= 0)
+            t.emplace_back(local[it.row()], local[it.col()], it.value());
       Eigen::SparseMatrix<double> block(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.size()));
       block.setFromTriplets(t.begin(), t.end());
       Factor probe;
@@ -249,7 +249,7 @@ struct Solver::Impl {
             "the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
             "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
             "or uniform, or the spokes-and-rims energy",
-            c, rows.size(), order[static_cast<std::size_t>(rows[0])], to_string(options.weights)));
+            c, rows.size(), order[rows[0]], to_string(options.weights)));
     }
     throw Error(fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
                             "factors on its own: the weights are too ill-conditioned)",
@@ -280,24 +280,24 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     m.edges.push_back({i, j, w});
     parts.unite(static_cast<std::size_t>(i), static_cast<std::size_t>(j));
   });
-  m.weight_sum.assign(static_cast<std::size_t>(n), 0.0);
-  for (const Edge& e : m.edges) m.weight_sum[static_cast<std::size_t>(e.i)] += e.w, m.weight_sum[static_cast<std::size_t>(e.j)] += e.w;
-  m.component.assign(static_cast<std::size_t>(n), -1);
-  std::vector<int> id(static_cast<std::size_t>(n), -1);
+  m.weight_sum.assign(n, 0.0);
+  for (const Edge& e : m.edges) m.weight_sum[e.i] += e.w, m.weight_sum[e.j] += e.w;
+  m.component.assign(n, -1);
+  std::vector<int> id(n, -1);
   for (int given = 0; given < n; ++given) {  // components numbered in the caller's vertex order
-    const int v = m.rank[static_cast<std::size_t>(given)];
+    const int v = m.rank[given];
     const std::size_t root = parts.find(static_cast<std::size_t>(v));
     if (id[root] < 0) id[root] = m.component_count++;
-    m.component[static_cast<std::size_t>(v)] = id[root];
+    m.component[v] = id[root];
   }
 
-  m.current.resize(static_cast<std::size_t>(n));
+  m.current.resize(n);
   m.set_rest();
   m.batch_energy.resize((static_cast<std::size_t>(n) + RotationBatch::size - 1) / RotationBatch::size);
   for (auto& q : m.rotations) q = identity_quaternions(m.batch_energy.size());
-  m.r.assign(static_cast<std::size_t>(n) + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
+  m.r.assign(n + 1, Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});  // + 1: Rotation::column
   m.stream_r = m.r.size() * sizeof(Rotation) > cache_resident_bytes;
-  m.constrained.assign(static_cast<std::size_t>(n), 0);
+  m.constrained.assign(n, 0);
   m.targets.resize(0, 3);
   m.setup_ms = ms_since(t0);
 }
@@ -309,35 +309,35 @@ Solver& Solver::operator=(Solver&&) noexcept = default;
 void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<int>& handles) {
   Impl& m = *impl_;
   const int n = m.rest.vertex_count();
-  std::vector<char> role(static_cast<std::size_t>(n), 0);  // internal numbering: 1 fixed, 2 handle
+  std::vector<char> role(n, 0);  // internal numbering: 1 fixed, 2 handle
   for (int v : fixed) {
     if (v < 0 || v >= n) throw Error(fmt::format("fixed vertex {} is out of range (the mesh has {} vertices)", v, n));
-    role[static_cast<std::size_t>(m.rank[static_cast<std::size_t>(v)])] = 1;
+    role[m.rank[v]] = 1;
   }
   std::vector<int> internal_handles;
   for (int v : handles) {
     if (v < 0 || v >= n) throw Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", v, n));
-    char& r = role[static_cast<std::size_t>(m.rank[static_cast<std::size_t>(v)])];
+    char& r = role[m.rank[v]];
     if (r == 1) throw Error(fmt::format("vertex {} is both fixed and a handle", v));
     if (r == 2) throw Error(fmt::format("vertex {} is listed twice among the handles", v));
     r = 2;
-    internal_handles.push_back(m.rank[static_cast<std::size_t>(v)]);
+    internal_handles.push_back(m.rank[v]);
   }
-  std::vector<char> constrained(static_cast<std::size_t>(n), 0);
+  std::vector<char> constrained(n, 0);
   std::vector<char> component_held(static_cast<std::size_t>(m.component_count), 0);
   for (int v = 0; v < n; ++v)
-    if (role[static_cast<std::size_t>(v)] != 0) {
-      constrained[static_cast<std::size_t>(v)] = 1;
-      component_held[static_cast<std::size_t>(m.component[static_cast<std::size_t>(v)])] = 1;
+    if (role[v] != 0) {
+      constrained[v] = 1;
+      component_held[m.component[v]] = 1;
     }
   // A component that touches no constraint keeps its rest pose: its vertices are held where they are.
   for (int v = 0; v < n; ++v)
-    if (!component_held[static_cast<std::size_t>(m.component[static_cast<std::size_t>(v)])]) constrained[static_cast<std::size_t>(v)] = 1;
+    if (!component_held[m.component[v]]) constrained[v] = 1;
 
   const bool same_handles = handles == m.handles_given;
   m.fixed.clear();
   for (int v = 0; v < n; ++v)
-    if (role[static_cast<std::size_t>(v)] == 1) m.fixed.push_back(v);
+    if (role[v] == 1) m.fixed.push_back(v);
   m.handles = std::move(internal_handles);
   m.handles_given = handles;
   if (!same_handles) {
@@ -359,7 +359,7 @@ void Solver::set_targets(const Positions& handle_positions) {
     throw Error(fmt::format("{} handle targets given for {} handles", handle_positions.rows(), m.handles.size()));
   for (Eigen::Index h = 0; h < handle_positions.rows(); ++h)
     if (!handle_positions.row(h).allFinite())
-      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles_given[static_cast<std::size_t>(h)]));
+      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles_given[h]));
   m.targets = handle_positions;
 }
 
