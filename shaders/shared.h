@@ -4,8 +4,8 @@
 #define ARAP_SHADERS_SHARED_H
 
 #ifdef __cplusplus
-#include <glm/glm.hpp>
 #include <cstdint>
+#include <glm/glm.hpp>
 namespace engine::gpu {
 using glm::mat4;
 using glm::vec4;
@@ -78,7 +78,7 @@ struct PickConstants {
 struct PickResult {
   uint hit;
   uint triangle;
-  uint vertex;   // the triangle's corner nearest the hit point
+  uint vertex;  // the triangle's corner nearest the hit point
   uint pad0;
   vec4 barycentric;  // xyz: weights of the triangle's corners 0, 1, 2
   vec4 position;     // xyz: hit point; w: ray parameter t

@@ -2,11 +2,11 @@
 // Helpers shared by the test suites: temporary files, the source tree, the real meshes.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 namespace arap::test {
 
@@ -39,8 +39,8 @@ inline std::string read_file(const std::filesystem::path& path) {
 
 // A real mesh from assets/external/, which tools/setup (and so tools/test) fetches: missing, the test
 // fails rather than skips, so that a run that did not fetch them cannot pass for a full one.
-#define ARAP_REQUIRE_EXTERNAL(path_var, file)                                                            \
-  const std::filesystem::path path_var = ::arap::test::source_dir() / "assets/external" / (file);        \
+#define ARAP_REQUIRE_EXTERNAL(path_var, file)                                                     \
+  const std::filesystem::path path_var = ::arap::test::source_dir() / "assets/external" / (file); \
   if (!std::filesystem::exists(path_var)) FAIL() << path_var << " is missing: run tools/fetch-meshes";
 
 }  // namespace arap::test

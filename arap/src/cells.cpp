@@ -27,7 +27,8 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   if (spokes) {
     weight_.reserve(static_cast<std::size_t>(nf) * 3);
     rest_.resize(static_cast<std::size_t>(n));
-    for (int v = 0; v < n; ++v) rest_[static_cast<std::size_t>(v)] = Vec4{rest.positions(v, 0), rest.positions(v, 1), rest.positions(v, 2), 0.0};
+    for (int v = 0; v < n; ++v)
+      rest_[static_cast<std::size_t>(v)] = Vec4{rest.positions(v, 0), rest.positions(v, 1), rest.positions(v, 2), 0.0};
   } else {
     self_v_.assign(static_cast<std::size_t>(n), {});
     covariance_.reserve(static_cast<std::size_t>(nf) * 3);
@@ -98,9 +99,8 @@ ARAP_INLINE void store_covariance(RotationBatch& batch, int lane, Vec4 s0, Vec4 
 }
 
 // S_i = sum u (p_m - p_i)^T row by row: row r is sum u_r d, with the fourth lane of (u, w) weighing |d|^2.
-ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start, const int* neighbour,
-                                         const Vec4* terms, const Vec4* p, double half_k, RotationBatch& batch,
-                                         double* deformed_sq) {
+ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start, const int* neighbour, const Vec4* terms,
+                                         const Vec4* p, double half_k, RotationBatch& batch, double* deformed_sq) {
   for (int lane = 0; lane < count; ++lane) {
     const int i = first + lane;
     const Vec4 pi = p[i];
@@ -119,9 +119,8 @@ ARAP_SIMD_CLONES void gather_covariances(int first, int count, const int* start,
 }
 
 // Spokes: u_im = w_im e_im with the rest edge e_im = p_m - p_i, so row r of S_i is sum e_r (w d).
-ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* start, const int* neighbour,
-                                               const double* weight, const Vec4* rest, const Vec4* p,
-                                               RotationBatch& batch, double* deformed_sq) {
+ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* start, const int* neighbour, const double* weight,
+                                               const Vec4* rest, const Vec4* p, RotationBatch& batch, double* deformed_sq) {
   for (int lane = 0; lane < count; ++lane) {
     const int i = first + lane;
     const Vec4 pi = p[i], ri = rest[i];
@@ -144,9 +143,8 @@ ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* 
 // Spokes: b_i = sum 1/2 w_im (R_i + R_m)(p_i - p_m) = -1/2 (R_i g + sum R_m (w e)), g = sum w e, with the
 // rest edges e = p_m - p_i.
 ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                       const double* weight, const Vec4* rest, const Rotation* r,
-                                       const int* coupling_start, const Coupling* coupling, const Vec4* p,
-                                       Vec4* out) {
+                                       const double* weight, const Vec4* rest, const Rotation* r, const int* coupling_start,
+                                       const Coupling* coupling, const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
     const Vec4 ri = rest[i];
@@ -171,9 +169,9 @@ ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const
   }
 }
 
-ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                 const Vec3* terms, const Vec3* self, const Rotation* r,
-                                 const int* coupling_start, const Coupling* coupling, const Vec4* p, Vec4* out) {
+ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec3* terms,
+                                 const Vec3* self, const Rotation* r, const int* coupling_start, const Coupling* coupling,
+                                 const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
     // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
@@ -195,18 +193,17 @@ ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* 
 
 void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {
   if (spokes_)
-    return gather_spoke_covariances(first, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), p,
-                                    batch, deformed_sq);
+    return gather_spoke_covariances(first, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), p, batch,
+                                    deformed_sq);
   gather_covariances(first, count, start_.data(), neighbour_.data(), covariance_.data(), p, half_k_, batch, deformed_sq);
 }
 
 void Cells::right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
                              const Coupling* coupling, const Vec4* p, Vec4* out) const {
   if (spokes_)
-    return gather_spoke_rhs(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r,
-                            coupling_start, coupling, p, out);
-  gather_rhs(rows, count, start_.data(), neighbour_.data(), rhs_.data(), self_v_.data(), r, coupling_start, coupling,
-             p, out);
+    return gather_spoke_rhs(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r, coupling_start,
+                            coupling, p, out);
+  gather_rhs(rows, count, start_.data(), neighbour_.data(), rhs_.data(), self_v_.data(), r, coupling_start, coupling, p, out);
 }
 
 }  // namespace arap

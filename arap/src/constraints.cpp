@@ -8,8 +8,8 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "arap/atomic_write.h"
 #include <sstream>
+#include "arap/atomic_write.h"
 
 namespace arap {
 
@@ -84,7 +84,8 @@ Constraints parse_constraints(const std::string& text, int vertex_count, const s
       if (!p.is_array() || p.size() != 3) throw Error(fmt::format("{}.position: must be [x, y, z]", where));
       for (int a = 0; a < 3; ++a) {
         if (!p[static_cast<std::size_t>(a)].is_number())
-          throw Error(fmt::format("{}.position[{}]: must be a number, found {}", where, a, p[static_cast<std::size_t>(a)].dump()));
+          throw Error(
+              fmt::format("{}.position[{}]: must be a number, found {}", where, a, p[static_cast<std::size_t>(a)].dump()));
         t.position[a] = p[static_cast<std::size_t>(a)].get<double>();
         if (!std::isfinite(t.position[a])) throw Error(fmt::format("{}.position[{}]: must be finite", where, a));
       }

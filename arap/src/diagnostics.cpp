@@ -10,7 +10,7 @@ namespace arap {
 namespace {
 
 struct HalfEdge {
-  int lo, hi;    // the edge's vertices, lo < hi
+  int lo, hi;  // the edge's vertices, lo < hi
   int face;
   bool forward;  // the face traverses it lo -> hi
   bool operator<(const HalfEdge& o) const { return lo != o.lo ? lo < o.lo : hi != o.hi ? hi < o.hi : face < o.face; }
@@ -99,8 +99,8 @@ MeshStats compute_stats(const Mesh& mesh) {
     s.non_manifold_vertices += static_cast<std::size_t>(non_manifold[v]);
   }
   s.unreferenced_vertices = nv - referenced;
-  s.euler_characteristic = static_cast<long long>(referenced) - static_cast<long long>(s.edges) +
-                           static_cast<long long>(s.triangles);
+  s.euler_characteristic =
+      static_cast<long long>(referenced) - static_cast<long long>(s.edges) + static_cast<long long>(s.triangles);
   return s;
 }
 

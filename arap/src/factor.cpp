@@ -16,8 +16,8 @@ std::size_t triangle(std::size_t k) { return k * (k - 1) / 2; }  // strict lower
 // indices) against its rows p .. p+width-1, which are columns of s. F (s's dense block, column-major
 // with `h` rows, its rows numbered by `relative`) loses the lower part of L_d L_d^T there. Four rows
 // by four columns at a time, the rows in one vector: kd multiply-adds of a column and four broadcasts.
-ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, int p, int height, int width,
-                                       const int* rows, const int* relative, int c0, double* f, int h) {
+ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, int p, int height, int width, const int* rows,
+                                       const int* relative, int c0, double* f, int h) {
   for (int t0 = 0; t0 < width; t0 += 4) {
     const int tw = std::min(4, width - t0);
     double* column[4];
@@ -30,7 +30,7 @@ ARAP_SIMD_CLONES void update_supernode(const double* block, int rows_d, int kd, 
         Vec4 lv = {};
         if (lanes == 4) {
           lv = load4(col + v0);  // a column's rows start anywhere
-        } else {  // the last rows: not past the block, which may be another thread's
+        } else {                 // the last rows: not past the block, which may be another thread's
           for (int lane = 0; lane < lanes; ++lane) lv[lane] = col[v0 + lane];
         }
         acc0 += lv * col[t0];
@@ -86,14 +86,17 @@ struct Factor::Numeric {
       is_top.assign(nodes, 0);
       for (int s : f.top_nodes_) is_top[s] = 1;
       std::vector<char> ok(parts, 1);
-      pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
-        for (std::size_t p = begin; p < end; ++p)
-          for (int s : f.part_nodes_[p])
-            if (!factor_node(s, spaces[p])) {
-              ok[p] = 0;
-              break;
-            }
-      }, 0);
+      pool->parallel_for(
+          parts,
+          [&](std::size_t begin, std::size_t end) {
+            for (std::size_t p = begin; p < end; ++p)
+              for (int s : f.part_nodes_[p])
+                if (!factor_node(s, spaces[p])) {
+                  ok[p] = 0;
+                  break;
+                }
+          },
+          0);
       if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return false;
       is_top.clear();
       for (const Workspace& w : spaces)
@@ -125,8 +128,7 @@ struct Factor::Numeric {
     w.block.assign(static_cast<std::size_t>(h) * static_cast<std::size_t>(k), 0.0);
     Eigen::Map<Eigen::MatrixXd> block(w.block.data(), h, k);
     for (int c = c0; c < c1; ++c)
-      for (int q = lower_start[c]; q < lower_start[c + 1]; ++q)
-        block(relative[lower_row[q]], c - c0) += lower_value[q];
+      for (int q = lower_start[c]; q < lower_start[c + 1]; ++q) block(relative[lower_row[q]], c - c0) += lower_value[q];
     for (int d = head[s]; d >= 0;) {
       const int after = next[d];
       const int kd = first_column[d + 1] - first_column[d];
@@ -160,7 +162,8 @@ struct Factor::Numeric {
       for (int b = 0; b < a; ++b) diagonal[triangle(static_cast<std::size_t>(a)) + static_cast<std::size_t>(b)] = block(a, b);
     }
     for (int b = 0; b < k; ++b)  // column by column for the updates; transposed at the end
-      std::copy_n(w.block.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m, below + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
+      std::copy_n(w.block.data() + static_cast<std::size_t>(b) * static_cast<std::size_t>(h) + k, m,
+                  below + static_cast<std::size_t>(b) * static_cast<std::size_t>(m));
     if (m > 0) link(s, node_of[rows[0]], w);
     return true;
   }
@@ -224,8 +227,8 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
     std::fill(node_of.begin() + c0, node_of.begin() + c1, s);
     const int below = count[static_cast<std::size_t>(c1) - 1] - 1;
     row_start_[s + 1] = row_start_[s] + below;
-    value_start_[s + 1] = value_start_[s] + triangle(static_cast<std::size_t>(k)) +
-                                                    static_cast<std::size_t>(below) * static_cast<std::size_t>(k);
+    value_start_[s + 1] =
+        value_start_[s] + triangle(static_cast<std::size_t>(k)) + static_cast<std::size_t>(below) * static_cast<std::size_t>(k);
   }
   // Each supernode's rows: its columns' entries of A below it and its children's rows below it.
   rows_.resize(static_cast<std::size_t>(row_start_.back()));
@@ -268,7 +271,8 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
     if (k == 1 || m == 0) continue;
     double* block = values_.data() + value_start_[s] + triangle(static_cast<std::size_t>(k));
     work.assign(block, block + static_cast<std::size_t>(m) * static_cast<std::size_t>(k));
-    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(block, m, k) = Eigen::Map<const Eigen::MatrixXd>(work.data(), m, k);
+    Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(block, m, k) =
+        Eigen::Map<const Eigen::MatrixXd>(work.data(), m, k);
   }
   return true;
 }
@@ -282,7 +286,7 @@ Factor::Layout Factor::layout() const {
   // values, 10% slower with them; 104k vertices, 30 MB, 20-25% faster).
   const std::ptrdiff_t prefetch = values_.size() * sizeof(double) > cache_resident_bytes ? prefetch_distance : 0;
   return {first_column_.data(), row_start_.data(), rows_.data(), value_start_.data(), values_.data(), inv_diag_.data(),
-          run_.data(), run_back_.data(), prefetch};
+          run_.data(),          run_back_.data(),  prefetch};
 }
 
 bool Factor::runs_parallel(const ThreadPool* pool) const {
@@ -352,8 +356,7 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
   for (std::size_t p = 0; p < assignment.size(); ++p)
     for (int root : assignment[p]) owner[root] = static_cast<int>(p);
   for (int s = nodes - 1; s >= 0; --s)  // parents have larger indices: inherit the owner top-down
-    if (owner[s] < 0 && !is_top[s] && parent[s] >= 0)
-      owner[s] = owner[parent[s]];
+    if (owner[s] < 0 && !is_top[s] && parent[s] >= 0) owner[s] = owner[parent[s]];
   for (int s = 0; s < nodes; ++s) {
     if (is_top[s]) {
       top_nodes_.push_back(s);
@@ -428,8 +431,8 @@ ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
 // `end` on. K > 0 is k known at compile time: most supernodes are one to four columns wide, where
 // loops over k would be mostly overhead; K = 0 is any k. (One-column supernodes go by runs instead.)
 template <int K>
-ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int end,
-                              int m, const int* top_slot, Vec4* x, Vec4* y, Vec4* top) {
+ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int end, int m,
+                              const int* top_slot, Vec4* x, Vec4* y, Vec4* top) {
   const int k = K > 0 ? K : k_any;
   for (int a = 0; a < k; ++a) x[a] = (x[a] - dot(diagonal + triangle(static_cast<std::size_t>(a)), x, a)) * inv_diag[a];
   const double* block = diagonal + triangle(static_cast<std::size_t>(k));
@@ -453,8 +456,7 @@ ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* i
 
 // A run of `length` one-column supernodes from s0 (their columns and values follow each other): for
 // each, x = y_c / L_cc, then y_r -= L_rc x for its rows r (from split[s] on into the top buffer, if any).
-ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* split, const int* top_slot, Vec4* y,
-                             Vec4* top) {
+ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* split, const int* top_slot, Vec4* y, Vec4* top) {
   const int c0 = f.first_column[s0];
   const int* row_start = f.row_start + s0;
   const double* value = f.values + f.value_start[s0] - row_start[0];  // value[q] belongs to row q
@@ -471,8 +473,8 @@ ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* sp
 
 // L y' = y over the supernodes `nodes`, in order. Rows at or past split[s] are top rows: with a buffer
 // they collect there instead.
-ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split,
-                                    const int* top_slot, Vec4* y, Vec4* top) {
+ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split, const int* top_slot,
+                                    Vec4* y, Vec4* top) {
   for (std::size_t c = 0; c < count; ++c) {
     const int s = nodes[c];
     if (const int length = f.run[s]; length > 0) {
@@ -521,8 +523,8 @@ ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int
 // One supernode of L^T x = y': its block's columns against the rows below (already solved), then its
 // diagonal block from the bottom row up. K as in forward_node.
 template <int K>
-ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int m,
-                               Vec4* x, const Vec4* y) {
+ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int m, Vec4* x,
+                               const Vec4* y) {
   const int k = K > 0 ? K : k_any;
   const double* block = diagonal + triangle(static_cast<std::size_t>(k));
   if constexpr (K > 0) {
@@ -599,19 +601,25 @@ void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
   const auto backward = [&](const std::vector<int>& nodes) { backward_nodes(nodes.data(), nodes.size(), f, y); };
   const std::size_t parts = part_nodes_.size();
   if (runs_parallel(pool)) {
-    pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t p = begin; p < end; ++p) {
-        std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
-        forward(part_nodes_[p], top_buffers_[p].data());
-      }
-    }, 0);
+    pool->parallel_for(
+        parts,
+        [&](std::size_t begin, std::size_t end) {
+          for (std::size_t p = begin; p < end; ++p) {
+            std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
+            forward(part_nodes_[p], top_buffers_[p].data());
+          }
+        },
+        0);
     for (std::size_t t = 0; t < top_columns_.size(); ++t)
       for (const auto& buffer : top_buffers_) y[top_columns_[t]] -= buffer[t];
     forward(top_nodes_, nullptr);
     backward(top_nodes_);
-    pool->parallel_for(parts, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t p = begin; p < end; ++p) backward(part_nodes_[p]);
-    }, 0);
+    pool->parallel_for(
+        parts,
+        [&](std::size_t begin, std::size_t end) {
+          for (std::size_t p = begin; p < end; ++p) backward(part_nodes_[p]);
+        },
+        0);
   } else {
     for (const auto& nodes : part_nodes_) forward(nodes, nullptr);
     forward(top_nodes_, nullptr);

@@ -48,8 +48,8 @@ class Factor {
     const std::size_t* value_start;
     const double* values;
     const double* inv_diag;
-    const int* run;       // per supernode, see run_
-    const int* run_back;  // per supernode, see run_back_
+    const int* run;           // per supernode, see run_
+    const int* run_back;      // per supernode, see run_back_
     std::ptrdiff_t prefetch;  // bytes ahead of each supernode's values to prefetch, 0 for none
   };
 

@@ -63,8 +63,7 @@ Mesh make_bar(int cells_x, int cells_y, int cells_z, double width, double height
       for (int i = 0; i <= n[0]; ++i) {
         const int c[3] = {i, j, k};
         const bool surface = i == 0 || i == n[0] || j == 0 || j == n[1] || k == 0 || k == n[2];
-        if (surface)
-          at(c) = b.add_vertex(centred(width, i, n[0]), height * j / n[1], centred(depth, k, n[2]));
+        if (surface) at(c) = b.add_vertex(centred(width, i, n[0]), height * j / n[1], centred(depth, k, n[2]));
       }
   // Each side: axis a fixed at 0 or n[a]; (u, v) = (a+1, a+2) cyclically, so e_u x e_v = +e_a.
   for (int a = 0; a < 3; ++a) {
@@ -90,14 +89,23 @@ Mesh make_icosphere(int level) {
   require_positive(level + 1, "icosphere level + 1", 9);
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
   Builder b;
-  for (auto [x, y, z] : std::initializer_list<std::array<double, 3>>{
-           {-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-           {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}}) {
+  for (auto [x, y, z] : std::initializer_list<std::array<double, 3>>{{-1, t, 0},
+                                                                     {1, t, 0},
+                                                                     {-1, -t, 0},
+                                                                     {1, -t, 0},
+                                                                     {0, -1, t},
+                                                                     {0, 1, t},
+                                                                     {0, -1, -t},
+                                                                     {0, 1, -t},
+                                                                     {t, 0, -1},
+                                                                     {t, 0, 1},
+                                                                     {-t, 0, -1},
+                                                                     {-t, 0, 1}}) {
     const double s = 1.0 / std::sqrt(x * x + y * y + z * z);
     b.add_vertex(x * s, y * s, z * s);
   }
-  b.tris = {0, 11, 5, 0, 5,  1, 0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11, 4,  11, 10, 2, 10, 7, 6, 7, 1, 8,
-            3, 9,  4, 3, 4,  2, 3, 2, 6, 3, 6,  8,  3, 8,  9,  4, 9, 5, 2, 4,  11, 6,  2,  10, 8,  6, 7, 9, 8, 1};
+  b.tris = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,  11, 10, 2,  10, 7, 6, 7, 1, 8,
+            3, 9,  4, 3, 4, 2, 3, 2, 6, 3, 6, 8,  3, 8,  9,  4, 9, 5, 2, 4,  11, 6,  2,  10, 8,  6, 7, 9, 8, 1};
   for (int l = 0; l < level; ++l) {
     std::map<std::pair<int, int>, int> midpoint;
     auto mid = [&](int i, int j) {
@@ -130,8 +138,7 @@ Mesh make_grid(int cells, double size) {
   if (!(size > 0)) throw Error("grid size must be positive");
   Builder b;
   for (int j = 0; j <= cells; ++j)
-    for (int i = 0; i <= cells; ++i)
-      b.add_vertex(centred(size, i, cells), centred(size, j, cells), 0.0);
+    for (int i = 0; i <= cells; ++i) b.add_vertex(centred(size, i, cells), centred(size, j, cells), 0.0);
   auto id = [&](int i, int j) { return j * (cells + 1) + i; };
   for (int j = 0; j < cells; ++j)
     for (int i = 0; i < cells; ++i) b.add_quad(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1), (i + j) % 2 == 1);

@@ -35,7 +35,8 @@ Graph graph_from_pairs(int n, const std::vector<std::pair<int, int>>& pairs) {
     std::sort(begin, end);
     const idx_t first = out;
     for (auto it = begin; it != end; ++it)
-      if (*it != v && (out == first || g.adjacent[static_cast<std::size_t>(out) - 1] != *it)) g.adjacent[static_cast<std::size_t>(out++)] = *it;
+      if (*it != v && (out == first || g.adjacent[static_cast<std::size_t>(out) - 1] != *it))
+        g.adjacent[static_cast<std::size_t>(out++)] = *it;
     g.start[static_cast<std::size_t>(v)] = first;
   }
   g.start[static_cast<std::size_t>(n)] = out;

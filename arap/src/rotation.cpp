@@ -53,9 +53,8 @@ Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaternio
     const Eigen::Vector3d g(b(2, 1) - b(1, 2), b(0, 2) - b(2, 0), b(1, 0) - b(0, 1));
     const double t = b.trace();
     Eigen::Matrix3d m;
-    m << t - b(0, 0), -0.5 * (b(0, 1) + b(1, 0)), -0.5 * (b(0, 2) + b(2, 0)),
-        -0.5 * (b(0, 1) + b(1, 0)), t - b(1, 1), -0.5 * (b(1, 2) + b(2, 1)),
-        -0.5 * (b(0, 2) + b(2, 0)), -0.5 * (b(1, 2) + b(2, 1)), t - b(2, 2);
+    m << t - b(0, 0), -0.5 * (b(0, 1) + b(1, 0)), -0.5 * (b(0, 2) + b(2, 0)), -0.5 * (b(0, 1) + b(1, 0)), t - b(1, 1),
+        -0.5 * (b(1, 2) + b(2, 1)), -0.5 * (b(0, 2) + b(2, 0)), -0.5 * (b(1, 2) + b(2, 1)), t - b(2, 2);
     Eigen::Vector3d d;
     if (!solve_spd(m, g, d)) break;
     const double step2 = d.squaredNorm();

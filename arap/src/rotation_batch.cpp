@@ -20,11 +20,9 @@ struct M3 {
 
 // The rotation matrix of a unit quaternion.
 ARAP_INLINE M3 to_matrix(double w, double x, double y, double z) {
-  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y,
-               wz = w * z;
-  return {1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz),       2.0 * (xz + wy),
-          2.0 * (xy + wz),       1.0 - 2.0 * (xx + zz), 2.0 * (yz - wx),
-          2.0 * (xz - wy),       2.0 * (yz + wx),       1.0 - 2.0 * (xx + yy)};
+  const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+  return {1.0 - 2.0 * (yy + zz), 2.0 * (xy - wz), 2.0 * (xz + wy), 2.0 * (xy + wz),      1.0 - 2.0 * (xx + zz),
+          2.0 * (yz - wx),       2.0 * (xz - wy), 2.0 * (yz + wx), 1.0 - 2.0 * (xx + yy)};
 }
 
 // One Newton step of fit_rotation (rotation.cpp has the derivation), without branches: q moves by the
@@ -145,8 +143,8 @@ ARAP_SIMD_CLONES void fit_rotations(RotationBatch& batch, int count) {
     batch.r[3][lane] = r.a10, batch.r[4][lane] = r.a11, batch.r[5][lane] = r.a12;
     batch.r[6][lane] = r.a20, batch.r[7][lane] = r.a21, batch.r[8][lane] = r.a22;
     // tr(R S) = sum_ij R_ij S_ji.
-    batch.trace[lane] = r.a00 * s.a00 + r.a01 * s.a10 + r.a02 * s.a20 + r.a10 * s.a01 + r.a11 * s.a11 +
-                        r.a12 * s.a21 + r.a20 * s.a02 + r.a21 * s.a12 + r.a22 * s.a22;
+    batch.trace[lane] = r.a00 * s.a00 + r.a01 * s.a10 + r.a02 * s.a20 + r.a10 * s.a01 + r.a11 * s.a11 + r.a12 * s.a21 +
+                        r.a20 * s.a02 + r.a21 * s.a12 + r.a22 * s.a22;
   }
 }
 
@@ -161,8 +159,7 @@ ARAP_SIMD_CLONES void load_quaternions(const float* last, const float* before, R
   }
 }
 
-ARAP_SIMD_CLONES void store_rotations(const RotationBatch& batch, int count, float* quaternions, Rotation* r,
-                                      double* traces) {
+ARAP_SIMD_CLONES void store_rotations(const RotationBatch& batch, int count, float* quaternions, Rotation* r, double* traces) {
   constexpr int n = RotationBatch::size;
   for (int c = 0; c < 4; ++c) {
 #pragma omp simd

@@ -46,17 +46,17 @@ bool parse_energy(const std::string& text, Energy& out) {
 // boundary.
 struct Solver::Impl {
   Mesh rest;
-  std::vector<int> order;           // internal vertex k is the caller's vertex order[k]
-  std::vector<int> rank;            // the caller's vertex v is internal vertex rank[v]
+  std::vector<int> order;  // internal vertex k is the caller's vertex order[k]
+  std::vector<int> rank;   // the caller's vertex v is internal vertex rank[v]
   SolverOptions options;
   std::unique_ptr<Cells> cells;  // built after the renumbering
   ThreadPool pool;
-  std::vector<Edge> edges;          // undirected, with w_ij summed over the edge's triangles, sorted by (i, j)
-  std::vector<double> weight_sum;   // per vertex, the sum of its edges' weights (its Laplacian diagonal)
-  std::vector<int> component;       // connected component of each vertex
+  std::vector<Edge> edges;         // undirected, with w_ij summed over the edge's triangles, sorted by (i, j)
+  std::vector<double> weight_sum;  // per vertex, the sum of its edges' weights (its Laplacian diagonal)
+  std::vector<int> component;      // connected component of each vertex
   int component_count = 0;
-  double setup_ms = 0.0;            // ordering, weights and cells
-  double factor_ms = 0.0;           // the last assembly and factorization
+  double setup_ms = 0.0;   // ordering, weights and cells
+  double factor_ms = 0.0;  // the last assembly and factorization
   int factorizations = 0;
 
   // Constraints.
@@ -93,8 +93,7 @@ struct Solver::Impl {
   // order (no per-cell arrays to write and read again, and the same sum for any thread count).
   std::vector<double> batch_energy;
 
-  Impl(const Mesh& m, SolverOptions o)
-      : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
+  Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
     rank.resize(order.size());
     for (std::size_t k = 0; k < order.size(); ++k) rank[order[k]] = static_cast<int>(k);
@@ -122,45 +121,47 @@ struct Solver::Impl {
   void place_constraints() {
     for (int v = 0; v < rest.vertex_count(); ++v)
       if (constrained[v]) current[v] = padded(rest.positions.row(v));
-    for (std::size_t h = 0; h < handles.size(); ++h)
-      current[handles[h]] = padded(targets.row(static_cast<Eigen::Index>(h)));
+    for (std::size_t h = 0; h < handles.size(); ++h) current[handles[h]] = padded(targets.row(static_cast<Eigen::Index>(h)));
   }
 
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
   // SVD and leaves the iteration state alone (energy_of).
   double local_step(const Vec4* p, bool exact) {
     const auto n = static_cast<std::size_t>(rest.vertex_count());
-    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
-      RotationBatch batch;
-      double deformed_sq[RotationBatch::size], traces[RotationBatch::size];
-      for (std::size_t index = begin; index < end; ++index) {
-        const std::size_t first = index * RotationBatch::size;
-        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
-        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq);
-        if (exact) {
-          for (int lane = 0; lane < count; ++lane) {
-            const Eigen::Matrix3d s = covariance(batch, lane);
-            traces[lane] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
+    pool.parallel_for(
+        batch_energy.size(),
+        [&](std::size_t begin, std::size_t end) {
+          RotationBatch batch;
+          double deformed_sq[RotationBatch::size], traces[RotationBatch::size];
+          for (std::size_t index = begin; index < end; ++index) {
+            const std::size_t first = index * RotationBatch::size;
+            const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+            cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq);
+            if (exact) {
+              for (int lane = 0; lane < count; ++lane) {
+                const Eigen::Matrix3d s = covariance(batch, lane);
+                traces[lane] = fit_rotation_svd(s).cwiseProduct(s.transpose()).sum();
+              }
+            } else {
+              const float* last = rotations[newest].data() + 4 * first;
+              float* next = rotations[1 - newest].data() + 4 * first;  // holds the ones before, until overwritten
+              load_quaternions(last, next, batch);
+              fit_rotations(batch, count);
+              // Straight into r, or staged and streamed out whole.
+              alignas(64) Rotation staged[RotationBatch::size];
+              Rotation* fitted = stream_r ? staged : r.data() + first;
+              store_rotations(batch, count, next, fitted, traces);
+              for (int lane = 0; lane < count; ++lane)
+                if (batch.accepted[lane] == 0.0) traces[lane] = fit_lane(batch, lane, next, fitted[lane]);
+              if (stream_r) stream_rotations(staged, count, r.data() + first);
+            }
+            double sum = 0.0;
+            for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
+            batch_energy[index] = sum;
           }
-        } else {
-          const float* last = rotations[newest].data() + 4 * first;
-          float* next = rotations[1 - newest].data() + 4 * first;  // holds the ones before, until overwritten
-          load_quaternions(last, next, batch);
-          fit_rotations(batch, count);
-          // Straight into r, or staged and streamed out whole.
-          alignas(64) Rotation staged[RotationBatch::size];
-          Rotation* fitted = stream_r ? staged : r.data() + first;
-          store_rotations(batch, count, next, fitted, traces);
-          for (int lane = 0; lane < count; ++lane)
-            if (batch.accepted[lane] == 0.0) traces[lane] = fit_lane(batch, lane, next, fitted[lane]);
-          if (stream_r) stream_rotations(staged, count, r.data() + first);
-        }
-        double sum = 0.0;
-        for (int lane = 0; lane < count; ++lane) sum += deformed_sq[lane] - 2.0 * traces[lane];
-        batch_energy[index] = sum;
-      }
-      if (!exact && stream_r) stream_fence();
-    }, 2048 / RotationBatch::size);
+          if (!exact && stream_r) stream_fence();
+        },
+        2048 / RotationBatch::size);
     if (!exact) newest = 1 - newest;
     return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
   }
@@ -239,21 +240,21 @@ struct Solver::Impl {
       std::vector<Eigen::Triplet<double>> t;
       for (int col = 0; col < l.outerSize(); ++col)
         for (Eigen::SparseMatrix<double>::InnerIterator it(l, col); it; ++it)
-          if (local[it.row()] >= 0 && local[it.col()] >= 0)
-            t.emplace_back(local[it.row()], local[it.col()], it.value());
+          if (local[it.row()] >= 0 && local[it.col()] >= 0) t.emplace_back(local[it.row()], local[it.col()], it.value());
       Eigen::SparseMatrix<double> block(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(rows.size()));
       block.setFromTriplets(t.begin(), t.end());
       Factor probe;
       if (!probe.compute(block))
-        throw Error(fmt::format(
-            "the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
-            "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
-            "or uniform, or the spokes-and-rims energy",
-            c, rows.size(), order[rows[0]], to_string(options.weights)));
+        throw Error(
+            fmt::format("the ARAP system of connected component {} ({} free vertices, e.g. vertex {}) is not positive definite "
+                        "with {} weights: negative weights from obtuse or degenerate triangles; try --weights cotangent-clamped "
+                        "or uniform, or the spokes-and-rims energy",
+                        c, rows.size(), order[rows[0]], to_string(options.weights)));
     }
-    throw Error(fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
-                            "factors on its own: the weights are too ill-conditioned)",
-                            to_string(options.weights)));
+    throw Error(
+        fmt::format("the ARAP system is not positive definite with {} weights (the failing component "
+                    "factors on its own: the weights are too ill-conditioned)",
+                    to_string(options.weights)));
   }
 };
 
@@ -265,7 +266,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     throw Error("the rest mesh has a triangle index out of range");
   if (options.max_iterations < 0) throw Error(fmt::format("iterations must be >= 0 (got {})", options.max_iterations));
   if (!(options.tolerance >= 0.0)) throw Error(fmt::format("tolerance must be >= 0 (got {})", options.tolerance));
-  if (options.threads < 1 || options.threads > 256) throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
+  if (options.threads < 1 || options.threads > 256)
+    throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
   impl_ = std::make_unique<Impl>(rest, options);
   Impl& m = *impl_;
   const Mesh& internal = m.rest;
@@ -342,7 +344,8 @@ void Solver::set_constraints(const std::vector<int>& fixed, const std::vector<in
   m.handles_given = handles;
   if (!same_handles) {
     m.targets.resize(static_cast<Eigen::Index>(m.handles.size()), 3);
-    for (std::size_t h = 0; h < m.handles.size(); ++h) m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(m.handles[h]);
+    for (std::size_t h = 0; h < m.handles.size(); ++h)
+      m.targets.row(static_cast<Eigen::Index>(h)) = m.rest.positions.row(m.handles[h]);
   }
   m.any_constraint = !fixed.empty() || !handles.empty();
   if (constrained != m.constrained || m.factorizations == 0 || !m.system_ready) {
@@ -366,7 +369,8 @@ void Solver::set_targets(const Positions& handle_positions) {
 namespace {
 
 bool all_finite(const Vec4Array& p) {
-  return std::all_of(p.begin(), p.end(), [](const Vec4& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); });
+  return std::all_of(p.begin(), p.end(),
+                     [](const Vec4& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); });
 }
 
 }  // namespace
@@ -376,8 +380,7 @@ SolveResult Solver::solve(const Progress& progress) {
   const auto t_start = Clock::now();
   SolveResult result;
   result.timings.precompute_ms = m.setup_ms + m.factor_ms;
-  if (!m.system_ready)
-    throw Error("the last constraints could not be factored (see that error); set other constraints first");
+  if (!m.system_ready) throw Error("the last constraints could not be factored (see that error); set other constraints first");
   if (!m.any_constraint) {
     m.set_rest();
     result.positions = m.to_caller(m.current);
@@ -413,14 +416,17 @@ SolveResult Solver::solve(const Progress& progress) {
     result.timings.local_ms += ms_since(t);
     ++result.iterations;
     result.energy.push_back(next);
-    if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next))) result.converged = true;
+    if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
+      result.converged = true;
     energy = next;
     if (progress && !progress(result.iterations, next)) break;
   }
   if (!all_finite(m.current)) {
     m.current = before;
-    throw Error(fmt::format("the solve produced non-finite positions ({} weights, {} energy); the pose was not "
-                            "changed", to_string(o.weights), to_string(o.energy)));
+    throw Error(
+        fmt::format("the solve produced non-finite positions ({} weights, {} energy); the pose was not "
+                    "changed",
+                    to_string(o.weights), to_string(o.energy)));
   }
   result.positions = m.to_caller(m.current);
   result.timings.total_ms = ms_since(t_start);

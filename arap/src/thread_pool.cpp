@@ -42,8 +42,7 @@ bool ThreadPool::spin_until(const Done& done) const {
   }
 }
 
-void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn,
-                              std::size_t serial_below) {
+void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn, std::size_t serial_below) {
   if (parts_ == 1 || n < serial_below) {
     fn(0, n);
     return;
@@ -69,13 +68,16 @@ void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_
 }
 
 void ThreadPool::run_chunks(const std::function<void(std::size_t, std::size_t)>& fn, std::size_t n, std::size_t chunks) {
-  for (std::size_t c; (c = next_chunk_.fetch_add(1, std::memory_order_relaxed)) < chunks;) fn(n * c / chunks, n * (c + 1) / chunks);
+  for (std::size_t c; (c = next_chunk_.fetch_add(1, std::memory_order_relaxed)) < chunks;)
+    fn(n * c / chunks, n * (c + 1) / chunks);
 }
 
 void ThreadPool::work() {
   std::size_t seen = 0;
   while (true) {
-    const auto woken = [&] { return stop_.load(std::memory_order_acquire) || generation_.load(std::memory_order_acquire) != seen; };
+    const auto woken = [&] {
+      return stop_.load(std::memory_order_acquire) || generation_.load(std::memory_order_acquire) != seen;
+    };
     if (!spin_until(woken)) {
       std::unique_lock lock(mutex_);
       wake_.wait(lock, woken);

@@ -27,8 +27,7 @@ class ThreadPool {
 
   int threads() const { return static_cast<int>(parts_); }
   // fn(begin, end) over chunks of [0, n); below `serial_below` items it runs on the caller alone.
-  void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn,
-                    std::size_t serial_below = 2048);
+  void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn, std::size_t serial_below = 2048);
 
  private:
   static constexpr std::size_t chunks_per_thread = 16;

@@ -24,8 +24,8 @@ CornerWeights corner_weights(const Mesh& mesh, Weights weights) {
     // |u x v| is twice the area whichever corner it is taken at; use the longest-edge-free corner 0 form.
     const double cross = (p[1] - p[0]).cross(p[2] - p[0]).norm();
     const double largest = std::max({std::abs(dot[0]), std::abs(dot[1]), std::abs(dot[2])});
-    double scale;  // cot_k = dot_k * scale
-    if (largest == 0.0) scale = 0.0;  // all three corners coincide
+    double scale;                                                               // cot_k = dot_k * scale
+    if (largest == 0.0) scale = 0.0;                                            // all three corners coincide
     else if (largest > max_cotangent * cross) scale = max_cotangent / largest;  // needle or zero area
     else scale = 1.0 / cross;
     for (int k = 0; k < 3; ++k) {

@@ -36,7 +36,8 @@ Vec4Array padded(const Positions& p) {
 
 class CellsVersusTerms : public ::testing::TestWithParam<Energy> {
  protected:
-  CellsVersusTerms() : mesh(irregular_mesh()), dense(mesh, GetParam()), cells(GetParam(), mesh, corner_weights(mesh, Weights::cotangent)) {}
+  CellsVersusTerms()
+      : mesh(irregular_mesh()), dense(mesh, GetParam()), cells(GetParam(), mesh, corner_weights(mesh, Weights::cotangent)) {}
   Mesh mesh;
   test::DenseArap dense;
   Cells cells;
@@ -107,14 +108,16 @@ TEST_P(CellsVersusTerms, RightHandSidesForGivenRotations) {
   const int nv = mesh.vertex_count();
   std::vector<Rotation> r(static_cast<std::size_t>(nv) + 1);  // one more for the last column's load
   for (int v = 0; v < nv; ++v) {
-    dense.rotations[static_cast<std::size_t>(v)] = Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
+    dense.rotations[static_cast<std::size_t>(v)] =
+        Eigen::Quaterniond(n(rng), n(rng), n(rng), n(rng)).normalized().toRotationMatrix();
     Eigen::Map<Eigen::Matrix3d>(r[static_cast<std::size_t>(v)].c) = dense.rotations[static_cast<std::size_t>(v)];  // column-major
   }
   // The normal equations of the terms are K L_w p' = K b (each term is in K = 2 or 3 cells per triangle):
   // b_j = 1/K sum over the terms with an end at j of +-c R_cell (p_j - p_k), no constrained neighbours.
   Positions expected = Positions::Zero(nv, 3);
   for (const auto& t : dense.terms) {
-    const Eigen::RowVector3d g = (t.c * dense.rotations[static_cast<std::size_t>(t.cell)] * dense.edge(mesh.positions, t.j, t.k)).transpose();
+    const Eigen::RowVector3d g =
+        (t.c * dense.rotations[static_cast<std::size_t>(t.cell)] * dense.edge(mesh.positions, t.j, t.k)).transpose();
     expected.row(t.j) += g;
     expected.row(t.k) -= g;
   }
@@ -125,11 +128,14 @@ TEST_P(CellsVersusTerms, RightHandSidesForGivenRotations) {
   Vec4Array out(static_cast<std::size_t>(nv) + 1);
   cells.right_hand_sides(rows.data(), rows.size(), r.data(), coupling_start.data(), nullptr, p.data(), out.data());
   for (int v = 0; v < nv; ++v)
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(out[static_cast<std::size_t>(v)][k], expected(v, k) / cells_per_term, 1e-12) << "b of vertex " << v;
+    for (int k = 0; k < 3; ++k)
+      EXPECT_NEAR(out[static_cast<std::size_t>(v)][k], expected(v, k) / cells_per_term, 1e-12) << "b of vertex " << v;
 }
 
 INSTANTIATE_TEST_SUITE_P(Energies, CellsVersusTerms, ::testing::Values(Energy::spokes, Energy::spokes_and_rims),
-                         [](const auto& info) { return std::string(info.param == Energy::spokes ? "spokes" : "spokes_and_rims"); });
+                         [](const auto& info) {
+                           return std::string(info.param == Energy::spokes ? "spokes" : "spokes_and_rims");
+                         });
 
 }  // namespace
 }  // namespace arap

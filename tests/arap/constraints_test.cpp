@@ -45,19 +45,32 @@ TEST(Constraints, MalformedEntriesNameTheFileAndTheEntry) {
   EXPECT_NE(error_of("[1, 2]").find("c.json: must be a JSON object"), std::string::npos);
   EXPECT_NE(error_of(R"({"fixd": []})").find("c.json: unknown key 'fixd'"), std::string::npos);
   EXPECT_NE(error_of(R"({"fixed": 3})").find("c.json: 'fixed' must be an array"), std::string::npos);
-  EXPECT_NE(error_of(R"({"fixed": [1, "2"]})").find("c.json: fixed[1]: must be a vertex index (an integer), found \"2\""), std::string::npos);
+  EXPECT_NE(error_of(R"({"fixed": [1, "2"]})").find("c.json: fixed[1]: must be a vertex index (an integer), found \"2\""),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"fixed": [1.5]})").find("fixed[0]: must be a vertex index"), std::string::npos);
-  EXPECT_NE(error_of(R"({"fixed": [10]})").find("c.json: fixed[0]: vertex 10 is out of range (the mesh has 10 vertices)"), std::string::npos);
+  EXPECT_NE(error_of(R"({"fixed": [10]})").find("c.json: fixed[0]: vertex 10 is out of range (the mesh has 10 vertices)"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"fixed": [-1]})").find("vertex -1 is out of range"), std::string::npos);
-  EXPECT_NE(error_of(R"({"handles": [{"vertex": 1}]})").find("c.json: handles[0]: must be an object with 'vertex' and 'position'"), std::string::npos);
-  EXPECT_NE(error_of(R"({"handles": [{"vertex": 1, "position": [1, 2]}]})").find("handles[0].position: must be [x, y, z]"), std::string::npos);
-  EXPECT_NE(error_of(R"({"handles": [{"vertex": 1, "position": [1, null, 2]}]})").find("handles[0].position[1]: must be a number, found null"), std::string::npos);
+  EXPECT_NE(
+      error_of(R"({"handles": [{"vertex": 1}]})").find("c.json: handles[0]: must be an object with 'vertex' and 'position'"),
+      std::string::npos);
+  EXPECT_NE(error_of(R"({"handles": [{"vertex": 1, "position": [1, 2]}]})").find("handles[0].position: must be [x, y, z]"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"handles": [{"vertex": 1, "position": [1, null, 2]}]})")
+                .find("handles[0].position[1]: must be a number, found null"),
+            std::string::npos);
   const std::string overflow = error_of(R"({"handles": [{"vertex": 1, "position": [1, 1e999, 2]}]})");
   EXPECT_NE(overflow.find("c.json: "), std::string::npos) << overflow;
   EXPECT_NE(overflow.find("1e999"), std::string::npos) << overflow;
-  EXPECT_NE(error_of(R"({"fixed": [1], "handles": [{"vertex": 1, "position": [0, 0, 0]}]})").find("handles[0]: vertex 1 is also fixed"), std::string::npos);
-  EXPECT_NE(error_of(R"({"handles": [{"vertex": 2, "position": [0, 0, 0]}, {"vertex": 2, "position": [0, 0, 0]}]})").find("handles[1]: vertex 2 is already a handle"), std::string::npos);
-  EXPECT_NE(error_of(R"({"handles": [{"vertex": 2, "position": [0, 0, 0], "weight": 1}]})").find("handles[0]: unknown key 'weight'"), std::string::npos);
+  EXPECT_NE(
+      error_of(R"({"fixed": [1], "handles": [{"vertex": 1, "position": [0, 0, 0]}]})").find("handles[0]: vertex 1 is also fixed"),
+      std::string::npos);
+  EXPECT_NE(error_of(R"({"handles": [{"vertex": 2, "position": [0, 0, 0]}, {"vertex": 2, "position": [0, 0, 0]}]})")
+                .find("handles[1]: vertex 2 is already a handle"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of(R"({"handles": [{"vertex": 2, "position": [0, 0, 0], "weight": 1}]})").find("handles[0]: unknown key 'weight'"),
+      std::string::npos);
 }
 
 }  // namespace

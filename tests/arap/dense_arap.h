@@ -44,7 +44,8 @@ struct DenseArap {
 
   void fit_rotations(const Positions& deformed) {
     std::vector<Eigen::Matrix3d> s(rotations.size(), Eigen::Matrix3d::Zero());
-    for (const Term& t : terms) s[static_cast<std::size_t>(t.cell)] += t.c * edge(rest.positions, t.j, t.k) * edge(deformed, t.j, t.k).transpose();
+    for (const Term& t : terms)
+      s[static_cast<std::size_t>(t.cell)] += t.c * edge(rest.positions, t.j, t.k) * edge(deformed, t.j, t.k).transpose();
     for (std::size_t i = 0; i < s.size(); ++i) {
       Eigen::JacobiSVD<Eigen::Matrix3d> svd(s[i], Eigen::ComputeFullU | Eigen::ComputeFullV);
       Eigen::Matrix3d u = svd.matrixU();
@@ -56,7 +57,9 @@ struct DenseArap {
   double energy(const Positions& deformed) const {
     double e = 0;
     for (const Term& t : terms)
-      e += t.c * (edge(deformed, t.j, t.k) - rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).squaredNorm();
+      e +=
+          t.c *
+          (edge(deformed, t.j, t.k) - rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).squaredNorm();
     return e;
   }
 
@@ -110,7 +113,8 @@ struct DenseArap {
     }
     Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(ldlt.rows(), 3);
     for (const Term& t : terms) {
-      const Eigen::RowVector3d g = (t.c * rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).transpose();
+      const Eigen::RowVector3d g =
+          (t.c * rotations[static_cast<std::size_t>(t.cell)] * edge(rest.positions, t.j, t.k)).transpose();
       const int a = index[static_cast<std::size_t>(t.j)], b = index[static_cast<std::size_t>(t.k)];
       // Free rows get the rotated edge; a constrained neighbour's coupling moves to the right-hand side.
       if (a >= 0) rhs.row(a) += g + (b < 0 ? Eigen::RowVector3d(t.c * deformed.row(t.k)) : Eigen::RowVector3d::Zero());

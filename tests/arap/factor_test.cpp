@@ -44,7 +44,8 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
         if (a < side && c < side) {
           const int w = a * side + c;
           const double weight = u(rng);
-          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight), t.emplace_back(w, v, -weight);
+          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight),
+              t.emplace_back(w, v, -weight);
         }
     }
   Eigen::SparseMatrix<double> natural(m, m);
@@ -89,7 +90,7 @@ TEST(Factor, RejectsWhatIsNotPositiveDefiniteAndSolvesTheSmallest) {
   good.diagonal().array() += 0.01;
   ASSERT_TRUE(f.compute(Eigen::SparseMatrix<double>(good.sparseView())));
   Eigen::MatrixXd negative = good, not_finite = good, singular = good;
-  negative(n - 1, n - 1) = -0.5;   // fails in the last supernode, after all updates
+  negative(n - 1, n - 1) = -0.5;  // fails in the last supernode, after all updates
   not_finite(10, 9) = not_finite(9, 10) = std::nan("");
   singular.diagonal().array() -= 0.01;  // a Laplacian: positive semi-definite only
   for (const Eigen::MatrixXd* m : {&negative, &not_finite, &singular})

@@ -22,10 +22,10 @@ std::string error_of(const std::string& bytes, MeshFormat format, const std::str
   return {};
 }
 
-#define EXPECT_ERROR(bytes, format, name, expected)                             \
-  do {                                                                          \
-    const std::string message = error_of(bytes, format, name);                  \
-    EXPECT_NE(message.find(expected), std::string::npos) << "message: " << message; \
+#define EXPECT_ERROR(bytes, format, name, expected)                                           \
+  do {                                                                                        \
+    const std::string message = error_of(bytes, format, name);                                \
+    EXPECT_NE(message.find(expected), std::string::npos) << "message: " << message;           \
     EXPECT_EQ(message.rfind(name, 0), 0u) << "message must start with the file: " << message; \
   } while (0)
 
@@ -36,7 +36,8 @@ TEST(MeshErrors, MissingFileDirectoryAndUnknownExtension) {
     load_mesh(test::scratch_dir() / "does-not-exist.off");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("does-not-exist.off: cannot open: No such file or directory"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("does-not-exist.off: cannot open: No such file or directory"), std::string::npos)
+        << e.what();
   }
   std::filesystem::create_directories(test::scratch_dir() / "dir.obj");
   try {
@@ -94,31 +95,41 @@ TEST(MeshErrors, Truncated) {
   EXPECT_ERROR(ply, MeshFormat::ply, "t4.ply", "unexpected end of file while reading item 2 of list 'vertex_indices' of face 0");
   std::string stl(84, '\0');
   stl[80] = 2;  // two triangles announced, none present
-  EXPECT_ERROR(stl + std::string(50, '\0'), MeshFormat::stl, "t.stl", "binary STL announces 2 triangles (184 bytes) but the file has 134 bytes");
+  EXPECT_ERROR(stl + std::string(50, '\0'), MeshFormat::stl, "t.stl",
+               "binary STL announces 2 triangles (184 bytes) but the file has 134 bytes");
   EXPECT_ERROR("solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n", MeshFormat::stl, "t2.stl",
                "unexpected end of file: expected 'vertex'");
   EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1\n", MeshFormat::obj, "t.obj", "line 3: vertex 3 has 2 values");
 }
 
 TEST(MeshErrors, NonNumericFields) {
-  EXPECT_ERROR("v 0 0 0\nv 1 abc 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "n.obj", "line 2: value 2 of vertex 2 'abc' is not a number");
-  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 x 3\n", MeshFormat::obj, "n2.obj", "line 4: vertex index of corner 2 'x' is not an integer");
-  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1.5.2 0\n3 0 1 2\n", MeshFormat::off, "n.off", "line 5: coordinate y of vertex 2 '1.5.2' is not a number");
+  EXPECT_ERROR("v 0 0 0\nv 1 abc 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "n.obj",
+               "line 2: value 2 of vertex 2 'abc' is not a number");
+  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 x 3\n", MeshFormat::obj, "n2.obj",
+               "line 4: vertex index of corner 2 'x' is not an integer");
+  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1.5.2 0\n3 0 1 2\n", MeshFormat::off, "n.off",
+               "line 5: coordinate y of vertex 2 '1.5.2' is not a number");
   EXPECT_ERROR("OFF\nthree 1 0\n", MeshFormat::off, "n2.off", "line 2: the vertex count 'three' is not an integer");
-  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n", MeshFormat::off, "n3.off", "vertex index 2 of face 0 '2.5' is not an integer");
-  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 z\n",
-               MeshFormat::ply, "n.ply", "line 8: property 'z' of vertex 0 'z' is not a number");
-  EXPECT_ERROR("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 q\n", MeshFormat::stl, "n.stl", "line 4: coordinate z of a vertex 'q' is not a number");
+  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2.5\n", MeshFormat::off, "n3.off",
+               "vertex index 2 of face 0 '2.5' is not an integer");
+  EXPECT_ERROR(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n1 2 z\n",
+      MeshFormat::ply, "n.ply", "line 8: property 'z' of vertex 0 'z' is not a number");
+  EXPECT_ERROR("solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 q\n", MeshFormat::stl, "n.stl",
+               "line 4: coordinate z of a vertex 'q' is not a number");
   EXPECT_ERROR("hello world\n", MeshFormat::obj, "k.obj", "line 1: unknown statement 'hello'");
   EXPECT_ERROR("PFF\n", MeshFormat::off, "h.off", "line 1: expected the header 'OFF', found 'PFF'");
 }
 
 TEST(MeshErrors, NanAndInf) {
-  EXPECT_ERROR("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "nan.obj", "line 2: value 1 of vertex 2 is 'nan' (values must be finite)");
-  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", MeshFormat::off, "inf.off", "line 4: coordinate z of vertex 1 is 'inf'");
+  EXPECT_ERROR("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "nan.obj",
+               "line 2: value 1 of vertex 2 is 'nan' (values must be finite)");
+  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", MeshFormat::off, "inf.off",
+               "line 4: coordinate z of vertex 1 is 'inf'");
   EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 1e999\n0 1 0\n3 0 1 2\n", MeshFormat::off, "big.off", "'1e999' is out of range");
   std::string ply =
-      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float "
+      "z\nend_header\n";
   const float v[3] = {0.0f, std::numeric_limits<float>::quiet_NaN(), 0.0f};
   ply.append(reinterpret_cast<const char*>(v), 12);
   EXPECT_ERROR(ply, MeshFormat::ply, "nan.ply", "byte 119: property 'y' of vertex 0 is nan");
@@ -131,15 +142,18 @@ TEST(MeshErrors, NanAndInf) {
 }
 
 TEST(MeshErrors, IndexOutOfRange) {
-  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::obj, "r.obj", "line 4: vertex index 4 is out of range (the file has 3 vertices)");
-  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", MeshFormat::obj, "r2.obj", "relative vertex index -4 reaches before the first vertex");
+  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", MeshFormat::obj, "r.obj",
+               "line 4: vertex index 4 is out of range (the file has 3 vertices)");
+  EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", MeshFormat::obj, "r2.obj",
+               "relative vertex index -4 reaches before the first vertex");
   EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", MeshFormat::obj, "r3.obj", "vertex index 0 (OBJ indices start at 1");
   EXPECT_ERROR("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n3 0 1 2\n3 0 2 4\n", MeshFormat::off, "r.off",
                "line 8: face 1: vertex index 4 is out of range (the file has 4 vertices)");
   EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", MeshFormat::off, "r2.off", "vertex index -1 is out of range");
-  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-               "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
-               MeshFormat::ply, "r.ply", "line 13: face 0: vertex index 7 is out of range (the file has 3 vertices)");
+  EXPECT_ERROR(
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n",
+      MeshFormat::ply, "r.ply", "line 13: face 0: vertex index 7 is out of range (the file has 3 vertices)");
 }
 
 TEST(MeshErrors, CountsThatDisagreeWithTheData) {
@@ -148,12 +162,14 @@ TEST(MeshErrors, CountsThatDisagreeWithTheData) {
                "line 3: vertex 0 has 1 values after x y z; 'OFF' expects 0");
   EXPECT_ERROR("OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2\n3 0 2 3\n", MeshFormat::off, "c3.off",
                "line 7: expected vertex index 3 of face 0");
-  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
-               "0 0 0\n1 0 0\n0 1 0\n5 5 5\n",
-               MeshFormat::ply, "c.ply", "line 11: unexpected data after the last element");
-  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
-               "0 0 0 0\n",
-               MeshFormat::ply, "c2.ply", "line 8: vertex 0 has more values than its properties");
+  EXPECT_ERROR(
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n5 5 5\n",
+      MeshFormat::ply, "c.ply", "line 11: unexpected data after the last element");
+  EXPECT_ERROR(
+      "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+      "0 0 0 0\n",
+      MeshFormat::ply, "c2.ply", "line 8: vertex 0 has more values than its properties");
 }
 
 TEST(MeshErrors, AbsurdCountsFailFast) {
@@ -162,9 +178,11 @@ TEST(MeshErrors, AbsurdCountsFailFast) {
                "line 2: the header announces 1000000000 vertices (at least 6000000000 bytes) but only");
   EXPECT_ERROR("OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFormat::off, "huge2.off", "announces 1000000000 faces");
   EXPECT_ERROR("OFF\n99999999999 1 0\n", MeshFormat::off, "huge3.off", "vertices count 99999999999 is larger than arap supports");
-  EXPECT_ERROR("ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\n"
-               "property float z\nend_header\n0000",
-               MeshFormat::ply, "huge.ply", "element 'vertex': the header announces 1000000000 'vertex' elements (at least 12000000000 bytes) but only 4 bytes follow");
+  EXPECT_ERROR(
+      "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000\nproperty float x\nproperty float y\n"
+      "property float z\nend_header\n0000",
+      MeshFormat::ply, "huge.ply",
+      "element 'vertex': the header announces 1000000000 'vertex' elements (at least 12000000000 bytes) but only 4 bytes follow");
   std::string stl(84, '\0');
   stl[83] = 0x3f;  // about 10^9 triangles
   stl += std::string(16, '\0');
@@ -175,14 +193,16 @@ TEST(MeshErrors, AbsurdCountsFailFast) {
 
 TEST(MeshErrors, NoTriangles) {
   EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\n", MeshFormat::obj, "nf.obj", "nf.obj: the file has no faces");
-  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n", MeshFormat::off, "deg.off", "no triangles left: all 1 faces are degenerate");
-  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1 \n", MeshFormat::off, "two.off", "face 0 has 2 corners (a face needs at least 3)");
+  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n2 0 0\n3 0 1 2\n", MeshFormat::off, "deg.off",
+               "no triangles left: all 1 faces are degenerate");
+  EXPECT_ERROR("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1 \n", MeshFormat::off, "two.off",
+               "face 0 has 2 corners (a face needs at least 3)");
   EXPECT_ERROR("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\n", MeshFormat::obj, "two.obj", "face with 2 corners");
 }
 
 TEST(MeshErrors, DegenerateFacesAreDroppedAndCounted) {
-  const LoadedMesh m = parse_mesh("OFF\n5 4 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0 0\n3 0 1 2\n3 0 2 3\n3 0 0 1\n3 0 1 4\n",
-                                  MeshFormat::off, "d.off");
+  const LoadedMesh m =
+      parse_mesh("OFF\n5 4 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 0 0\n3 0 1 2\n3 0 2 3\n3 0 0 1\n3 0 1 4\n", MeshFormat::off, "d.off");
   EXPECT_EQ(m.mesh.triangle_count(), 2);
   EXPECT_EQ(m.report.degenerate_dropped, 2u);
   EXPECT_EQ(m.report.unreferenced_vertices, 1u);
@@ -194,10 +214,11 @@ TEST(MeshErrors, DegenerateFacesAreDroppedAndCounted) {
 TEST(MeshErrors, UnsupportedVariantsAreNamed) {
   EXPECT_ERROR("OFF BINARY\n", MeshFormat::off, "b.off", "binary OFF is not supported");
   EXPECT_ERROR("4OFF\n", MeshFormat::off, "h.off", "'4OFF' (homogeneous or n-dimensional OFF) is not supported");
-  EXPECT_ERROR("ply\nformat binary_middle_endian 1.0\nend_header\n", MeshFormat::ply, "f.ply", "unknown format 'binary_middle_endian'");
+  EXPECT_ERROR("ply\nformat binary_middle_endian 1.0\nend_header\n", MeshFormat::ply, "f.ply",
+               "unknown format 'binary_middle_endian'");
   EXPECT_ERROR("ply\nformat ascii 1.0\nelement face 0\nend_header\n", MeshFormat::ply, "nv.ply", "declares no 'vertex' element");
-  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n",
-               MeshFormat::ply, "nz.ply", "the vertex element has no 'z' property");
+  EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n", MeshFormat::ply,
+               "nz.ply", "the vertex element has no 'z' property");
   EXPECT_ERROR("ply\nformat ascii 1.0\nelement vertex 1\nproperty quaternion x\nend_header\n", MeshFormat::ply, "q.ply",
                "line 4: unknown property type 'quaternion'");
 }

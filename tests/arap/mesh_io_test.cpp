@@ -31,7 +31,9 @@ void expect_same(const Mesh& a, const Mesh& b) {
   ASSERT_EQ(a.vertex_count(), b.vertex_count());
   ASSERT_EQ(a.triangle_count(), b.triangle_count());
   for (int v = 0; v < a.vertex_count(); ++v)
-    for (int k = 0; k < 3; ++k) ASSERT_EQ(std::bit_cast<std::uint64_t>(a.positions(v, k)), std::bit_cast<std::uint64_t>(b.positions(v, k))) << "vertex " << v;
+    for (int k = 0; k < 3; ++k)
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(a.positions(v, k)), std::bit_cast<std::uint64_t>(b.positions(v, k)))
+          << "vertex " << v;
   EXPECT_TRUE((a.triangles.array() == b.triangles.array()).all());
 }
 
@@ -94,8 +96,7 @@ TEST(MeshIo, ObjKeepsFileVertexOrderAndUnreferencedVertices) {
   EXPECT_EQ(m.mesh.triangles.row(0), Eigen::RowVector3i(1, 2, 3));
   EXPECT_EQ(m.report.unreferenced_vertices, 1u);
   ASSERT_EQ(m.report.warnings.size(), 1u);
-  EXPECT_NE(m.report.warnings[0].find("order.obj: 1 vertex is used by no triangle"), std::string::npos)
-      << m.report.warnings[0];
+  EXPECT_NE(m.report.warnings[0].find("order.obj: 1 vertex is used by no triangle"), std::string::npos) << m.report.warnings[0];
 }
 
 TEST(MeshIo, OffVariantsCommentsAndCountPlacement) {
@@ -104,13 +105,13 @@ TEST(MeshIo, OffVariantsCommentsAndCountPlacement) {
   const LoadedMesh b = parse_mesh("OFF 4 1 0\n" + body, MeshFormat::off, "b.off");
   EXPECT_EQ(a.mesh.triangle_count(), 2);
   EXPECT_EQ(b.mesh.triangle_count(), 2);
-  const LoadedMesh c = parse_mesh(
-      "COFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 255\n0 1 0 9 9 9 255\n3 0 1 2 1 0 0\n",
-      MeshFormat::off, "c.off");
+  const LoadedMesh c =
+      parse_mesh("COFF\n4 1 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n1 1 0 0 0 255 255\n0 1 0 9 9 9 255\n3 0 1 2 1 0 0\n",
+                 MeshFormat::off, "c.off");
   EXPECT_EQ(c.mesh.triangle_count(), 1);
   EXPECT_EQ(c.report.unreferenced_vertices, 1u);
-  const LoadedMesh n = parse_mesh("NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2 # trailing\n",
-                                  MeshFormat::off, "n.off");
+  const LoadedMesh n =
+      parse_mesh("NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2 # trailing\n", MeshFormat::off, "n.off");
   EXPECT_EQ(n.mesh.triangle_count(), 1);
   EXPECT_EQ(n.mesh.positions(1, 0), 1.0);
 }
@@ -185,8 +186,8 @@ class PlyVariants : public ::testing::TestWithParam<PlyCase> {};
 
 TEST_P(PlyVariants, ReadsTheIcosphere) {
   const PlyCase c = GetParam();
-  const LoadedMesh m = parse_mesh(ply_file(c.format, c.coord, c.count_type, c.index_type, c.extras), MeshFormat::ply,
-                                  "variant.ply");
+  const LoadedMesh m =
+      parse_mesh(ply_file(c.format, c.coord, c.count_type, c.index_type, c.extras), MeshFormat::ply, "variant.ply");
   const Mesh ref = make_icosphere(1);
   ASSERT_EQ(m.mesh.vertex_count(), ref.vertex_count());
   ASSERT_EQ(m.mesh.triangle_count(), ref.triangle_count());
@@ -194,13 +195,13 @@ TEST_P(PlyVariants, ReadsTheIcosphere) {
   EXPECT_LT((m.mesh.positions - ref.positions).cwiseAbs().maxCoeff(), 1e-6);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Encodings, PlyVariants,
-    ::testing::Values(PlyCase{"ascii", "float", "uchar", "int", false}, PlyCase{"ascii", "double", "uchar", "int", true},
-                      PlyCase{"binary_little_endian", "float", "uchar", "int", false},
-                      PlyCase{"binary_little_endian", "double", "int", "uint", true},
-                      PlyCase{"binary_big_endian", "float", "uchar", "ushort", false},
-                      PlyCase{"binary_big_endian", "double", "ushort", "int", true}));
+INSTANTIATE_TEST_SUITE_P(Encodings, PlyVariants,
+                         ::testing::Values(PlyCase{"ascii", "float", "uchar", "int", false},
+                                           PlyCase{"ascii", "double", "uchar", "int", true},
+                                           PlyCase{"binary_little_endian", "float", "uchar", "int", false},
+                                           PlyCase{"binary_little_endian", "double", "int", "uint", true},
+                                           PlyCase{"binary_big_endian", "float", "uchar", "ushort", false},
+                                           PlyCase{"binary_big_endian", "double", "ushort", "int", true}));
 
 // Binary and ASCII STL written here; the reader must weld the corners back into the icosphere's vertices.
 std::string binary_stl(const Mesh& m) {

@@ -28,19 +28,20 @@ TEST_P(RealMesh, LoadsWithItsKnownCounts) {
   EXPECT_GT(s.mean_edge_length, 0.0);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Cgal, RealMesh,
-    ::testing::Values(Known{"cow.off", 2904, 5804}, Known{"armadillo.off", 26002, 52000},
-                      Known{"bunny00.off", 37706, 75408}, Known{"camel.off", 9770, 19536}, Known{"hand.off", 1197, 2390},
-                      Known{"elephant.off", 2775, 5558}, Known{"homer.off", 4930, 9856}, Known{"dino.off", 3916, 7828},
-                      Known{"man.off", 17495, 34986}, Known{"refined_elephant.off", 44460, 88928},
-                      Known{"ChineseDragon-10kv.off", 10000, 19994}),
-    [](const auto& info) {
-      std::string name = info.param.file;
-      name = name.substr(0, name.find('.'));
-      for (char& c : name) if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      return name;
-    });
+INSTANTIATE_TEST_SUITE_P(Cgal, RealMesh,
+                         ::testing::Values(Known{"cow.off", 2904, 5804}, Known{"armadillo.off", 26002, 52000},
+                                           Known{"bunny00.off", 37706, 75408}, Known{"camel.off", 9770, 19536},
+                                           Known{"hand.off", 1197, 2390}, Known{"elephant.off", 2775, 5558},
+                                           Known{"homer.off", 4930, 9856}, Known{"dino.off", 3916, 7828},
+                                           Known{"man.off", 17495, 34986}, Known{"refined_elephant.off", 44460, 88928},
+                                           Known{"ChineseDragon-10kv.off", 10000, 19994}),
+                         [](const auto& info) {
+                           std::string name = info.param.file;
+                           name = name.substr(0, name.find('.'));
+                           for (char& c : name)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return name;
+                         });
 
 TEST(RealMeshes, CowIsClosedAndManifold) {
   ARAP_REQUIRE_EXTERNAL(path, "cow.off");

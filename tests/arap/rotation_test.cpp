@@ -85,8 +85,8 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
       // The last rotation q and the one before p, so that q (p* q) lands `off` radians from the answer.
       // Lanes alternate near (1e-3 rad), then middling (0.05-0.5 rad: three to six Newton steps) or far
       // (up to 3 rad: often outside the region where Newton's M is positive definite).
-      const double off = close_round ? 1e-8 * angle(rng)
-                         : lane % 2   ? 1e-3 * angle(rng)
+      const double off = close_round     ? 1e-8 * angle(rng)
+                         : lane % 2      ? 1e-3 * angle(rng)
                          : lane % 4 == 2 ? 0.05 + 0.45 * angle(rng)
                                          : 3.0 * angle(rng);
       const Eigen::Quaterniond step = rotation_about(0.05 * angle(rng));
@@ -101,8 +101,11 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
     for (int lane = 0; lane < count; ++lane) {
       const Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
       const Eigen::Quaterniond& st = start[static_cast<std::size_t>(lane)];
-      EXPECT_LT(std::abs(std::abs(st.dot(Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane],
-                                                             batch.p[3][lane]))) - 1.0), 1e-12) << "the start is reported: round " << round << " lane " << lane;
+      EXPECT_LT(
+          std::abs(std::abs(st.dot(Eigen::Quaterniond(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]))) -
+                   1.0),
+          1e-12)
+          << "the start is reported: round " << round << " lane " << lane;
       const bool degenerate = !close_round && (lane == 5 || lane == 6);
       if (degenerate) {
         ++degenerate_lanes;

@@ -14,9 +14,7 @@
 namespace arap {
 namespace {
 
-double diagonal(const Mesh& m) {
-  return (m.positions.colwise().maxCoeff() - m.positions.colwise().minCoeff()).norm();
-}
+double diagonal(const Mesh& m) { return (m.positions.colwise().maxCoeff() - m.positions.colwise().minCoeff()).norm(); }
 
 // Fixed: vertices with y below `low`; handles: y above `high`, moved by `offset`.
 struct Pinning {
@@ -31,7 +29,8 @@ Pinning bend(const Mesh& m, double low, double high, const Eigen::RowVector3d& o
     else if (m.positions(v, 1) > high) s.handles.push_back(v);
   }
   s.targets.resize(static_cast<Eigen::Index>(s.handles.size()), 3);
-  for (std::size_t h = 0; h < s.handles.size(); ++h) s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) + offset;
+  for (std::size_t h = 0; h < s.handles.size(); ++h)
+    s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) + offset;
   return s;
 }
 
@@ -100,8 +99,8 @@ class MatchesDenseReference : public ::testing::TestWithParam<DenseCase> {};
 TEST_P(MatchesDenseReference, IteratesAndEnergies) {
   const DenseCase c = GetParam();
   const Mesh m = small_mesh(c.mesh);
-  const Pinning s = bend(m, m.positions.col(1).minCoeff() + 0.3, m.positions.col(1).maxCoeff() - 0.3,
-                       Eigen::RowVector3d(0.6, -0.2, 0.3));
+  const Pinning s =
+      bend(m, m.positions.col(1).minCoeff() + 0.3, m.positions.col(1).maxCoeff() - 0.3, Eigen::RowVector3d(0.6, -0.2, 0.3));
   SolverOptions o;
   o.energy = c.energy;
   o.weights = c.weights;
@@ -137,8 +136,8 @@ INSTANTIATE_TEST_SUITE_P(Small, MatchesDenseReference,
                                            DenseCase{"grid", Energy::spokes}, DenseCase{"grid", Energy::spokes_and_rims},
                                            DenseCase{"sphere", Energy::spokes}, DenseCase{"sphere", Energy::spokes_and_rims},
                                            DenseCase{"nonmanifold", Energy::spokes},
-                                           DenseCase{"nonmanifold", Energy::spokes_and_rims},
-                                           DenseCase{"needle", Energy::spokes}, DenseCase{"needle", Energy::spokes_and_rims},
+                                           DenseCase{"nonmanifold", Energy::spokes_and_rims}, DenseCase{"needle", Energy::spokes},
+                                           DenseCase{"needle", Energy::spokes_and_rims},
                                            DenseCase{"needle", Energy::spokes, Weights::cotangent_clamped},
                                            DenseCase{"sphere", Energy::spokes, Weights::cotangent_clamped},
                                            DenseCase{"sphere", Energy::spokes_and_rims, Weights::cotangent_clamped},
@@ -276,7 +275,8 @@ TEST_F(SolverState, EnergyOfIsTheReferenceEnergy) {
       pose.col(0) += 0.2 * pose.col(2);
       test::DenseArap dense(mesh, e, w);
       dense.fit_rotations(pose);
-      EXPECT_NEAR(Solver(mesh, o).energy_of(pose), dense.energy(pose), 1e-10 * dense.energy(pose)) << to_string(e) << " " << to_string(w);
+      EXPECT_NEAR(Solver(mesh, o).energy_of(pose), dense.energy(pose), 1e-10 * dense.energy(pose))
+          << to_string(e) << " " << to_string(w);
     }
 }
 
@@ -330,16 +330,15 @@ TEST_P(Monotone, EnergyDecreasesAndStaysNonNegative) {
   EXPECT_LT(r.energy.back(), 0.5 * r.energy.front());
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Meshes, Monotone,
-    ::testing::Values(MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::cotangent_clamped},
-                      MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::uniform},
-                      MonotoneCase{"bar.obj", false, Energy::spokes_and_rims, Weights::uniform},
-                      MonotoneCase{"cactus.obj", false, Energy::spokes_and_rims, Weights::cotangent},
-                      MonotoneCase{"cow.off", true, Energy::spokes_and_rims, Weights::cotangent},
-                      MonotoneCase{"camel.off", true, Energy::spokes_and_rims, Weights::cotangent},
-                      MonotoneCase{"armadillo.off", true, Energy::spokes_and_rims, Weights::cotangent},
-                      MonotoneCase{"cow.off", true, Energy::spokes, Weights::cotangent_clamped}));
+INSTANTIATE_TEST_SUITE_P(Meshes, Monotone,
+                         ::testing::Values(MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::cotangent_clamped},
+                                           MonotoneCase{"cactus.obj", false, Energy::spokes, Weights::uniform},
+                                           MonotoneCase{"bar.obj", false, Energy::spokes_and_rims, Weights::uniform},
+                                           MonotoneCase{"cactus.obj", false, Energy::spokes_and_rims, Weights::cotangent},
+                                           MonotoneCase{"cow.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                                           MonotoneCase{"camel.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                                           MonotoneCase{"armadillo.off", true, Energy::spokes_and_rims, Weights::cotangent},
+                                           MonotoneCase{"cow.off", true, Energy::spokes, Weights::cotangent_clamped}));
 
 TEST(Solver, SpokesWithCotangentWeightsCanGoNegativeOnRealMeshes) {
   // Why spokes-and-rims is the default: the spokes energy with signed cotangents is not a sum of squares.
@@ -370,8 +369,8 @@ TEST(Solver, RigidMotionOfAllConstraintsIsReproduced) {
   // Spokes with signed cotangents is left out: its energy is indefinite, and from such a start it can
   // settle in a non-rigid pose of negative energy (on the cactus, about -0.41), which is why it is not
   // the default.
-  for (auto [e, w] : {std::pair{Energy::spokes_and_rims, Weights::cotangent}, std::pair{Energy::spokes, Weights::cotangent_clamped},
-                      std::pair{Energy::spokes, Weights::uniform}}) {
+  for (auto [e, w] : {std::pair{Energy::spokes_and_rims, Weights::cotangent},
+                      std::pair{Energy::spokes, Weights::cotangent_clamped}, std::pair{Energy::spokes, Weights::uniform}}) {
     SolverOptions o;
     o.energy = e;
     o.weights = w;
@@ -390,7 +389,8 @@ std::vector<int> mirror_map(const Mesh& m) {
   std::vector<int> mirror(static_cast<std::size_t>(m.vertex_count()), -1);
   for (int a = 0; a < m.vertex_count(); ++a)
     for (int b = 0; b < m.vertex_count(); ++b)
-      if (m.positions(a, 0) == m.positions(b, 0) && m.positions(a, 1) == m.positions(b, 1) && m.positions(a, 2) == -m.positions(b, 2))
+      if (m.positions(a, 0) == m.positions(b, 0) && m.positions(a, 1) == m.positions(b, 1) &&
+          m.positions(a, 2) == -m.positions(b, 2))
         mirror[static_cast<std::size_t>(a)] = b;
   return mirror;
 }
@@ -524,19 +524,25 @@ TEST(Solver, ComponentWithoutConstraintsKeepsItsRestPose) {
   EXPECT_GT((r.positions.topRows(a.vertex_count()) - a.positions).rowwise().norm().maxCoeff(), 0.1);
 }
 
-
 TEST(Solver, BadConstraintsAreClearErrors) {
   const Mesh m = make_grid(4);
   Solver solver(m);
-  EXPECT_NE(error_of([&] { solver.set_constraints({1, 2}, {2}); }).find("vertex 2 is both fixed and a handle"), std::string::npos);
-  EXPECT_NE(error_of([&] { solver.set_constraints({25}, {}); }).find("fixed vertex 25 is out of range (the mesh has 25 vertices)"), std::string::npos);
+  EXPECT_NE(error_of([&] {
+              solver.set_constraints({1, 2}, {2});
+            }).find("vertex 2 is both fixed and a handle"),
+            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { solver.set_constraints({25}, {}); }).find("fixed vertex 25 is out of range (the mesh has 25 vertices)"),
+      std::string::npos);
   EXPECT_NE(error_of([&] { solver.set_constraints({0}, {-1}); }).find("handle vertex -1 is out of range"), std::string::npos);
   EXPECT_NE(error_of([&] { solver.set_constraints({0}, {3, 3}); }).find("vertex 3 is listed twice"), std::string::npos);
   solver.set_constraints({0}, {24});
   Positions nan_target(1, 3);
   nan_target << 0, std::nan(""), 0;
-  EXPECT_NE(error_of([&] { solver.set_targets(nan_target); }).find("the target of handle vertex 24 is not finite"), std::string::npos);
-  EXPECT_NE(error_of([&] { solver.set_targets(Positions(2, 3)); }).find("2 handle targets given for 1 handles"), std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_targets(nan_target); }).find("the target of handle vertex 24 is not finite"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { solver.set_targets(Positions(2, 3)); }).find("2 handle targets given for 1 handles"),
+            std::string::npos);
   // The solver is still usable after the errors.
   EXPECT_TRUE(solver.solve().positions.allFinite());
   SolverOptions bad;
@@ -590,7 +596,8 @@ TEST(Solver, AFailedFactorizationNamesTheComponent) {
   m.triangles.row(m.triangle_count() - 1) << base, base + 1, base + 2;
   Solver solver(m);
   const std::string message = error_of([&] { solver.set_constraints({0}, {base}); });
-  EXPECT_NE(message.find("connected component 1 (2 free vertices, e.g. vertex 43) is not positive definite"), std::string::npos) << message;
+  EXPECT_NE(message.find("connected component 1 (2 free vertices, e.g. vertex 43) is not positive definite"), std::string::npos)
+      << message;
   // The failed set is not taken as factored: solving says so, asking again fails again, and a set that
   // holds the loose triangle factors and solves.
   EXPECT_NE(error_of([&] { solver.solve(); }).find("could not be factored"), std::string::npos);

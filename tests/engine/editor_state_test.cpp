@@ -135,7 +135,8 @@ TEST_F(EditorState, PaintTouchesOnlyTheVerticesUnderTheBrush) {
   const std::vector<Eigen::Vector2d> path = stroke(GLFW_KEY_1, line_through(front_vertex(1.0), 60));
   const std::set<int> painted = fixed();
   ASSERT_GT(painted.size(), 5u);
-  for (int v : painted) EXPECT_LE(distance_to(pixel_of(v), path), editor_->brush_radius + 1e-6) << "vertex " << v << " outside the brush";
+  for (int v : painted)
+    EXPECT_LE(distance_to(pixel_of(v), path), editor_->brush_radius + 1e-6) << "vertex " << v << " outside the brush";
   // Every vertex in plain view well inside the brush was painted.
   const test::Pinhole cam = model();
   int inside = 0;
@@ -175,8 +176,8 @@ TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {
   const Eigen::Vector3d expected = pixel * (120 * cam.right - 60 * cam.up);
   for (const auto& [v, target] : after) {
     const Eigen::Vector3d moved = target - before.at(v);
-    EXPECT_LE((moved - expected).norm(), 0.1 * expected.norm()) << "vertex " << v << " moved " << moved.transpose() << ", expected "
-                                                                 << expected.transpose();
+    EXPECT_LE((moved - expected).norm(), 0.1 * expected.norm())
+        << "vertex " << v << " moved " << moved.transpose() << ", expected " << expected.transpose();
   }
   ASSERT_TRUE(editor_->wait_solver(60));
   const PublishedPose* p = editor_->last_pose();

@@ -24,8 +24,10 @@ constexpr int width = 800, height = 600;
 // The pixel where vertex v of the rest mesh appears with the editor's opening camera.
 glm::dvec2 pixel_of(const arap::Mesh& m, int v) {
   const arap::MeshStats s = arap::compute_stats(m);
-  const Camera c = default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
-  const glm::dvec4 clip = c.view_projection(static_cast<double>(width) / height) * glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
+  const Camera c =
+      default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  const glm::dvec4 clip = c.view_projection(static_cast<double>(width) / height) *
+                          glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
   return {(clip.x / clip.w + 1.0) * 0.5 * width, (clip.y / clip.w + 1.0) * 0.5 * height};
 }
 
@@ -49,8 +51,9 @@ int run_editor(const std::vector<Events>& events, const std::string& name, const
                const std::string& extra = "--tolerance 1e-10 --iterations 20000") {
   const auto script = arap::test::write_file(name + ".json", nlohmann::json{{"events", events}}.dump(1));
   const auto log = arap::test::scratch_dir() / (name + ".log");
-  const std::string command = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets" / mesh).string() + "' " + extra + " --validation --width " + std::to_string(width) +
-                              " --height " + std::to_string(height) + " --script '" + script.string() + "' > '" + log.string() + "' 2>&1";
+  const std::string command = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets" / mesh).string() +
+                              "' " + extra + " --validation --width " + std::to_string(width) + " --height " +
+                              std::to_string(height) + " --script '" + script.string() + "' > '" + log.string() + "' 2>&1";
   const int status = std::system(command.c_str());
   std::cerr << arap::test::read_file(log);
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -116,8 +119,9 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
   EXPECT_GT(moved, 0.3) << "the drag moved the handle";
   // The pose's energy is what `arap deform` reaches with the saved constraints.
   const auto report = std::filesystem::path(dir) / "deform.json";
-  const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + mesh_path.string() +
-                             "' --constraints '" + dir + "/constraints.json' --tolerance 1e-10 --iterations 20000 --report '" + report.string() + "' > /dev/null";
+  const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + mesh_path.string() + "' --constraints '" + dir +
+                             "/constraints.json' --tolerance 1e-10 --iterations 20000 --report '" + report.string() +
+                             "' > /dev/null";
   ASSERT_EQ(std::system(deform.c_str()), 0);
   const double expected = nlohmann::json::parse(arap::test::read_file(report))["energy"].back().get<double>();
   arap::Solver solver(m);
@@ -141,8 +145,7 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
-                         ::testing::Values(DragCase{"cactus.obj", cactus_aim},
-                                           DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}}),
+                         ::testing::Values(DragCase{"cactus.obj", cactus_aim}, DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}}),
                          [](const auto& info) { return std::string(info.param.mesh).substr(0, 3); });
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
@@ -150,10 +153,13 @@ TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const std::string dir = (arap::test::scratch_dir() / "undo").string();
   std::filesystem::create_directories(dir);
   std::vector<Events> events = paint_and_drag(m, dir);
-  events.insert(events.end(), {{{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}}, {{"type", "wait_solver"}},
+  events.insert(events.end(), {{{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}},
+                               {{"type", "wait_solver"}},
                                {{"type", "export"}, {"path", dir + "/undone.obj"}},
-                               {{"type", "key"}, {"key", "Y"}, {"mods", {"ctrl"}}}, {{"type", "wait_solver"}},
-                               {{"type", "export"}, {"path", dir + "/redone.obj"}}, {{"type", "quit"}}});
+                               {{"type", "key"}, {"key", "Y"}, {"mods", {"ctrl"}}},
+                               {{"type", "wait_solver"}},
+                               {{"type", "export"}, {"path", dir + "/redone.obj"}},
+                               {{"type", "quit"}}});
   ASSERT_EQ(run_editor(events, "undo"), 0);
   const arap::Positions before = arap::load_mesh(dir + "/before.obj").mesh.positions;
   const arap::Positions after = arap::load_mesh(dir + "/after.obj").mesh.positions;
@@ -171,10 +177,13 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
   const auto truncated = arap::test::write_file("truncated.off", "OFF\n3 1 0\n0 0 0\n");
   const auto bad = arap::test::write_file("bad-range.json", R"({"fixed": [99999]})");
   std::vector<Events> events = paint_and_drag(m, dir);
-  events.insert(events.end(), {{{"type", "open"}, {"path", truncated.string()}}, {{"type", "open"}, {"path", dir + "/missing.obj"}},
-                               {{"type", "load_constraints"}, {"path", bad.string()}}, {{"type", "wait_solver"}},
+  events.insert(events.end(), {{{"type", "open"}, {"path", truncated.string()}},
+                               {{"type", "open"}, {"path", dir + "/missing.obj"}},
+                               {{"type", "load_constraints"}, {"path", bad.string()}},
+                               {{"type", "wait_solver"}},
                                {{"type", "export"}, {"path", dir + "/kept.obj"}},
-                               {{"type", "save_constraints"}, {"path", dir + "/kept.json"}}, {{"type", "quit"}}});
+                               {{"type", "save_constraints"}, {"path", dir + "/kept.json"}},
+                               {{"type", "quit"}}});
   ASSERT_EQ(run_editor(events, "failed"), 0);
   const arap::Positions after = arap::load_mesh(dir + "/after.obj").mesh.positions;
   const arap::Positions kept = arap::load_mesh(dir + "/kept.obj").mesh.positions;

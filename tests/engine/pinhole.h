@@ -31,7 +31,8 @@ struct Pinhole {
     const Eigen::Vector3d lo = p.colwise().minCoeff().transpose(), hi = p.colwise().maxCoeff().transpose();
     const Eigen::Vector3d centre = 0.5 * (lo + hi);
     const double r = 0.5 * (hi - lo).norm();
-    return Pinhole(centre + Eigen::Vector3d(0, 0, r / std::sin(22.5 * M_PI / 180.0)), centre, Eigen::Vector3d::UnitY(), 45.0, w, h);
+    return Pinhole(centre + Eigen::Vector3d(0, 0, r / std::sin(22.5 * M_PI / 180.0)), centre, Eigen::Vector3d::UnitY(), 45.0, w,
+                   h);
   }
 
   double aspect() const { return static_cast<double>(width) / height; }
@@ -82,7 +83,8 @@ inline RayHit cast_ray(const arap::Positions& p, const arap::Triangles& tris, co
 // Vertices in plain view of the camera: inside the image by `margin` pixels, every triangle around them
 // facing the eye (so none is on a silhouette, where a ray through it grazes the surface), and no triangle
 // but their own in front of them (or just behind).
-inline std::vector<int> visible_vertices(const arap::Positions& p, const arap::Triangles& tris, const Pinhole& cam, double margin) {
+inline std::vector<int> visible_vertices(const arap::Positions& p, const arap::Triangles& tris, const Pinhole& cam,
+                                         double margin) {
   std::vector<char> away(static_cast<std::size_t>(p.rows()), 0);  // some triangle around the vertex turns away
   for (int f = 0; f < tris.rows(); ++f) {
     const Eigen::Vector3d a = p.row(tris(f, 0)), b = p.row(tris(f, 1)), c = p.row(tris(f, 2));

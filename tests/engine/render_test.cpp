@@ -61,7 +61,9 @@ arap::Mesh asset(const char* name) { return arap::load_mesh(arap::test::source_d
 Eigen::Vector3d eigen(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 
 // The test's own model of a camera's parameters (the numbers, not camera.h's matrices or rays).
-test::Pinhole pinhole_of(const Camera& c, int w, int h) { return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, w, h); }
+test::Pinhole pinhole_of(const Camera& c, int w, int h) {
+  return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, w, h);
+}
 
 // Which pixel centres the triangles cover, projected on the CPU in double precision.
 std::vector<char> cpu_coverage(const arap::Mesh& m, const Camera& camera, int w, int h) {
@@ -73,7 +75,8 @@ std::vector<char> cpu_coverage(const arap::Mesh& m, const Camera& camera, int w,
   }
   std::vector<char> mask(static_cast<std::size_t>(w) * h, 0);
   for (int f = 0; f < m.triangle_count(); ++f) {
-    const glm::dvec2 a = screen[static_cast<std::size_t>(m.triangles(f, 0))], b = screen[static_cast<std::size_t>(m.triangles(f, 1))],
+    const glm::dvec2 a = screen[static_cast<std::size_t>(m.triangles(f, 0))],
+                     b = screen[static_cast<std::size_t>(m.triangles(f, 1))],
                      c = screen[static_cast<std::size_t>(m.triangles(f, 2))];
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x})))),
               x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
@@ -129,11 +132,12 @@ TEST_P(Silhouette, MatchesTheCpuProjection) {
   EXPECT_GE(static_cast<double>(both) / static_cast<double>(either), 0.99);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Meshes, Silhouette,
-    ::testing::Values(SilhouetteCase{"cactus.obj", ""}, SilhouetteCase{"bar.obj", ""}, SilhouetteCase{"bar.obj", "eye=4,5,6"},
-                      SilhouetteCase{"icosphere.obj", "eye=0,0,3 fov=70"}, SilhouetteCase{"grid.obj", "eye=1,-2,2 up=0,0,1"},
-                      SilhouetteCase{"cactus.obj", "eye=-3,1,-4 target=0,1.5,0 fov=30"}));
+INSTANTIATE_TEST_SUITE_P(Meshes, Silhouette,
+                         ::testing::Values(SilhouetteCase{"cactus.obj", ""}, SilhouetteCase{"bar.obj", ""},
+                                           SilhouetteCase{"bar.obj", "eye=4,5,6"},
+                                           SilhouetteCase{"icosphere.obj", "eye=0,0,3 fov=70"},
+                                           SilhouetteCase{"grid.obj", "eye=1,-2,2 up=0,0,1"},
+                                           SilhouetteCase{"cactus.obj", "eye=-3,1,-4 target=0,1.5,0 fov=30"}));
 
 TEST_F(Render, BackgroundIsExactEverywhereNoTriangleCovers) {
   const arap::Mesh m = asset("icosphere.obj");
@@ -176,7 +180,8 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
   solver.set_constraints(fixed, handles);
   arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
   for (std::size_t k = 0; k < handles.size(); ++k)
-    targets.row(static_cast<Eigen::Index>(k)) = rest.positions.row(handles[k]) + Eigen::RowVector3d(0.3 * (hi - lo), 0, 0.1 * (hi - lo));
+    targets.row(static_cast<Eigen::Index>(k)) =
+        rest.positions.row(handles[k]) + Eigen::RowVector3d(0.3 * (hi - lo), 0, 0.1 * (hi - lo));
   solver.set_targets(targets);
   const arap::Positions deformed = solver.solve().positions;
 
@@ -208,11 +213,12 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
       if (!g.hit) continue;
       ++hits;
       const bool same = static_cast<int>(g.triangle) == cpu.triangle || std::abs(g.position.w - cpu.t) <= 1e-5 * scene_size;
-      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": GPU triangle " << g.triangle << " at " << g.position.w
-                        << ", CPU " << cpu.triangle << " at " << cpu.t;
+      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": GPU triangle " << g.triangle << " at " << g.position.w << ", CPU "
+                        << cpu.triangle << " at " << cpu.t;
       // The result is self-consistent: barycentrics sum to 1 and reproduce the hit point.
       const int t = static_cast<int>(g.triangle);
-      const Eigen::Vector3d recon = g.barycentric.x * pose->row(rest.triangles(t, 0)) + g.barycentric.y * pose->row(rest.triangles(t, 1)) +
+      const Eigen::Vector3d recon = g.barycentric.x * pose->row(rest.triangles(t, 0)) +
+                                    g.barycentric.y * pose->row(rest.triangles(t, 1)) +
                                     g.barycentric.z * pose->row(rest.triangles(t, 2));
       EXPECT_LT((recon - Eigen::Vector3d(g.position.x, g.position.y, g.position.z)).norm(), 1e-4 * scene_size);
       bool corner = false;
@@ -290,12 +296,14 @@ TEST_F(Render, ComputeNormalsMatchCpuNormals) {
     const std::vector<glm::vec4> gpu = s.renderer.download_normals(0);
     std::vector<Eigen::Vector3d> cpu(static_cast<std::size_t>(m.vertex_count()), Eigen::Vector3d::Zero());
     for (int f = 0; f < m.triangle_count(); ++f) {
-      const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)), c = m.positions.row(m.triangles(f, 2));
+      const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)),
+                            c = m.positions.row(m.triangles(f, 2));
       for (int k = 0; k < 3; ++k) cpu[static_cast<std::size_t>(m.triangles(f, k))] += (b - a).cross(c - a);
     }
     double worst = 0;
     for (int v = 0; v < m.vertex_count(); ++v) {
-      const Eigen::Vector3d g(gpu[static_cast<std::size_t>(v)].x, gpu[static_cast<std::size_t>(v)].y, gpu[static_cast<std::size_t>(v)].z);
+      const Eigen::Vector3d g(gpu[static_cast<std::size_t>(v)].x, gpu[static_cast<std::size_t>(v)].y,
+                              gpu[static_cast<std::size_t>(v)].z);
       const double cosine = std::clamp(g.normalized().dot(cpu[static_cast<std::size_t>(v)].normalized()), -1.0, 1.0);
       worst = std::max(worst, std::acos(cosine) * 180.0 / M_PI);
     }
@@ -332,8 +340,8 @@ void compare_with_golden(const std::vector<uint8_t>& actual, uint32_t w, uint32_
     write_png(name + ".actual.png", actual, w, h);
     write_png(name + ".diff.png", diff, w, h);
   }
-  EXPECT_LE(fraction, 0.005) << name << ": " << failing << " pixels differ by more than 16 (worst " << worst
-                             << "); wrote " << name << ".actual.png and " << name << ".diff.png";
+  EXPECT_LE(fraction, 0.005) << name << ": " << failing << " pixels differ by more than 16 (worst " << worst << "); wrote "
+                             << name << ".actual.png and " << name << ".diff.png";
 }
 
 TEST_F(Render, GoldenShaded) {

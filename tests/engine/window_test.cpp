@@ -3,8 +3,8 @@
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 
-#include "arap/generate.h"
 #include "arap/diagnostics.h"
+#include "arap/generate.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
 #include "engine/render/swapchain.h"
@@ -27,7 +27,8 @@ TEST(Window, OpenResizeMinimiseRestoreClose) {
     const arap::Mesh mesh = arap::make_icosphere(2);
     MeshRenderer renderer(ctx, target.render_pass(), mesh);
     const arap::MeshStats s = arap::compute_stats(mesh);
-    const Camera camera = default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+    const Camera camera =
+        default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
     auto draw = [&] {
       const VkExtent2D e = target.extent();
       DrawSettings settings;

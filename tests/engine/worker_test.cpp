@@ -79,7 +79,8 @@ TEST(SolverWorker, LatestRequestWinsAndTheFinalPoseIsItsSolution) {
   // Handles at their targets, fixed vertices at rest (float precision), and the energy of a direct solve.
   for (std::size_t h = 0; h < last.handles.size(); ++h)
     for (int k = 0; k < 3; ++k)
-      EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * last.handles[h] + k)], last.targets(static_cast<Eigen::Index>(h), k), 1e-5);
+      EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * last.handles[h] + k)],
+                  last.targets(static_cast<Eigen::Index>(h), k), 1e-5);
   for (int v : last.fixed)
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * v + k)], m.positions(v, k), 1e-6);
   arap::Solver direct(m, last.options);
@@ -98,7 +99,8 @@ TEST(SolverWorker, SleepsWhenIdle) {
   getrusage(RUSAGE_SELF, &before);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   getrusage(RUSAGE_SELF, &after);
-  const double cpu_ms = (after.ru_utime.tv_sec - before.ru_utime.tv_sec) * 1e3 + (after.ru_utime.tv_usec - before.ru_utime.tv_usec) / 1e3;
+  const double cpu_ms =
+      (after.ru_utime.tv_sec - before.ru_utime.tv_sec) * 1e3 + (after.ru_utime.tv_usec - before.ru_utime.tv_usec) / 1e3;
   EXPECT_LT(cpu_ms, 30.0) << "an idle worker must not spin";
 }
 

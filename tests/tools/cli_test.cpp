@@ -74,8 +74,8 @@ TEST(Cli, InfoJsonHasTheDocumentedKeys) {
   const Result r = run("info --json " + quoted(arap::test::source_dir() / "assets/grid.obj"));
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
-  for (const char* key : {"vertices", "triangles", "components", "boundary_loops", "non_manifold_edges",
-                          "non_manifold_vertices", "degenerate_dropped", "bbox_min", "bbox_max", "mean_edge_length"})
+  for (const char* key : {"vertices", "triangles", "components", "boundary_loops", "non_manifold_edges", "non_manifold_vertices",
+                          "degenerate_dropped", "bbox_min", "bbox_max", "mean_edge_length"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["vertices"], 441);
   EXPECT_EQ(j["triangles"], 800);
@@ -117,8 +117,8 @@ TEST(Cli, DeformWritesThePoseAndTheReport) {
                        " --report " + quoted(report));
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(arap::test::read_file(report));
-  for (const char* key : {"vertices", "faces", "energy_type", "weights", "iterations", "converged", "energy",
-                          "precompute_ms", "solve_ms", "ms_per_iteration"})
+  for (const char* key : {"vertices", "faces", "energy_type", "weights", "iterations", "converged", "energy", "precompute_ms",
+                          "solve_ms", "ms_per_iteration"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["energy_type"], "spokes");
   EXPECT_EQ(j["weights"], "uniform");
@@ -135,12 +135,13 @@ TEST(Cli, DeformWritesTheSolvedPose) {
   const auto bar_path = arap::test::source_dir() / "assets/bar.obj";
   const arap::Mesh bar = arap::load_mesh(bar_path).mesh;
   const auto constraints = arap::test::write_file(
-      "bend.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}, {"vertex": 640, "position": [1.2, 3.6, 0.4]}]})");
+      "bend.json",
+      R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}, {"vertex": 640, "position": [1.2, 3.6, 0.4]}]})");
   for (const char* format : {"obj", "off", "ply"}) {
     const auto out = arap::test::scratch_dir() / (std::string("bent.") + format);
     const auto report = arap::test::scratch_dir() / "bent.json";
-    const Result r = run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --iterations 40 --tolerance 0 --out " +
-                         quoted(out) + " --report " + quoted(report));
+    const Result r = run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) +
+                         " --iterations 40 --tolerance 0 --out " + quoted(out) + " --report " + quoted(report));
     ASSERT_EQ(r.code, 0) << r.out;
     const arap::Mesh posed = arap::load_mesh(out).mesh;
     ASSERT_EQ(posed.vertex_count(), bar.vertex_count());
@@ -153,7 +154,8 @@ TEST(Cli, DeformWritesTheSolvedPose) {
     const double last = j["energy"].back().get<double>(), first = j["energy"].front().get<double>();
     arap::test::DenseArap reference(bar, arap::Energy::spokes_and_rims);
     reference.fit_rotations(posed.positions);
-    EXPECT_NEAR(reference.energy(posed.positions), last, 1e-8 * last) << format << ": the written pose has the report's last energy";
+    EXPECT_NEAR(reference.energy(posed.positions), last, 1e-8 * last)
+        << format << ": the written pose has the report's last energy";
     EXPECT_LT(last, 0.5 * first);
   }
 }
@@ -163,7 +165,8 @@ TEST(Cli, DeformErrors) {
   const auto bad = arap::test::write_file("bad.json", R"({"fixed": [0, 650]})");
   const Result range = run("deform " + bar + " --constraints " + quoted(bad));
   EXPECT_EQ(range.code, 1);
-  EXPECT_NE(range.out.find("bad.json: fixed[1]: vertex 650 is out of range (the mesh has 650 vertices)"), std::string::npos) << range.out;
+  EXPECT_NE(range.out.find("bad.json: fixed[1]: vertex 650 is out of range (the mesh has 650 vertices)"), std::string::npos)
+      << range.out;
   EXPECT_EQ(run("deform " + bar).code, 2);  // --constraints is required
   EXPECT_EQ(run("deform " + bar + " --constraints " + quoted(bad) + " --energy springs").code, 2);
   EXPECT_EQ(run("deform " + bar + " --constraints " + quoted(bad) + " --iterations -3").code, 2);
@@ -175,7 +178,8 @@ TEST(Cli, DeformErrors) {
 namespace {
 
 TEST(Cli, BenchJsonRowsCarryTheDocumentedKeys) {
-  const Result r = run("bench " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --iterations 3 --repeat 1 --threads 1 2 --json");
+  const Result r =
+      run("bench " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --iterations 3 --repeat 1 --threads 1 2 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["rows"].size(), 2u);
@@ -200,9 +204,9 @@ namespace {
 
 TEST(Cli, RenderWritesAPngAndPicks) {
   const auto out = arap::test::scratch_dir() / "cactus.png";
-  const Result r = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
-                       " --width 120 --height 90 --background 10,20,30 --validation --out " + quoted(out) +
-                       " --pick 60,45 --pick 0.5,0.5");
+  const Result r =
+      run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
+          " --width 120 --height 90 --background 10,20,30 --validation --out " + quoted(out) + " --pick 60,45 --pick 0.5,0.5");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_TRUE(std::filesystem::exists(out));
   std::istringstream lines(r.out);
@@ -228,15 +232,16 @@ TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
   for (int v = 0; v < bar.vertex_count(); ++v) {
     if (bar.positions(v, 1) < 0.4) c["fixed"].push_back(v);
     if (bar.positions(v, 1) > 3.6)
-      c["handles"].push_back({{"vertex", v}, {"position", {bar.positions(v, 0) + 1.5, bar.positions(v, 1) - 0.5, bar.positions(v, 2)}}});
+      c["handles"].push_back(
+          {{"vertex", v}, {"position", {bar.positions(v, 0) + 1.5, bar.positions(v, 1) - 0.5, bar.positions(v, 2)}}});
   }
   const auto constraints = arap::test::write_file("render-bend.json", c.dump());
   const auto posed_path = arap::test::scratch_dir() / "render-bent.obj";
   ASSERT_EQ(run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --out " + quoted(posed_path)).code, 0);
   const auto png = arap::test::scratch_dir() / "render-bent.png";
   const int w = 240, h = 200;
-  const Result r = run("render " + quoted(bar_path) + " --positions " + quoted(posed_path) + " --constraints " + quoted(constraints) +
-                       " --width 240 --height 200 --background 0,0,0 --validation --out " + quoted(png));
+  const Result r = run("render " + quoted(bar_path) + " --positions " + quoted(posed_path) + " --constraints " +
+                       quoted(constraints) + " --width 240 --height 200 --background 0,0,0 --validation --out " + quoted(png));
   ASSERT_EQ(r.code, 0) << r.out;
   int iw = 0, ih = 0, channels = 0;
   unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
@@ -285,7 +290,8 @@ TEST(Cli, GenerateWritesEveryKind) {
 }
 
 TEST(Cli, BenchRenderReportsFrameTimes) {
-  const Result r = run("bench --render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --width 64 --height 48 --frames 4 --json");
+  const Result r = run("bench --render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
+                       " --width 64 --height 48 --frames 4 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
   ASSERT_EQ(j["rows"].size(), 1u);

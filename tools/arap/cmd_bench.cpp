@@ -23,8 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::vector<std::string> default_meshes = {"cow", "camel", "armadillo", "bunny00", "refined_elephant",
-                                                 "armadillo.sub1", "armadillo.sub2"};
+const std::vector<std::string> default_meshes = {
+    "cow", "camel", "armadillo", "bunny00", "refined_elephant", "armadillo.sub1", "armadillo.sub2"};
 
 }  // namespace
 
@@ -38,8 +38,7 @@ Mesh resolve_mesh(const std::string& spec) {
     name = name.substr(0, dot);
   }
   const fs::path path = fs::path(ARAP_SOURCE_DIR) / "assets/external" / (name + ".off");
-  if (!fs::exists(path))
-    throw Error(fmt::format("{}: no such file, and no {} (run tools/fetch-meshes)", spec, path.string()));
+  if (!fs::exists(path)) throw Error(fmt::format("{}: no such file, and no {} (run tools/fetch-meshes)", spec, path.string()));
   Mesh mesh = load_reporting(path.string()).mesh;
   for (int k = 0; k < levels; ++k) mesh = subdivide_midpoint(mesh);
   return mesh;
@@ -177,12 +176,12 @@ void add_bench(CLI::App& app) {
         const nlohmann::json row = bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe);
         rows.push_back(row);
         if (!opts->json)
-          std::cout << fmt::format("{} ({} vertices) {}x{} on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
-                                   "{:.2f} ms, mesh {:.2f} ms (medians)\n",
-                                   mesh, row["vertices"].get<int>(), opts->width, opts->height,
-                                   row["device"].get<std::string>(), row["frame_ms_median"].get<double>(),
-                                   row["frame_ms_p95"].get<double>(), row["normals_ms_median"].get<double>(),
-                                   row["mesh_ms_median"].get<double>());
+          std::cout << fmt::format(
+              "{} ({} vertices) {}x{} on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
+              "{:.2f} ms, mesh {:.2f} ms (medians)\n",
+              mesh, row["vertices"].get<int>(), opts->width, opts->height, row["device"].get<std::string>(),
+              row["frame_ms_median"].get<double>(), row["frame_ms_p95"].get<double>(), row["normals_ms_median"].get<double>(),
+              row["mesh_ms_median"].get<double>());
       }
       if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';
       return;
@@ -206,8 +205,12 @@ void add_bench(CLI::App& app) {
                                    row["final_energy"].get<double>(), row["peak_rss_mb"].get<double>())
                     << std::flush;
       }
-    if (opts->json) std::cout << nlohmann::json{{"rows", rows}, {"energy_type", to_string(opts->solver.energy)},
-                                                {"weights", to_string(opts->solver.weights)}}.dump(2) << '\n';
+    if (opts->json)
+      std::cout << nlohmann::json{{"rows", rows},
+                                  {"energy_type", to_string(opts->solver.energy)},
+                                  {"weights", to_string(opts->solver.weights)}}
+                       .dump(2)
+                << '\n';
   });
 }
 

@@ -27,8 +27,8 @@ double percentile(std::vector<double> v, double q) {
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe) {
   const Mesh mesh = resolve_mesh(spec);
   const MeshStats s = compute_stats(mesh);
-  const engine::Camera camera = engine::default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
-                                                       {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  const engine::Camera camera =
+      engine::default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);

@@ -5,10 +5,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "arap/atomic_write.h"
 #include "arap/constraints.h"
 #include "arap/solver.h"
 #include "commands.h"
-#include "arap/atomic_write.h"
 
 namespace arap::cli {
 
@@ -28,7 +28,8 @@ void apply_names(SolverOptions& o, const std::string& energy, const std::string&
 }
 
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const SolveResult& r) {
-  const double per_iteration = r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+  const double per_iteration =
+      r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
   return {{"vertices", mesh.vertex_count()},
           {"faces", mesh.triangle_count()},
           {"energy_type", to_string(o.energy)},

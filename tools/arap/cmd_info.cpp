@@ -47,8 +47,7 @@ void print_text(const std::string& path, const LoadReport& report, const MeshSta
             << fmt::format("vertices            {} ({} unreferenced)\n", s.vertices, s.unreferenced_vertices)
             << fmt::format("triangles           {} ({} degenerate dropped, from {} faces)\n", s.triangles,
                            report.degenerate_dropped, report.faces_read)
-            << fmt::format("edges               {}\n", s.edges)
-            << fmt::format("components          {}\n", s.components)
+            << fmt::format("edges               {}\n", s.edges) << fmt::format("components          {}\n", s.components)
             << fmt::format("boundary loops      {} ({} edges){}\n", s.boundary_loops, s.boundary_edges,
                            s.closed() ? ", closed" : "")
             << fmt::format("non-manifold        {} edges, {} vertices\n", s.non_manifold_edges, s.non_manifold_vertices)

@@ -92,7 +92,9 @@ void add_render(CLI::App& app) {
     if (opts->verbose)
       for (const auto& d : ctx.device_reports())
         std::cerr << fmt::format("arap: device {} ({}): {}\n", d.name, d.type,
-                                 d.chosen ? "chosen" : d.rejected_because.empty() ? "usable, ranked lower" : d.rejected_because);
+                                 d.chosen                     ? "chosen"
+                                 : d.rejected_because.empty() ? "usable, ranked lower"
+                                                              : d.rejected_because);
     engine::OffscreenTarget target(ctx, static_cast<uint32_t>(opts->width), static_cast<uint32_t>(opts->height));
     engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
     uint32_t* flags = renderer.flags(0);
@@ -108,8 +110,7 @@ void add_render(CLI::App& app) {
                   [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, background);
     if (!opts->out.empty()) {
       engine::write_png(opts->out, target.pixels(), target.extent().width, target.extent().height);
-      std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height,
-                               ctx.properties().deviceName);
+      std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height, ctx.properties().deviceName);
     }
     for (const auto& [x, y] : picks) {
       const engine::Ray ray = camera.ray(x, y, opts->width, opts->height);

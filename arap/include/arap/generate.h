@@ -11,8 +11,7 @@ namespace arap {
 
 // A closed box surface, `cells` subdivisions along x, y, z; width x height x depth, base centred at the
 // origin, standing along +y (the classic ARAP bending test: fix the bottom, move the top).
-Mesh make_bar(int cells_x = 6, int cells_y = 24, int cells_z = 6, double width = 1.0, double height = 4.0,
-              double depth = 1.0);
+Mesh make_bar(int cells_x = 6, int cells_y = 24, int cells_z = 6, double width = 1.0, double height = 4.0, double depth = 1.0);
 
 // A closed cactus: a trunk with two arms, the smooth union of capsules meshed by marching tetrahedra and
 // relaxed along the surface. `spacing` is the grid step (smaller is finer).

@@ -18,11 +18,11 @@ enum class MeshFormat { obj, off, ply, stl };
 MeshFormat format_from_path(const std::filesystem::path& path);
 
 struct LoadReport {
-  std::size_t faces_read = 0;            // polygons in the file, before triangulation
-  std::size_t degenerate_dropped = 0;    // triangles with a repeated index or zero area
-  std::size_t unreferenced_vertices = 0; // kept, but no triangle uses them
-  std::size_t welded_vertices = 0;       // STL only: corners merged into shared vertices
-  std::vector<std::string> warnings;     // one line each, naming the file
+  std::size_t faces_read = 0;             // polygons in the file, before triangulation
+  std::size_t degenerate_dropped = 0;     // triangles with a repeated index or zero area
+  std::size_t unreferenced_vertices = 0;  // kept, but no triangle uses them
+  std::size_t welded_vertices = 0;        // STL only: corners merged into shared vertices
+  std::vector<std::string> warnings;      // one line each, naming the file
 };
 
 struct LoadedMesh {

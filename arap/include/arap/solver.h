@@ -46,9 +46,9 @@ struct SolveTimings {
 };
 
 struct SolveResult {
-  Positions positions;        // #V by 3
+  Positions positions;  // #V by 3
   int iterations = 0;
-  std::vector<double> energy; // E_0 (the initial guess), then after each iteration
+  std::vector<double> energy;  // E_0 (the initial guess), then after each iteration
   bool converged = false;
   SolveTimings timings;
 };

@@ -3,16 +3,16 @@
 
 #include <fmt/format.h>
 
+#include <unistd.h>
 #include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
 #include <fstream>
 #include <sstream>
-#include <unistd.h>
 
-#include "arap/error.h"
 #include "arap/atomic_write.h"
+#include "arap/error.h"
 #include "raw_mesh.h"
 
 namespace arap {
@@ -136,8 +136,8 @@ void save_mesh(const fs::path& path, const Mesh& mesh) {
     case MeshFormat::off: return write_atomically(path, encode_off(mesh));
     case MeshFormat::ply: return write_atomically(path, encode_ply(mesh));
     case MeshFormat::stl:
-      throw Error(fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply",
-                              path.string()));
+      throw Error(
+          fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply", path.string()));
   }
 }
 

@@ -37,12 +37,13 @@ void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left
                   const std::string& where) {
   if (count < 0) throw Error(fmt::format("{}: negative {} count {}", where, what, count));
   if (count > max_element_count)
-    throw Error(fmt::format("{}: {} count {} is larger than arap supports ({})", where, what, count,
-                            max_element_count));
+    throw Error(fmt::format("{}: {} count {} is larger than arap supports ({})", where, what, count, max_element_count));
   const auto needed = static_cast<unsigned long long>(count) * min_bytes;
   if (needed > bytes_left)
-    throw Error(fmt::format("{}: the header announces {} {} (at least {} bytes) but only {} bytes follow: the file "
-                            "is truncated or the count is wrong", where, count, what, needed, bytes_left));
+    throw Error(
+        fmt::format("{}: the header announces {} {} (at least {} bytes) but only {} bytes follow: the file "
+                    "is truncated or the count is wrong",
+                    where, count, what, needed, bytes_left));
 }
 
 LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
@@ -69,8 +70,8 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
     }
   }
   if (tris.empty())
-    throw Error(fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name,
-                            report.faces_read));
+    throw Error(
+        fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name, report.faces_read));
 
   Mesh& mesh = out.mesh;
   mesh.positions = Eigen::Map<const Positions>(raw.xyz.data(), static_cast<Eigen::Index>(n), 3);
@@ -84,8 +85,7 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
     report.warnings.push_back(fmt::format("{}: dropped {} degenerate triangle{} (repeated index or zero area)", name,
                                           report.degenerate_dropped, report.degenerate_dropped == 1 ? "" : "s"));
   if (report.unreferenced_vertices > 0)
-    report.warnings.push_back(fmt::format("{}: {} vertex{} used by no triangle (kept)", name,
-                                          report.unreferenced_vertices,
+    report.warnings.push_back(fmt::format("{}: {} vertex{} used by no triangle (kept)", name, report.unreferenced_vertices,
                                           report.unreferenced_vertices == 1 ? " is" : "es are"));
   return out;
 }

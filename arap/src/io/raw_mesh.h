@@ -12,9 +12,9 @@
 namespace arap::io {
 
 struct RawMesh {
-  std::vector<double> xyz;                 // 3 per vertex, finite
-  std::vector<int> polygon_indices;        // all polygons, concatenated
-  std::vector<std::size_t> polygon_starts; // where each polygon begins; size = polygon count
+  std::vector<double> xyz;                  // 3 per vertex, finite
+  std::vector<int> polygon_indices;         // all polygons, concatenated
+  std::vector<std::size_t> polygon_starts;  // where each polygon begins; size = polygon count
   std::size_t welded_vertices = 0;
 
   std::size_t vertex_count() const { return xyz.size() / 3; }

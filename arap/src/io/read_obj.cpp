@@ -18,12 +18,14 @@ namespace {
 // Statements of the OBJ format that carry nothing arap needs; they are accepted and skipped.
 bool ignored_statement(std::string_view key) {
   static constexpr std::array<std::string_view, 31> keys = {
-      "vt",  "vn",   "vp",    "l",    "p",    "g",   "o",    "s",    "mtllib",     "usemtl",     "cstype",
-      "deg", "bmat", "step",  "curv", "curv2", "surf", "parm", "trim", "hole",      "scrv",       "sp",
-      "end", "con",  "mg",    "lod",  "usemap", "maplib", "shadow_obj", "trace_obj", "ctech"};
+      "vt",  "vn",   "vp",   "l",    "p",      "g",      "o",          "s",         "mtllib", "usemtl", "cstype",
+      "deg", "bmat", "step", "curv", "curv2",  "surf",   "parm",       "trim",      "hole",   "scrv",   "sp",
+      "end", "con",  "mg",   "lod",  "usemap", "maplib", "shadow_obj", "trace_obj", "ctech"};
   static constexpr std::array<std::string_view, 4> more = {"stech", "bevel", "c_interp", "d_interp"};
-  for (std::string_view k : keys) if (k == key) return true;
-  for (std::string_view k : more) if (k == key) return true;
+  for (std::string_view k : keys)
+    if (k == key) return true;
+  for (std::string_view k : more)
+    if (k == key) return true;
   return false;
 }
 
@@ -37,7 +39,10 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
   require_text(bytes, name);
   TextLines in(bytes, name);
   StrictPass out;
-  struct Pending { long long index; std::size_t line; };
+  struct Pending {
+    long long index;
+    std::size_t line;
+  };
   std::vector<Pending> forward;  // positive indices beyond the vertices read so far (checked at the end)
   std::string_view token;
   while (in.next_line()) {
@@ -78,8 +83,8 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
   const long long total = static_cast<long long>(out.xyz.size() / 3);
   for (const Pending& p : forward)
     if (p.index > total)
-      throw Error(fmt::format("{}: line {}: vertex index {} is out of range (the file has {} vertices)", name, p.line,
-                              p.index, total));
+      throw Error(
+          fmt::format("{}: line {}: vertex index {} is out of range (the file has {} vertices)", name, p.line, p.index, total));
   if (out.xyz.empty() && out.faces == 0 && in.line_number() == 0) throw Error(fmt::format("{}: the file is empty", name));
   return out;
 }
@@ -116,8 +121,8 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
     }
   }
   if (raw.polygon_starts.size() != strict.faces)
-    throw Error(fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(),
-                            strict.faces));
+    throw Error(
+        fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(), strict.faces));
   return finish_mesh(std::move(raw), name);
 }
 

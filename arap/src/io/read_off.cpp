@@ -15,9 +15,18 @@ int extra_vertex_values(std::string_view keyword, bool& colours) {
   std::string_view prefix = keyword.substr(0, keyword.size() - 3);
   int extra = 0;
   colours = false;
-  if (prefix.starts_with("ST")) { extra += 2; prefix.remove_prefix(2); }
-  if (prefix.starts_with("C")) { colours = true; prefix.remove_prefix(1); }
-  if (prefix.starts_with("N")) { extra += 3; prefix.remove_prefix(1); }
+  if (prefix.starts_with("ST")) {
+    extra += 2;
+    prefix.remove_prefix(2);
+  }
+  if (prefix.starts_with("C")) {
+    colours = true;
+    prefix.remove_prefix(1);
+  }
+  if (prefix.starts_with("N")) {
+    extra += 3;
+    prefix.remove_prefix(1);
+  }
   return prefix.empty() ? extra : -1;
 }
 
@@ -53,9 +62,9 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
   RawMesh raw;
   raw.xyz.reserve(static_cast<std::size_t>(nv) * 3);
   for (long long v = 0; v < nv; ++v) {
-    if (!in.next_line())
-      in.fail(fmt::format("unexpected end of file: the header announces {} vertices, found {}", nv, v));
-    for (int k = 0; k < 3; ++k) raw.xyz.push_back(in.expect_double([&] { return fmt::format("coordinate {} of vertex {}", "xyz"[k], v); }));
+    if (!in.next_line()) in.fail(fmt::format("unexpected end of file: the header announces {} vertices, found {}", nv, v));
+    for (int k = 0; k < 3; ++k)
+      raw.xyz.push_back(in.expect_double([&] { return fmt::format("coordinate {} of vertex {}", "xyz"[k], v); }));
     // Normals, texture coordinates and colours may follow; they must still be numbers.
     int values = 0;
     while (in.next_token(token)) {
@@ -67,8 +76,7 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
                           colours ? " plus 3 or 4 colour values" : ""));
   }
   for (long long f = 0; f < nf; ++f) {
-    if (!in.next_line())
-      in.fail(fmt::format("unexpected end of file: the header announces {} faces, found {}", nf, f));
+    if (!in.next_line()) in.fail(fmt::format("unexpected end of file: the header announces {} faces, found {}", nf, f));
     const long long corners = in.expect_integer([&] { return fmt::format("the corner count of face {}", f); });
     if (corners < 3) in.fail(fmt::format("face {} has {} corners (a face needs at least 3)", f, corners));
     if (corners > nv) in.fail(fmt::format("face {} has {} corners but the file has {} vertices", f, corners, nv));

@@ -18,12 +18,15 @@ namespace {
 enum class Scalar { i8, u8, i16, u16, i32, u32, f32, f64 };
 
 bool scalar_from_name(std::string_view s, Scalar& out) {
-  struct Entry { std::string_view name; Scalar type; };
+  struct Entry {
+    std::string_view name;
+    Scalar type;
+  };
   static constexpr Entry table[] = {
-      {"char", Scalar::i8},    {"int8", Scalar::i8},    {"uchar", Scalar::u8},   {"uint8", Scalar::u8},
-      {"short", Scalar::i16},  {"int16", Scalar::i16},  {"ushort", Scalar::u16}, {"uint16", Scalar::u16},
-      {"int", Scalar::i32},    {"int32", Scalar::i32},  {"uint", Scalar::u32},   {"uint32", Scalar::u32},
-      {"float", Scalar::f32},  {"float32", Scalar::f32}, {"double", Scalar::f64}, {"float64", Scalar::f64}};
+      {"char", Scalar::i8},   {"int8", Scalar::i8},     {"uchar", Scalar::u8},   {"uint8", Scalar::u8},
+      {"short", Scalar::i16}, {"int16", Scalar::i16},   {"ushort", Scalar::u16}, {"uint16", Scalar::u16},
+      {"int", Scalar::i32},   {"int32", Scalar::i32},   {"uint", Scalar::u32},   {"uint32", Scalar::u32},
+      {"float", Scalar::f32}, {"float32", Scalar::f32}, {"double", Scalar::f64}, {"float64", Scalar::f64}};
   for (const Entry& e : table)
     if (e.name == s) {
       out = e.type;
@@ -34,9 +37,13 @@ bool scalar_from_name(std::string_view s, Scalar& out) {
 
 std::size_t scalar_size(Scalar t) {
   switch (t) {
-    case Scalar::i8: case Scalar::u8: return 1;
-    case Scalar::i16: case Scalar::u16: return 2;
-    case Scalar::i32: case Scalar::u32: case Scalar::f32: return 4;
+    case Scalar::i8:
+    case Scalar::u8: return 1;
+    case Scalar::i16:
+    case Scalar::u16: return 2;
+    case Scalar::i32:
+    case Scalar::u32:
+    case Scalar::f32: return 4;
     case Scalar::f64: return 8;
   }
   return 0;
@@ -110,29 +117,26 @@ class BinaryBody {
 // One interface over the two kinds of body, so the element loop below is written once.
 class BodyReader {
  public:
-  BodyReader(const std::string& bytes, std::size_t start, Encoding enc, const std::string& name,
-             std::size_t header_lines)
-      : enc_(enc), binary_(bytes, start, enc == Encoding::big, name),
+  BodyReader(const std::string& bytes, std::size_t start, Encoding enc, const std::string& name, std::size_t header_lines)
+      : enc_(enc),
+        binary_(bytes, start, enc == Encoding::big, name),
         text_(std::string_view(bytes).substr(start), name, '\0', header_lines + 1) {}
 
   // Starts an element record (a line in ASCII).
   template <class What>
   void begin(const What& what) {
-    if (enc_ == Encoding::ascii && !text_.next_line())
-      fail(fmt::format("unexpected end of file: expected {}", what()));
+    if (enc_ == Encoding::ascii && !text_.next_line()) fail(fmt::format("unexpected end of file: expected {}", what()));
     at_ = enc_ == Encoding::ascii ? 0 : binary_.position();
   }
   template <class What>
   void end(const What& what) {
-    if (enc_ == Encoding::ascii && text_.line_has_more())
-      fail(fmt::format("{} has more values than its properties", what()));
+    if (enc_ == Encoding::ascii && text_.line_has_more()) fail(fmt::format("{} has more values than its properties", what()));
   }
   template <class What>
   double value(Scalar t, const What& what) {
     if (enc_ != Encoding::ascii) {
       const std::size_t at = binary_.position();
-      if (binary_.left() < scalar_size(t))
-        binary_.fail(at, fmt::format("unexpected end of file while reading {}", what()));
+      if (binary_.left() < scalar_size(t)) binary_.fail(at, fmt::format("unexpected end of file while reading {}", what()));
       const double v = binary_.read(t);
       if (!std::isfinite(v)) binary_.fail(at, fmt::format("{} is {} (values must be finite)", what(), v));
       return v;
@@ -145,8 +149,7 @@ class BodyReader {
       fail("unexpected data after the last element announced by the header");
   }
   [[noreturn]] void fail(std::string_view what) const {
-    if (enc_ == Encoding::ascii)
-      text_.fail(what);
+    if (enc_ == Encoding::ascii) text_.fail(what);
     binary_.fail(at_, what);
   }
   std::size_t bytes_left() const { return enc_ == Encoding::ascii ? text_.bytes_left() : binary_.left(); }
@@ -239,8 +242,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
           throw Error(fmt::format("{}: face property '{}' must be a list of integers", name, face->properties[i].name));
         index_slot = static_cast<int>(i);
       }
-  if (face != nullptr && index_slot < 0)
-    throw Error(fmt::format("{}: the face element has no 'vertex_indices' list", name));
+  if (face != nullptr && index_slot < 0) throw Error(fmt::format("{}: the face element has no 'vertex_indices' list", name));
 
   BodyReader in(bytes, body, enc, name, header.line_number());
   std::size_t room = in.bytes_left();
@@ -267,7 +269,8 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
               if (xyz_slot[k] == static_cast<int>(pi)) raw.xyz[static_cast<std::size_t>(i) * 3 + k] = v;
           continue;
         }
-        const double count = in.value(p.count_type, [&] { return fmt::format("the length of list '{}' of {}", p.name, record()); });
+        const double count =
+            in.value(p.count_type, [&] { return fmt::format("the length of list '{}' of {}", p.name, record()); });
         if (count < 0) in.fail(fmt::format("{}: list '{}' has negative length {}", record(), p.name, count));
         const bool indices = is_face && static_cast<int>(pi) == index_slot;
         if (indices) {

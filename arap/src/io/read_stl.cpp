@@ -64,8 +64,8 @@ LoadedMesh read_binary_stl(const std::string& bytes, const std::string& name, st
         const std::size_t at = base + 12 + static_cast<std::size_t>(c) * 12 + static_cast<std::size_t>(k) * 4;
         p[k] = load_le_float(bytes.data() + at);
         if (!std::isfinite(p[k]))
-          throw Error(fmt::format("{}: byte {}: coordinate {} of corner {} of triangle {} is {} (must be finite)", name,
-                                  at, "xyz"[k], c, t, p[k]));
+          throw Error(fmt::format("{}: byte {}: coordinate {} of corner {} of triangle {} is {} (must be finite)", name, at,
+                                  "xyz"[k], c, t, p[k]));
       }
       raw.polygon_indices.push_back(weld.add(p[0], p[1], p[2]));
     }
@@ -79,8 +79,7 @@ LoadedMesh read_ascii_stl(const std::string& bytes, const std::string& name) {
   RawMesh raw;
   Welder weld(raw);
   auto keyword = [&](std::string_view expected) {
-    if (!in.line_has_more() && !in.next_line())
-      in.fail(fmt::format("unexpected end of file: expected '{}'", expected));
+    if (!in.line_has_more() && !in.next_line()) in.fail(fmt::format("unexpected end of file: expected '{}'", expected));
     const std::string_view token = in.expect_token(expected);
     if (token != expected) in.fail(fmt::format("expected '{}', found '{}'", expected, token));
   };
@@ -129,11 +128,13 @@ LoadedMesh read_stl(const std::string& bytes, const std::string& name) {
     const unsigned long long expected = 84ull + 50ull * count;
     if (expected == bytes.size()) return read_binary_stl(bytes, name, count);
     if (!says_solid)
-      throw Error(fmt::format("{}: binary STL announces {} triangles ({} bytes) but the file has {} bytes", name, count,
-                              expected, bytes.size()));
+      throw Error(fmt::format("{}: binary STL announces {} triangles ({} bytes) but the file has {} bytes", name, count, expected,
+                              bytes.size()));
   } else if (!says_solid) {
-    throw Error(fmt::format("{}: {} bytes is too short for a binary STL (84 bytes of header) and it does not start with "
-                            "'solid'", name, bytes.size()));
+    throw Error(
+        fmt::format("{}: {} bytes is too short for a binary STL (84 bytes of header) and it does not start with "
+                    "'solid'",
+                    name, bytes.size()));
   }
   return read_ascii_stl(bytes, name);
 }

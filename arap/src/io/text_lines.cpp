@@ -1,8 +1,8 @@
 #include "text_lines.h"
 
+#include <fmt/format.h>
 #include <charconv>
 #include <cmath>
-#include <fmt/format.h>
 
 #include "arap/error.h"
 
@@ -73,13 +73,9 @@ void TextLines::fail_parse(Parse p, std::string_view token, const std::string& w
   }
 }
 
-void TextLines::fail_missing(const std::string& what) const {
-  fail(fmt::format("expected {}, found the end of the line", what));
-}
+void TextLines::fail_missing(const std::string& what) const { fail(fmt::format("expected {}, found the end of the line", what)); }
 
-void TextLines::fail(std::string_view what) const {
-  throw Error(fmt::format("{}: line {}: {}", name_, line_number_, what));
-}
+void TextLines::fail(std::string_view what) const { throw Error(fmt::format("{}: line {}: {}", name_, line_number_, what)); }
 
 void require_text(std::string_view text, const std::string& name, std::size_t limit) {
   const std::size_t n = std::min(limit, text.size());

@@ -47,9 +47,13 @@ class TextLines {
     return token;
   }
   template <class What>
-  double expect_double(const What& what) { return parse_double(expect_token(what), what); }
+  double expect_double(const What& what) {
+    return parse_double(expect_token(what), what);
+  }
   template <class What>
-  long long expect_integer(const What& what) { return parse_integer(expect_token(what), what); }
+  long long expect_integer(const What& what) {
+    return parse_integer(expect_token(what), what);
+  }
 
   template <class What>
   static std::string describe(const What& what) {

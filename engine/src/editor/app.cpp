@@ -11,8 +11,8 @@
 #include <chrono>
 #include <cstring>
 #include <filesystem>
-#include <iostream>
 #include <future>
+#include <iostream>
 #include <memory>
 #include <thread>
 
@@ -55,7 +55,8 @@ struct FileBrowser {
       if (ImGui::Selectable("..")) folder = folder.parent_path();
       std::error_code ec;
       std::vector<fs::directory_entry> entries;
-      for (const auto& e : fs::directory_iterator(folder, fs::directory_options::skip_permission_denied, ec)) entries.push_back(e);
+      for (const auto& e : fs::directory_iterator(folder, fs::directory_options::skip_permission_denied, ec))
+        entries.push_back(e);
       std::sort(entries.begin(), entries.end(), [](const auto& a, const auto& b) { return a.path() < b.path(); });
       for (const auto& e : entries) {
         const std::string name = e.path().filename().string();
@@ -128,7 +129,8 @@ class ImGuiLayer {
 template <class Enum, std::size_t N>
 bool combo(const char* label, int& index, const Enum (&values)[N]) {
   return ImGui::Combo(
-      label, &index, [](void* data, int i, const char** out) {
+      label, &index,
+      [](void* data, int i, const char** out) {
         *out = to_string(static_cast<const Enum*>(data)[i]);
         return true;
       },
@@ -276,7 +278,8 @@ void App::panel() {
     ImGui::RadioButton("erase (3)", &tool, 3);
     ed.set_tool(static_cast<Tool>(tool));
     float radius = static_cast<float>(ed.brush_radius);
-    if (ImGui::SliderFloat(ed.surface_brush ? "brush (1/1000 diagonal)" : "brush (px)", &radius, 1.0f, 200.0f)) ed.brush_radius = radius;
+    if (ImGui::SliderFloat(ed.surface_brush ? "brush (1/1000 diagonal)" : "brush (px)", &radius, 1.0f, 200.0f))
+      ed.brush_radius = radius;
     ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
@@ -387,9 +390,7 @@ bool App::run_script() {
         open(e.path);  // a failure shows the error and keeps the session
         if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
         break;
-      case EventType::load_constraints:
-        try {
-          ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
+      case EventType::load_constraints: try { ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
         } catch (const std::exception& ex) {
           error_ = ex.what();
           std::cerr << "arap: error: " << error_ << '\n';
@@ -425,7 +426,9 @@ void App::setup() {
     static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_move(x, y);
   });
   glfwSetMouseButtonCallback(window_->handle(), [](GLFWwindow* w, int button, int action, int mods) {
-    const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT ? MouseButton::right : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle : MouseButton::left;
+    const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT    ? MouseButton::right
+                          : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle
+                                                               : MouseButton::left;
     static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
   });
   glfwSetScrollCallback(window_->handle(), [](GLFWwindow* w, double, double dy) {
@@ -510,9 +513,9 @@ int App::teardown() {
   if (!frame_times_.empty()) {
     std::vector<double> t = frame_times_;
     std::sort(t.begin(), t.end());
-    std::cerr << fmt::format("arap edit: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
-                             t.size(), ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100],
-                             session_.editor->solver_iterations_per_second());
+    std::cerr << fmt::format(
+        "arap edit: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n", t.size(),
+        ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100], session_.editor->solver_iterations_per_second());
     if (!session_.editor->solver_error().empty()) std::cerr << "arap edit: solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
       std::cerr << fmt::format("arap edit: last pose: request {}, {} iterations, {}\n", p->request_id, p->iterations,
@@ -529,7 +532,6 @@ int App::teardown() {
   }
   return 0;
 }
-
 
 }  // namespace
 

@@ -87,9 +87,7 @@ bool Editor::step(std::deque<Snapshot>& from, std::deque<Snapshot>& to) {
 bool Editor::undo() { return step(undo_, redo_); }
 bool Editor::redo() { return step(redo_, undo_); }
 
-void Editor::new_handle_group() {
-  group_ = state_.groups++;
-}
+void Editor::new_handle_group() { group_ = state_.groups++; }
 
 void Editor::clear_constraints() {
   push_undo();
@@ -113,7 +111,8 @@ void Editor::set_constraints(const arap::Constraints& c) {
   for (int v : c.fixed)
     if (v < 0 || v >= n) throw arap::Error(fmt::format("fixed vertex {} is out of range (the mesh has {} vertices)", v, n));
   for (const auto& h : c.handles)
-    if (h.vertex < 0 || h.vertex >= n) throw arap::Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", h.vertex, n));
+    if (h.vertex < 0 || h.vertex >= n)
+      throw arap::Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", h.vertex, n));
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);
   for (int v : c.fixed) state_.role[static_cast<std::size_t>(v)] = role_fixed;
@@ -171,7 +170,8 @@ void Editor::paint_at(double x, double y) {
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
     const glm::dvec3 p(exact_(v, 0), exact_(v, 1), exact_(v, 2));
     const bool inside = surface_brush ? glm::length(p - hit->position) <= brush_radius * 1e-3 * diagonal
-                                      : glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius && glm::length(p - cam.eye) <= hit_depth + slack;
+                                      : glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius &&
+                                            glm::length(p - cam.eye) <= hit_depth + slack;
     if (!inside && v != hit->vertex) continue;  // the vertex under the cursor is painted whatever the radius
     int& r = state_.role[static_cast<std::size_t>(v)];
     if (r == role) continue;
@@ -314,7 +314,8 @@ void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool 
     else if (role >= role_handle) r.handles.push_back(v);
   }
   r.targets.resize(static_cast<Eigen::Index>(r.handles.size()), 3);
-  for (std::size_t h = 0; h < r.handles.size(); ++h) r.targets.row(static_cast<Eigen::Index>(h)) = state_.target.row(r.handles[h]);
+  for (std::size_t h = 0; h < r.handles.size(); ++h)
+    r.targets.row(static_cast<Eigen::Index>(h)) = state_.target.row(r.handles[h]);
   r.options = options_;
   r.reset = reset;
   r.start_pose = start;

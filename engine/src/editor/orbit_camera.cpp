@@ -34,7 +34,8 @@ void OrbitCamera::zoom(double steps) { distance_ = std::clamp(distance_ * std::p
 Camera OrbitCamera::camera() const {
   Camera c;
   c.target = target_;
-  c.eye = target_ + distance_ * glm::dvec3(std::sin(yaw_) * std::cos(pitch_), std::sin(pitch_), std::cos(yaw_) * std::cos(pitch_));
+  c.eye =
+      target_ + distance_ * glm::dvec3(std::sin(yaw_) * std::cos(pitch_), std::sin(pitch_), std::cos(yaw_) * std::cos(pitch_));
   c.up = {0, 1, 0};
   c.fov_y_degrees = 45.0;
   fit_clip_planes(c, box_min_, box_max_);

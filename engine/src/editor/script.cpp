@@ -80,7 +80,8 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
       ev.frame = e["frame"].get<int>();
     }
     const std::string type = text("type");
-    const auto* found = std::find_if(std::begin(event_types), std::end(event_types), [&](EventType t) { return type == to_string(t); });
+    const auto* found =
+        std::find_if(std::begin(event_types), std::end(event_types), [&](EventType t) { return type == to_string(t); });
     if (found == std::end(event_types)) {
       std::string known;
       for (EventType t : event_types) known += fmt::format("{}{}", known.empty() ? "" : ", ", to_string(t));

@@ -9,8 +9,8 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 bool same_options(const arap::SolverOptions& a, const arap::SolverOptions& b) {
-  return a.energy == b.energy && a.weights == b.weights && a.max_iterations == b.max_iterations &&
-         a.tolerance == b.tolerance && a.threads == b.threads;
+  return a.energy == b.energy && a.weights == b.weights && a.max_iterations == b.max_iterations && a.tolerance == b.tolerance &&
+         a.threads == b.threads;
 }
 
 }  // namespace
@@ -119,7 +119,8 @@ void SolverWorker::run() {
       info.energy = r.energy;
       info.iterations = r.iterations;
       info.converged = r.converged;
-      info.last_iteration_ms = r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+      info.last_iteration_ms =
+          r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
       info.final = true;
       publish(current, info);
     } catch (const std::exception& e) {

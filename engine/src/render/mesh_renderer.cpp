@@ -65,7 +65,8 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
   for (std::size_t f = 0; f < m; ++f)
     for (int k = 0; k < 3; ++k) incident[fill[tris[3 * f + static_cast<std::size_t>(k)]]++] = static_cast<uint32_t>(f);
-  triangles_ = vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  triangles_ =
+      vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
   incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
 
@@ -79,7 +80,9 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   for (Frame& fr : frames_) {
     fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
-    fr.normals = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false);
+    fr.normals = vk::Buffer(
+        ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+        false);
     fr.nearest = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
     fr.pick_result = vk::Buffer(ctx, sizeof(gpu::PickResult), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::fill_n(fr.flags.as<uint32_t>(), n, 0u);
@@ -88,24 +91,32 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     fr.pick_set = allocate_set(device, pool_, pick_layout_);
     fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
     write_storage_set(device, fr.normals_set,
-                      {{NORMALS_BINDING_POSITIONS, fr.positions.handle()}, {NORMALS_BINDING_TRIANGLES, triangles_.handle()},
-                       {NORMALS_BINDING_OFFSETS, offsets_.handle()}, {NORMALS_BINDING_INCIDENT, incident_.handle()},
+                      {{NORMALS_BINDING_POSITIONS, fr.positions.handle()},
+                       {NORMALS_BINDING_TRIANGLES, triangles_.handle()},
+                       {NORMALS_BINDING_OFFSETS, offsets_.handle()},
+                       {NORMALS_BINDING_INCIDENT, incident_.handle()},
                        {NORMALS_BINDING_NORMALS, fr.normals.handle()}});
     write_storage_set(device, fr.pick_set,
-                      {{PICK_BINDING_POSITIONS, fr.positions.handle()}, {PICK_BINDING_TRIANGLES, triangles_.handle()},
+                      {{PICK_BINDING_POSITIONS, fr.positions.handle()},
+                       {PICK_BINDING_TRIANGLES, triangles_.handle()},
                        {PICK_BINDING_NEAREST, fr.nearest.handle()}});
     write_storage_set(device, fr.resolve_set,
-                      {{RESOLVE_BINDING_POSITIONS, fr.positions.handle()}, {RESOLVE_BINDING_TRIANGLES, triangles_.handle()},
-                       {RESOLVE_BINDING_NEAREST, fr.nearest.handle()}, {RESOLVE_BINDING_RESULT, fr.pick_result.handle()}});
+                      {{RESOLVE_BINDING_POSITIONS, fr.positions.handle()},
+                       {RESOLVE_BINDING_TRIANGLES, triangles_.handle()},
+                       {RESOLVE_BINDING_NEAREST, fr.nearest.handle()},
+                       {RESOLVE_BINDING_RESULT, fr.pick_result.handle()}});
     set_positions(static_cast<int>(&fr - frames_.data()), mesh.positions);
   }
 
-  normals_pipeline_layout_ = vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  normals_pipeline_layout_ =
+      vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
   pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
-  resolve_pipeline_layout_ = vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_pipeline_layout_ =
+      vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
   normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
   pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
-  resolve_pipeline_ = vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
+  resolve_pipeline_ =
+      vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
 
   draw_layout_ = vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
                                           VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
@@ -224,11 +235,13 @@ std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
 }
 
 void MeshRenderer::record_overlay_begin(VkCommandBuffer cmd, int f) const {
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_BEGIN);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_,
+                      static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_BEGIN);
 }
 
 void MeshRenderer::record_overlay_end(VkCommandBuffer cmd, int f) const {
-  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_END);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_,
+                      static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_END);
 }
 
 PassTimes MeshRenderer::pass_times(int f) const {
@@ -244,8 +257,8 @@ PassTimes MeshRenderer::pass_times(int f) const {
   PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_MESH_BEGIN, QUERY_MESH_END),
                   span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
   // The overlay pair exists only in frames that drew one.
-  if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t), t + QUERY_OVERLAY_BEGIN,
-                            sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
+  if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t),
+                            t + QUERY_OVERLAY_BEGIN, sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
     times.overlay_ms = span(QUERY_OVERLAY_BEGIN, QUERY_OVERLAY_END);
   return times;
 }

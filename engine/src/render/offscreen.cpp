@@ -13,8 +13,7 @@ namespace engine {
 
 constexpr VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM;
 
-OffscreenTarget::OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height)
-    : ctx_(ctx), extent_{width, height} {
+OffscreenTarget::OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height) : ctx_(ctx), extent_{width, height} {
   if (width == 0 || height == 0 || width > 16384 || height > 16384)
     throw std::invalid_argument(fmt::format("image size {}x{} is out of range (1 to 16384)", width, height));
   colour_ = vk::Image(ctx, extent_, colour_format, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
@@ -62,15 +61,22 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
 }
 
 bool OffscreenTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
-  render([&](VkCommandBuffer c) { if (recorder.before_pass) recorder.before_pass(c, 0); },
-         [&](VkCommandBuffer c) { if (recorder.in_pass) recorder.in_pass(c, 0); }, background);
+  render(
+      [&](VkCommandBuffer c) {
+        if (recorder.before_pass) recorder.before_pass(c, 0);
+      },
+      [&](VkCommandBuffer c) {
+        if (recorder.in_pass) recorder.in_pass(c, 0);
+      },
+      background);
   return true;
 }
 
 void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32_t width, uint32_t height) {
   if (rgba.size() != static_cast<std::size_t>(width) * height * 4) throw std::runtime_error("write_png: wrong pixel count");
   const std::string tmp = path + ".tmp.png";
-  if (!stbi_write_png(tmp.c_str(), static_cast<int>(width), static_cast<int>(height), 4, rgba.data(), static_cast<int>(width) * 4))
+  if (!stbi_write_png(tmp.c_str(), static_cast<int>(width), static_cast<int>(height), 4, rgba.data(),
+                      static_cast<int>(width) * 4))
     throw std::runtime_error(fmt::format("{}: cannot write the PNG", path));
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     std::remove(tmp.c_str());

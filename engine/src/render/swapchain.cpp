@@ -11,7 +11,8 @@
 namespace engine {
 
 SwapchainTarget::SwapchainTarget(const vk::Context& ctx, const Window& window) : ctx_(ctx), window_(window) {
-  if (ctx.surface() == VK_NULL_HANDLE) throw std::invalid_argument("SwapchainTarget needs a context made with the window's surface");
+  if (ctx.surface() == VK_NULL_HANDLE)
+    throw std::invalid_argument("SwapchainTarget needs a context made with the window's surface");
   uint32_t count = 0;
   VK_CHECK(vkGetPhysicalDeviceSurfaceFormatsKHR(ctx.physical_device(), ctx.surface(), &count, nullptr));
   std::vector<VkSurfaceFormatKHR> formats(count);
@@ -75,7 +76,8 @@ bool SwapchainTarget::rebuild() {
   info.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
   info.preTransform = caps.currentTransform;
   info.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
-  if (!(caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR)) info.compositeAlpha = VK_COMPOSITE_ALPHA_INHERIT_BIT_KHR;
+  if (!(caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR))
+    info.compositeAlpha = VK_COMPOSITE_ALPHA_INHERIT_BIT_KHR;
   info.presentMode = VK_PRESENT_MODE_FIFO_KHR;  // always available; the frame rate follows the display
   info.clipped = VK_TRUE;
   info.oldSwapchain = swapchain_;
@@ -164,7 +166,8 @@ bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array
     const VkDeviceSize bytes = VkDeviceSize{extent_.width} * extent_.height * 4;
     if (f.readback.size() != bytes) f.readback = vk::Buffer(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
     vk::image_barrier(f.cmd, images_[image], VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR,
-                      VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, {VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT},
+                      VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,
+                      {VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_COLOR_ATTACHMENT_WRITE_BIT},
                       {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT});
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};

@@ -21,8 +21,8 @@ void buffer_barrier(VkCommandBuffer cmd, VkBuffer buffer, Scope src, Scope dst) 
   vkCmdPipelineBarrier(cmd, src.stage, dst.stage, 0, 0, nullptr, 1, &b, 0, nullptr);
 }
 
-void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to,
-                   Scope src, Scope dst) {
+void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to, Scope src,
+                   Scope dst) {
   VkImageMemoryBarrier b{VK_STRUCTURE_TYPE_IMAGE_MEMORY_BARRIER};
   b.srcAccessMask = src.access;
   b.dstAccessMask = dst.access;

@@ -72,8 +72,7 @@ std::vector<std::string> Context::validation_messages() const {
   return log_->messages;
 }
 
-Context::Context(const ContextOptions& options)
-    : log_(options.log ? options.log : std::make_shared<ValidationLog>()) {
+Context::Context(const ContextOptions& options) : log_(options.log ? options.log : std::make_shared<ValidationLog>()) {
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "arap";
   app.apiVersion = VK_API_VERSION_1_2;
@@ -82,8 +81,9 @@ Context::Context(const ContextOptions& options)
   const bool validation = options.validation;
   if (validation) {
     if (!has_layer(validation_layer))
-      throw std::runtime_error("validation requested but VK_LAYER_KHRONOS_validation is not installed "
-                               "(Debian package vulkan-validationlayers)");
+      throw std::runtime_error(
+          "validation requested but VK_LAYER_KHRONOS_validation is not installed "
+          "(Debian package vulkan-validationlayers)");
     layers.push_back(validation_layer);
     extensions.push_back(VK_EXT_DEBUG_UTILS_EXTENSION_NAME);
   }
@@ -164,7 +164,8 @@ void Context::choose_device(bool swapchain) {
     reports_.push_back(report);
   }
   if (best < 0) {
-    std::string why = count == 0 ? "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)" : "no usable Vulkan device:";
+    std::string why =
+        count == 0 ? "no Vulkan device found (install mesa-vulkan-drivers for lavapipe)" : "no usable Vulkan device:";
     for (const auto& r : reports_) why += fmt::format("\n  {} ({}): {}", r.name, r.type, r.rejected_because);
     throw std::runtime_error(why);
   }

@@ -13,7 +13,7 @@ struct EditOptions {
   std::string script;       // optional events JSON
   std::string screenshot;   // optional: once the solver is idle, write the window image and quit
   int width = 1280, height = 720;
-  bool validation = false;  // any validation message then fails the run (exit 1)
+  bool validation = false;     // any validation message then fails the run (exit 1)
   arap::SolverOptions solver;  // the panel's starting solver settings
 };
 

@@ -82,8 +82,8 @@ class Editor {
 
  private:
   struct State {
-    std::vector<int> role;           // per vertex: 0 free, 1 fixed, 2 + g handle of group g
-    arap::Positions target;          // per vertex target, meaningful for handles
+    std::vector<int> role;   // per vertex: 0 free, 1 fixed, 2 + g handle of group g
+    arap::Positions target;  // per vertex target, meaningful for handles
     int groups = 1;
   };
   struct Snapshot {

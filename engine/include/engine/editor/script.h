@@ -15,13 +15,23 @@
 namespace engine {
 
 enum class EventType {
-  mouse_move, mouse_down, mouse_up, key, scroll, wait_solver,
-  screenshot, export_pose, save_constraints, load_constraints, open, quit,
+  mouse_move,
+  mouse_down,
+  mouse_up,
+  key,
+  scroll,
+  wait_solver,
+  screenshot,
+  export_pose,
+  save_constraints,
+  load_constraints,
+  open,
+  quit,
 };
 inline constexpr EventType event_types[] = {
-    EventType::mouse_move, EventType::mouse_down,  EventType::mouse_up,         EventType::key,
-    EventType::scroll,     EventType::wait_solver, EventType::screenshot,       EventType::export_pose,
-    EventType::save_constraints, EventType::load_constraints, EventType::open, EventType::quit};
+    EventType::mouse_move,       EventType::mouse_down,       EventType::mouse_up,   EventType::key,
+    EventType::scroll,           EventType::wait_solver,      EventType::screenshot, EventType::export_pose,
+    EventType::save_constraints, EventType::load_constraints, EventType::open,       EventType::quit};
 // The name a script uses ("export" for export_pose).
 const char* to_string(EventType t);
 // Events that carry a "path".

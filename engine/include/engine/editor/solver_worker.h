@@ -18,26 +18,26 @@
 namespace engine {
 
 struct SolveRequest {
-  std::vector<int> fixed, handles;  // the constraint set (refactors when it differs from the last one)
-  arap::Positions targets;          // one row per handle
-  arap::SolverOptions options;      // a change rebuilds the solver (new weights and factor)
-  bool reset = false;               // start from the rest pose
+  std::vector<int> fixed, handles;            // the constraint set (refactors when it differs from the last one)
+  arap::Positions targets;                    // one row per handle
+  arap::SolverOptions options;                // a change rebuilds the solver (new weights and factor)
+  bool reset = false;                         // start from the rest pose
   std::optional<arap::Positions> start_pose;  // start from this pose (undo restores an exact pose)
-  bool hold = false;                // publish the start pose as it is, without iterating
-  std::uint64_t id = 0;             // echoed in the published pose
+  bool hold = false;                          // publish the start pose as it is, without iterating
+  std::uint64_t id = 0;                       // echoed in the published pose
 };
 
 struct PublishedPose {
-  std::vector<float> positions;     // 3 per vertex, ready for the GPU
-  arap::Positions exact;            // the same in double precision (export, undo)
+  std::vector<float> positions;  // 3 per vertex, ready for the GPU
+  arap::Positions exact;         // the same in double precision (export, undo)
   std::uint64_t request_id = 0;
-  int iterations = 0;               // of the current solve so far
-  bool converged = false;           // the last iteration met the tolerance
-  bool final = false;               // the solve of this request is over (converged, out of iterations, or replaced)
-  std::vector<double> energy;       // E_0 ... of the current solve
+  int iterations = 0;          // of the current solve so far
+  bool converged = false;      // the last iteration met the tolerance
+  bool final = false;          // the solve of this request is over (converged, out of iterations, or replaced)
+  std::vector<double> energy;  // E_0 ... of the current solve
   double last_iteration_ms = 0;
   double precompute_ms = 0;
-  std::string error;                // a failed factorization or solve: the message, positions unchanged
+  std::string error;  // a failed factorization or solve: the message, positions unchanged
 };
 
 class SolverWorker {

@@ -29,9 +29,8 @@ class OffscreenTarget final : public RenderTarget {
   // One frame: `before_pass` records outside the render pass (compute), `in_pass` inside it, the pass
   // clears to `background` (0..1 per channel), and the image is copied out unless `readback` is false
   // (frame timing); waits for completion.
-  void render(const std::function<void(VkCommandBuffer)>& before_pass,
-              const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
-              bool readback = true);
+  void render(const std::function<void(VkCommandBuffer)>& before_pass, const std::function<void(VkCommandBuffer)>& in_pass,
+              const std::array<float, 3>& background, bool readback = true);
 
   // The last frame's pixels: RGBA8, rows from the top.
   const std::vector<uint8_t>& pixels() const { return pixels_; }

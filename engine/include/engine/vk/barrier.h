@@ -15,7 +15,7 @@ void memory_barrier(VkCommandBuffer cmd, Scope src, Scope dst);
 // The same, for one whole buffer.
 void buffer_barrier(VkCommandBuffer cmd, VkBuffer buffer, Scope src, Scope dst);
 // A dependency on one image (its first mip and layer), with a layout transition from -> to.
-void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to,
-                   Scope src, Scope dst);
+void image_barrier(VkCommandBuffer cmd, VkImage image, VkImageAspectFlags aspect, VkImageLayout from, VkImageLayout to, Scope src,
+                   Scope dst);
 
 }  // namespace engine::vk

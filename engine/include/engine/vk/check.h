@@ -22,8 +22,8 @@ const char* to_string(VkResult result);
 
 }  // namespace engine
 
-#define VK_CHECK(call)                                                                         \
-  do {                                                                                         \
-    const VkResult vk_check_result_ = (call);                                                  \
+#define VK_CHECK(call)                                                                                             \
+  do {                                                                                                             \
+    const VkResult vk_check_result_ = (call);                                                                      \
     if (vk_check_result_ != VK_SUCCESS) ::engine::throw_vulkan_error(#call, vk_check_result_, __FILE__, __LINE__); \
   } while (0)

@@ -22,9 +22,9 @@ struct ValidationLog {
 };
 
 struct ContextOptions {
-  bool validation = false;                      // VK_LAYER_KHRONOS_validation and a debug messenger
+  bool validation = false;                       // VK_LAYER_KHRONOS_validation and a debug messenger
   std::vector<const char*> instance_extensions;  // e.g. what GLFW needs for a surface
-  bool swapchain = false;                       // require VK_KHR_swapchain on the device
+  bool swapchain = false;                        // require VK_KHR_swapchain on the device
   // Made once the instance exists, before the device is chosen (a window's surface); may be null.
   std::function<VkSurfaceKHR(VkInstance)> make_surface;
   std::shared_ptr<ValidationLog> log;  // made by the context when not given

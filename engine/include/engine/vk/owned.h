@@ -16,7 +16,8 @@ class Owned {
   Owned() = default;
   Owned(VkDevice device, T handle) : device_(device), handle_(handle) {}
   ~Owned() { reset(); }
-  Owned(Owned&& o) noexcept : device_(std::exchange(o.device_, VK_NULL_HANDLE)), handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
+  Owned(Owned&& o) noexcept
+      : device_(std::exchange(o.device_, VK_NULL_HANDLE)), handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
   Owned& operator=(Owned&& o) noexcept {
     if (this != &o) {
       reset();
@@ -60,7 +61,8 @@ class CommandBuffer {
   CommandBuffer(VkDevice device, VkCommandPool pool);  // allocates one
   ~CommandBuffer() { reset(); }
   CommandBuffer(CommandBuffer&& o) noexcept
-      : device_(std::exchange(o.device_, VK_NULL_HANDLE)), pool_(std::exchange(o.pool_, VK_NULL_HANDLE)),
+      : device_(std::exchange(o.device_, VK_NULL_HANDLE)),
+        pool_(std::exchange(o.pool_, VK_NULL_HANDLE)),
         handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
   CommandBuffer& operator=(CommandBuffer&& o) noexcept {
     if (this != &o) {

@@ -29,7 +29,8 @@ QueryPool make_timestamp_pool(VkDevice device, uint32_t count);  // reset from t
 Fence make_fence(VkDevice device, bool signalled);
 Semaphore make_semaphore(VkDevice device);
 ImageView make_image_view(VkDevice device, VkImage image, VkFormat format, VkImageAspectFlags aspect);
-Framebuffer make_framebuffer(VkDevice device, VkRenderPass pass, std::initializer_list<VkImageView> attachments, VkExtent2D extent);
+Framebuffer make_framebuffer(VkDevice device, VkRenderPass pass, std::initializer_list<VkImageView> attachments,
+                             VkExtent2D extent);
 
 struct VertexBinding {
   uint32_t stride;
@@ -42,7 +43,7 @@ struct GraphicsPipelineDesc {
   VkShaderModule vertex = VK_NULL_HANDLE, fragment = VK_NULL_HANDLE;
   std::vector<VertexBinding> bindings;  // binding i feeds location i
   VkPolygonMode polygon_mode = VK_POLYGON_MODE_FILL;
-  bool depth_bias = false;              // pushes filled triangles back so that lines drawn over them win
+  bool depth_bias = false;  // pushes filled triangles back so that lines drawn over them win
   VkCompareOp depth_compare = VK_COMPARE_OP_LESS;
 };
 

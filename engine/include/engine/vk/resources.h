@@ -25,7 +25,9 @@ class Buffer {
   VkDeviceSize size() const { return size_; }
   void* mapped() const { return mapped_; }
   template <class T>
-  T* as() const { return static_cast<T*>(mapped_); }
+  T* as() const {
+    return static_cast<T*>(mapped_);
+  }
   explicit operator bool() const { return buffer_ != VK_NULL_HANDLE; }
   void reset();
 
