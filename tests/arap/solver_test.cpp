@@ -94,6 +94,22 @@ std::string error_of(F&& f) {
   return "no error";
 }
 
+// Marks the pinning's vertices constrained in the reference, puts them in place in `start` (fixed at rest,
+// handles at their targets) and fits the reference's rotations to that pose, which it returns.
+Positions constrain(test::DenseArap& reference, const Pinning& s, Positions start) {
+  reference.constrained.assign(static_cast<std::size_t>(start.rows()), 0);
+  for (int v : s.fixed) {
+    reference.constrained[static_cast<std::size_t>(v)] = 1;
+    start.row(v) = reference.rest.positions.row(v);
+  }
+  for (std::size_t h = 0; h < s.handles.size(); ++h) {
+    reference.constrained[static_cast<std::size_t>(s.handles[h])] = 1;
+    start.row(s.handles[h]) = s.targets.row(static_cast<Eigen::Index>(h));
+  }
+  reference.fit_rotations(start);
+  return start;
+}
+
 class MatchesDenseReference : public ::testing::TestWithParam<DenseCase> {};
 
 TEST_P(MatchesDenseReference, IteratesAndEnergies) {
@@ -110,14 +126,7 @@ TEST_P(MatchesDenseReference, IteratesAndEnergies) {
   Solver solver = make_solver(m, s, o);
 
   test::DenseArap dense(m, c.energy, c.weights);
-  dense.constrained.assign(static_cast<std::size_t>(m.vertex_count()), 0);
-  Positions p = m.positions;
-  for (int v : s.fixed) dense.constrained[static_cast<std::size_t>(v)] = 1;
-  for (std::size_t h = 0; h < s.handles.size(); ++h) {
-    dense.constrained[static_cast<std::size_t>(s.handles[h])] = 1;
-    p.row(s.handles[h]) = s.targets.row(static_cast<Eigen::Index>(h));
-  }
-  dense.fit_rotations(p);
+  Positions p = constrain(dense, s, m.positions);
   for (int k = 1; k <= 12; ++k) {
     const double e_before = dense.energy(p);
     p = dense.global_step(p);
@@ -160,14 +169,7 @@ TEST(MatchesSparseReference, TenThousandVerticesOnTwoThreads) {
   o.tolerance = 0;
   Solver solver = make_solver(m, s, o);
   test::DenseArap reference(m, o.energy, o.weights);
-  reference.constrained.assign(static_cast<std::size_t>(m.vertex_count()), 0);
-  Positions p = m.positions;
-  for (int v : s.fixed) reference.constrained[static_cast<std::size_t>(v)] = 1;
-  for (std::size_t h = 0; h < s.handles.size(); ++h) {
-    reference.constrained[static_cast<std::size_t>(s.handles[h])] = 1;
-    p.row(s.handles[h]) = s.targets.row(static_cast<Eigen::Index>(h));
-  }
-  reference.fit_rotations(p);
+  Positions p = constrain(reference, s, m.positions);
   for (int k = 1; k <= 4; ++k) {
     p = reference.sparse_global_step(p);
     reference.fit_rotations(p);
@@ -218,14 +220,7 @@ TEST_F(SolverState, SetPoseIsTheNextStart) {
   solver.set_pose(start);
   EXPECT_TRUE((solver.current_positions().array() == start.array()).all());
   test::DenseArap dense(mesh, options.energy);
-  dense.constrained.assign(static_cast<std::size_t>(mesh.vertex_count()), 0);
-  Positions p = start;
-  for (int v : pinning.fixed) dense.constrained[static_cast<std::size_t>(v)] = 1, p.row(v) = mesh.positions.row(v);
-  for (std::size_t h = 0; h < pinning.handles.size(); ++h) {
-    dense.constrained[static_cast<std::size_t>(pinning.handles[h])] = 1;
-    p.row(pinning.handles[h]) = pinning.targets.row(static_cast<Eigen::Index>(h));
-  }
-  dense.fit_rotations(p);
+  Positions p = constrain(dense, pinning, start);
   const double e0 = dense.energy(p);
   p = dense.global_step(p);
   const SolveResult r = solver.solve();
