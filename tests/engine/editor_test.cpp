@@ -13,7 +13,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
-#include "engine/render/camera.h"
+#include "pinhole.h"
 #include "test_support.h"
 
 namespace engine {
@@ -21,14 +21,10 @@ namespace {
 
 constexpr int width = 800, height = 600;
 
-// The pixel where vertex v of the rest mesh appears with the editor's opening camera.
-glm::dvec2 pixel_of(const arap::Mesh& m, int v) {
-  const arap::MeshStats s = arap::compute_stats(m);
-  const Camera c =
-      default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
-  const glm::dvec4 clip = c.view_projection(static_cast<double>(width) / height) *
-                          glm::dvec4(m.positions(v, 0), m.positions(v, 1), m.positions(v, 2), 1.0);
-  return {(clip.x / clip.w + 1.0) * 0.5 * width, (clip.y / clip.w + 1.0) * 0.5 * height};
+// The pixel where vertex v of the rest mesh appears with the editor's opening camera (the documented
+// default camera, in the tests' own model).
+Eigen::Vector2d pixel_of(const arap::Mesh& m, int v) {
+  return test::Pinhole::default_for(m.positions, width, height).pixel(m.positions.row(v).transpose());
 }
 
 // The front-most vertex (largest z) among those whose y is within [lo, hi], nearest the x axis.
@@ -70,16 +66,17 @@ constexpr Aim cactus_aim{-0.3, -0.1, 2.45, 2.6};
 
 std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir, const Aim& aim = cactus_aim) {
   // Aimed exactly at vertices (the bar's lie on grid lines): the watertight pick hits them.
-  const glm::dvec2 bottom = pixel_of(m, front_vertex(m, aim.bottom_lo, aim.bottom_hi));
-  const glm::dvec2 top = pixel_of(m, front_vertex(m, aim.top_lo, aim.top_hi));
-  std::vector<Events> e = {move(bottom.x, bottom.y), key("1"), button("mouse_down")};
-  for (int k = -3; k <= 3; ++k) e.push_back(move(bottom.x + 8 * k, bottom.y));
+  const Eigen::Vector2d bottom = pixel_of(m, front_vertex(m, aim.bottom_lo, aim.bottom_hi));
+  const Eigen::Vector2d top = pixel_of(m, front_vertex(m, aim.top_lo, aim.top_hi));
+  std::vector<Events> e = {move(bottom.x(), bottom.y()), key("1"), button("mouse_down")};
+  for (int k = -3; k <= 3; ++k) e.push_back(move(bottom.x() + 8 * k, bottom.y()));
   e.push_back(button("mouse_up"));
-  e.insert(e.end(), {move(top.x, top.y), key("2"), button("mouse_down"), move(top.x + 5, top.y), button("mouse_up"), key("0")});
+  e.insert(e.end(),
+           {move(top.x(), top.y()), key("2"), button("mouse_down"), move(top.x() + 5, top.y()), button("mouse_up"), key("0")});
   e.push_back({{"type", "wait_solver"}});
   e.push_back({{"type", "export"}, {"path", dir + "/before.obj"}});
-  e.insert(e.end(), {move(top.x, top.y), button("mouse_down")});
-  for (int k = 1; k <= 12; ++k) e.push_back(move(top.x + 10 * k, top.y));
+  e.insert(e.end(), {move(top.x(), top.y()), button("mouse_down")});
+  for (int k = 1; k <= 12; ++k) e.push_back(move(top.x() + 10 * k, top.y()));
   e.push_back(button("mouse_up"));
   e.push_back({{"type", "wait_solver"}});
   e.push_back({{"type", "export"}, {"path", dir + "/after.obj"}});
@@ -111,12 +108,16 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
   ASSERT_GT(c.handles.size(), 0u);
   const arap::Mesh after = arap::load_mesh(dir + "/after.obj").mesh;
   for (int v : c.fixed) EXPECT_EQ(after.positions.row(v), m.positions.row(v)) << "fixed vertex " << v << " moved";
-  double moved = 0;
+  // The drag went 120 pixels right from the top vertex: the handle moved that many pixels' world size at
+  // the vertex's depth, along the camera's right.
+  const test::Pinhole camera = test::Pinhole::default_for(m.positions, width, height);
+  const int top = front_vertex(m, param.aim.top_lo, param.aim.top_hi);
+  const Eigen::Vector3d drag = 120 * camera.pixel_size(camera.depth(m.positions.row(top).transpose())) * camera.right;
   for (const auto& h : c.handles) {
     EXPECT_LT((after.positions.row(h.vertex).transpose() - h.position).norm(), 1e-9) << "handle " << h.vertex;
-    moved = std::max(moved, (h.position - m.positions.row(h.vertex).transpose()).norm());
+    const Eigen::Vector3d moved = h.position - m.positions.row(h.vertex).transpose();
+    EXPECT_LT((moved - drag).norm(), 0.1 * drag.norm()) << "handle " << h.vertex << " moved " << moved.transpose();
   }
-  EXPECT_GT(moved, 0.3) << "the drag moved the handle";
   // The pose's energy is what `arap deform` reaches with the saved constraints.
   const auto report = std::filesystem::path(dir) / "deform.json";
   const std::string deform = std::string(ARAP_EXECUTABLE) + " deform '" + mesh_path.string() + "' --constraints '" + dir +
