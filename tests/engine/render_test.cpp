@@ -287,6 +287,23 @@ TEST_F(Render, PicksThroughVerticesAndEdgesHit) {
   EXPECT_EQ(misses, 0) << "of " << aims << " rays through vertices and edges";
 }
 
+TEST_F(Render, NothingBehindTheRayOriginIsHit) {
+  // A ray leaving the sphere misses it, and one from its centre meets only the side in front.
+  const arap::Mesh m = arap::make_icosphere(3);
+  Scene& s = scene(m, 32, 32);
+  const auto pick = [&](const glm::dvec3& origin, const glm::dvec3& direction) {
+    ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, Ray{origin, direction}, false); });
+    return s.renderer.pick_result(0);
+  };
+  EXPECT_EQ(pick({0, 0, 3}, {0, 0, 1}).hit, 0u) << "the sphere is behind the origin";
+  for (const glm::dvec3 d : {glm::dvec3(1, 0, 0), glm::normalize(glm::dvec3(-1, 2, 0.5))}) {
+    const gpu::PickResult r = pick({0.05, -0.02, 0.01}, d);
+    ASSERT_EQ(r.hit, 1u);
+    EXPECT_GT(r.position.w, 0.9f) << "the hit is in front, about one radius away";
+    EXPECT_GT(glm::dot(glm::dvec3(r.position.x, r.position.y, r.position.z), d), 0.9);
+  }
+}
+
 TEST_F(Render, ComputeNormalsMatchCpuNormals) {
   for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj"}) {
     const arap::Mesh m = asset(name);
