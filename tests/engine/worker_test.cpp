@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <chrono>
 #include <thread>
 
 #include "arap/generate.h"
@@ -88,6 +89,78 @@ TEST(SolverWorker, LatestRequestWinsAndTheFinalPoseIsItsSolution) {
   direct.set_targets(last.targets);
   const double expected = direct.solve().energy.back();
   EXPECT_NEAR(pose.energy.back(), expected, 1e-3 * expected);
+}
+
+// The newest pose the worker has published (drains the slots).
+const PublishedPose& newest(SolverWorker& worker) {
+  while (worker.acquire()) {
+  }
+  return worker.pose();
+}
+
+TEST(SolverWorker, ANewerRequestCutsTheRunningSolveShort) {
+  // A solve of a million iterations is under way; a newer request must not wait for it to end.
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  SolveRequest endless = bend(m, 1.0, 1);
+  endless.options.tolerance = 0;
+  endless.options.max_iterations = 1000000;
+  worker.post(endless);
+  const auto started = std::chrono::steady_clock::now();
+  while (!(worker.acquire() && worker.pose().request_id == 1)) {  // it publishes while iterating
+    ASSERT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(30)) << "the first solve never started";
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  worker.post(bend(m, 0.3, 2));
+  ASSERT_TRUE(worker.wait_idle(30.0)) << "the first solve went on";
+  const PublishedPose& p = newest(worker);
+  EXPECT_EQ(p.request_id, 2u);
+  EXPECT_TRUE(p.converged);
+}
+
+TEST(SolverWorker, NewOptionsRebuildTheSolver) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  SolveRequest first = bend(m, 0.8, 1);
+  first.options.tolerance = 1e-10;
+  first.options.max_iterations = 5000;
+  worker.post(first);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  SolveRequest second = first;
+  second.id = 2;
+  second.options.energy = arap::Energy::spokes;
+  second.options.weights = arap::Weights::uniform;
+  worker.post(second);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const PublishedPose& p = newest(worker);
+  ASSERT_EQ(p.request_id, 2u);
+  arap::Solver direct(m, second.options);
+  direct.set_constraints(second.fixed, second.handles);
+  direct.set_targets(second.targets);
+  const double expected = direct.solve().energy.back();
+  EXPECT_NEAR(p.energy.back(), expected, 1e-6 * expected) << "the pose is the solution for the new energy and weights";
+  EXPECT_NEAR(direct.energy_of(p.exact), expected, 1e-6 * expected);
+}
+
+TEST(SolverWorker, ResetStartsFromTheRestPose) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  SolveRequest first = bend(m, 0.8, 1);
+  first.options.tolerance = 0;
+  first.options.max_iterations = 5;
+  worker.post(first);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  SolveRequest again = first;
+  again.id = 2;
+  again.reset = true;
+  worker.post(again);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const PublishedPose& p = newest(worker);
+  ASSERT_EQ(p.request_id, 2u);
+  arap::Solver fresh(m, first.options);  // five iterations from the rest pose
+  fresh.set_constraints(first.fixed, first.handles);
+  fresh.set_targets(first.targets);
+  EXPECT_LT((p.exact - fresh.solve().positions).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(SolverWorker, SleepsWhenIdle) {
