@@ -152,7 +152,8 @@ class App {
   void setup();
   void loop();
   int teardown();
-  void open(const std::string& path);  // synchronous (scripts); a failure keeps the session
+  void open(const std::string& path);                   // synchronous (scripts); a failure keeps the session
+  bool load_constraints_file(const std::string& path);  // false: error_ says why, the edits stay
   void install(const arap::Mesh& mesh, const std::string& name);
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
@@ -226,6 +227,17 @@ void App::install(const arap::Mesh& mesh, const std::string& name) {
     session_ = std::move(next);
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
     error_.clear();
+  }
+}
+
+bool App::load_constraints_file(const std::string& path) {
+  try {
+    editor().set_constraints(arap::load_constraints(path, editor().mesh().vertex_count()));
+    message_ = fmt::format("loaded {}", path);
+    return true;
+  } catch (const std::exception& e) {
+    error_ = e.what();
+    return false;
   }
 }
 
@@ -340,14 +352,7 @@ void App::panel() {
       }
     }
     ImGui::SameLine();
-    if (ImGui::Button("load constraints")) {
-      try {
-        ed.set_constraints(arap::load_constraints(path_, ed.mesh().vertex_count()));
-        message_ = fmt::format("loaded {}", path_);
-      } catch (const std::exception& e) {
-        error_ = e.what();
-      }
-    }
+    if (ImGui::Button("load constraints")) load_constraints_file(path_);
     ImGui::SameLine();
     if (ImGui::Button("screenshot")) screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
   }
@@ -390,11 +395,8 @@ bool App::run_script() {
         open(e.path);  // a failure shows the error and keeps the session
         if (!error_.empty()) std::cerr << "arap: error: " << error_ << '\n';
         break;
-      case EventType::load_constraints: try { ed.set_constraints(arap::load_constraints(e.path, ed.mesh().vertex_count()));
-        } catch (const std::exception& ex) {
-          error_ = ex.what();
-          std::cerr << "arap: error: " << error_ << '\n';
-        }
+      case EventType::load_constraints:
+        if (!load_constraints_file(e.path)) std::cerr << "arap: error: " << error_ << '\n';
         break;
       case EventType::quit: return false;
     }
