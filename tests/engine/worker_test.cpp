@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <memory>
 #include <thread>
 
 #include "arap/generate.h"
@@ -98,24 +99,38 @@ const PublishedPose& newest(SolverWorker& worker) {
   return worker.pose();
 }
 
-TEST(SolverWorker, ANewerRequestCutsTheRunningSolveShort) {
-  // A solve of a million iterations is under way; a newer request must not wait for it to end.
-  const arap::Mesh m = test_mesh();
-  SolverWorker worker(m);
+// Posts a solve of a million iterations and returns once it is under way (it publishes while iterating).
+void start_endless_solve(SolverWorker& worker, const arap::Mesh& m) {
   SolveRequest endless = bend(m, 1.0, 1);
   endless.options.tolerance = 0;
   endless.options.max_iterations = 1000000;
   worker.post(endless);
   const auto started = std::chrono::steady_clock::now();
-  while (!(worker.acquire() && worker.pose().request_id == 1)) {  // it publishes while iterating
-    ASSERT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(30)) << "the first solve never started";
+  while (!(worker.acquire() && worker.pose().request_id == 1)) {
+    ASSERT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(30)) << "the solve never started";
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
+}
+
+TEST(SolverWorker, ANewerRequestCutsTheRunningSolveShort) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  start_endless_solve(worker, m);
   worker.post(bend(m, 0.3, 2));
   ASSERT_TRUE(worker.wait_idle(30.0)) << "the first solve went on";
   const PublishedPose& p = newest(worker);
   EXPECT_EQ(p.request_id, 2u);
   EXPECT_TRUE(p.converged);
+}
+
+TEST(SolverWorker, GoingAwayStopsARunningSolve) {
+  // Closing the editor or opening another mesh destroys the worker: that must not wait for the solve.
+  const arap::Mesh m = test_mesh();
+  auto worker = std::make_unique<SolverWorker>(m);
+  start_endless_solve(*worker, m);
+  const auto t0 = std::chrono::steady_clock::now();
+  worker.reset();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
 }
 
 TEST(SolverWorker, NewOptionsRebuildTheSolver) {

@@ -107,7 +107,7 @@ void SolverWorker::run() {
         info.iterations = iteration;
         {
           std::lock_guard lock(mutex_);
-          if (pending_.has_value()) return false;
+          if (pending_.has_value() || stop_) return false;  // a newer request, or the worker is going away
         }
         if (Clock::now() - last > std::chrono::milliseconds(8)) {
           publish(solver->current_positions(), info);
