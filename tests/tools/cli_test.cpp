@@ -296,12 +296,22 @@ TEST(Cli, BenchRenderReportsFrameTimes) {
   const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
   ASSERT_EQ(j["rows"].size(), 1u);
   const auto& row = j["rows"][0];
+  for (const char* key :
+       {"mesh", "vertices", "triangles", "width", "height", "raster", "wireframe", "frame_ms", "gpu_ms", "device"})
+    EXPECT_TRUE(row.contains(key)) << key;
   EXPECT_EQ(row["vertices"], 1768);
+  EXPECT_EQ(row["triangles"], 3532);
   EXPECT_EQ(row["frames"], 4);
   EXPECT_EQ(row["width"], 64);
-  EXPECT_GT(row["frame_ms_median"].get<double>(), 0.0);
-  EXPECT_GE(row["frame_ms_p95"].get<double>(), row["frame_ms_median"].get<double>());
-  EXPECT_GT(row["mesh_ms_median"].get<double>(), 0.0);
+  EXPECT_EQ(row["raster"], "hardware");
+  EXPECT_GT(row["frame_ms"]["p50"].get<double>(), 0.0);
+  EXPECT_GE(row["frame_ms"]["p95"].get<double>(), row["frame_ms"]["p50"].get<double>());
+  EXPECT_GT(row["gpu_ms"]["mesh"].get<double>(), 0.0);
+  EXPECT_GE(row["gpu_ms"]["normals"].get<double>(), 0.0);
+  // Mesh names as in `arap bench`: a real mesh by name, subdivided.
+  const Result named = run("bench --render cow.sub1 --width 32 --height 32 --frames 2 --json");
+  ASSERT_EQ(named.code, 0) << named.out;
+  EXPECT_EQ(nlohmann::json::parse(named.out.substr(named.out.find('{')))["rows"][0]["triangles"], 4 * 5804);
 }
 
 TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {

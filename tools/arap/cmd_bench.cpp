@@ -177,11 +177,11 @@ void add_bench(CLI::App& app) {
         rows.push_back(row);
         if (!opts->json)
           std::cout << fmt::format(
-              "{} ({} vertices) {}x{} on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
+              "{} ({} vertices, {} triangles) {}x{}, {} raster, on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
               "{:.2f} ms, mesh {:.2f} ms (medians)\n",
-              mesh, row["vertices"].get<int>(), opts->width, opts->height, row["device"].get<std::string>(),
-              row["frame_ms_median"].get<double>(), row["frame_ms_p95"].get<double>(), row["normals_ms_median"].get<double>(),
-              row["mesh_ms_median"].get<double>());
+              mesh, row["vertices"].get<int>(), row["triangles"].get<int>(), opts->width, opts->height,
+              row["raster"].get<std::string>(), row["device"].get<std::string>(), row["frame_ms"]["p50"].get<double>(),
+              row["frame_ms"]["p95"].get<double>(), row["gpu_ms"]["normals"].get<double>(), row["gpu_ms"]["mesh"].get<double>());
       }
       if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';
       return;

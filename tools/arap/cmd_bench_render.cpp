@@ -48,17 +48,18 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
     normals.push_back(t.normals_ms);
     shading.push_back(t.mesh_ms);
   }
+  // The row format of issue 13: one raster today (the graphics pipeline), more to come beside it.
   return {{"mesh", spec},
           {"vertices", mesh.vertex_count()},
+          {"triangles", mesh.triangle_count()},
           {"width", width},
           {"height", height},
           {"frames", frames},
+          {"raster", "hardware"},
           {"wireframe", wireframe},
           {"device", ctx.properties().deviceName},
-          {"frame_ms_median", percentile(wall, 0.5)},
-          {"frame_ms_p95", percentile(wall, 0.95)},
-          {"normals_ms_median", percentile(normals, 0.5)},
-          {"mesh_ms_median", percentile(shading, 0.5)}};
+          {"frame_ms", {{"p50", percentile(wall, 0.5)}, {"p95", percentile(wall, 0.95)}}},
+          {"gpu_ms", {{"normals", percentile(normals, 0.5)}, {"mesh", percentile(shading, 0.5)}}}};
 }
 
 }  // namespace arap::cli
