@@ -18,6 +18,7 @@ add_library(arap_engine
   src/editor/solver_worker.cpp
   src/render/camera.cpp
   src/render/mesh_renderer.cpp
+  src/render/target.cpp
   src/render/offscreen.cpp
   src/render/swapchain.cpp
   src/render/window.cpp

@@ -2,7 +2,8 @@
 # (build/shaders/NAME.spv.h, array NAME_spv), so a binary runs from any folder. A shader error fails the build.
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
-set(ARAP_SHADERS normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp)
+set(ARAP_SHADERS faces.comp normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp project.comp raster.comp raster_large.comp
+                 tiles.comp shade.comp)
 set(ARAP_SHADER_HEADERS)
 foreach(shader ${ARAP_SHADERS})
   string(REPLACE "." "_" name ${shader})
@@ -11,7 +12,7 @@ foreach(shader ${ARAP_SHADERS})
     OUTPUT ${header}
     COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 --quiet --vn ${name}_spv
             -I${CMAKE_CURRENT_SOURCE_DIR} -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/${shader}
-    DEPENDS ${shader} shared.h ray_triangle.glsl
+    DEPENDS ${shader} shared.h ray_triangle.glsl raster.glsl shading.glsl
     COMMENT "glslangValidator ${shader}"
     VERBATIM)
   list(APPEND ARAP_SHADER_HEADERS ${header})

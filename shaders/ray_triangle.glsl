@@ -39,3 +39,26 @@ bool intersect(vec3 origin, RayShear r, vec3 a, vec3 b, vec3 c, out float t, out
   weights = vec3(u, v, w) / det;
   return t > 0.0;
 }
+
+// The plane of triangle (a, b, c) seen from `origin`, for rays that need no inside test (the
+// visibility buffer already chose the triangle). The ray origin + t d meets the plane at barycentrics
+// u(d) / sum(d), u(d) = (d.na, d.nb, d.nc): affine in d, so in the pixel, which is what perspective-
+// correct interpolation means; t = volume / sum(d). Moller-Trumbore's terms, from the edges and the
+// origin relative to a, so that no two long vectors nearly cancel.
+struct PlaneHit {
+  vec3 na, nb, nc;
+  float volume;
+};
+
+PlaneHit plane_hit(vec3 origin, vec3 a, vec3 b, vec3 c) {
+  vec3 e1 = b - a, e2 = c - a, o = origin - a;
+  PlaneHit h;
+  vec3 nd = cross(e2, e1);
+  h.nb = cross(e2, o);
+  h.nc = cross(o, e1);
+  h.na = nd - h.nb - h.nc;
+  h.volume = dot(e2, h.nc);
+  return h;
+}
+
+vec3 plane_u(PlaneHit h, vec3 d) { return vec3(dot(d, h.na), dot(d, h.nb), dot(d, h.nc)); }

@@ -25,7 +25,8 @@ using uint = std::uint32_t;
 #define NORMALS_BINDING_OFFSETS 2
 #define NORMALS_BINDING_INCIDENT 3
 #define NORMALS_BINDING_NORMALS 4
-#define NORMALS_BINDINGS 5
+#define NORMALS_BINDING_FACES 5
+#define NORMALS_BINDINGS 6
 #define PICK_BINDING_POSITIONS 0
 #define PICK_BINDING_TRIANGLES 1
 #define PICK_BINDING_NEAREST 2
@@ -35,6 +36,30 @@ using uint = std::uint32_t;
 #define RESOLVE_BINDING_NEAREST 2
 #define RESOLVE_BINDING_RESULT 3
 #define RESOLVE_BINDINGS 4
+// The compute raster (project.comp, raster.comp, raster_large.comp) and shade.frag.
+#define PROJECT_BINDING_POSITIONS 0
+#define PROJECT_BINDING_SCREEN 1
+#define PROJECT_BINDING_CLIP 2
+#define PROJECT_BINDINGS 3
+#define RASTER_BINDING_SCREEN 0
+#define RASTER_BINDING_CLIP 1
+#define RASTER_BINDING_TRIANGLES 2
+#define RASTER_BINDING_VISIBILITY 3
+#define RASTER_BINDING_LARGE 4
+#define RASTER_BINDING_DISPATCH 5
+#define RASTER_BINDING_TILES 6
+#define RASTER_BINDING_TILE_LIST 7
+#define RASTER_BINDING_SHADE_DISPATCH 8
+#define RASTER_BINDINGS 9
+#define SHADE_BINDING_VISIBILITY 0
+#define SHADE_BINDING_TRIANGLES 1
+#define SHADE_BINDING_POSITIONS 2
+#define SHADE_BINDING_NORMALS 3
+#define SHADE_BINDING_FLAGS 4
+#define SHADE_BINDING_COLOUR 5
+#define SHADE_BINDING_TILE_LIST 6
+#define SHADE_BINDING_DISPATCH 7
+#define SHADE_BINDINGS 8
 
 // Vertex inputs of mesh.vert: one vertex buffer binding per location.
 #define MESH_INPUT_POSITION 0
@@ -48,13 +73,33 @@ using uint = std::uint32_t;
 #define QUERY_MESH_END 3
 #define QUERY_PICK_BEGIN 4
 #define QUERY_PICK_END 5
-#define QUERY_OVERLAY_BEGIN 6
-#define QUERY_OVERLAY_END 7
-#define QUERIES_PER_FRAME 8
+#define QUERY_RASTER_BEGIN 6
+#define QUERY_RASTER_END 7
+#define QUERY_OVERLAY_BEGIN 8
+#define QUERY_OVERLAY_END 9
+#define QUERIES_PER_FRAME 10
 
 // Local sizes of the compute shaders.
 #define NORMALS_GROUP 64
 #define PICK_GROUP 64
+#define PROJECT_GROUP 64
+#define RASTER_GROUP 64
+// The image is shaded in SHADE_TILE squares, only those a triangle touched (tiles.comp lists them),
+// one invocation per pixel. (llvmpipe runs both sides of every branch, so a shade pass over every pixel
+// would pay the full shading for the background too.)
+#define SHADE_TILE 16
+#define TILES_GROUP 64
+// raster_large.comp: a workgroup covers a LARGE_BLOCK x LARGE_BLOCK pixel block at a time; each large
+// triangle is LARGE_SPLITS work items (every LARGE_SPLITS-th row of blocks), so that one triangle filling
+// the screen still runs on every core. At most LARGE_MAX_GROUPS workgroups stride over the work items:
+// on lavapipe each workgroup costs about a microsecond, whatever it does.
+#define LARGE_BLOCK 8
+#define LARGE_SPLITS 8u
+#define LARGE_MAX_GROUPS 512u
+// At most this many workgroups of shade.comp stride over the tile list.
+#define SHADE_MAX_GROUPS 65535u
+// The visibility buffer's empty key (no triangle): both words all ones.
+#define VISIBILITY_EMPTY 0xffffffffu
 
 struct DrawConstants {
   mat4 view_projection;
@@ -62,8 +107,36 @@ struct DrawConstants {
   vec4 base_colour;  // rgb of the surface; a: 1 shaded, 0 flat colour (the wireframe)
 };
 
+// project.comp, raster.comp and raster_large.comp.
+struct RasterConstants {
+  mat4 view_projection;
+  uint count;  // vertices (project.comp) or triangles (raster.comp)
+  uint width, height;
+  uint large_threshold;  // pixels of bounding box above which a triangle goes to raster_large.comp
+};
+
+// shade.comp: the ray through pixel coordinates (x, y) (centres at +0.5) is eye + t (d0 + x dx + y dy).
+struct ShadeConstants {
+  vec4 eye;  // xyz
+  vec4 d0, dx, dy;
+  vec4 base_colour;  // rgb
+  vec4 wire_colour;  // rgb
+  vec4 background;   // rgb
+  uint width, height;
+  uint bgra;  // 1: the target's bytes are B, G, R, A
+  uint pad0;
+};
+
+// An indirect dispatch and the count of the list it covers: raster.comp appends the triangles it leaves
+// to raster_large.comp (entry = triangle << 1 | part, part 1 the second half of a triangle that the near
+// plane clips into a quad), tiles.comp the tiles that shade.comp shades. Workgroups stride over the list.
+struct DispatchArgs {
+  uint x, y, z;
+  uint count;  // entries appended
+};
+
 struct NormalsConstants {
-  uint vertex_count;
+  uint count;  // triangles (faces.comp) or vertices (normals.comp)
   uint pad0, pad1, pad2;
 };
 

@@ -37,8 +37,7 @@ struct Scene {
     draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(target.extent().width) / target.extent().height));
     draw.eye = glm::vec3(camera.eye);
     draw.wireframe = wireframe;
-    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
-                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, background);
+    target.render(mesh_frame(renderer, draw), background);
     return target.pixels();
   }
   arap::Mesh mesh;

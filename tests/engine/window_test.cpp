@@ -35,7 +35,7 @@ TEST(Window, OpenResizeMinimiseRestoreClose) {
       settings.view_projection = glm::mat4(camera.view_projection(e.height > 0 ? static_cast<double>(e.width) / e.height : 1.0));
       settings.eye = glm::vec3(camera.eye);
       FrameRecorder recorder;
-      recorder.before_pass = [&](VkCommandBuffer c, int f) { renderer.record_compute(c, f); };
+      recorder.before_pass = [&](VkCommandBuffer c, int f) { renderer.record_compute(c, f, settings); };
       recorder.in_pass = [&](VkCommandBuffer c, int f) { renderer.record_draw(c, f, settings); };
       glfwPollEvents();
       return target.draw_frame(recorder, {51 / 255.0f, 77 / 255.0f, 102 / 255.0f});

@@ -290,28 +290,38 @@ TEST(Cli, GenerateWritesEveryKind) {
 }
 
 TEST(Cli, BenchRenderReportsFrameTimes) {
+  // Both rasters by default, a row each, in one run.
   const Result r = run("bench --render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
                        " --width 64 --height 48 --frames 4 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
-  ASSERT_EQ(j["rows"].size(), 1u);
-  const auto& row = j["rows"][0];
-  for (const char* key :
-       {"mesh", "vertices", "triangles", "width", "height", "raster", "wireframe", "frame_ms", "gpu_ms", "device"})
-    EXPECT_TRUE(row.contains(key)) << key;
-  EXPECT_EQ(row["vertices"], 1768);
-  EXPECT_EQ(row["triangles"], 3532);
-  EXPECT_EQ(row["frames"], 4);
-  EXPECT_EQ(row["width"], 64);
-  EXPECT_EQ(row["raster"], "hardware");
-  EXPECT_GT(row["frame_ms"]["p50"].get<double>(), 0.0);
-  EXPECT_GE(row["frame_ms"]["p95"].get<double>(), row["frame_ms"]["p50"].get<double>());
-  EXPECT_GT(row["gpu_ms"]["mesh"].get<double>(), 0.0);
-  EXPECT_GE(row["gpu_ms"]["normals"].get<double>(), 0.0);
+  ASSERT_EQ(j["rows"].size(), 2u);
+  for (const auto& row : j["rows"]) {
+    for (const char* key :
+         {"mesh", "vertices", "triangles", "width", "height", "raster", "wireframe", "frame_ms", "gpu_ms", "device"})
+      EXPECT_TRUE(row.contains(key)) << key;
+    EXPECT_EQ(row["vertices"], 1768);
+    EXPECT_EQ(row["triangles"], 3532);
+    EXPECT_EQ(row["frames"], 4);
+    EXPECT_EQ(row["width"], 64);
+    EXPECT_GT(row["frame_ms"]["p50"].get<double>(), 0.0);
+    EXPECT_GE(row["frame_ms"]["p95"].get<double>(), row["frame_ms"]["p50"].get<double>());
+    EXPECT_GE(row["gpu_ms"]["normals"].get<double>(), 0.0);
+  }
+  EXPECT_EQ(j["rows"][0]["raster"], "hardware");
+  EXPECT_GT(j["rows"][0]["gpu_ms"]["mesh"].get<double>(), 0.0);
+  EXPECT_EQ(j["rows"][1]["raster"], "compute");
+  EXPECT_GT(j["rows"][1]["gpu_ms"]["raster"].get<double>(), 0.0);
+  EXPECT_GT(j["rows"][1]["gpu_ms"]["shade"].get<double>(), 0.0);
+  // One raster when asked; auto is compute on lavapipe (a CPU device).
+  const Result one = run("bench --render cow.sub1 --width 32 --height 32 --frames 2 --raster auto --json");
+  ASSERT_EQ(one.code, 0) << one.out;
+  const auto rows = nlohmann::json::parse(one.out.substr(one.out.find('{')))["rows"];
+  ASSERT_EQ(rows.size(), 1u);
   // Mesh names as in `arap bench`: a real mesh by name, subdivided.
-  const Result named = run("bench --render cow.sub1 --width 32 --height 32 --frames 2 --json");
-  ASSERT_EQ(named.code, 0) << named.out;
-  EXPECT_EQ(nlohmann::json::parse(named.out.substr(named.out.find('{')))["rows"][0]["triangles"], 4 * 5804);
+  EXPECT_EQ(rows[0]["triangles"], 4 * 5804);
+  EXPECT_EQ(rows[0]["raster"], "compute");
+  EXPECT_NE(run("bench --render cow --raster sideways").code, 0);
 }
 
 TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {

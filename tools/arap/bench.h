@@ -2,6 +2,7 @@
 // Shared by the solver and renderer benchmarks.
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "arap/mesh.h"
 
@@ -10,7 +11,9 @@ namespace arap::cli {
 // A path, or NAME[.subK] for assets/external/NAME.off midpoint-subdivided K times.
 Mesh resolve_mesh(const std::string& spec);
 
-// Frame times of `spec` on the offscreen target: one JSON row.
-nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe);
+// Frame times of `spec` on the offscreen target: one JSON row per raster ("compute", "hardware" or
+// "auto"), all timed in one process with one mesh and one device.
+nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
+                            const std::vector<std::string>& rasters);
 
 }  // namespace arap::cli

@@ -146,7 +146,7 @@ void add_bench(CLI::App& app) {
     int repeat = 3;
     bool json = false, render = false, wireframe = false;
     int width = 1280, height = 720, frames = 100;
-    std::string energy, weights;
+    std::string energy, weights, raster = "both";
     SolverOptions solver;
   };
   auto opts = std::make_shared<Options>();
@@ -168,20 +168,26 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--height", opts->height, "--render: image height")->check(CLI::Range(1, 16384));
   cmd->add_option("--frames", opts->frames, "--render: frames to time")->check(CLI::Range(1, 100000));
   cmd->add_flag("--wireframe", opts->wireframe, "--render: draw the wireframe overlay too");
+  cmd->add_option("--raster", opts->raster, "--render: compute, hardware, auto (as arap render) or both (a row each)")
+      ->check(CLI::IsMember({"compute", "hardware", "auto", "both"}));
   cmd->callback([opts] {
     apply_names(opts->solver, opts->energy, opts->weights);
     if (opts->render) {
       nlohmann::json rows = nlohmann::json::array();
       for (const std::string& mesh : opts->meshes.empty() ? std::vector<std::string>{"armadillo"} : opts->meshes) {
-        const nlohmann::json row = bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe);
-        rows.push_back(row);
-        if (!opts->json)
+        const std::vector<std::string> rasters =
+            opts->raster == "both" ? std::vector<std::string>{"hardware", "compute"} : std::vector<std::string>{opts->raster};
+        for (const nlohmann::json& row : bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe, rasters)) {
+          rows.push_back(row);
+          if (opts->json) continue;
+          std::string passes;
+          for (const auto& [pass, ms] : row["gpu_ms"].items()) passes += fmt::format(", {} {:.2f}", pass, ms.get<double>());
           std::cout << fmt::format(
-              "{} ({} vertices, {} triangles) {}x{}, {} raster, on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU normals "
-              "{:.2f} ms, mesh {:.2f} ms (medians)\n",
+              "{} ({} vertices, {} triangles) {}x{}, {} raster, on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU ms (medians){}\n",
               mesh, row["vertices"].get<int>(), row["triangles"].get<int>(), opts->width, opts->height,
               row["raster"].get<std::string>(), row["device"].get<std::string>(), row["frame_ms"]["p50"].get<double>(),
-              row["frame_ms"]["p95"].get<double>(), row["gpu_ms"]["normals"].get<double>(), row["gpu_ms"]["mesh"].get<double>());
+              row["frame_ms"]["p95"].get<double>(), passes) << std::flush;
+        }
       }
       if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';
       return;

@@ -24,7 +24,8 @@ double percentile(std::vector<double> v, double q) {
 
 }  // namespace
 
-nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe) {
+nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
+                            const std::vector<std::string>& rasters) {
   const Mesh mesh = resolve_mesh(spec);
   const MeshStats s = compute_stats(mesh);
   const engine::Camera camera =
@@ -32,34 +33,47 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
-  engine::DrawSettings draw;
-  draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
-  draw.eye = glm::vec3(camera.eye);
-  draw.wireframe = wireframe;
-  std::vector<double> wall, normals, shading;
-  for (int frame = -5; frame < frames; ++frame) {  // five warm-up frames
-    const auto t0 = std::chrono::steady_clock::now();
-    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
-                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, {1, 1, 1}, false);
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (frame < 0) continue;
-    const engine::PassTimes t = renderer.pass_times(0);
-    wall.push_back(ms);
-    normals.push_back(t.normals_ms);
-    shading.push_back(t.mesh_ms);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const std::string& name : rasters) {
+    engine::DrawSettings draw;
+    draw.raster = engine::choose_raster(name, ctx);
+    draw.extent = target.extent();
+    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
+    draw.eye = glm::vec3(camera.eye);
+    draw.wireframe = wireframe;
+    std::vector<double> wall, normals, raster, shading;
+    for (int frame = -5; frame < frames; ++frame) {  // five warm-up frames
+      const auto t0 = std::chrono::steady_clock::now();
+      target.render(engine::mesh_frame(renderer, draw), {1, 1, 1}, false);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      if (frame < 0) continue;
+      const engine::PassTimes t = renderer.pass_times(0);
+      wall.push_back(ms);
+      normals.push_back(t.normals_ms);
+      raster.push_back(t.raster_ms);
+      shading.push_back(t.mesh_ms);
+    }
+    // The GPU passes by name: the compute raster's visibility buffer and shade pass, or the hardware draw.
+    nlohmann::json gpu = {{"normals", percentile(normals, 0.5)}};
+    if (draw.raster == engine::Raster::compute) {
+      gpu["raster"] = percentile(raster, 0.5);
+      gpu["shade"] = percentile(shading, 0.5);
+    } else {
+      gpu["mesh"] = percentile(shading, 0.5);
+    }
+    rows.push_back({{"mesh", spec},
+                    {"vertices", mesh.vertex_count()},
+                    {"triangles", mesh.triangle_count()},
+                    {"width", width},
+                    {"height", height},
+                    {"frames", frames},
+                    {"raster", engine::to_string(draw.raster)},
+                    {"wireframe", wireframe},
+                    {"device", ctx.properties().deviceName},
+                    {"frame_ms", {{"p50", percentile(wall, 0.5)}, {"p95", percentile(wall, 0.95)}}},
+                    {"gpu_ms", gpu}});
   }
-  // The row format of issue 13: one raster today (the graphics pipeline), more to come beside it.
-  return {{"mesh", spec},
-          {"vertices", mesh.vertex_count()},
-          {"triangles", mesh.triangle_count()},
-          {"width", width},
-          {"height", height},
-          {"frames", frames},
-          {"raster", "hardware"},
-          {"wireframe", wireframe},
-          {"device", ctx.properties().deviceName},
-          {"frame_ms", {{"p50", percentile(wall, 0.5)}, {"p95", percentile(wall, 0.95)}}},
-          {"gpu_ms", {{"normals", percentile(normals, 0.5)}, {"mesh", percentile(shading, 0.5)}}}};
+  return rows;
 }
 
 }  // namespace arap::cli

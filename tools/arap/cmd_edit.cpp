@@ -20,6 +20,7 @@ void add_edit(CLI::App& app) {
   cmd->add_option("--width", opts->width, "Window width")->check(CLI::Range(64, 8192));
   cmd->add_option("--height", opts->height, "Window height")->check(CLI::Range(64, 8192));
   cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
+  add_raster_option(*cmd, opts->raster);
   cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
   add_solver_options(*cmd, opts->solver, all->energy, all->weights);
   cmd->callback([all] {

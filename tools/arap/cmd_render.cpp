@@ -27,9 +27,16 @@ std::array<double, 2> parse_pair(const std::string& text, const char* what) {
 
 }  // namespace
 
+void add_raster_option(CLI::App& cmd, std::string& raster) {
+  cmd.add_option("--raster", raster,
+                 "compute (a visibility buffer rasterised by compute shaders), hardware (the graphics pipeline) or "
+                 "auto: compute on a CPU device such as lavapipe, hardware on a GPU")
+      ->check(CLI::IsMember({"compute", "hardware", "auto"}));
+}
+
 void add_render(CLI::App& app) {
   struct Options {
-    std::string mesh, positions, constraints, camera, background = "255,255,255", out;
+    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto";
     std::vector<std::string> picks;
     int width = 800, height = 600;
     bool wireframe = false, validation = false, verbose = false;
@@ -43,6 +50,7 @@ void add_render(CLI::App& app) {
   cmd->add_option("--height", opts->height, "Image height")->check(CLI::Range(1, 16384));
   cmd->add_option("--camera", opts->camera, "\"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\" (default: the box from +Z)");
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
+  add_raster_option(*cmd, opts->raster);
   cmd->add_option("--background", opts->background, "R,G,B in 0..255 for every pixel no triangle covers");
   cmd->add_option("--out", opts->out, "Write the image (.png)");
   cmd->add_option("--pick", opts->picks, "Pixel X,Y (top-left origin, centres at +0.5): prints the hit as JSON");
@@ -102,12 +110,13 @@ void add_render(CLI::App& app) {
     for (const HandleTarget& h : constraints.handles) flags[h.vertex] = VERTEX_HANDLE;
 
     engine::DrawSettings draw;
+    draw.raster = engine::choose_raster(opts->raster, ctx);
+    draw.extent = target.extent();
     draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(opts->width) / opts->height));
     draw.eye = glm::vec3(camera.eye);
     draw.wireframe = opts->wireframe;
     const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
-    target.render([&](VkCommandBuffer c) { renderer.record_compute(c, 0); },
-                  [&](VkCommandBuffer c) { renderer.record_draw(c, 0, draw); }, background);
+    target.render(engine::mesh_frame(renderer, draw), background);
     if (!opts->out.empty()) {
       engine::write_png(opts->out, target.pixels(), target.extent().width, target.extent().height);
       std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height, ctx.properties().deviceName);

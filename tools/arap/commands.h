@@ -26,6 +26,9 @@ void apply_names(SolverOptions& options, const std::string& energy, const std::s
 // The report of one solve: the keys `arap deform --report` documents.
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& options, const SolveResult& result);
 
+// --raster compute|hardware|auto (engine::choose_raster says what auto picks).
+void add_raster_option(CLI::App& cmd, std::string& raster);
+
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);
 

@@ -42,6 +42,7 @@ struct Session {
   std::string name;
   std::unique_ptr<MeshRenderer> renderer;
   std::unique_ptr<Editor> editor;
+  std::array<std::uint64_t, frames_in_flight> positions_version{};  // per frame slot: what it holds, + 1
 };
 
 // A small file browser: the current folder, its subfolders, and the files with a mesh extension.
@@ -170,6 +171,11 @@ class App {
   Session session_;
   std::unique_ptr<ImGuiLayer> imgui_;
   int last_frame_ = 0;
+  Raster raster_ = Raster::hardware;
+  // What the last frame drew with: the pick of what is on screen follows that frame's camera.
+  Raster drawn_raster_ = Raster::hardware;
+  Camera drawn_camera_;
+  VkExtent2D drawn_extent_{0, 0};
   std::string message_, error_;
   std::string pending_open_;
   std::future<arap::LoadedMesh> loading_;  // a mesh being read on another thread (the window stays live)
@@ -243,9 +249,17 @@ bool App::load_constraints_file(const std::string& path) {
 
 std::optional<PickHit> App::pick(double x, double y) {
   if (!session_.renderer) return std::nullopt;
-  const Camera cam = session_.editor ? session_.editor->camera() : Camera{};
-  const Ray ray = cam.ray(x, y, session_.editor->viewport_width(), session_.editor->viewport_height());
-  ctx_->immediate_submit([&](VkCommandBuffer c) { session_.renderer->record_pick(c, last_frame_, ray, false); });
+  if (drawn_raster_ == Raster::compute && session_.renderer->has_visibility()) {
+    // What you see is what you pick: the triangle the last frame drew under the cursor.
+    const Ray ray = drawn_camera_.ray(x, y, static_cast<int>(drawn_extent_.width), static_cast<int>(drawn_extent_.height));
+    ctx_->immediate_submit([&](VkCommandBuffer c) {
+      session_.renderer->record_pick_visible(c, last_frame_, static_cast<int>(std::floor(x)), static_cast<int>(std::floor(y)), ray);
+    });
+  } else {
+    const Camera cam = session_.editor ? session_.editor->camera() : Camera{};
+    const Ray ray = cam.ray(x, y, session_.editor->viewport_width(), session_.editor->viewport_height());
+    ctx_->immediate_submit([&](VkCommandBuffer c) { session_.renderer->record_pick(c, last_frame_, ray, false); });
+  }
   const gpu::PickResult r = session_.renderer->pick_result(last_frame_);
   if (!r.hit) return std::nullopt;
   return PickHit{static_cast<int>(r.triangle), static_cast<int>(r.vertex), {r.position.x, r.position.y, r.position.z}};
@@ -265,7 +279,11 @@ void App::panel() {
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
   const PassTimes gpu = session_.renderer->pass_times(last_frame_);
-  ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms);
+  if (raster_ == Raster::compute)
+    ImGui::Text("GPU: normals %.2f, raster %.2f, shade %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.raster_ms, gpu.mesh_ms,
+                gpu.pick_ms, gpu.overlay_ms);
+  else
+    ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms);
   if (const PublishedPose* p = ed.last_pose()) {
     ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
                 p->energy.empty() ? 0.0 : p->energy.back());
@@ -304,6 +322,13 @@ void App::panel() {
     ImGui::SameLine();
     if (ImGui::Button("clear")) ed.clear_constraints();
     ImGui::Checkbox("wireframe (W)", &ed.wireframe);
+    int raster = static_cast<int>(raster_);
+    ImGui::Text("raster:");
+    ImGui::SameLine();
+    ImGui::RadioButton("compute", &raster, static_cast<int>(Raster::compute));
+    ImGui::SameLine();
+    ImGui::RadioButton("hardware", &raster, static_cast<int>(Raster::hardware));
+    if (target_->can_fill()) raster_ = static_cast<Raster>(raster);
   }
   if (ImGui::CollapsingHeader("Solver")) {
     arap::SolverOptions o = ed.solver_options();
@@ -407,6 +432,8 @@ bool App::run_script() {
 void App::setup() {
   // The input first, so that a bad mesh, constraints file or script is reported before any window opens.
   if (!options_.script.empty()) script_ = load_script(options_.script);
+  if (options_.raster != "compute" && options_.raster != "hardware" && options_.raster != "auto")
+    throw std::runtime_error(fmt::format("raster '{}' is not one of compute, hardware, auto", options_.raster));
   const arap::Mesh first = load_for_editing(options_.mesh);
   std::optional<arap::Constraints> constraints;
   if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
@@ -419,7 +446,12 @@ void App::setup() {
   co.swapchain = true;
   co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
   ctx_ = std::make_unique<vk::Context>(co);
+  raster_ = choose_raster(options_.raster, *ctx_);
   target_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
+  if (raster_ == Raster::compute && !target_->can_fill()) {
+    std::cerr << "arap: warning: this window's images take no transfers: the compute raster is off, the hardware one draws\n";
+    raster_ = Raster::hardware;
+  }
   install(first, options_.mesh.empty() ? "cactus" : options_.mesh);
   if (constraints) session_.editor->set_constraints(*constraints);
   // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
@@ -478,17 +510,28 @@ void App::loop() {
 
     const Camera cam = ed.camera();
     DrawSettings draw;
+    draw.raster = raster_;
     draw.eye = glm::vec3(cam.eye);
     draw.wireframe = ed.wireframe;
     FrameRecorder recorder;
     recorder.before_pass = [&](VkCommandBuffer c, int f) {
       const VkExtent2D e = target_->extent();
       draw.view_projection = glm::mat4(cam.view_projection(static_cast<double>(e.width) / std::max(e.height, 1u)));
-      std::memcpy(session_.renderer->positions(f), ed.positions().data(), ed.positions().size() * sizeof(float));
+      draw.extent = e;
+      draw.positions_changed = session_.positions_version[f] != ed.positions_version() + 1;
+      if (draw.positions_changed) {
+        std::memcpy(session_.renderer->positions(f), ed.positions().data(), ed.positions().size() * sizeof(float));
+        session_.positions_version[f] = ed.positions_version() + 1;  // + 1: 0 means never written
+      }
       std::memcpy(session_.renderer->flags(f), ed.flags().data(), ed.flags().size() * sizeof(uint32_t));
-      session_.renderer->record_compute(c, f);
+      session_.renderer->record_compute(c, f, draw);
       last_frame_ = f;
+      drawn_raster_ = draw.raster;
+      drawn_camera_ = cam;
+      drawn_extent_ = e;
     };
+    if (draw.raster == Raster::compute)
+      recorder.fill = [&](VkCommandBuffer c, int f, const FrameImage& image) { session_.renderer->record_fill(c, f, draw, image); };
     recorder.in_pass = [&](VkCommandBuffer c, int f) {
       session_.renderer->record_draw(c, f, draw);
       session_.renderer->record_overlay_begin(c, f);

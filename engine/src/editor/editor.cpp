@@ -70,6 +70,7 @@ void Editor::restore(const Snapshot& s) {
   exact_ = s.pose;
   for (Eigen::Index v = 0; v < exact_.rows(); ++v)
     for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(exact_(v, k));
+  ++display_version_;
   refresh_flags();
   post(false, exact_, true);  // the exact pose, without iterating
 }
@@ -344,6 +345,7 @@ void Editor::update() {
     }
     if (p.request_id == request_id_) error_.clear();
     display_ = p.positions;
+    ++display_version_;
     exact_ = p.exact;
     pose_ = p;
     have_pose_ = true;

@@ -1,15 +1,24 @@
 #include "engine/render/mesh_renderer.h"
 
+#include <glm/gtc/matrix_inverse.hpp>
+#include <glm/gtc/packing.hpp>
+#include <stdexcept>
 #include <vector>
 
 #include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
+#include "faces_comp.spv.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
 #include "normals_comp.spv.h"
 #include "pick_comp.spv.h"
 #include "pick_resolve_comp.spv.h"
+#include "project_comp.spv.h"
+#include "raster_comp.spv.h"
+#include "raster_large_comp.spv.h"
+#include "shade_comp.spv.h"
+#include "tiles_comp.spv.h"
 
 namespace engine {
 
@@ -47,8 +56,20 @@ VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescripto
 }
 
 constexpr vk::Scope compute_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT};
+constexpr vk::Scope compute_read_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
+
+uint32_t groups(int count, uint32_t size) { return (static_cast<uint32_t>(count) + size - 1) / size; }
 
 }  // namespace
+
+const char* to_string(Raster r) { return r == Raster::compute ? "compute" : "hardware"; }
+
+Raster choose_raster(const std::string& name, const vk::Context& ctx) {
+  if (name == "compute") return Raster::compute;
+  if (name == "hardware") return Raster::hardware;
+  if (name == "auto") return ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU ? Raster::compute : Raster::hardware;
+  throw std::invalid_argument("raster '" + name + "' is not one of compute, hardware, auto");
+}
 
 MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, const arap::Mesh& mesh)
     : ctx_(ctx), vertex_count_(mesh.vertex_count()), triangle_count_(mesh.triangle_count()) {
@@ -73,13 +94,28 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   normals_layout_ = vk::make_storage_layout(device, NORMALS_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
   pick_layout_ = vk::make_storage_layout(device, PICK_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
   resolve_layout_ = vk::make_storage_layout(device, RESOLVE_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  project_layout_ = vk::make_storage_layout(device, PROJECT_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  raster_layout_ = vk::make_storage_layout(device, RASTER_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
+  shade_layout_ = vk::make_storage_layout(device, SHADE_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
   pool_ = vk::make_descriptor_pool(
-      device, {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, (NORMALS_BINDINGS + PICK_BINDINGS + RESOLVE_BINDINGS) * frames_in_flight}},
-      3 * frames_in_flight);
+      device,
+      {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
+        (NORMALS_BINDINGS + PICK_BINDINGS + RESOLVE_BINDINGS + PROJECT_BINDINGS + SHADE_BINDINGS) * frames_in_flight +
+            RASTER_BINDINGS}},
+      5 * frames_in_flight + 1);
+  faces_ = vk::Buffer(ctx, m * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  screen_ = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  clip_ = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  large_ = vk::Buffer(ctx, 2 * m * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);  // at most two halves per triangle
+  constexpr VkBufferUsageFlags dispatch_usage =
+      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
+  dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
+  shade_dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
+  raster_set_ = allocate_set(device, pool_, raster_layout_);
 
   for (Frame& fr : frames_) {
     fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT, true);
+    fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     fr.normals = vk::Buffer(
         ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
         false);
@@ -90,12 +126,19 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     fr.normals_set = allocate_set(device, pool_, normals_layout_);
     fr.pick_set = allocate_set(device, pool_, pick_layout_);
     fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
+    fr.project_set = allocate_set(device, pool_, project_layout_);
+    fr.shade_set = allocate_set(device, pool_, shade_layout_);
+    write_storage_set(device, fr.project_set,
+                      {{PROJECT_BINDING_POSITIONS, fr.positions.handle()},
+                       {PROJECT_BINDING_SCREEN, screen_.handle()},
+                       {PROJECT_BINDING_CLIP, clip_.handle()}});
     write_storage_set(device, fr.normals_set,
                       {{NORMALS_BINDING_POSITIONS, fr.positions.handle()},
                        {NORMALS_BINDING_TRIANGLES, triangles_.handle()},
                        {NORMALS_BINDING_OFFSETS, offsets_.handle()},
                        {NORMALS_BINDING_INCIDENT, incident_.handle()},
-                       {NORMALS_BINDING_NORMALS, fr.normals.handle()}});
+                       {NORMALS_BINDING_NORMALS, fr.normals.handle()},
+                       {NORMALS_BINDING_FACES, faces_.handle()}});
     write_storage_set(device, fr.pick_set,
                       {{PICK_BINDING_POSITIONS, fr.positions.handle()},
                        {PICK_BINDING_TRIANGLES, triangles_.handle()},
@@ -113,6 +156,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
   resolve_pipeline_layout_ =
       vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  faces_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, faces_comp_spv, sizeof faces_comp_spv);
   normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
   pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
   resolve_pipeline_ =
@@ -137,7 +181,56 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   desc.depth_bias = false;
   desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
   wire_pipeline_ = vk::make_graphics_pipeline(device, desc);
+
+  project_pipeline_layout_ =
+      vk::make_pipeline_layout(device, project_layout_, sizeof(gpu::RasterConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  raster_pipeline_layout_ =
+      vk::make_pipeline_layout(device, raster_layout_, sizeof(gpu::RasterConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  shade_pipeline_layout_ =
+      vk::make_pipeline_layout(device, shade_layout_, sizeof(gpu::ShadeConstants), VK_SHADER_STAGE_COMPUTE_BIT);
+  project_pipeline_ = vk::make_compute_pipeline(device, project_pipeline_layout_, project_comp_spv, sizeof project_comp_spv);
+  raster_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_comp_spv, sizeof raster_comp_spv);
+  large_pipeline_ =
+      vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_large_comp_spv, sizeof raster_large_comp_spv);
+  tiles_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, tiles_comp_spv, sizeof tiles_comp_spv);
+  shade_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {0});
+  shade_wire_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {1});
   queries_ = vk::make_timestamp_pool(device, QUERIES_PER_FRAME * frames_in_flight);
+}
+
+void MeshRenderer::resize_visibility(VkExtent2D extent) {
+  if (extent.width == visibility_extent_.width && extent.height == visibility_extent_.height && visibility_) return;
+  // Rare (a resize): the old buffer and the sets that name it may be in use by a frame in flight.
+  vkDeviceWaitIdle(ctx_.device());
+  visibility_ = vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 8,
+                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                           false);
+  colour_ = vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 4,
+                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+  const VkDeviceSize tiles = VkDeviceSize{(extent.width + SHADE_TILE - 1) / SHADE_TILE} * ((extent.height + SHADE_TILE - 1) / SHADE_TILE);
+  tiles_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+  tile_list_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  visibility_extent_ = extent;
+  write_storage_set(ctx_.device(), raster_set_,
+                    {{RASTER_BINDING_SCREEN, screen_.handle()},
+                     {RASTER_BINDING_CLIP, clip_.handle()},
+                     {RASTER_BINDING_TRIANGLES, triangles_.handle()},
+                     {RASTER_BINDING_VISIBILITY, visibility_.handle()},
+                     {RASTER_BINDING_LARGE, large_.handle()},
+                     {RASTER_BINDING_DISPATCH, dispatch_.handle()},
+                     {RASTER_BINDING_TILES, tiles_.handle()},
+                     {RASTER_BINDING_TILE_LIST, tile_list_.handle()},
+                     {RASTER_BINDING_SHADE_DISPATCH, shade_dispatch_.handle()}});
+  for (const Frame& fr : frames_)
+    write_storage_set(ctx_.device(), fr.shade_set,
+                      {{SHADE_BINDING_VISIBILITY, visibility_.handle()},
+                       {SHADE_BINDING_TRIANGLES, triangles_.handle()},
+                       {SHADE_BINDING_POSITIONS, fr.positions.handle()},
+                       {SHADE_BINDING_NORMALS, fr.normals.handle()},
+                       {SHADE_BINDING_FLAGS, fr.flags.handle()},
+                       {SHADE_BINDING_COLOUR, colour_.handle()},
+                       {SHADE_BINDING_TILE_LIST, tile_list_.handle()},
+                       {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()}});
 }
 
 MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
@@ -148,24 +241,113 @@ void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
     for (int k = 0; k < 3; ++k) out[3 * v + k] = static_cast<float>(p(v, k));
 }
 
-void MeshRenderer::record_compute(VkCommandBuffer cmd, int f) const {
-  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings& settings) {
+  const bool compute = settings.raster == Raster::compute && settings.extent.width > 0 && settings.extent.height > 0;
+  if (compute) resize_visibility(settings.extent);
+  Frame& fr = frames_[static_cast<std::size_t>(f)];
   const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
+  const bool normals = settings.positions_changed || !fr.normals_valid;
+  fr.normals_valid = true;
   vkCmdResetQueryPool(cmd, queries_, q, QUERIES_PER_FRAME);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_NORMALS_BEGIN);
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
+  // The previous frame's reads of the shared buffers (faces; the raster's, below) end before this frame
+  // writes them.
+  vk::memory_barrier(cmd,
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
+                      VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT},
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT});
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_layout_, 0, 1, &fr.normals_set, 0, nullptr);
-  const gpu::NormalsConstants pc{static_cast<uint32_t>(vertex_count_), 0, 0, 0};
+  gpu::NormalsConstants pc{static_cast<uint32_t>(triangle_count_), 0, 0, 0};
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, faces_pipeline_);
   vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
-  vkCmdDispatch(cmd, (static_cast<uint32_t>(vertex_count_) + NORMALS_GROUP - 1) / NORMALS_GROUP, 1, 1);
+  if (normals) vkCmdDispatch(cmd, groups(triangle_count_, NORMALS_GROUP), 1, 1);
+  vk::memory_barrier(cmd, compute_write, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT});
+  pc.count = static_cast<uint32_t>(vertex_count_);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
+  vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  if (normals) vkCmdDispatch(cmd, groups(vertex_count_, NORMALS_GROUP), 1, 1);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_NORMALS_END);
   vk::buffer_barrier(cmd, fr.normals.handle(), compute_write,
-                     {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                     {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
                       VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT});
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_RASTER_BEGIN);
+  if (compute) {
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, project_pipeline_layout_, 0, 1, &fr.project_set, 0, nullptr);
+    record_raster(cmd, settings);
+  }
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_RASTER_END);
   // Until a pick is recorded, its two timestamps mark the same instant. (The overlay's are written by
   // record_overlay_*, inside the render pass, where a query cannot be reset again.)
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_BEGIN);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_END);
+}
+
+void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settings) const {
+  gpu::RasterConstants pc{};
+  pc.view_projection = settings.view_projection;
+  pc.count = static_cast<uint32_t>(vertex_count_);
+  pc.width = visibility_extent_.width;
+  pc.height = visibility_extent_.height;
+  pc.large_threshold = large_threshold_;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, project_pipeline_);
+  vkCmdPushConstants(cmd, project_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, groups(vertex_count_, PROJECT_GROUP), 1, 1);
+  vkCmdFillBuffer(cmd, visibility_.handle(), 0, VK_WHOLE_SIZE, VISIBILITY_EMPTY);
+  vkCmdFillBuffer(cmd, tiles_.handle(), 0, VK_WHOLE_SIZE, 0);
+  const gpu::DispatchArgs none_large{0, 1, 1, 0}, none_shaded{0, 1, 1, 0};
+  vkCmdUpdateBuffer(cmd, dispatch_.handle(), 0, sizeof none_large, &none_large);
+  vkCmdUpdateBuffer(cmd, shade_dispatch_.handle(), 0, sizeof none_shaded, &none_shaded);
+  vk::memory_barrier(cmd, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                           VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT},
+                     compute_read_write);
+  pc.count = static_cast<uint32_t>(triangle_count_);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raster_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raster_pipeline_layout_, 0, 1, &raster_set_, 0, nullptr);
+  vkCmdPushConstants(cmd, raster_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, groups(triangle_count_, RASTER_GROUP), 1, 1);
+  vk::memory_barrier(cmd, compute_write,
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
+                      VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT});
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, large_pipeline_);
+  vkCmdDispatchIndirect(cmd, dispatch_.handle(), 0);
+  vk::memory_barrier(cmd, compute_write, compute_read_write);
+  const uint32_t tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE, tiles_y = (pc.height + SHADE_TILE - 1) / SHADE_TILE;
+  pc.count = tiles_x * tiles_y;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, tiles_pipeline_);
+  vkCmdPushConstants(cmd, raster_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, (pc.count + TILES_GROUP - 1) / TILES_GROUP, 1, 1);
+  vk::memory_barrier(cmd, compute_write,
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
+                      VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT});
+}
+
+void MeshRenderer::record_pick_visible(VkCommandBuffer cmd, int f, int x, int y, const Ray& ray) const {
+  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+  vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, VISIBILITY_EMPTY);
+  if (visibility_ && x >= 0 && y >= 0 && static_cast<uint32_t>(x) < visibility_extent_.width &&
+      static_cast<uint32_t>(y) < visibility_extent_.height) {
+    vk::buffer_barrier(cmd, fr.nearest.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                       {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT});
+    const VkBufferCopy region{(VkDeviceSize{static_cast<uint32_t>(y)} * visibility_extent_.width + static_cast<uint32_t>(x)) * 8,
+                              0, 8};
+    vkCmdCopyBuffer(cmd, visibility_.handle(), fr.nearest.handle(), 1, &region);
+  }
+  vk::buffer_barrier(cmd, fr.nearest.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT});
+  record_resolve(cmd, fr, ray);
+}
+
+void MeshRenderer::record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const {
+  gpu::PickConstants pc{};
+  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
+  pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
+  pc.triangle_count = static_cast<uint32_t>(triangle_count_);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
+  vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatch(cmd, 1, 1, 1);
+  vk::buffer_barrier(cmd, fr.pick_result.handle(), compute_write, {VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT});
 }
 
 void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed) const {
@@ -187,15 +369,61 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool 
   vkCmdPushConstants(cmd, pick_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, (static_cast<uint32_t>(triangle_count_) + PICK_GROUP - 1) / PICK_GROUP, 1, 1);
   vk::buffer_barrier(cmd, fr.nearest.handle(), compute_write, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT});
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
-  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
-  vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
-  vkCmdDispatch(cmd, 1, 1, 1);
-  vk::buffer_barrier(cmd, fr.pick_result.handle(), compute_write, {VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT});
+  record_resolve(cmd, fr, ray);
   if (timed) vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_PICK_END);
 }
 
+void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s, const FrameImage& image) const {
+  const Frame& fr = frames_[static_cast<std::size_t>(f)];
+  const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_MESH_BEGIN);
+  const VkExtent2D e = visibility_extent_;
+  if (!visibility_ || image.extent.width != e.width || image.extent.height != e.height) {
+    // No visibility buffer of this size (record_compute was not given the target's extent): background.
+    const VkClearColorValue clear{{image.background[0], image.background[1], image.background[2], 1.0f}};
+    const VkImageSubresourceRange range{VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdClearColorImage(cmd, image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, &clear, 1, &range);
+    vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, queries_, q + QUERY_MESH_END);
+    return;
+  }
+  // The pixel (x, y)'s ray: eye + t (d0 + x dx + y dy), from three points of the far plane (affine in
+  // the pixel for a perspective camera), unprojected in double precision.
+  const glm::dmat4 inverse = glm::inverse(glm::dmat4(s.view_projection));
+  const auto far_point = [&](double x, double y) {
+    const glm::dvec4 h = inverse * glm::dvec4(2.0 * x / e.width - 1.0, 2.0 * y / e.height - 1.0, 1.0, 1.0);
+    return glm::dvec3(h) / h.w;
+  };
+  const glm::dvec3 p00 = far_point(0, 0), p10 = far_point(1, 0), p01 = far_point(0, 1);
+  gpu::ShadeConstants pc{};
+  pc.eye = glm::vec4(s.eye, 1.0f);
+  pc.d0 = glm::vec4(glm::vec3(p00 - glm::dvec3(s.eye)), 0.0f);
+  pc.dx = glm::vec4(glm::vec3(p10 - p00), 0.0f);
+  pc.dy = glm::vec4(glm::vec3(p01 - p00), 0.0f);
+  pc.base_colour = glm::vec4(s.colour, 1.0f);
+  pc.wire_colour = glm::vec4(s.wire_colour, 1.0f);
+  pc.background = glm::vec4(image.background[0], image.background[1], image.background[2], 1.0f);
+  pc.width = e.width;
+  pc.height = e.height;
+  pc.bgra = image.format == VK_FORMAT_B8G8R8A8_UNORM ? 1u : 0u;
+  // The background everywhere first: shade.comp visits only the tiles a triangle touched.
+  const glm::vec3 bg(image.background[0], image.background[1], image.background[2]);
+  vkCmdFillBuffer(cmd, colour_.handle(), 0, VK_WHOLE_SIZE, glm::packUnorm4x8(glm::vec4(pc.bgra ? glm::vec3(bg.b, bg.g, bg.r) : bg, 1.0f)));
+  vk::buffer_barrier(cmd, colour_.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT});
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, s.wireframe ? shade_wire_pipeline_ : shade_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, shade_pipeline_layout_, 0, 1, &fr.shade_set, 0, nullptr);
+  vkCmdPushConstants(cmd, shade_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
+  vkCmdDispatchIndirect(cmd, shade_dispatch_.handle(), 0);
+  vk::buffer_barrier(cmd, colour_.handle(), compute_write, {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT});
+  VkBufferImageCopy region{};
+  region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  region.imageExtent = {e.width, e.height, 1};
+  vkCmdCopyBufferToImage(cmd, colour_.handle(), image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+  vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, queries_, q + QUERY_MESH_END);
+}
+
 void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s) const {
+  if (s.raster == Raster::compute) return;  // drawn by record_fill
   const Frame& fr = frames_[static_cast<std::size_t>(f)];
   const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_MESH_BEGIN);
@@ -223,6 +451,19 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_, q + QUERY_MESH_END);
 }
 
+std::vector<uint64_t> MeshRenderer::download_visibility() const {
+  if (!visibility_) return {};
+  vk::Buffer staging(ctx_, visibility_.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
+  ctx_.immediate_submit([&](VkCommandBuffer cmd) {
+    const VkBufferCopy region{0, 0, visibility_.size()};
+    vkCmdCopyBuffer(cmd, visibility_.handle(), staging.handle(), 1, &region);
+    vk::buffer_barrier(cmd, staging.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                       {VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT});
+  });
+  const auto* data = staging.as<uint64_t>();
+  return std::vector<uint64_t>(data, data + visibility_.size() / 8);
+}
+
 std::vector<glm::vec4> MeshRenderer::download_normals(int f) const {
   const vk::Buffer& normals = frames_[static_cast<std::size_t>(f)].normals;
   vk::Buffer staging(ctx_, normals.size(), VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -244,6 +485,16 @@ void MeshRenderer::record_overlay_end(VkCommandBuffer cmd, int f) const {
                       static_cast<uint32_t>(QUERIES_PER_FRAME * f) + QUERY_OVERLAY_END);
 }
 
+FrameRecorder mesh_frame(MeshRenderer& renderer, const DrawSettings& settings) {
+  FrameRecorder r;
+  r.before_pass = [&renderer, &settings](VkCommandBuffer c, int f) { renderer.record_compute(c, f, settings); };
+  if (settings.raster == Raster::compute)
+    r.fill = [&renderer, &settings](VkCommandBuffer c, int f, const FrameImage& image) { renderer.record_fill(c, f, settings, image); };
+  else
+    r.in_pass = [&renderer, &settings](VkCommandBuffer c, int f) { renderer.record_draw(c, f, settings); };
+  return r;
+}
+
 PassTimes MeshRenderer::pass_times(int f) const {
   uint64_t t[QUERIES_PER_FRAME] = {};
   const auto first = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
@@ -254,8 +505,8 @@ PassTimes MeshRenderer::pass_times(int f) const {
     return {};
   const double period = ctx_.properties().limits.timestampPeriod * 1e-6;  // ns per tick -> ms
   const auto span = [&](int begin, int end) { return static_cast<double>(t[end] - t[begin]) * period; };
-  PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_MESH_BEGIN, QUERY_MESH_END),
-                  span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
+  PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_RASTER_BEGIN, QUERY_RASTER_END),
+                  span(QUERY_MESH_BEGIN, QUERY_MESH_END), span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
   // The overlay pair exists only in frames that drew one.
   if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t),
                             t + QUERY_OVERLAY_BEGIN, sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)

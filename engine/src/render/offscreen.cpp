@@ -16,37 +16,21 @@ constexpr VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM;
 OffscreenTarget::OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height) : ctx_(ctx), extent_{width, height} {
   if (width == 0 || height == 0 || width > 16384 || height > 16384)
     throw std::invalid_argument(fmt::format("image size {}x{} is out of range (1 to 16384)", width, height));
-  colour_ = vk::Image(ctx, extent_, colour_format, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+  colour_ = vk::Image(ctx, extent_, colour_format, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                       VK_IMAGE_ASPECT_COLOR_BIT);
   depth_ = vk::Image(ctx, extent_, vk::depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
   render_pass_ = vk::make_render_pass(ctx.device(), colour_format, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);
+  load_pass_ = vk::make_render_pass(ctx.device(), colour_format, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, true);
   framebuffer_ = vk::make_framebuffer(ctx.device(), render_pass_, {colour_.view(), depth_.view()}, extent_);
   readback_ = vk::Buffer(ctx, VkDeviceSize{width} * height * 4, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
 }
 
 OffscreenTarget::~OffscreenTarget() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
 
-void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_pass,
-                             const std::function<void(VkCommandBuffer)>& in_pass, const std::array<float, 3>& background,
-                             bool readback) {
+void OffscreenTarget::render(const FrameRecorder& recorder, const std::array<float, 3>& background, bool readback) {
   ctx_.immediate_submit([&](VkCommandBuffer cmd) {
-    if (before_pass) before_pass(cmd);
-    VkClearValue clear[2];
-    clear[0].color = {{background[0], background[1], background[2], 1.0f}};
-    clear[1].depthStencil = {1.0f, 0};
-    VkRenderPassBeginInfo begin{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
-    begin.renderPass = render_pass_;
-    begin.framebuffer = framebuffer_;
-    begin.renderArea = {{0, 0}, extent_};
-    begin.clearValueCount = 2;
-    begin.pClearValues = clear;
-    vkCmdBeginRenderPass(cmd, &begin, VK_SUBPASS_CONTENTS_INLINE);
-    const VkViewport viewport{0, 0, static_cast<float>(extent_.width), static_cast<float>(extent_.height), 0, 1};
-    const VkRect2D scissor{{0, 0}, extent_};
-    vkCmdSetViewport(cmd, 0, 1, &viewport);
-    vkCmdSetScissor(cmd, 0, 1, &scissor);
-    if (in_pass) in_pass(cmd);
-    vkCmdEndRenderPass(cmd);
+    record_frame(cmd, 0, recorder, {render_pass_, load_pass_, framebuffer_, {colour_.handle(), colour_format, extent_}},
+                 background);
     if (!readback) return;
     VkBufferImageCopy region{};
     region.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
@@ -61,14 +45,7 @@ void OffscreenTarget::render(const std::function<void(VkCommandBuffer)>& before_
 }
 
 bool OffscreenTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
-  render(
-      [&](VkCommandBuffer c) {
-        if (recorder.before_pass) recorder.before_pass(c, 0);
-      },
-      [&](VkCommandBuffer c) {
-        if (recorder.in_pass) recorder.in_pass(c, 0);
-      },
-      background);
+  render(recorder, background);
   return true;
 }
 

@@ -23,6 +23,7 @@ SwapchainTarget::SwapchainTarget(const vk::Context& ctx, const Window& window) :
     if (f.format == VK_FORMAT_B8G8R8A8_UNORM || f.format == VK_FORMAT_R8G8B8A8_UNORM) format_ = f.format;
 
   render_pass_ = vk::make_render_pass(ctx.device(), format_, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR);
+  load_pass_ = vk::make_render_pass(ctx.device(), format_, VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, true);
   for (Frame& f : frames_) {
     f.cmd = vk::CommandBuffer(ctx.device(), ctx.command_pool());
     f.done = vk::make_fence(ctx.device(), true);
@@ -72,8 +73,12 @@ bool SwapchainTarget::rebuild() {
   info.imageColorSpace = VK_COLOR_SPACE_SRGB_NONLINEAR_KHR;
   info.imageExtent = extent;
   info.imageArrayLayers = 1;
-  info.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
+  // Transfer source for screenshots, destination for the compute raster's image.
+  info.imageUsage = VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT |
+                    (caps.supportedUsageFlags & (VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT));
   info.imageSharingMode = VK_SHARING_MODE_EXCLUSIVE;
+  can_fill_ = (caps.supportedUsageFlags & VK_IMAGE_USAGE_TRANSFER_DST_BIT) &&
+              (format_ == VK_FORMAT_B8G8R8A8_UNORM || format_ == VK_FORMAT_R8G8B8A8_UNORM);
   info.preTransform = caps.currentTransform;
   info.compositeAlpha = VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR;
   if (!(caps.supportedCompositeAlpha & VK_COMPOSITE_ALPHA_OPAQUE_BIT_KHR))
@@ -145,23 +150,8 @@ bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array
   VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   VK_CHECK(vkBeginCommandBuffer(f.cmd, &begin));
-  if (recorder.before_pass) recorder.before_pass(f.cmd, frame_);
-  VkClearValue clear[2];
-  clear[0].color = {{background[0], background[1], background[2], 1.0f}};
-  clear[1].depthStencil = {1.0f, 0};
-  VkRenderPassBeginInfo pass{VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO};
-  pass.renderPass = render_pass_;
-  pass.framebuffer = framebuffers_[image];
-  pass.renderArea = {{0, 0}, extent_};
-  pass.clearValueCount = 2;
-  pass.pClearValues = clear;
-  vkCmdBeginRenderPass(f.cmd, &pass, VK_SUBPASS_CONTENTS_INLINE);
-  const VkViewport viewport{0, 0, static_cast<float>(extent_.width), static_cast<float>(extent_.height), 0, 1};
-  const VkRect2D scissor{{0, 0}, extent_};
-  vkCmdSetViewport(f.cmd, 0, 1, &viewport);
-  vkCmdSetScissor(f.cmd, 0, 1, &scissor);
-  if (recorder.in_pass) recorder.in_pass(f.cmd, frame_);
-  vkCmdEndRenderPass(f.cmd);
+  record_frame(f.cmd, frame_, recorder, {render_pass_, load_pass_, framebuffers_[image], {images_[image], format_, extent_}},
+               background);
   if (screenshot_requested_) {
     const VkDeviceSize bytes = VkDeviceSize{extent_.width} * extent_.height * 4;
     if (f.readback.size() != bytes) f.readback = vk::Buffer(ctx_, bytes, VK_BUFFER_USAGE_TRANSFER_DST_BIT, true);
@@ -181,7 +171,8 @@ bool SwapchainTarget::draw_frame(const FrameRecorder& recorder, const std::array
     screenshot_requested_ = false;
   }
   VK_CHECK(vkEndCommandBuffer(f.cmd));
-  const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT;
+  // The image is first written by the render pass, or by the fill's transfer.
+  const VkPipelineStageFlags wait_stage = VK_PIPELINE_STAGE_COLOR_ATTACHMENT_OUTPUT_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
   const VkSemaphore acquired = f.acquired, rendered = rendered_[image];
   const VkCommandBuffer cmd = f.cmd;
   const VkSwapchainKHR swapchain = swapchain_;

@@ -37,11 +37,21 @@ PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, 
   return {device, layout};
 }
 
-Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes) {
+Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes,
+                               std::initializer_list<uint32_t> constants) {
   const ShaderModule module = make_shader(device, code, bytes);
+  std::vector<VkSpecializationMapEntry> entries;
+  for (uint32_t i = 0; i < constants.size(); ++i) entries.push_back({i, i * 4, 4});
+  const VkSpecializationInfo specialization{static_cast<uint32_t>(entries.size()), entries.data(), constants.size() * 4,
+                                            constants.begin()};
   VkComputePipelineCreateInfo info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
-  info.stage = {
-      VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO, nullptr, 0, VK_SHADER_STAGE_COMPUTE_BIT, module, "main", nullptr};
+  info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO,
+                nullptr,
+                0,
+                VK_SHADER_STAGE_COMPUTE_BIT,
+                module,
+                "main",
+                constants.size() > 0 ? &specialization : nullptr};
   info.layout = layout;
   VkPipeline pipeline;
   VK_CHECK(vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &info, nullptr, &pipeline));
@@ -142,8 +152,8 @@ Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d) 
   VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
   multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
   VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
-  depth.depthTestEnable = VK_TRUE;
-  depth.depthWriteEnable = VK_TRUE;
+  depth.depthTestEnable = d.depth_test ? VK_TRUE : VK_FALSE;
+  depth.depthWriteEnable = d.depth_test ? VK_TRUE : VK_FALSE;
   depth.depthCompareOp = d.depth_compare;
   VkPipelineColorBlendAttachmentState blend_attachment{};
   blend_attachment.colorWriteMask =
@@ -173,7 +183,7 @@ Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d) 
   return {device, pipeline};
 }
 
-RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout) {
+RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout, bool load_colour) {
   VkAttachmentDescription attachments[2] = {};
   attachments[0].format = colour_format;
   attachments[0].samples = VK_SAMPLE_COUNT_1_BIT;
@@ -184,6 +194,10 @@ RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayo
   attachments[0].initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
   attachments[0].finalLayout = colour_final_layout;
   attachments[1] = attachments[0];
+  if (load_colour) {
+    attachments[0].loadOp = VK_ATTACHMENT_LOAD_OP_LOAD;
+    attachments[0].initialLayout = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
+  }
   attachments[1].format = depth_format;
   attachments[1].storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
   attachments[1].finalLayout = VK_IMAGE_LAYOUT_DEPTH_STENCIL_ATTACHMENT_OPTIMAL;

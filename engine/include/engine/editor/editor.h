@@ -62,6 +62,8 @@ class Editor {
   // Display.
   const arap::Mesh& mesh() const { return mesh_; }
   const std::vector<float>& positions() const { return display_; }
+  // Changes whenever positions() does (the renderer recomputes normals only then).
+  std::uint64_t positions_version() const { return display_version_; }
   const std::vector<uint32_t>& flags() const { return flags_; }
   Camera camera() const { return camera_.camera(); }
   int viewport_width() const { return width_; }
@@ -107,6 +109,7 @@ class Editor {
   int group_ = 0;  // the group that handle painting adds to
   Tool tool_ = Tool::drag;
   std::vector<float> display_;
+  std::uint64_t display_version_ = 0;
   arap::Positions exact_;
   std::vector<uint32_t> flags_;
   int width_ = 1280, height_ = 720;

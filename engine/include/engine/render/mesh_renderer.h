@@ -3,12 +3,19 @@
 // (the solver worker's results are copied in there), a compute pass recomputes vertex normals from them
 // every frame, the mesh is shaded two-sided with per-vertex state colours and an optional wireframe, and
 // a compute ray-pick finds the nearest triangle under a ray on the GPU, from the current positions.
+//
+// Two rasters draw it. `compute`: project.comp, raster.comp and raster_large.comp fill a visibility
+// buffer (64 bits per pixel: depth << 32 | triangle) with atomicMin, and shade.frag, one full-screen
+// triangle, shades it per pixel; the pick can read the triangle under the cursor from it. `hardware`:
+// the graphics pipeline, with a line-mode pass for the wireframe. See docs/ARCHITECTURE.md.
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "arap/mesh.h"
 #include "engine/render/camera.h"
+#include "engine/render/target.h"
 #include "engine/vk/owned.h"
 #include "engine/vk/resources.h"
 #include "shared.h"
@@ -17,7 +24,18 @@ namespace engine {
 
 inline constexpr int frames_in_flight = 2;
 
+enum class Raster { compute, hardware };
+const char* to_string(Raster r);
+// "compute", "hardware" or "auto": compute on a CPU device (lavapipe, where the graphics pipeline's
+// single-threaded front end is the bottleneck), hardware on a GPU. Throws std::invalid_argument.
+Raster choose_raster(const std::string& name, const vk::Context& ctx);
+
 struct DrawSettings {
+  Raster raster = Raster::hardware;
+  VkExtent2D extent{0, 0};  // of the target: the compute raster's visibility buffer
+  // False when this frame slot's positions are those its normals were last computed from: the normals
+  // passes are skipped (the editor, while the pose stands still).
+  bool positions_changed = true;
   glm::mat4 view_projection{1.0f};
   glm::vec3 eye{0, 0, 1};
   glm::vec3 colour{0.78f, 0.80f, 0.84f};
@@ -26,8 +44,9 @@ struct DrawSettings {
 };
 
 // GPU time of each pass of the last completed frame, in milliseconds.
+// `raster`: the compute raster's passes (0 for hardware); `mesh`: its shade pass, or the hardware draw.
 struct PassTimes {
-  double normals_ms = 0, mesh_ms = 0, pick_ms = 0, overlay_ms = 0;
+  double normals_ms = 0, raster_ms = 0, mesh_ms = 0, pick_ms = 0, overlay_ms = 0;
 };
 
 class MeshRenderer {
@@ -46,36 +65,68 @@ class MeshRenderer {
   void set_positions(int f, const arap::Positions& p) const;
   const vk::Buffer& normals(int f) const { return frames_[static_cast<std::size_t>(f)].normals; }
 
-  // Outside a render pass: normals from frame f's positions, then (optionally) the pick of `ray`.
-  void record_compute(VkCommandBuffer cmd, int f) const;
-  // `timed`: bracket with frame f's pick timestamps (off for picks submitted between frames).
+  // Outside a render pass: normals from frame f's positions and, for the compute raster, the visibility
+  // buffer (resized to settings.extent, waiting for the device when that changes).
+  void record_compute(VkCommandBuffer cmd, int f, const DrawSettings& settings);
+  // The pick of `ray` cast against every triangle. `timed`: bracket with frame f's pick timestamps (off
+  // for picks submitted between frames).
   void record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool timed = true) const;
-  // Inside the render pass.
+  // The pick of what is on screen: the triangle the last compute-rastered frame drew at pixel (x, y),
+  // met by `ray` (the ray of that frame's camera through the cursor). A miss outside the image.
+  void record_pick_visible(VkCommandBuffer cmd, int f, int x, int y, const Ray& ray) const;
+  bool has_visibility() const { return static_cast<bool>(visibility_); }
+  // The compute raster's shade pass into `image` (FrameRecorder::fill); the hardware raster draws
+  // inside the render pass instead (record_draw, which the compute raster leaves empty).
+  void record_fill(VkCommandBuffer cmd, int f, const DrawSettings& settings, const FrameImage& image) const;
   void record_draw(VkCommandBuffer cmd, int f, const DrawSettings& settings) const;
+  // Triangles whose pixel bounding box exceeds this many pixels take the large-triangle path (tests set
+  // 0 to send them all there, or a huge value to keep all but the near-clipped in the small path).
+  void set_large_threshold(uint32_t pixels) { large_threshold_ = pixels; }
   // After frame f's commands completed.
   gpu::PickResult pick_result(int f) const { return *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>(); }
   PassTimes pass_times(int f) const;
   // Bracket what the caller draws over the mesh (the ImGui panel), inside the render pass.
   void record_overlay_begin(VkCommandBuffer cmd, int f) const;
   void record_overlay_end(VkCommandBuffer cmd, int f) const;
-  // Copies frame f's normals back to the host (tests and tools; waits for the device).
+  // Copies frame f's normals, or the last visibility buffer (row by row from the top; empty before the
+  // first compute-rastered frame), back to the host (tests and tools; waits for the device).
   std::vector<glm::vec4> download_normals(int f) const;
+  std::vector<uint64_t> download_visibility() const;
 
  private:
   struct Frame {
     vk::Buffer positions, flags, normals, nearest, pick_result;
-    VkDescriptorSet normals_set = VK_NULL_HANDLE, pick_set = VK_NULL_HANDLE, resolve_set = VK_NULL_HANDLE;
+    bool normals_valid = false;
+    VkDescriptorSet normals_set = VK_NULL_HANDLE, pick_set = VK_NULL_HANDLE, resolve_set = VK_NULL_HANDLE,
+                    project_set = VK_NULL_HANDLE, shade_set = VK_NULL_HANDLE;
   };
+  void resize_visibility(VkExtent2D extent);
+  void record_raster(VkCommandBuffer cmd, const DrawSettings& settings) const;
+  void record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const;
+
   const vk::Context& ctx_;
   int vertex_count_, triangle_count_;
   vk::Buffer triangles_, offsets_, incident_;
   std::array<Frame, frames_in_flight> frames_;
+  // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
+  // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
+  vk::Buffer faces_, screen_, clip_, visibility_, colour_, tiles_, tile_list_, large_, dispatch_, shade_dispatch_;
+  VkExtent2D visibility_extent_{0, 0};
+  uint32_t large_threshold_ = 1024;  // measured: docs/PERFORMANCE.md
+  VkDescriptorSet raster_set_ = VK_NULL_HANDLE;
   // Declared in creation order: members are destroyed in reverse, pipelines before their layouts.
   vk::DescriptorPool pool_;
-  vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_;
-  vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_;
-  vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_;
+  vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_;
+  vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
+      project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
+  vk::Pipeline faces_pipeline_, normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_, project_pipeline_,
+      raster_pipeline_, large_pipeline_, tiles_pipeline_, shade_pipeline_,
+      shade_wire_pipeline_;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
+
+// A frame that draws this mesh alone (tools and tests): record_compute, then record_fill for the compute
+// raster or record_draw for the hardware one. The renderer and the settings must outlive the recorder.
+FrameRecorder mesh_frame(MeshRenderer& renderer, const DrawSettings& settings);
 
 }  // namespace engine

@@ -23,14 +23,13 @@ class OffscreenTarget final : public RenderTarget {
   VkRenderPass render_pass() const override { return render_pass_; }
   VkExtent2D extent() const override { return extent_; }
   int frame_index() const override { return 0; }  // each frame completes before the next
+  bool can_fill() const override { return true; }
   // Draws, copies the image out and waits: pixels() then holds it.
   bool draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) override;
 
-  // One frame: `before_pass` records outside the render pass (compute), `in_pass` inside it, the pass
-  // clears to `background` (0..1 per channel), and the image is copied out unless `readback` is false
-  // (frame timing); waits for completion.
-  void render(const std::function<void(VkCommandBuffer)>& before_pass, const std::function<void(VkCommandBuffer)>& in_pass,
-              const std::array<float, 3>& background, bool readback = true);
+  // One frame (slot 0) as draw_frame, copied out unless `readback` is false (frame timing); waits for
+  // completion.
+  void render(const FrameRecorder& recorder, const std::array<float, 3>& background, bool readback = true);
 
   // The last frame's pixels: RGBA8, rows from the top.
   const std::vector<uint8_t>& pixels() const { return pixels_; }
@@ -39,7 +38,7 @@ class OffscreenTarget final : public RenderTarget {
   const vk::Context& ctx_;
   VkExtent2D extent_;
   vk::Image colour_, depth_;
-  vk::RenderPass render_pass_;
+  vk::RenderPass render_pass_, load_pass_;
   vk::Framebuffer framebuffer_;
   vk::Buffer readback_;
   std::vector<uint8_t> pixels_;

@@ -23,6 +23,7 @@ class SwapchainTarget final : public RenderTarget {
   VkRenderPass render_pass() const override { return render_pass_; }
   VkExtent2D extent() const override { return extent_; }
   int frame_index() const override { return frame_; }
+  bool can_fill() const override { return can_fill_; }
   bool draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) override;
 
   // Runs `destroy` once the frame being recorded now has finished on the GPU.
@@ -57,7 +58,7 @@ class SwapchainTarget final : public RenderTarget {
   vk::Swapchain swapchain_;
   VkFormat format_ = VK_FORMAT_B8G8R8A8_UNORM;
   VkExtent2D extent_{0, 0};
-  vk::RenderPass render_pass_;
+  vk::RenderPass render_pass_, load_pass_;
   std::vector<VkImage> images_;  // owned by the swapchain
   std::vector<vk::ImageView> views_;
   std::vector<vk::Framebuffer> framebuffers_;
@@ -66,6 +67,7 @@ class SwapchainTarget final : public RenderTarget {
   Frame frames_[2];
   int frame_ = 0;
   bool stale_ = true;
+  bool can_fill_ = false;
   int rebuilds_ = 0;
   bool screenshot_requested_ = false;
   std::vector<uint8_t> screenshot_;

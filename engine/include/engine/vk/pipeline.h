@@ -21,7 +21,9 @@ DescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShade
 PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
                                     VkShaderStageFlags push_stages);
 
-Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes);
+// `constants`: values of the shader's specialization constants 0, 1, ... (32-bit each).
+Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes,
+                               std::initializer_list<uint32_t> constants = {});
 
 DescriptorPool make_descriptor_pool(VkDevice device, std::initializer_list<VkDescriptorPoolSize> sizes, uint32_t max_sets,
                                     VkDescriptorPoolCreateFlags flags = 0);
@@ -44,6 +46,7 @@ struct GraphicsPipelineDesc {
   std::vector<VertexBinding> bindings;  // binding i feeds location i
   VkPolygonMode polygon_mode = VK_POLYGON_MODE_FILL;
   bool depth_bias = false;  // pushes filled triangles back so that lines drawn over them win
+  bool depth_test = true;   // false: neither tested nor written (a full-screen pass)
   VkCompareOp depth_compare = VK_COMPARE_OP_LESS;
 };
 
@@ -52,7 +55,10 @@ Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& des
 // The classic render pass both targets use (and Dear ImGui 1.86's backend needs): one colour attachment,
 // cleared, stored, ending in `colour_final_layout`; one D32 depth attachment, cleared, not stored; one
 // subpass; dependencies that order it after earlier attachment writes and transfers and before a copy.
+// `load_colour`: the colour attachment is kept instead (COLOR_ATTACHMENT_OPTIMAL on entry): a frame whose
+// image the compute raster filled. The two are compatible, so one pipeline serves both.
 inline constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
-RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout);
+RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout,
+                            bool load_colour = false);
 
 }  // namespace engine::vk

@@ -1,0 +1,61 @@
+#version 450
+// The compute raster's small-triangle path: one invocation per triangle walks the pixel centres of its
+// bounding box and keeps the nearest triangle per pixel with a 64-bit atomicMin (Schuetz, Kerbl and
+// Wimmer 2021). Triangles with a large box, and those the near plane cuts, go to raster_large.comp.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_atomic_int64 : require
+#extension GL_ARB_gpu_shader_int64 : require
+#include "shared.h"
+#include "raster.glsl"
+
+layout(local_size_x = RASTER_GROUP) in;
+layout(std430, binding = RASTER_BINDING_SCREEN) readonly buffer Screen { vec4 screen[]; };
+layout(std430, binding = RASTER_BINDING_CLIP) readonly buffer Clip { vec4 clip[]; };
+layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
+layout(std430, binding = RASTER_BINDING_LARGE) buffer Large { uint large[]; };
+layout(std430, binding = RASTER_BINDING_DISPATCH) buffer Dispatch { DispatchArgs args; };
+layout(std430, binding = RASTER_BINDING_TILES) writeonly buffer Tiles { uint tiles[]; };
+layout(push_constant) uniform Constants { RasterConstants pc; };
+
+void defer(uint entry) {
+  uint i = atomicAdd(args.count, 1u);
+  large[i] = entry;
+  if (i * LARGE_SPLITS < LARGE_MAX_GROUPS) atomicAdd(args.x, LARGE_SPLITS);
+}
+
+void main() {
+  uint t = gl_GlobalInvocationID.x;
+  if (t >= pc.count) return;
+  vec4 a = screen[triangles[3 * t]], b = screen[triangles[3 * t + 1]], c = screen[triangles[3 * t + 2]];
+  int before = int(a.w < 0.0) + int(b.w < 0.0) + int(c.w < 0.0);
+  if (before == 3) return;  // wholly before the near plane
+  if (before > 0) {
+    // Clipped against the near plane: a triangle (one vertex in front) or a quad (two), in halves.
+    defer(t << 1);
+    if (before == 1) defer(t << 1 | 1u);
+    return;
+  }
+  if (min(min(a.z, b.z), c.z) > 1.0) return;  // wholly beyond the far plane
+  RasterTriangle r;
+  if (!setup_triangle(a.xyz, b.xyz, c.xyz, r)) return;
+  ivec4 box = pixel_box(r, pc.width, pc.height);
+  if (box.x > box.z || box.y > box.w) return;  // no pixel centre inside: most triangles of a dense mesh
+  if ((box.z - box.x + 1) * (box.w - box.y + 1) > int(pc.large_threshold)) {
+    defer(t << 1);
+    return;
+  }
+  bool any_pixel = false;
+  for (int y = box.y; y <= box.w; ++y)
+    for (int x = box.x; x <= box.z; ++x) {
+      uint64_t key;
+      if (cover(r, ivec2(x, y), t, key)) {
+        atomicMin(visibility[uint(y) * pc.width + uint(x)], key);
+        any_pixel = true;
+      }
+    }
+  if (!any_pixel) return;
+  uint tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE;
+  for (int ty = box.y / SHADE_TILE; ty <= box.w / SHADE_TILE; ++ty)
+    for (int tx = box.x / SHADE_TILE; tx <= box.z / SHADE_TILE; ++tx) tiles[uint(ty) * tiles_x + uint(tx)] = 1u;
+}

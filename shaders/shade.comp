@@ -1,0 +1,71 @@
+#version 450
+// The compute raster's shade pass, one invocation per pixel: the visibility buffer's triangle, its
+// perspective-correct barycentrics from the pixel's ray (ray_triangle.glsl), the interpolated normal,
+// position and state colour, the headlight, and the wireframe from the distance in pixels to the
+// triangle's edges. Only the tiles a triangle touched are shaded (tiles.comp); the rest of the image is
+// filled with the background beforehand, and so are the pixels here that no triangle won. The result is
+// packed in the target's byte order and copied into its image. (A full-screen fragment pass doing the same cost 4x more on lavapipe:
+// docs/PERFORMANCE.md.)
+#extension GL_GOOGLE_include_directive : require
+#extension GL_ARB_gpu_shader_int64 : require
+#include "shared.h"
+#include "shading.glsl"
+#include "ray_triangle.glsl"
+
+layout(std430, binding = SHADE_BINDING_VISIBILITY) readonly buffer Visibility { uint64_t visibility[]; };
+layout(std430, binding = SHADE_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(std430, binding = SHADE_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
+layout(std430, binding = SHADE_BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
+layout(std430, binding = SHADE_BINDING_FLAGS) readonly buffer Flags { uint flags[]; };
+layout(std430, binding = SHADE_BINDING_COLOUR) writeonly buffer Colour { uint colour_out[]; };
+layout(std430, binding = SHADE_BINDING_TILE_LIST) readonly buffer TileList { uint tile_list[]; };
+layout(std430, binding = SHADE_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
+layout(local_size_x = SHADE_TILE, local_size_y = SHADE_TILE) in;
+layout(push_constant) uniform Constants { ShadeConstants pc; };
+// A pipeline each: llvmpipe runs a branch's code even where every lane skips it.
+layout(constant_id = 0) const bool WIREFRAME = false;
+
+vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }
+
+void write(uint i, vec3 rgb) { colour_out[i] = packUnorm4x8(pc.bgra != 0u ? vec4(rgb.bgr, 1.0) : vec4(rgb, 1.0)); }
+
+void shade(uvec2 pixel) {
+  uint i = pixel.y * pc.width + pixel.x;
+  uint64_t key = visibility[i];
+  if (uint(key >> 32) == VISIBILITY_EMPTY) {
+    write(i, pc.background.rgb);
+    return;
+  }
+  uint t = uint(key & 0xffffffffUL);
+  uint i0 = triangles[3 * t], i1 = triangles[3 * t + 1], i2 = triangles[3 * t + 2];
+  vec3 a = position(i0), b = position(i1), c = position(i2);
+  vec2 centre = vec2(pixel) + 0.5;
+  vec3 direction = pc.d0.xyz + centre.x * pc.dx.xyz + centre.y * pc.dy.xyz;
+  PlaneHit h = plane_hit(pc.eye.xyz, a, b, c);
+  vec3 u = plane_u(h, direction);
+  float s = u.x + u.y + u.z;
+  vec3 w = u / s;
+  vec3 colour = w.x * state_colour(flags[i0], pc.base_colour.rgb) + w.y * state_colour(flags[i1], pc.base_colour.rgb) +
+                w.z * state_colour(flags[i2], pc.base_colour.rgb);
+  vec3 normal = w.x * normals[i0].xyz + w.y * normals[i1].xyz + w.z * normals[i2].xyz;
+  colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz);
+  if (WIREFRAME) {
+    // Each barycentric is a ratio of functions affine in the pixel, u_i / sum; its gradient in pixels
+    // turns it into a distance to the edge where it is zero.
+    vec3 ux = plane_u(h, pc.dx.xyz), uy = plane_u(h, pc.dy.xyz);
+    float sx = ux.x + ux.y + ux.z, sy = uy.x + uy.y + uy.z;
+    vec3 gx = (ux * s - u * sx) / (s * s), gy = (uy * s - u * sy) / (s * s);
+    vec3 distance = abs(w) / max(sqrt(gx * gx + gy * gy), 1e-20);
+    if (min(min(distance.x, distance.y), distance.z) < 0.5) colour = pc.wire_colour.rgb;
+  }
+  write(i, colour);
+}
+
+void main() {
+  uint tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE;
+  for (uint e = gl_WorkGroupID.x; e < args.count; e += gl_NumWorkGroups.x) {
+    uint tile = tile_list[e];
+    uvec2 pixel = uvec2(tile % tiles_x, tile / tiles_x) * SHADE_TILE + gl_LocalInvocationID.xy;
+    if (pixel.x < pc.width && pixel.y < pc.height) shade(pixel);
+  }
+}
