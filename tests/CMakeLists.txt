@@ -39,6 +39,9 @@ target_link_libraries(arap_cli_tests PRIVATE ${STB_LIBRARY})
 arap_test(arap_render_tests engine/render_test.cpp)
 target_link_libraries(arap_render_tests PRIVATE arap_engine ${STB_LIBRARY})
 target_include_directories(arap_render_tests PRIVATE /usr/include/stb)
+arap_test(arap_raster_tests engine/raster_test.cpp)
+target_link_libraries(arap_raster_tests PRIVATE arap_engine ${STB_LIBRARY})
+target_include_directories(arap_raster_tests PRIVATE /usr/include/stb)
 
 # The window test needs a display: CTest runs it under Xvfb.
 find_program(XVFB_RUN xvfb-run REQUIRED)

@@ -87,7 +87,8 @@ std::vector<Events> paint_and_drag(const arap::Mesh& m, const std::string& dir, 
 struct DragCase {
   const char* mesh;
   Aim aim;
-  friend std::ostream& operator<<(std::ostream& os, const DragCase& c) { return os << c.mesh; }
+  const char* raster;  // the picks read what this raster drew
+  friend std::ostream& operator<<(std::ostream& os, const DragCase& c) { return os << c.mesh << " " << c.raster; }
 };
 
 class PaintAndDrag : public ::testing::TestWithParam<DragCase> {};
@@ -96,12 +97,14 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
   const DragCase param = GetParam();
   const auto mesh_path = arap::test::source_dir() / "assets" / param.mesh;
   const arap::Mesh m = arap::load_mesh(mesh_path).mesh;
-  const std::string dir = (arap::test::scratch_dir() / param.mesh).string();
+  const std::string dir = (arap::test::scratch_dir() / (std::string(param.mesh) + "-" + param.raster)).string();
   std::filesystem::create_directories(dir);
   std::vector<Events> events = paint_and_drag(m, dir, param.aim);
   events.push_back({{"type", "screenshot"}, {"path", dir + "/shot.png"}});
   events.push_back({{"type", "quit"}});
-  ASSERT_EQ(run_editor(events, std::string("drag-") + param.mesh, param.mesh), 0);
+  ASSERT_EQ(run_editor(events, std::string("drag-") + param.mesh + "-" + param.raster, param.mesh,
+                       std::string("--tolerance 1e-10 --iterations 20000 --raster ") + param.raster),
+            0);
 
   const arap::Constraints c = arap::load_constraints(dir + "/constraints.json", m.vertex_count());
   ASSERT_GT(c.fixed.size(), 5u);
@@ -142,12 +145,19 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
       light += p[0] + p[1] + p[2] > 3 * 120;
     }
   EXPECT_GT(light, area / 50) << "the screenshot shows the mesh";
+  // The background exactly (0.16, 0.17, 0.20), in R, G, B order.
+  const unsigned char* corner = shot + 4 * ((h - 1) * w + (w - 1));
+  EXPECT_EQ(corner[0], 41);
+  EXPECT_EQ(corner[1], 43);
+  EXPECT_EQ(corner[2], 51);
   stbi_image_free(shot);
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
-                         ::testing::Values(DragCase{"cactus.obj", cactus_aim}, DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}}),
-                         [](const auto& info) { return std::string(info.param.mesh).substr(0, 3); });
+                         ::testing::Values(DragCase{"cactus.obj", cactus_aim, "compute"}, DragCase{"cactus.obj", cactus_aim, "hardware"},
+                                           DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "compute"},
+                                           DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "hardware"}),
+                         [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + "_" + info.param.raster; });
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;

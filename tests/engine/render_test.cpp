@@ -1,5 +1,6 @@
 // The renderer against CPU references: silhouettes against a CPU projection, GPU picks against a CPU ray
-// cast, compute normals against CPU normals, and golden images. All on lavapipe with validation on.
+// cast, compute normals against CPU normals, and golden images, for both rasters where they draw. All on
+// lavapipe with validation on. (The compute raster's own properties: raster_test.cpp.)
 #include <gtest/gtest.h>
 #include <stb_image.h>
 
@@ -12,94 +13,10 @@
 #include "arap/solver.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
-#include "pinhole.h"
-#include "test_support.h"
-#include "vulkan_fixture.h"
+#include "render_support.h"
 
 namespace engine {
 namespace {
-
-struct Box {
-  glm::dvec3 lo, hi;
-};
-
-Box box_of(const arap::Mesh& m) {
-  const arap::MeshStats s = arap::compute_stats(m);
-  return {{s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()}};
-}
-
-// One mesh on an offscreen target.
-struct Scene {
-  Scene(const vk::Context& ctx, const arap::Mesh& m, uint32_t w, uint32_t h)
-      : mesh(m), target(ctx, w, h), renderer(ctx, target.render_pass(), m) {}
-  const std::vector<uint8_t>& render(const Camera& camera, bool wireframe, const std::array<float, 3>& background) {
-    DrawSettings draw;
-    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(target.extent().width) / target.extent().height));
-    draw.eye = glm::vec3(camera.eye);
-    draw.wireframe = wireframe;
-    target.render(mesh_frame(renderer, draw), background);
-    return target.pixels();
-  }
-  arap::Mesh mesh;
-  OffscreenTarget target;
-  MeshRenderer renderer;
-};
-
-class Render : public test::VulkanTest {
- protected:
-  void release_objects() override { scene_.reset(); }
-  Scene& scene(const arap::Mesh& m, uint32_t w = 200, uint32_t h = 150) {
-    scene_ = std::make_unique<Scene>(ctx(), m, w, h);
-    return *scene_;
-  }
-  std::unique_ptr<Scene> scene_;
-};
-
-arap::Mesh asset(const char* name) { return arap::load_mesh(arap::test::source_dir() / "assets" / name).mesh; }
-
-Eigen::Vector3d eigen(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
-
-// The test's own model of a camera's parameters (the numbers, not camera.h's matrices or rays).
-test::Pinhole pinhole_of(const Camera& c, int w, int h) {
-  return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, w, h);
-}
-
-// Which pixel centres the triangles cover, projected on the CPU in double precision.
-std::vector<char> cpu_coverage(const arap::Mesh& m, const Camera& camera, int w, int h) {
-  const test::Pinhole model = pinhole_of(camera, w, h);
-  std::vector<glm::dvec2> screen(static_cast<std::size_t>(m.vertex_count()));
-  for (int v = 0; v < m.vertex_count(); ++v) {
-    const Eigen::Vector2d px = model.pixel(m.positions.row(v).transpose());
-    screen[static_cast<std::size_t>(v)] = {px.x(), px.y()};
-  }
-  std::vector<char> mask(static_cast<std::size_t>(w) * h, 0);
-  for (int f = 0; f < m.triangle_count(); ++f) {
-    const glm::dvec2 a = screen[static_cast<std::size_t>(m.triangles(f, 0))],
-                     b = screen[static_cast<std::size_t>(m.triangles(f, 1))],
-                     c = screen[static_cast<std::size_t>(m.triangles(f, 2))];
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x, b.x, c.x})))),
-              x1 = std::min(w - 1, static_cast<int>(std::ceil(std::max({a.x, b.x, c.x}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y, b.y, c.y})))),
-              y1 = std::min(h - 1, static_cast<int>(std::ceil(std::max({a.y, b.y, c.y}))));
-    auto edge = [](glm::dvec2 p, glm::dvec2 q, glm::dvec2 r) { return (q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x); };
-    const double area = edge(a, b, c);
-    if (area == 0) continue;
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const glm::dvec2 p(x + 0.5, y + 0.5);
-        const double e0 = edge(b, c, p) / area, e1 = edge(c, a, p) / area, e2 = edge(a, b, p) / area;
-        if (e0 >= 0 && e1 >= 0 && e2 >= 0) mask[static_cast<std::size_t>(y) * w + x] = 1;
-      }
-  }
-  return mask;
-}
-
-std::vector<char> gpu_coverage(const std::vector<uint8_t>& rgba, const std::array<uint8_t, 3>& background) {
-  std::vector<char> mask(rgba.size() / 4);
-  for (std::size_t i = 0; i < mask.size(); ++i)
-    mask[i] = rgba[4 * i] != background[0] || rgba[4 * i + 1] != background[1] || rgba[4 * i + 2] != background[2];
-  return mask;
-}
 
 struct SilhouetteCase {
   const char* mesh;
@@ -120,15 +37,23 @@ TEST_P(Silhouette, MatchesTheCpuProjection) {
   }
   const int w = 240, h = 180;
   Scene& s = scene(m, w, h);
-  const auto& pixels = s.render(camera, false, {1.0f, 0.0f, 1.0f});
-  const std::vector<char> gpu = gpu_coverage(pixels, {255, 0, 255}), cpu = cpu_coverage(m, camera, w, h);
-  std::size_t both = 0, either = 0;
-  for (std::size_t i = 0; i < gpu.size(); ++i) {
-    both += gpu[i] && cpu[i];
-    either += gpu[i] || cpu[i];
+  const std::vector<char> cpu = cpu_coverage(m, camera, w, h);
+  const auto iou = [](const std::vector<char>& a, const std::vector<char>& b) {
+    std::size_t both = 0, either = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      both += a[i] && b[i];
+      either += a[i] || b[i];
+    }
+    return std::pair(either, static_cast<double>(both) / static_cast<double>(std::max<std::size_t>(either, 1)));
+  };
+  std::vector<std::vector<char>> masks;
+  for (Raster raster : rasters) {
+    masks.push_back(gpu_coverage(s.render(camera, false, {1.0f, 0.0f, 1.0f}, raster), {255, 0, 255}));
+    const auto [either, ratio] = iou(masks.back(), cpu);
+    ASSERT_GT(either, 500u) << "the mesh must cover a good part of the image";
+    EXPECT_GE(ratio, 0.99) << to_string(raster);
   }
-  ASSERT_GT(either, 500u) << "the mesh must cover a good part of the image";
-  EXPECT_GE(static_cast<double>(both) / static_cast<double>(either), 0.99);
+  EXPECT_GE(iou(masks[0], masks[1]).second, 0.995) << "the two rasters";
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, Silhouette,
@@ -138,11 +63,13 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Silhouette,
                                            SilhouetteCase{"grid.obj", "eye=1,-2,2 up=0,0,1"},
                                            SilhouetteCase{"cactus.obj", "eye=-3,1,-4 target=0,1.5,0 fov=30"}));
 
-TEST_F(Render, BackgroundIsExactEverywhereNoTriangleCovers) {
+class Rasters : public Render, public ::testing::WithParamInterface<Raster> {};
+
+TEST_P(Rasters, BackgroundIsExactEverywhereNoTriangleCovers) {
   const arap::Mesh m = asset("icosphere.obj");
   const Box box = box_of(m);
   Scene& s = scene(m, 160, 120);
-  const auto& pixels = s.render(default_camera(box.lo, box.hi), true, {12 / 255.0f, 34 / 255.0f, 56 / 255.0f});
+  const auto& pixels = s.render(default_camera(box.lo, box.hi), true, {12 / 255.0f, 34 / 255.0f, 56 / 255.0f}, GetParam());
   const std::vector<char> cpu = cpu_coverage(m, default_camera(box.lo, box.hi), 160, 120);
   std::size_t background = 0;
   for (std::size_t i = 0; i < cpu.size(); ++i) {
@@ -360,21 +287,28 @@ void compare_with_golden(const std::vector<uint8_t>& actual, uint32_t w, uint32_
                              << name << ".actual.png and " << name << ".diff.png";
 }
 
-TEST_F(Render, GoldenShaded) {
+// The goldens of the hardware raster keep their names; the compute raster's end in _compute.
+std::string golden_name(const char* name, Raster raster) {
+  return raster == Raster::hardware ? name : std::string(name) + "_compute";
+}
+
+TEST_P(Rasters, GoldenShaded) {
   const arap::Mesh m = asset("cactus.obj");
   const Box box = box_of(m);
   Scene& s = scene(m, 160, 120);
-  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}), 160, 120, "cactus_shaded");
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}, GetParam()), 160, 120,
+                      golden_name("cactus_shaded", GetParam()));
 }
 
-TEST_F(Render, GoldenWireframe) {
+TEST_P(Rasters, GoldenWireframe) {
   const arap::Mesh m = arap::make_icosphere(2);
   const Box box = box_of(m);
   Scene& s = scene(m, 160, 120);
-  compare_with_golden(s.render(default_camera(box.lo, box.hi), true, {0.1f, 0.1f, 0.15f}), 160, 120, "icosphere_wireframe");
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), true, {0.1f, 0.1f, 0.15f}, GetParam()), 160, 120,
+                      golden_name("icosphere_wireframe", GetParam()));
 }
 
-TEST_F(Render, GoldenConstraintColours) {
+TEST_P(Rasters, GoldenConstraintColours) {
   const arap::Mesh m = asset("cactus.obj");
   const Box box = box_of(m);
   Scene& s = scene(m, 160, 120);
@@ -385,19 +319,25 @@ TEST_F(Render, GoldenConstraintColours) {
     else if (m.positions(v, 0) < -0.8) flags[v] = VERTEX_SELECTED;
     else if (m.positions(v, 0) > 0.75) flags[v] = VERTEX_HOVERED;
   }
-  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}), 160, 120, "cactus_constraints");
+  compare_with_golden(s.render(default_camera(box.lo, box.hi), false, {1, 1, 1}, GetParam()), 160, 120,
+                      golden_name("cactus_constraints", GetParam()));
 }
 
-TEST_F(Render, TimestampsArePositive) {
+TEST_P(Rasters, TimestampsArePositive) {
   const arap::Mesh m = asset("cactus.obj");
   const Box box = box_of(m);
   Scene& s = scene(m, 100, 100);
-  s.render(default_camera(box.lo, box.hi), true, {1, 1, 1});
+  s.render(default_camera(box.lo, box.hi), true, {1, 1, 1}, GetParam());
   const PassTimes t = s.renderer.pass_times(0);
   EXPECT_GT(t.normals_ms, 0.0);
   EXPECT_GT(t.mesh_ms, 0.0);
   EXPECT_GE(t.pick_ms, 0.0);
+  if (GetParam() == Raster::compute) EXPECT_GT(t.raster_ms, 0.0);
+  else EXPECT_EQ(t.raster_ms, 0.0);
 }
+
+INSTANTIATE_TEST_SUITE_P(Both, Rasters, ::testing::ValuesIn(rasters),
+                         [](const ::testing::TestParamInfo<Raster>& info) { return std::string(to_string(info.param)); });
 
 }  // namespace
 }  // namespace engine

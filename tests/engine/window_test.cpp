@@ -1,5 +1,6 @@
 // A real window under Xvfb: open, draw, resize, minimise, restore, screenshot the swapchain image, close,
-// with the validation layers on and no message.
+// with the validation layers on and no message; with either raster (the compute one writes the image's
+// bytes itself, in the swapchain's B, G, R, A order).
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 
@@ -12,18 +13,21 @@
 namespace engine {
 namespace {
 
-TEST(Window, OpenResizeMinimiseRestoreClose) {
+class Window : public ::testing::TestWithParam<Raster> {};
+
+TEST_P(Window, OpenResizeMinimiseRestoreClose) {
   auto log = std::make_shared<vk::ValidationLog>();
   {
-    Window window(320, 240, "arap window test");
+    engine::Window window(320, 240, "arap window test");
     vk::ContextOptions options;
     options.validation = true;
     options.log = log;
-    options.instance_extensions = Window::instance_extensions();
+    options.instance_extensions = engine::Window::instance_extensions();
     options.swapchain = true;
     options.make_surface = [&](VkInstance instance) { return window.create_surface(instance); };
     vk::Context ctx(options);
     SwapchainTarget target(ctx, window);
+    ASSERT_TRUE(target.can_fill());
     const arap::Mesh mesh = arap::make_icosphere(2);
     MeshRenderer renderer(ctx, target.render_pass(), mesh);
     const arap::MeshStats s = arap::compute_stats(mesh);
@@ -32,13 +36,12 @@ TEST(Window, OpenResizeMinimiseRestoreClose) {
     auto draw = [&] {
       const VkExtent2D e = target.extent();
       DrawSettings settings;
+      settings.raster = GetParam();
+      settings.extent = e;
       settings.view_projection = glm::mat4(camera.view_projection(e.height > 0 ? static_cast<double>(e.width) / e.height : 1.0));
       settings.eye = glm::vec3(camera.eye);
-      FrameRecorder recorder;
-      recorder.before_pass = [&](VkCommandBuffer c, int f) { renderer.record_compute(c, f, settings); };
-      recorder.in_pass = [&](VkCommandBuffer c, int f) { renderer.record_draw(c, f, settings); };
       glfwPollEvents();
-      return target.draw_frame(recorder, {51 / 255.0f, 77 / 255.0f, 102 / 255.0f});
+      return target.draw_frame(mesh_frame(renderer, settings), {51 / 255.0f, 77 / 255.0f, 102 / 255.0f});
     };
     for (int i = 0; i < 5; ++i) EXPECT_TRUE(draw());
     EXPECT_EQ(target.extent().width, 320u);
@@ -58,7 +61,7 @@ TEST(Window, OpenResizeMinimiseRestoreClose) {
     ASSERT_TRUE(target.has_screenshot());
     const auto& shot = target.screenshot();
     const VkExtent2D e = target.screenshot_extent();
-    write_png("window_test.png", shot, e.width, e.height);
+    write_png(std::string("window_test_") + to_string(GetParam()) + ".png", shot, e.width, e.height);
     const std::size_t centre = (static_cast<std::size_t>(e.height / 2) * e.width + e.width / 2) * 4;
     EXPECT_NE(shot[centre + 2], 102) << "the centre shows the mesh, not the background";
     EXPECT_EQ(shot[0], 51);  // a corner shows the background exactly (0.2 * 255)
@@ -72,6 +75,9 @@ TEST(Window, OpenResizeMinimiseRestoreClose) {
   EXPECT_EQ(log->warnings.load(), 0);
   for (const auto& m : log->messages) ADD_FAILURE() << m;
 }
+
+INSTANTIATE_TEST_SUITE_P(Rasters, Window, ::testing::Values(Raster::hardware, Raster::compute),
+                         [](const ::testing::TestParamInfo<Raster>& info) { return std::string(to_string(info.param)); });
 
 }  // namespace
 }  // namespace engine

@@ -248,6 +248,7 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
   const uint32_t q = static_cast<uint32_t>(QUERIES_PER_FRAME * f);
   const bool normals = settings.positions_changed || !fr.normals_valid;
   fr.normals_valid = true;
+  fr.computed = compute;
   vkCmdResetQueryPool(cmd, queries_, q, QUERIES_PER_FRAME);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_NORMALS_BEGIN);
   // The previous frame's reads of the shared buffers (faces; the raster's, below) end before this frame
@@ -507,6 +508,7 @@ PassTimes MeshRenderer::pass_times(int f) const {
   const auto span = [&](int begin, int end) { return static_cast<double>(t[end] - t[begin]) * period; };
   PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_RASTER_BEGIN, QUERY_RASTER_END),
                   span(QUERY_MESH_BEGIN, QUERY_MESH_END), span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
+  if (!frames_[static_cast<std::size_t>(f)].computed) times.raster_ms = 0;  // its timestamps bracket nothing
   // The overlay pair exists only in frames that drew one.
   if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t),
                             t + QUERY_OVERLAY_BEGIN, sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)

@@ -97,6 +97,7 @@ class MeshRenderer {
   struct Frame {
     vk::Buffer positions, flags, normals, nearest, pick_result;
     bool normals_valid = false;
+    bool computed = false;  // the last frame recorded here used the compute raster
     VkDescriptorSet normals_set = VK_NULL_HANDLE, pick_set = VK_NULL_HANDLE, resolve_set = VK_NULL_HANDLE,
                     project_set = VK_NULL_HANDLE, shade_set = VK_NULL_HANDLE;
   };
