@@ -231,26 +231,33 @@ TEST_F(Render, NothingBehindTheRayOriginIsHit) {
 }
 
 TEST_F(Render, ComputeNormalsMatchCpuNormals) {
+  // On the rest pose, and again after the positions change (a shear), in the same frame slot.
   for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj"}) {
-    const arap::Mesh m = asset(name);
+    arap::Mesh m = asset(name);
     Scene& s = scene(m, 64, 64);
     const Box box = box_of(m);
-    s.render(default_camera(box.lo, box.hi), false, {0, 0, 0});
-    const std::vector<glm::vec4> gpu = s.renderer.download_normals(0);
-    std::vector<Eigen::Vector3d> cpu(static_cast<std::size_t>(m.vertex_count()), Eigen::Vector3d::Zero());
-    for (int f = 0; f < m.triangle_count(); ++f) {
-      const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)),
-                            c = m.positions.row(m.triangles(f, 2));
-      for (int k = 0; k < 3; ++k) cpu[static_cast<std::size_t>(m.triangles(f, k))] += (b - a).cross(c - a);
+    for (int pose = 0; pose < 2; ++pose) {
+      if (pose == 1) {
+        for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 0) += 0.7 * m.positions(v, 1);
+        s.renderer.set_positions(0, m.positions);
+      }
+      s.render(default_camera(box.lo, box.hi), false, {0, 0, 0}, rasters[pose]);
+      const std::vector<glm::vec4> gpu = s.renderer.download_normals(0);
+      std::vector<Eigen::Vector3d> cpu(static_cast<std::size_t>(m.vertex_count()), Eigen::Vector3d::Zero());
+      for (int f = 0; f < m.triangle_count(); ++f) {
+        const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)),
+                              c = m.positions.row(m.triangles(f, 2));
+        for (int k = 0; k < 3; ++k) cpu[static_cast<std::size_t>(m.triangles(f, k))] += (b - a).cross(c - a);
+      }
+      double worst = 0;
+      for (int v = 0; v < m.vertex_count(); ++v) {
+        const Eigen::Vector3d g(gpu[static_cast<std::size_t>(v)].x, gpu[static_cast<std::size_t>(v)].y,
+                                gpu[static_cast<std::size_t>(v)].z);
+        const double cosine = std::clamp(g.normalized().dot(cpu[static_cast<std::size_t>(v)].normalized()), -1.0, 1.0);
+        worst = std::max(worst, std::acos(cosine) * 180.0 / M_PI);
+      }
+      EXPECT_LT(worst, 0.1) << name << " pose " << pose;
     }
-    double worst = 0;
-    for (int v = 0; v < m.vertex_count(); ++v) {
-      const Eigen::Vector3d g(gpu[static_cast<std::size_t>(v)].x, gpu[static_cast<std::size_t>(v)].y,
-                              gpu[static_cast<std::size_t>(v)].z);
-      const double cosine = std::clamp(g.normalized().dot(cpu[static_cast<std::size_t>(v)].normalized()), -1.0, 1.0);
-      worst = std::max(worst, std::acos(cosine) * 180.0 / M_PI);
-    }
-    EXPECT_LT(worst, 0.1) << name;
   }
 }
 
