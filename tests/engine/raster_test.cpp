@@ -210,36 +210,40 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + std::to_string(info.index); });
 
 TEST_F(ComputeRaster, TrianglesCrossingTheNearPlaneAreClipped) {
-  // A floor quad of two triangles reaching from behind the camera to far ahead: one triangle keeps one
-  // corner in front of the near plane, the other two (a quad after clipping). The covered pixels are those
-  // whose ray meets the floor in front of the near plane, as the CPU finds them.
+  // A ramp of two triangles rising from behind the camera to far ahead, through the near plane at the
+  // centre of the view, so that the clipped edge is on screen: one triangle keeps one corner in front of
+  // the near plane, the other two (a quad after clipping, in two halves). The covered pixels are those
+  // whose ray meets the ramp in front of the near plane, as the CPU finds them.
+  const double near = 0.05;
   arap::Mesh m;
   m.positions.resize(4, 3);
-  m.positions << -10, 0, -10, 10, 0, -10, 10, 0, 10, -10, 0, 10;
+  m.positions << -5, -2 - near, 2, 5, -2 - near, 2, 5, 10 - near, -10, -5, 10 - near, -10;  // y = -(z + near)
   m.triangles.resize(2, 3);
   m.triangles << 0, 1, 2, 0, 2, 3;
   Camera camera;
-  camera.eye = {0.3, 0.5, 2.0};
-  camera.target = {0, 0, 0};
-  camera.near_plane = 0.05;
+  camera.eye = {0, 0, 0};
+  camera.target = {0, 0, -1};
+  camera.near_plane = near;
   camera.far_plane = 100;
   const int w = 200, h = 150;
   Scene& s = scene(m, w, h);
   const test::Pinhole model = pinhole_of(camera, w, h);
+  const Eigen::Vector3d normal(0, 1, 1);  // the ramp's plane: normal . p = -near
   std::vector<char> cpu(static_cast<std::size_t>(w) * h, 0);
-  int near_cut = 0;
   for (int y = 0; y < h; ++y)
     for (int x = 0; x < w; ++x) {
       const Eigen::Vector3d d = model.direction(x + 0.5, y + 0.5);
-      if (d.y() >= 0) continue;
-      const Eigen::Vector3d p = model.eye + (-model.eye.y() / d.y()) * d;
-      const double depth = model.depth(p);
-      const bool on_floor = std::abs(p.x()) <= 10 && std::abs(p.z()) <= 10;
-      cpu[static_cast<std::size_t>(y) * w + x] = on_floor && depth >= camera.near_plane && depth <= camera.far_plane;
+      if (normal.dot(d) == 0) continue;
+      const double t = (-near - normal.dot(model.eye)) / normal.dot(d);
+      const Eigen::Vector3d p = model.eye + t * d;
+      const bool on_ramp = t > 0 && std::abs(p.x()) <= 5 && p.z() >= -10 && p.z() <= 2;
+      cpu[static_cast<std::size_t>(y) * w + x] = on_ramp && model.depth(p) >= near;
     }
-  for (int v = 0; v < 4; ++v) near_cut += model.depth(m.positions.row(v).transpose()) < camera.near_plane;
-  ASSERT_EQ(near_cut, 2) << "two corners behind the near plane";
+  int behind = 0;
+  for (int v = 0; v < 4; ++v) behind += model.depth(m.positions.row(v).transpose()) < near;
+  ASSERT_EQ(behind, 2) << "two corners behind the near plane";
   const std::vector<char> hw = gpu_coverage(s.render(camera, false, {1, 0, 1}, Raster::hardware), {255, 0, 255});
+  ASSERT_GT(std::count(cpu.begin(), cpu.end(), 1), w * h / 4);
   for (uint32_t threshold : {0u, 1024u}) {
     s.renderer.set_large_threshold(threshold);
     const std::vector<char> cs = gpu_coverage(s.render(camera, false, {1, 0, 1}, Raster::compute), {255, 0, 255});

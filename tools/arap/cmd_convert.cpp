@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "arap/error.h"
+#include "arap/subdivide.h"
 #include "commands.h"
 
 namespace arap::cli {
@@ -11,17 +12,20 @@ namespace arap::cli {
 void add_convert(CLI::App& app) {
   struct Options {
     std::string in, out;
+    int subdivide = 0;
   };
   auto opts = std::make_shared<Options>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply)");
   cmd->add_option("in", opts->in, "Input mesh (.obj, .off, .ply, .stl)")->required();
   cmd->add_option("out", opts->out, "Output mesh (.obj, .off, .ply)")->required();
+  cmd->add_option("--subdivide", opts->subdivide, "Midpoint-subdivide K times first (each: 4x the triangles)")
+      ->check(CLI::Range(0, 4));
   cmd->callback([opts] {
     format_from_path(opts->out);  // a bad output name fails before the input is read
-    const LoadedMesh loaded = load_reporting(opts->in);
-    save_mesh(opts->out, loaded.mesh);
-    std::cout << fmt::format("wrote {} ({} vertices, {} triangles)\n", opts->out, loaded.mesh.vertex_count(),
-                             loaded.mesh.triangle_count());
+    Mesh mesh = load_reporting(opts->in).mesh;
+    for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh);
+    save_mesh(opts->out, mesh);
+    std::cout << fmt::format("wrote {} ({} vertices, {} triangles)\n", opts->out, mesh.vertex_count(), mesh.triangle_count());
   });
 }
 
