@@ -210,14 +210,14 @@ INSTANTIATE_TEST_SUITE_P(
     [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + std::to_string(info.index); });
 
 TEST_F(ComputeRaster, TrianglesCrossingTheNearPlaneAreClipped) {
-  // A ramp of two triangles rising from behind the camera to far ahead, through the near plane at the
-  // centre of the view, so that the clipped edge is on screen: one triangle keeps one corner in front of
-  // the near plane, the other two (a quad after clipping, in two halves). The covered pixels are those
-  // whose ray meets the ramp in front of the near plane, as the CPU finds them.
+  // A ramp of two triangles rising from just behind the camera to far ahead, through the near plane at
+  // the centre of the view, narrow enough that its clipped edge is on screen: one triangle keeps one
+  // corner in front of the near plane, the other two (a quad after clipping, in two halves). The covered
+  // pixels are those whose ray meets the ramp in front of the near plane, as the CPU finds them.
   const double near = 0.05;
   arap::Mesh m;
   m.positions.resize(4, 3);
-  m.positions << -5, -2 - near, 2, 5, -2 - near, 2, 5, 10 - near, -10, -5, 10 - near, -10;  // y = -(z + near)
+  m.positions << -0.01, -0.2 - near, 0.2, 0.01, -0.2 - near, 0.2, 0.5, 10 - near, -10, -0.5, 10 - near, -10;  // y = -(z + near)
   m.triangles.resize(2, 3);
   m.triangles << 0, 1, 2, 0, 2, 3;
   Camera camera;
@@ -236,14 +236,19 @@ TEST_F(ComputeRaster, TrianglesCrossingTheNearPlaneAreClipped) {
       if (normal.dot(d) == 0) continue;
       const double t = (-near - normal.dot(model.eye)) / normal.dot(d);
       const Eigen::Vector3d p = model.eye + t * d;
-      const bool on_ramp = t > 0 && std::abs(p.x()) <= 5 && p.z() >= -10 && p.z() <= 2;
+      // Inside the trapezoid, in the ramp's (x, z) coordinates.
+      bool on_ramp = t > 0;
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d a(m.positions(k, 0), m.positions(k, 2)), b(m.positions((k + 1) % 4, 0), m.positions((k + 1) % 4, 2));
+        on_ramp &= (b - a).x() * (p.z() - a.y()) - (b - a).y() * (p.x() - a.x()) <= 0;  // clockwise in (x, z)
+      }
       cpu[static_cast<std::size_t>(y) * w + x] = on_ramp && model.depth(p) >= near;
     }
   int behind = 0;
   for (int v = 0; v < 4; ++v) behind += model.depth(m.positions.row(v).transpose()) < near;
   ASSERT_EQ(behind, 2) << "two corners behind the near plane";
   const std::vector<char> hw = gpu_coverage(s.render(camera, false, {1, 0, 1}, Raster::hardware), {255, 0, 255});
-  ASSERT_GT(std::count(cpu.begin(), cpu.end(), 1), w * h / 4);
+  ASSERT_GT(std::count(cpu.begin(), cpu.end(), 1), w * h / 8);
   for (uint32_t threshold : {0u, 1024u}) {
     s.renderer.set_large_threshold(threshold);
     const std::vector<char> cs = gpu_coverage(s.render(camera, false, {1, 0, 1}, Raster::compute), {255, 0, 255});
