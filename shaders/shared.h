@@ -87,7 +87,7 @@ using uint = std::uint32_t;
 // The image is shaded in SHADE_TILE squares, only those a triangle touched (tiles.comp lists them),
 // one invocation per pixel. (llvmpipe runs both sides of every branch, so a shade pass over every pixel
 // would pay the full shading for the background too.)
-#define SHADE_TILE 16
+#define SHADE_TILE 8
 #define TILES_GROUP 64
 // raster_large.comp: a workgroup covers a LARGE_BLOCK x LARGE_BLOCK pixel block at a time; each large
 // triangle is LARGE_SPLITS work items (every LARGE_SPLITS-th row of blocks), so that one triangle filling
