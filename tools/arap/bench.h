@@ -12,7 +12,7 @@ namespace arap::cli {
 Mesh resolve_mesh(const std::string& spec);
 
 // Frame times of `spec` on the offscreen target: one JSON row per raster ("compute", "hardware" or
-// "auto"), all timed in one process with one mesh and one device.
+// "auto"), all timed in one process with one mesh and one device, taking turns frame by frame.
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
                             const std::vector<std::string>& rasters);
 

@@ -1,5 +1,5 @@
-// `arap bench --render`: the renderer's frame time on the offscreen target (normals, shading, no
-// readback), wall clock and GPU timestamps per pass; median and p95 over the frames.
+// `arap bench --render`: the renderer's frame time on the offscreen target (normals, raster, shading and the
+// readback of the image), wall clock and GPU timestamps per pass; median and p95 over the frames.
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -33,33 +33,45 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
-  nlohmann::json rows = nlohmann::json::array();
-  for (const std::string& name : rasters) {
+  // The rasters take turns frame by frame, so that the machine's noise (shared, and it drifts by 2x within
+  // minutes) falls on all of them alike.
+  struct Run {
     engine::DrawSettings draw;
-    draw.raster = engine::choose_raster(name, ctx);
-    draw.extent = target.extent();
-    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
-    draw.eye = glm::vec3(camera.eye);
-    draw.wireframe = wireframe;
     std::vector<double> wall, normals, raster, shading;
-    for (int frame = -5; frame < frames; ++frame) {  // five warm-up frames
+  };
+  std::vector<Run> runs;
+  for (const std::string& name : rasters) {
+    Run r;
+    r.draw.raster = engine::choose_raster(name, ctx);
+    r.draw.extent = target.extent();
+    r.draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
+    r.draw.eye = glm::vec3(camera.eye);
+    r.draw.wireframe = wireframe;
+    runs.push_back(r);
+  }
+  for (int frame = -5; frame < frames; ++frame)  // five warm-up frames
+    for (Run& r : runs) {
       const auto t0 = std::chrono::steady_clock::now();
-      target.render(engine::mesh_frame(renderer, draw), {1, 1, 1}, false);
+      // With the readback: llvmpipe may finish a frame's rasterisation only when a later command needs
+      // its image, which would bill one raster's work to the frame of the other.
+      target.render(engine::mesh_frame(renderer, r.draw), {1, 1, 1});
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       if (frame < 0) continue;
       const engine::PassTimes t = renderer.pass_times(0);
-      wall.push_back(ms);
-      normals.push_back(t.normals_ms);
-      raster.push_back(t.raster_ms);
-      shading.push_back(t.mesh_ms);
+      r.wall.push_back(ms);
+      r.normals.push_back(t.normals_ms);
+      r.raster.push_back(t.raster_ms);
+      r.shading.push_back(t.mesh_ms);
     }
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Run& r : runs) {
     // The GPU passes by name: the compute raster's visibility buffer and shade pass, or the hardware draw.
-    nlohmann::json gpu = {{"normals", percentile(normals, 0.5)}};
-    if (draw.raster == engine::Raster::compute) {
-      gpu["raster"] = percentile(raster, 0.5);
-      gpu["shade"] = percentile(shading, 0.5);
+    nlohmann::json gpu = {{"normals", percentile(r.normals, 0.5)}};
+    if (r.draw.raster == engine::Raster::compute) {
+      gpu["raster"] = percentile(r.raster, 0.5);
+      gpu["shade"] = percentile(r.shading, 0.5);
     } else {
-      gpu["mesh"] = percentile(shading, 0.5);
+      gpu["mesh"] = percentile(r.shading, 0.5);
     }
     rows.push_back({{"mesh", spec},
                     {"vertices", mesh.vertex_count()},
@@ -67,10 +79,10 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
                     {"width", width},
                     {"height", height},
                     {"frames", frames},
-                    {"raster", engine::to_string(draw.raster)},
+                    {"raster", engine::to_string(r.draw.raster)},
                     {"wireframe", wireframe},
                     {"device", ctx.properties().deviceName},
-                    {"frame_ms", {{"p50", percentile(wall, 0.5)}, {"p95", percentile(wall, 0.95)}}},
+                    {"frame_ms", {{"p50", percentile(r.wall, 0.5)}, {"p95", percentile(r.wall, 0.95)}}},
                     {"gpu_ms", gpu}});
   }
   return rows;
