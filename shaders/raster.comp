@@ -15,7 +15,6 @@ layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { u
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) buffer Large { uint large[]; };
 layout(std430, binding = RASTER_BINDING_DISPATCH) buffer Dispatch { DispatchArgs args; };
-layout(std430, binding = RASTER_BINDING_TILES) writeonly buffer Tiles { uint tiles[]; };
 layout(push_constant) uniform Constants { RasterConstants pc; };
 
 void defer(uint entry) {
@@ -45,17 +44,9 @@ void main() {
     defer(t << 1);
     return;
   }
-  bool any_pixel = false;
   for (int y = box.y; y <= box.w; ++y)
     for (int x = box.x; x <= box.z; ++x) {
       uint64_t key;
-      if (cover(r, ivec2(x, y), t, key)) {
-        atomicMin(visibility[uint(y) * pc.width + uint(x)], key);
-        any_pixel = true;
-      }
+      if (cover(r, ivec2(x, y), t, key)) atomicMin(visibility[uint(y) * pc.width + uint(x)], key);
     }
-  if (!any_pixel) return;
-  uint tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE;
-  for (int ty = box.y / SHADE_TILE; ty <= box.w / SHADE_TILE; ++ty)
-    for (int tx = box.x / SHADE_TILE; tx <= box.z / SHADE_TILE; ++tx) tiles[uint(ty) * tiles_x + uint(tx)] = 1u;
 }

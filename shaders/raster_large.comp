@@ -15,7 +15,6 @@ layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { u
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) readonly buffer Large { uint large[]; };
 layout(std430, binding = RASTER_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
-layout(std430, binding = RASTER_BINDING_TILES) writeonly buffer Tiles { uint tiles[]; };
 layout(push_constant) uniform Constants { RasterConstants pc; };
 
 // Where the near plane (clip z = 0) cuts the edge between vertices i and j, both ways round the same
@@ -64,7 +63,6 @@ void entry_triangle(uint entry, out vec3 p0, out vec3 p1, out vec3 p2) {
 
 void main() {
   uint items = args.count * LARGE_SPLITS;
-  uint tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE;
   for (uint item = gl_WorkGroupID.x; item < items; item += gl_NumWorkGroups.x) {
     uint entry = large[item / LARGE_SPLITS];
     int split = int(item % LARGE_SPLITS);
@@ -80,10 +78,7 @@ void main() {
         ivec2 pixel = box.xy + ivec2(bx, by) * LARGE_BLOCK + ivec2(gl_LocalInvocationID.xy);
         if (pixel.x > box.z || pixel.y > box.w) continue;
         uint64_t key;
-        if (cover(r, pixel, entry >> 1, key)) {
-          atomicMin(visibility[uint(pixel.y) * pc.width + uint(pixel.x)], key);
-          tiles[uint(pixel.y / SHADE_TILE) * tiles_x + uint(pixel.x / SHADE_TILE)] = 1u;
-        }
+        if (cover(r, pixel, entry >> 1, key)) atomicMin(visibility[uint(pixel.y) * pc.width + uint(pixel.x)], key);
       }
   }
 }

@@ -47,10 +47,9 @@ using uint = std::uint32_t;
 #define RASTER_BINDING_VISIBILITY 3
 #define RASTER_BINDING_LARGE 4
 #define RASTER_BINDING_DISPATCH 5
-#define RASTER_BINDING_TILES 6
-#define RASTER_BINDING_TILE_LIST 7
-#define RASTER_BINDING_SHADE_DISPATCH 8
-#define RASTER_BINDINGS 9
+#define RASTER_BINDING_TILE_LIST 6
+#define RASTER_BINDING_SHADE_DISPATCH 7
+#define RASTER_BINDINGS 8
 #define SHADE_BINDING_VISIBILITY 0
 #define SHADE_BINDING_TRIANGLES 1
 #define SHADE_BINDING_POSITIONS 2
@@ -84,7 +83,7 @@ using uint = std::uint32_t;
 #define PICK_GROUP 64
 #define PROJECT_GROUP 64
 #define RASTER_GROUP 64
-// The image is shaded in SHADE_TILE squares, only those a triangle touched (tiles.comp lists them),
+// The image is shaded in SHADE_TILE squares, only those where a triangle won a pixel (tiles.comp),
 // one invocation per pixel. (llvmpipe runs both sides of every branch, so a shade pass over every pixel
 // would pay the full shading for the background too.)
 #define SHADE_TILE 8

@@ -208,7 +208,6 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
   colour_ = vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 4,
                        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
   const VkDeviceSize tiles = VkDeviceSize{(extent.width + SHADE_TILE - 1) / SHADE_TILE} * ((extent.height + SHADE_TILE - 1) / SHADE_TILE);
-  tiles_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
   tile_list_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
   visibility_extent_ = extent;
   write_storage_set(ctx_.device(), raster_set_,
@@ -218,7 +217,6 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
                      {RASTER_BINDING_VISIBILITY, visibility_.handle()},
                      {RASTER_BINDING_LARGE, large_.handle()},
                      {RASTER_BINDING_DISPATCH, dispatch_.handle()},
-                     {RASTER_BINDING_TILES, tiles_.handle()},
                      {RASTER_BINDING_TILE_LIST, tile_list_.handle()},
                      {RASTER_BINDING_SHADE_DISPATCH, shade_dispatch_.handle()}});
   for (const Frame& fr : frames_)
@@ -295,7 +293,6 @@ void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settin
   vkCmdPushConstants(cmd, project_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, groups(vertex_count_, PROJECT_GROUP), 1, 1);
   vkCmdFillBuffer(cmd, visibility_.handle(), 0, VK_WHOLE_SIZE, VISIBILITY_EMPTY);
-  vkCmdFillBuffer(cmd, tiles_.handle(), 0, VK_WHOLE_SIZE, 0);
   const gpu::DispatchArgs none_large{0, 1, 1, 0}, none_shaded{0, 1, 1, 0};
   vkCmdUpdateBuffer(cmd, dispatch_.handle(), 0, sizeof none_large, &none_large);
   vkCmdUpdateBuffer(cmd, shade_dispatch_.handle(), 0, sizeof none_shaded, &none_shaded);

@@ -111,7 +111,7 @@ class MeshRenderer {
   std::array<Frame, frames_in_flight> frames_;
   // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
   // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
-  vk::Buffer faces_, screen_, clip_, visibility_, colour_, tiles_, tile_list_, large_, dispatch_, shade_dispatch_;
+  vk::Buffer faces_, screen_, clip_, visibility_, colour_, tile_list_, large_, dispatch_, shade_dispatch_;
   VkExtent2D visibility_extent_{0, 0};
   uint32_t large_threshold_ = 1024;  // measured: docs/PERFORMANCE.md
   VkDescriptorSet raster_set_ = VK_NULL_HANDLE;
