@@ -145,6 +145,28 @@ TEST_F(ComputeRaster, AClosedMeshHasNoHolesFromAnyCamera) {
   EXPECT_GT(inside, 20000);
 }
 
+TEST_F(ComputeRaster, EveryPixelATriangleWonIsShadedAndNoOther) {
+  // The shade pass visits only the tiles tiles.comp lists: a pixel the visibility buffer holds gets the
+  // surface colour, every other pixel exactly the background, from any camera.
+  const arap::Mesh m = asset("cactus.obj");
+  const int w = 200, h = 150;
+  Scene& s = scene(m, w, h);
+  std::mt19937 rng(3);
+  for (int view = 0; view < 8; ++view) {
+    Camera camera = random_camera(rng, 3.0, 8.0, false);
+    camera.target = {0, 1.2, 0};
+    const std::vector<char> shaded = gpu_coverage(s.render(camera, false, {1, 0, 1}, Raster::compute), {255, 0, 255});
+    const std::vector<uint64_t> visibility = s.renderer.download_visibility();
+    std::size_t covered = 0, wrong = 0;
+    for (std::size_t i = 0; i < shaded.size(); ++i) {
+      covered += visibility[i] != empty_key;
+      wrong += (visibility[i] != empty_key) != (shaded[i] != 0);
+    }
+    EXPECT_GT(covered, 200u) << "view " << view;
+    EXPECT_EQ(wrong, 0u) << "view " << view;
+  }
+}
+
 // Intersection over union of two coverage masks.
 double iou(const std::vector<char>& a, const std::vector<char>& b) {
   std::size_t both = 0, either = 0;
