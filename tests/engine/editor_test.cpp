@@ -154,7 +154,8 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
-                         ::testing::Values(DragCase{"cactus.obj", cactus_aim, "compute"}, DragCase{"cactus.obj", cactus_aim, "hardware"},
+                         ::testing::Values(DragCase{"cactus.obj", cactus_aim, "compute"},
+                                           DragCase{"cactus.obj", cactus_aim, "hardware"},
                                            DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "compute"},
                                            DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "hardware"}),
                          [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + "_" + info.param.raster; });

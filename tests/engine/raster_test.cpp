@@ -72,7 +72,8 @@ Camera random_camera(std::mt19937& rng, double near_distance, double far_distanc
   const double d = std::uniform_real_distribution<double>(near_distance, far_distance)(rng);
   Camera c;
   c.eye = glm::dvec3(d * dir.x(), d * dir.y(), d * dir.z());
-  c.target = glm::dvec3(std::uniform_real_distribution<double>(-0.3, 0.3)(rng), std::uniform_real_distribution<double>(-0.3, 0.3)(rng), 0);
+  c.target = glm::dvec3(std::uniform_real_distribution<double>(-0.3, 0.3)(rng),
+                        std::uniform_real_distribution<double>(-0.3, 0.3)(rng), 0);
   c.up = glm::dvec3(normal(rng), normal(rng), normal(rng));
   c.fov_y_degrees = std::uniform_real_distribution<double>(30, 70)(rng);
   c.near_plane = 0.05;
@@ -223,13 +224,12 @@ TEST_P(RasterViews, ComputeMatchesHardwareAndTheCpuProjection) {
   EXPECT_LE(differences[differences.size() / 2], 1) << "median colour difference";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Views, RasterViews,
-    ::testing::Values(View{"cactus.obj", ""}, View{"icosphere.obj", "eye=0.5,1,2.5"},
-                      // Huge triangles: the grid and the bar filling the screen, seen from up close.
-                      View{"grid.obj", "eye=0.1,0.05,0.7 target=0,0,0 fov=90"},
-                      View{"bar.obj", "eye=0.9,2.2,1.2 target=0,2,0 fov=80"}),
-    [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + std::to_string(info.index); });
+INSTANTIATE_TEST_SUITE_P(Views, RasterViews,
+                         ::testing::Values(View{"cactus.obj", ""}, View{"icosphere.obj", "eye=0.5,1,2.5"},
+                                           // Huge triangles: the grid and the bar filling the screen, seen from up close.
+                                           View{"grid.obj", "eye=0.1,0.05,0.7 target=0,0,0 fov=90"},
+                                           View{"bar.obj", "eye=0.9,2.2,1.2 target=0,2,0 fov=80"}),
+                         [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + std::to_string(info.index); });
 
 TEST_F(ComputeRaster, TrianglesCrossingTheNearPlaneAreClipped) {
   // A ramp of two triangles rising from just behind the camera to far ahead, through the near plane at
@@ -261,7 +261,8 @@ TEST_F(ComputeRaster, TrianglesCrossingTheNearPlaneAreClipped) {
       // Inside the trapezoid, in the ramp's (x, z) coordinates.
       bool on_ramp = t > 0;
       for (int k = 0; k < 4; ++k) {
-        const Eigen::Vector2d a(m.positions(k, 0), m.positions(k, 2)), b(m.positions((k + 1) % 4, 0), m.positions((k + 1) % 4, 2));
+        const Eigen::Vector2d a(m.positions(k, 0), m.positions(k, 2)),
+            b(m.positions((k + 1) % 4, 0), m.positions((k + 1) % 4, 2));
         on_ramp &= (b - a).x() * (p.z() - a.y()) - (b - a).y() * (p.x() - a.x()) <= 0;  // clockwise in (x, z)
       }
       cpu[static_cast<std::size_t>(y) * w + x] = on_ramp && model.depth(p) >= near;

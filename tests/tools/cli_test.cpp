@@ -103,7 +103,8 @@ TEST(Cli, ConvertRoundTrip) {
   EXPECT_NE(bad.out.find("unknown mesh format '.xyz'"), std::string::npos) << bad.out;
   // --subdivide: each level splits every triangle in four (the grid: 800 triangles, 441 vertices).
   const auto finer = arap::test::scratch_dir() / "grid2.off";
-  ASSERT_EQ(run("convert " + quoted(arap::test::source_dir() / "assets/grid.obj") + " " + quoted(finer) + " --subdivide 2").code, 0);
+  ASSERT_EQ(run("convert " + quoted(arap::test::source_dir() / "assets/grid.obj") + " " + quoted(finer) + " --subdivide 2").code,
+            0);
   const auto j = nlohmann::json::parse(run("info --json " + quoted(finer)).out);
   EXPECT_EQ(j["triangles"], 16 * 800);
   EXPECT_EQ(j["vertices"], 81 * 81);

@@ -183,10 +183,12 @@ void add_bench(CLI::App& app) {
           std::string passes;
           for (const auto& [pass, ms] : row["gpu_ms"].items()) passes += fmt::format(", {} {:.2f}", pass, ms.get<double>());
           std::cout << fmt::format(
-              "{} ({} vertices, {} triangles) {}x{}, {} raster, on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU ms (medians){}\n",
-              mesh, row["vertices"].get<int>(), row["triangles"].get<int>(), opts->width, opts->height,
-              row["raster"].get<std::string>(), row["device"].get<std::string>(), row["frame_ms"]["p50"].get<double>(),
-              row["frame_ms"]["p95"].get<double>(), passes) << std::flush;
+                           "{} ({} vertices, {} triangles) {}x{}, {} raster, on {}: frame {:.2f} ms median, {:.2f} ms p95; GPU "
+                           "ms (medians){}\n",
+                           mesh, row["vertices"].get<int>(), row["triangles"].get<int>(), opts->width, opts->height,
+                           row["raster"].get<std::string>(), row["device"].get<std::string>(),
+                           row["frame_ms"]["p50"].get<double>(), row["frame_ms"]["p95"].get<double>(), passes)
+                    << std::flush;
         }
       }
       if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';

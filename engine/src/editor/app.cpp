@@ -253,7 +253,8 @@ std::optional<PickHit> App::pick(double x, double y) {
     // What you see is what you pick: the triangle the last frame drew under the cursor.
     const Ray ray = drawn_camera_.ray(x, y, static_cast<int>(drawn_extent_.width), static_cast<int>(drawn_extent_.height));
     ctx_->immediate_submit([&](VkCommandBuffer c) {
-      session_.renderer->record_pick_visible(c, last_frame_, static_cast<int>(std::floor(x)), static_cast<int>(std::floor(y)), ray);
+      session_.renderer->record_pick_visible(c, last_frame_, static_cast<int>(std::floor(x)), static_cast<int>(std::floor(y)),
+                                             ray);
     });
   } else {
     const Camera cam = session_.editor ? session_.editor->camera() : Camera{};
@@ -280,10 +281,11 @@ void App::panel() {
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
   const PassTimes gpu = session_.renderer->pass_times(last_frame_);
   if (raster_ == Raster::compute)
-    ImGui::Text("GPU: normals %.2f, raster %.2f, shade %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.raster_ms, gpu.mesh_ms,
-                gpu.pick_ms, gpu.overlay_ms);
+    ImGui::Text("GPU: normals %.2f, raster %.2f, shade %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.raster_ms,
+                gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms);
   else
-    ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms);
+    ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms,
+                gpu.overlay_ms);
   if (const PublishedPose* p = ed.last_pose()) {
     ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
                 p->energy.empty() ? 0.0 : p->energy.back());
@@ -531,7 +533,9 @@ void App::loop() {
       drawn_extent_ = e;
     };
     if (draw.raster == Raster::compute)
-      recorder.fill = [&](VkCommandBuffer c, int f, const FrameImage& image) { session_.renderer->record_fill(c, f, draw, image); };
+      recorder.fill = [&](VkCommandBuffer c, int f, const FrameImage& image) {
+        session_.renderer->record_fill(c, f, draw, image);
+      };
     recorder.in_pass = [&](VkCommandBuffer c, int f) {
       session_.renderer->record_draw(c, f, draw);
       session_.renderer->record_overlay_begin(c, f);

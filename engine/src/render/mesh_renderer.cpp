@@ -56,7 +56,8 @@ VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescripto
 }
 
 constexpr vk::Scope compute_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT};
-constexpr vk::Scope compute_read_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
+constexpr vk::Scope compute_read_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                       VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT};
 
 uint32_t groups(int count, uint32_t size) { return (static_cast<uint32_t>(count) + size - 1) / size; }
 
@@ -202,12 +203,14 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
   if (extent.width == visibility_extent_.width && extent.height == visibility_extent_.height && visibility_) return;
   // Rare (a resize): the old buffer and the sets that name it may be in use by a frame in flight.
   vkDeviceWaitIdle(ctx_.device());
-  visibility_ = vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 8,
-                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-                           false);
-  colour_ = vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 4,
-                       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
-  const VkDeviceSize tiles = VkDeviceSize{(extent.width + SHADE_TILE - 1) / SHADE_TILE} * ((extent.height + SHADE_TILE - 1) / SHADE_TILE);
+  visibility_ =
+      vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 8,
+                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false);
+  colour_ =
+      vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 4,
+                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+  const VkDeviceSize tiles =
+      VkDeviceSize{(extent.width + SHADE_TILE - 1) / SHADE_TILE} * ((extent.height + SHADE_TILE - 1) / SHADE_TILE);
   tile_list_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
   visibility_extent_ = extent;
   write_storage_set(ctx_.device(), raster_set_,
@@ -267,9 +270,10 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
   vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   if (normals) vkCmdDispatch(cmd, groups(vertex_count_, NORMALS_GROUP), 1, 1);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_NORMALS_END);
-  vk::buffer_barrier(cmd, fr.normals.handle(), compute_write,
-                     {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
-                      VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT});
+  vk::buffer_barrier(
+      cmd, fr.normals.handle(), compute_write,
+      {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+       VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT});
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_RASTER_BEGIN);
   if (compute) {
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, project_pipeline_layout_, 0, 1, &fr.project_set, 0, nullptr);
@@ -296,8 +300,9 @@ void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settin
   const gpu::DispatchArgs none_large{0, 1, 1, 0}, none_shaded{0, 1, 1, 0};
   vkCmdUpdateBuffer(cmd, dispatch_.handle(), 0, sizeof none_large, &none_large);
   vkCmdUpdateBuffer(cmd, shade_dispatch_.handle(), 0, sizeof none_shaded, &none_shaded);
-  vk::memory_barrier(cmd, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                           VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT},
+  vk::memory_barrier(cmd,
+                     {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT},
                      compute_read_write);
   pc.count = static_cast<uint32_t>(triangle_count_);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, raster_pipeline_);
@@ -405,7 +410,8 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.bgra = image.format == VK_FORMAT_B8G8R8A8_UNORM ? 1u : 0u;
   // The background everywhere first: shade.comp visits only the tiles a triangle touched.
   const glm::vec3 bg(image.background[0], image.background[1], image.background[2]);
-  vkCmdFillBuffer(cmd, colour_.handle(), 0, VK_WHOLE_SIZE, glm::packUnorm4x8(glm::vec4(pc.bgra ? glm::vec3(bg.b, bg.g, bg.r) : bg, 1.0f)));
+  vkCmdFillBuffer(cmd, colour_.handle(), 0, VK_WHOLE_SIZE,
+                  glm::packUnorm4x8(glm::vec4(pc.bgra ? glm::vec3(bg.b, bg.g, bg.r) : bg, 1.0f)));
   vk::buffer_barrier(cmd, colour_.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT});
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, s.wireframe ? shade_wire_pipeline_ : shade_pipeline_);
@@ -487,9 +493,10 @@ FrameRecorder mesh_frame(MeshRenderer& renderer, const DrawSettings& settings) {
   FrameRecorder r;
   r.before_pass = [&renderer, &settings](VkCommandBuffer c, int f) { renderer.record_compute(c, f, settings); };
   if (settings.raster == Raster::compute)
-    r.fill = [&renderer, &settings](VkCommandBuffer c, int f, const FrameImage& image) { renderer.record_fill(c, f, settings, image); };
-  else
-    r.in_pass = [&renderer, &settings](VkCommandBuffer c, int f) { renderer.record_draw(c, f, settings); };
+    r.fill = [&renderer, &settings](VkCommandBuffer c, int f, const FrameImage& image) {
+      renderer.record_fill(c, f, settings, image);
+    };
+  else r.in_pass = [&renderer, &settings](VkCommandBuffer c, int f) { renderer.record_draw(c, f, settings); };
   return r;
 }
 

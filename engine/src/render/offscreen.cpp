@@ -16,7 +16,8 @@ constexpr VkFormat colour_format = VK_FORMAT_R8G8B8A8_UNORM;
 OffscreenTarget::OffscreenTarget(const vk::Context& ctx, uint32_t width, uint32_t height) : ctx_(ctx), extent_{width, height} {
   if (width == 0 || height == 0 || width > 16384 || height > 16384)
     throw std::invalid_argument(fmt::format("image size {}x{} is out of range (1 to 16384)", width, height));
-  colour_ = vk::Image(ctx, extent_, colour_format, VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
+  colour_ = vk::Image(ctx, extent_, colour_format,
+                      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT,
                       VK_IMAGE_ASPECT_COLOR_BIT);
   depth_ = vk::Image(ctx, extent_, vk::depth_format, VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, VK_IMAGE_ASPECT_DEPTH_BIT);
   render_pass_ = vk::make_render_pass(ctx.device(), colour_format, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL);

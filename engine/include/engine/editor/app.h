@@ -14,8 +14,8 @@ struct EditOptions {
   std::string screenshot;   // optional: once the solver is idle, write the window image and quit
   int width = 1280, height = 720;
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
-  bool validation = false;     // any validation message then fails the run (exit 1)
-  arap::SolverOptions solver;  // the panel's starting solver settings
+  bool validation = false;      // any validation message then fails the run (exit 1)
+  arap::SolverOptions solver;   // the panel's starting solver settings
 };
 
 // Runs until the window closes or the script quits; returns the process exit code. Throws

@@ -120,9 +120,8 @@ class MeshRenderer {
   vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_;
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
-  vk::Pipeline faces_pipeline_, normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_, project_pipeline_,
-      raster_pipeline_, large_pipeline_, tiles_pipeline_, shade_pipeline_,
-      shade_wire_pipeline_;
+  vk::Pipeline faces_pipeline_, normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
+      project_pipeline_, raster_pipeline_, large_pipeline_, tiles_pipeline_, shade_pipeline_, shade_wire_pipeline_;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
 

@@ -58,7 +58,6 @@ Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& des
 // `load_colour`: the colour attachment is kept instead (COLOR_ATTACHMENT_OPTIMAL on entry): a frame whose
 // image the compute raster filled. The two are compatible, so one pipeline serves both.
 inline constexpr VkFormat depth_format = VK_FORMAT_D32_SFLOAT;
-RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout,
-                            bool load_colour = false);
+RenderPass make_render_pass(VkDevice device, VkFormat colour_format, VkImageLayout colour_final_layout, bool load_colour = false);
 
 }  // namespace engine::vk
