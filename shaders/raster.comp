@@ -10,7 +10,6 @@
 
 layout(local_size_x = RASTER_GROUP) in;
 layout(std430, binding = RASTER_BINDING_SCREEN) readonly buffer Screen { vec4 screen[]; };
-layout(std430, binding = RASTER_BINDING_CLIP) readonly buffer Clip { vec4 clip[]; };
 layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) buffer Large { uint large[]; };

@@ -3,7 +3,7 @@
 // perspective-correct barycentrics from the pixel's ray (ray_triangle.glsl), the interpolated normal,
 // position and state colour, the headlight, and the wireframe from the distance in pixels to the
 // triangle's edges. Only the tiles a triangle touched are shaded (tiles.comp); the rest of the image is
-// filled with the background beforehand, and so are the pixels here that no triangle won. The result is
+// filled with the background beforehand, which the pixels here that no triangle won keep. The result is
 // packed in the target's byte order and copied into its image. (A full-screen fragment pass doing the same cost 4x more on lavapipe:
 // docs/PERFORMANCE.md.)
 #extension GL_GOOGLE_include_directive : require
@@ -32,10 +32,7 @@ void write(uint i, vec3 rgb) { colour_out[i] = packUnorm4x8(pc.bgra != 0u ? vec4
 void shade(uvec2 pixel) {
   uint i = pixel.y * pc.width + pixel.x;
   uint64_t key = visibility[i];
-  if (uint(key >> 32) == VISIBILITY_EMPTY) {
-    write(i, pc.background.rgb);
-    return;
-  }
+  if (uint(key >> 32) == VISIBILITY_EMPTY) return;  // the background, filled beforehand
   uint t = uint(key & 0xffffffffUL);
   uint i0 = triangles[3 * t], i1 = triangles[3 * t + 1], i2 = triangles[3 * t + 2];
   vec3 a = position(i0), b = position(i1), c = position(i2);

@@ -120,7 +120,6 @@ struct ShadeConstants {
   vec4 d0, dx, dy;
   vec4 base_colour;  // rgb
   vec4 wire_colour;  // rgb
-  vec4 background;   // rgb
   uint width, height;
   uint bgra;  // 1: the target's bytes are B, G, R, A
   uint pad0;

@@ -332,19 +332,7 @@ TEST_P(VisiblePick, AgreesWithTheRayCastOnRestAndDeformedPoses) {
   // 1,000 pixel centres per pose: what the visibility buffer holds under the pixel is what the ray cast
   // finds through its centre (or the same depth, where two triangles meet on the ray).
   const arap::Mesh rest = asset(GetParam());
-  arap::Solver solver(rest);
-  const double lo = rest.positions.col(1).minCoeff(), hi = rest.positions.col(1).maxCoeff();
-  std::vector<int> fixed, handles;
-  for (int v = 0; v < rest.vertex_count(); ++v) {
-    if (rest.positions(v, 1) < lo + 0.1 * (hi - lo)) fixed.push_back(v);
-    else if (rest.positions(v, 1) > hi - 0.1 * (hi - lo)) handles.push_back(v);
-  }
-  solver.set_constraints(fixed, handles);
-  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
-  for (std::size_t i = 0; i < handles.size(); ++i)
-    targets.row(static_cast<Eigen::Index>(i)) = rest.positions.row(handles[i]) + Eigen::RowVector3d(0.4 * (hi - lo), 0, 0);
-  solver.set_targets(targets);
-  const arap::Positions deformed = solver.solve().positions;
+  const arap::Positions deformed = deformed_pose(rest, Eigen::RowVector3d(0.4, 0, 0));
   const int w = 200, h = 150;
   Scene& s = scene(rest, w, h);
   std::mt19937 rng(23);

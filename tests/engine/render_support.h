@@ -11,6 +11,7 @@
 
 #include "arap/diagnostics.h"
 #include "arap/mesh_io.h"
+#include "arap/solver.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
 #include "pinhole.h"
@@ -61,6 +62,23 @@ class Render : public test::VulkanTest {
 };
 
 inline arap::Mesh asset(const char* name) { return arap::load_mesh(arap::test::source_dir() / "assets" / name).mesh; }
+
+// A deformed pose: the bottom tenth (in y) fixed, the top tenth moved by `offset` times the height.
+inline arap::Positions deformed_pose(const arap::Mesh& rest, const Eigen::RowVector3d& offset) {
+  arap::Solver solver(rest);
+  const double lo = rest.positions.col(1).minCoeff(), hi = rest.positions.col(1).maxCoeff();
+  std::vector<int> fixed, handles;
+  for (int v = 0; v < rest.vertex_count(); ++v) {
+    if (rest.positions(v, 1) < lo + 0.1 * (hi - lo)) fixed.push_back(v);
+    else if (rest.positions(v, 1) > hi - 0.1 * (hi - lo)) handles.push_back(v);
+  }
+  solver.set_constraints(fixed, handles);
+  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
+  for (std::size_t k = 0; k < handles.size(); ++k)
+    targets.row(static_cast<Eigen::Index>(k)) = rest.positions.row(handles[k]) + offset * (hi - lo);
+  solver.set_targets(targets);
+  return solver.solve().positions;
+}
 
 inline Eigen::Vector3d eigen(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
 

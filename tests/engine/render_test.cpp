@@ -95,21 +95,7 @@ class Pick : public Render, public ::testing::WithParamInterface<const char*> {}
 
 TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
   const arap::Mesh rest = asset(GetParam());
-  // A deformed pose: fix the bottom tenth, move the top tenth sideways.
-  arap::Solver solver(rest);
-  const double lo = rest.positions.col(1).minCoeff(), hi = rest.positions.col(1).maxCoeff();
-  std::vector<int> fixed, handles;
-  for (int v = 0; v < rest.vertex_count(); ++v) {
-    if (rest.positions(v, 1) < lo + 0.1 * (hi - lo)) fixed.push_back(v);
-    else if (rest.positions(v, 1) > hi - 0.1 * (hi - lo)) handles.push_back(v);
-  }
-  solver.set_constraints(fixed, handles);
-  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
-  for (std::size_t k = 0; k < handles.size(); ++k)
-    targets.row(static_cast<Eigen::Index>(k)) =
-        rest.positions.row(handles[k]) + Eigen::RowVector3d(0.3 * (hi - lo), 0, 0.1 * (hi - lo));
-  solver.set_targets(targets);
-  const arap::Positions deformed = solver.solve().positions;
+  const arap::Positions deformed = deformed_pose(rest, Eigen::RowVector3d(0.3, 0, 0.1));
 
   const int w = 200, h = 150;
   Scene& s = scene(rest, w, h);

@@ -434,7 +434,7 @@ bool App::run_script() {
 void App::setup() {
   // The input first, so that a bad mesh, constraints file or script is reported before any window opens.
   if (!options_.script.empty()) script_ = load_script(options_.script);
-  if (options_.raster != "compute" && options_.raster != "hardware" && options_.raster != "auto")
+  if (!is_raster_name(options_.raster))
     throw std::runtime_error(fmt::format("raster '{}' is not one of compute, hardware, auto", options_.raster));
   const arap::Mesh first = load_for_editing(options_.mesh);
   std::optional<arap::Constraints> constraints;

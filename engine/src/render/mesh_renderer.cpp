@@ -61,15 +61,25 @@ constexpr vk::Scope compute_read_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
 
 uint32_t groups(int count, uint32_t size) { return (static_cast<uint32_t>(count) + size - 1) / size; }
 
+gpu::PickConstants pick_constants(const Ray& ray, int triangle_count) {
+  gpu::PickConstants pc{};
+  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
+  pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
+  pc.triangle_count = static_cast<uint32_t>(triangle_count);
+  return pc;
+}
+
 }  // namespace
 
 const char* to_string(Raster r) { return r == Raster::compute ? "compute" : "hardware"; }
 
+bool is_raster_name(const std::string& name) { return name == "compute" || name == "hardware" || name == "auto"; }
+
 Raster choose_raster(const std::string& name, const vk::Context& ctx) {
+  if (!is_raster_name(name)) throw std::invalid_argument("raster '" + name + "' is not one of compute, hardware, auto");
   if (name == "compute") return Raster::compute;
   if (name == "hardware") return Raster::hardware;
-  if (name == "auto") return ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU ? Raster::compute : Raster::hardware;
-  throw std::invalid_argument("raster '" + name + "' is not one of compute, hardware, auto");
+  return ctx.properties().deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU ? Raster::compute : Raster::hardware;  // auto
 }
 
 MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, const arap::Mesh& mesh)
@@ -342,10 +352,7 @@ void MeshRenderer::record_pick_visible(VkCommandBuffer cmd, int f, int x, int y,
 }
 
 void MeshRenderer::record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const {
-  gpu::PickConstants pc{};
-  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
-  pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
-  pc.triangle_count = static_cast<uint32_t>(triangle_count_);
+  const gpu::PickConstants pc = pick_constants(ray, triangle_count_);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
   vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
@@ -360,13 +367,10 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool 
     vkCmdResetQueryPool(cmd, queries_, q + QUERY_PICK_BEGIN, 2);
     vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_PICK_BEGIN);
   }
-  vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, 0xffffffffu);
+  vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, VISIBILITY_EMPTY);
   vk::buffer_barrier(cmd, fr.nearest.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT});
-  gpu::PickConstants pc{};
-  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
-  pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
-  pc.triangle_count = static_cast<uint32_t>(triangle_count_);
+  const gpu::PickConstants pc = pick_constants(ray, triangle_count_);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_layout_, 0, 1, &fr.pick_set, 0, nullptr);
   vkCmdPushConstants(cmd, pick_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
@@ -404,7 +408,6 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.dy = glm::vec4(glm::vec3(p01 - p00), 0.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
   pc.wire_colour = glm::vec4(s.wire_colour, 1.0f);
-  pc.background = glm::vec4(image.background[0], image.background[1], image.background[2], 1.0f);
   pc.width = e.width;
   pc.height = e.height;
   pc.bgra = image.format == VK_FORMAT_B8G8R8A8_UNORM ? 1u : 0u;

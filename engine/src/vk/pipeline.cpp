@@ -147,8 +147,8 @@ Pipeline make_graphics_pipeline(VkDevice device, const GraphicsPipelineDesc& d) 
   VkPipelineMultisampleStateCreateInfo multisample{VK_STRUCTURE_TYPE_PIPELINE_MULTISAMPLE_STATE_CREATE_INFO};
   multisample.rasterizationSamples = VK_SAMPLE_COUNT_1_BIT;
   VkPipelineDepthStencilStateCreateInfo depth{VK_STRUCTURE_TYPE_PIPELINE_DEPTH_STENCIL_STATE_CREATE_INFO};
-  depth.depthTestEnable = d.depth_test ? VK_TRUE : VK_FALSE;
-  depth.depthWriteEnable = d.depth_test ? VK_TRUE : VK_FALSE;
+  depth.depthTestEnable = VK_TRUE;
+  depth.depthWriteEnable = VK_TRUE;
   depth.depthCompareOp = d.depth_compare;
   VkPipelineColorBlendAttachmentState blend_attachment{};
   blend_attachment.colorWriteMask =

@@ -29,6 +29,7 @@ const char* to_string(Raster r);
 // "compute", "hardware" or "auto": compute on a CPU device (lavapipe, where the graphics pipeline's
 // single-threaded front end is the bottleneck), hardware on a GPU. Throws std::invalid_argument.
 Raster choose_raster(const std::string& name, const vk::Context& ctx);
+bool is_raster_name(const std::string& name);
 
 struct DrawSettings {
   Raster raster = Raster::hardware;

@@ -46,7 +46,6 @@ struct GraphicsPipelineDesc {
   std::vector<VertexBinding> bindings;  // binding i feeds location i
   VkPolygonMode polygon_mode = VK_POLYGON_MODE_FILL;
   bool depth_bias = false;  // pushes filled triangles back so that lines drawn over them win
-  bool depth_test = true;   // false: neither tested nor written (a full-screen pass)
   VkCompareOp depth_compare = VK_COMPARE_OP_LESS;
 };
 
