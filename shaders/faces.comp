@@ -7,16 +7,15 @@
 #include "shared.h"
 
 layout(local_size_x = NORMALS_GROUP) in;
-layout(std430, binding = NORMALS_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
-layout(std430, binding = NORMALS_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
-layout(std430, binding = NORMALS_BINDING_FACES) writeonly buffer Faces { vec4 faces[]; };
+layout(binding = NORMALS_BINDING_POSITIONS) uniform samplerBuffer positions;  // rgb32f
+layout(binding = NORMALS_BINDING_TRIANGLES) uniform usamplerBuffer triangles;  // rgb32ui
+layout(binding = NORMALS_BINDING_FACES, rgba32f) uniform writeonly imageBuffer faces;
 layout(push_constant) uniform Constants { NormalsConstants pc; };
-
-vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }
 
 void main() {
   uint t = gl_GlobalInvocationID.x;
   if (t >= pc.count) return;
-  vec3 a = position(triangles[3 * t]), b = position(triangles[3 * t + 1]), c = position(triangles[3 * t + 2]);
-  faces[t] = vec4(cross(b - a, c - a), 0.0);
+  uvec3 i = texelFetch(triangles, int(t)).xyz;
+  vec3 a = texelFetch(positions, int(i.x)).xyz, b = texelFetch(positions, int(i.y)).xyz, c = texelFetch(positions, int(i.z)).xyz;
+  imageStore(faces, int(t), vec4(cross(b - a, c - a), 0.0));
 }

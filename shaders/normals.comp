@@ -5,17 +5,18 @@
 #include "shared.h"
 
 layout(local_size_x = NORMALS_GROUP) in;
-layout(std430, binding = NORMALS_BINDING_OFFSETS) readonly buffer Offsets { uint offsets[]; };
-layout(std430, binding = NORMALS_BINDING_INCIDENT) readonly buffer Incident { uint incident[]; };
-layout(std430, binding = NORMALS_BINDING_NORMALS) writeonly buffer Normals { vec4 normals[]; };
-layout(std430, binding = NORMALS_BINDING_FACES) readonly buffer Faces { vec4 faces[]; };
+layout(binding = NORMALS_BINDING_OFFSETS) uniform usamplerBuffer offsets;    // r32ui
+layout(binding = NORMALS_BINDING_INCIDENT) uniform usamplerBuffer incident;  // r32ui
+layout(binding = NORMALS_BINDING_NORMALS, rgba32f) uniform writeonly imageBuffer normals;
+layout(binding = NORMALS_BINDING_FACES_READ) uniform samplerBuffer faces;  // rgba32f
 layout(push_constant) uniform Constants { NormalsConstants pc; };
 
 void main() {
   uint v = gl_GlobalInvocationID.x;
   if (v >= pc.count) return;
   vec3 sum = vec3(0.0);
-  for (uint q = offsets[v]; q < offsets[v + 1]; ++q) sum += faces[incident[q]].xyz;
+  uint end = texelFetch(offsets, int(v + 1)).x;
+  for (uint q = texelFetch(offsets, int(v)).x; q < end; ++q) sum += texelFetch(faces, int(texelFetch(incident, int(q)).x)).xyz;
   float len = length(sum);
-  normals[v] = vec4(len > 0.0 ? sum / len : vec3(0.0, 0.0, 1.0), 0.0);
+  imageStore(normals, int(v), vec4(len > 0.0 ? sum / len : vec3(0.0, 0.0, 1.0), 0.0));
 }

@@ -6,17 +6,17 @@
 #include "shared.h"
 
 layout(local_size_x = PROJECT_GROUP) in;
-layout(std430, binding = PROJECT_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
-layout(std430, binding = PROJECT_BINDING_SCREEN) writeonly buffer Screen { vec4 screen[]; };
-layout(std430, binding = PROJECT_BINDING_CLIP) writeonly buffer Clip { vec4 clip[]; };
+layout(binding = PROJECT_BINDING_POSITIONS) uniform samplerBuffer positions;  // rgb32f
+layout(binding = PROJECT_BINDING_SCREEN, rgba32f) uniform writeonly imageBuffer screen;
+layout(binding = PROJECT_BINDING_CLIP, rgba32f) uniform writeonly imageBuffer clip;
 layout(push_constant) uniform Constants { RasterConstants pc; };
 
 void main() {
   uint v = gl_GlobalInvocationID.x;
   if (v >= pc.count) return;
-  vec4 c = pc.view_projection * vec4(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2], 1.0);
-  clip[v] = c;
+  vec4 c = pc.view_projection * vec4(texelFetch(positions, int(v)).xyz, 1.0);
+  imageStore(clip, int(v), c);
   // Vulkan's viewport transform: NDC -1 is the image's left (top) edge.
   vec3 ndc = c.xyz / c.w;
-  screen[v] = vec4((ndc.x * 0.5 + 0.5) * float(pc.width), (ndc.y * 0.5 + 0.5) * float(pc.height), ndc.z, c.z);
+  imageStore(screen, int(v), vec4((ndc.x * 0.5 + 0.5) * float(pc.width), (ndc.y * 0.5 + 0.5) * float(pc.height), ndc.z, c.z));
 }

@@ -9,8 +9,8 @@
 #include "raster.glsl"
 
 layout(local_size_x = RASTER_GROUP) in;
-layout(std430, binding = RASTER_BINDING_SCREEN) readonly buffer Screen { vec4 screen[]; };
-layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(binding = RASTER_BINDING_SCREEN) uniform samplerBuffer screen;        // rgba32f
+layout(binding = RASTER_BINDING_TRIANGLES) uniform usamplerBuffer triangles;  // rgb32ui
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) buffer Large { uint large[]; };
 layout(std430, binding = RASTER_BINDING_DISPATCH) buffer Dispatch { DispatchArgs args; };
@@ -25,7 +25,8 @@ void defer(uint entry) {
 void main() {
   uint t = gl_GlobalInvocationID.x;
   if (t >= pc.count) return;
-  vec4 a = screen[triangles[3 * t]], b = screen[triangles[3 * t + 1]], c = screen[triangles[3 * t + 2]];
+  uvec3 i = texelFetch(triangles, int(t)).xyz;
+  vec4 a = texelFetch(screen, int(i.x)), b = texelFetch(screen, int(i.y)), c = texelFetch(screen, int(i.z));
   int before = int(a.w < 0.0) + int(b.w < 0.0) + int(c.w < 0.0);
   if (before == 3) return;  // wholly before the near plane
   if (before > 0) {

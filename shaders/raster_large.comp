@@ -9,9 +9,9 @@
 #include "raster.glsl"
 
 layout(local_size_x = LARGE_BLOCK, local_size_y = LARGE_BLOCK) in;
-layout(std430, binding = RASTER_BINDING_SCREEN) readonly buffer Screen { vec4 screen[]; };
-layout(std430, binding = RASTER_BINDING_CLIP) readonly buffer Clip { vec4 clip[]; };
-layout(std430, binding = RASTER_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
+layout(binding = RASTER_BINDING_SCREEN) uniform samplerBuffer screen;        // rgba32f
+layout(binding = RASTER_BINDING_CLIP) uniform samplerBuffer clip;            // rgba32f
+layout(binding = RASTER_BINDING_TRIANGLES) uniform usamplerBuffer triangles;  // rgb32ui
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) readonly buffer Large { uint large[]; };
 layout(std430, binding = RASTER_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
@@ -25,7 +25,7 @@ vec3 near_point(uint i, uint j) {
     i = j;
     j = k;
   }
-  vec4 p = clip[i], q = clip[j];
+  vec4 p = texelFetch(clip, int(i)), q = texelFetch(clip, int(j));
   vec4 m = mix(p, q, p.z / (p.z - q.z));
   vec2 ndc = m.xy / m.w;
   return vec3((ndc.x * 0.5 + 0.5) * float(pc.width), (ndc.y * 0.5 + 0.5) * float(pc.height), 0.0);
@@ -34,8 +34,9 @@ vec3 near_point(uint i, uint j) {
 // The screen triangle of an entry: the triangle itself, or one half of what the near plane leaves.
 void entry_triangle(uint entry, out vec3 p0, out vec3 p1, out vec3 p2) {
   uint t = entry >> 1;
-  uint v[3] = uint[3](triangles[3 * t], triangles[3 * t + 1], triangles[3 * t + 2]);
-  vec4 s[3] = vec4[3](screen[v[0]], screen[v[1]], screen[v[2]]);
+  uvec3 i = texelFetch(triangles, int(t)).xyz;
+  uint v[3] = uint[3](i.x, i.y, i.z);
+  vec4 s[3] = vec4[3](texelFetch(screen, int(v[0])), texelFetch(screen, int(v[1])), texelFetch(screen, int(v[2])));
   p0 = s[0].xyz;
   p1 = s[1].xyz;
   p2 = s[2].xyz;

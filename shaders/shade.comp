@@ -7,34 +7,37 @@
 // packed in the target's byte order and copied into its image. (A full-screen fragment pass doing the same cost 4x more on lavapipe:
 // docs/PERFORMANCE.md.)
 #extension GL_GOOGLE_include_directive : require
-#extension GL_ARB_gpu_shader_int64 : require
 #include "shared.h"
 #include "shading.glsl"
 #include "ray_triangle.glsl"
 
-layout(std430, binding = SHADE_BINDING_VISIBILITY) readonly buffer Visibility { uint64_t visibility[]; };
-layout(std430, binding = SHADE_BINDING_TRIANGLES) readonly buffer Triangles { uint triangles[]; };
-layout(std430, binding = SHADE_BINDING_POSITIONS) readonly buffer Positions { float positions[]; };
-layout(std430, binding = SHADE_BINDING_NORMALS) readonly buffer Normals { vec4 normals[]; };
-layout(std430, binding = SHADE_BINDING_FLAGS) readonly buffer Flags { uint flags[]; };
-layout(std430, binding = SHADE_BINDING_COLOUR) writeonly buffer Colour { uint colour_out[]; };
-layout(std430, binding = SHADE_BINDING_TILE_LIST) readonly buffer TileList { uint tile_list[]; };
+layout(binding = SHADE_BINDING_VISIBILITY) uniform usamplerBuffer visibility;  // rg32ui: triangle, depth
+layout(binding = SHADE_BINDING_TRIANGLES) uniform usamplerBuffer triangles;    // rgb32ui
+layout(binding = SHADE_BINDING_POSITIONS) uniform samplerBuffer positions;     // rgb32f
+layout(binding = SHADE_BINDING_NORMALS) uniform samplerBuffer normals;         // rgba32f
+layout(binding = SHADE_BINDING_FLAGS) uniform usamplerBuffer flags;            // r32ui
+layout(binding = SHADE_BINDING_COLOUR, r32ui) uniform writeonly uimageBuffer colour_out;
+layout(binding = SHADE_BINDING_TILE_LIST) uniform usamplerBuffer tile_list;    // r32ui
 layout(std430, binding = SHADE_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
 layout(local_size_x = SHADE_TILE, local_size_y = SHADE_TILE) in;
 layout(push_constant) uniform Constants { ShadeConstants pc; };
 // A pipeline each: llvmpipe runs a branch's code even where every lane skips it.
 layout(constant_id = 0) const bool WIREFRAME = false;
 
-vec3 position(uint v) { return vec3(positions[3 * v], positions[3 * v + 1], positions[3 * v + 2]); }
+vec3 position(uint v) { return texelFetch(positions, int(v)).xyz; }
+uint flag(uint v) { return texelFetch(flags, int(v)).x; }
+vec3 normal_of(uint v) { return texelFetch(normals, int(v)).xyz; }
 
-void write(uint i, vec3 rgb) { colour_out[i] = packUnorm4x8(pc.bgra != 0u ? vec4(rgb.bgr, 1.0) : vec4(rgb, 1.0)); }
+void write(uint i, vec3 rgb) {
+  imageStore(colour_out, int(i), uvec4(packUnorm4x8(pc.bgra != 0u ? vec4(rgb.bgr, 1.0) : vec4(rgb, 1.0))));
+}
 
 void shade(uvec2 pixel) {
   uint i = pixel.y * pc.width + pixel.x;
-  uint64_t key = visibility[i];
-  if (uint(key >> 32) == VISIBILITY_EMPTY) return;  // the background, filled beforehand
-  uint t = uint(key & 0xffffffffUL);
-  uint i0 = triangles[3 * t], i1 = triangles[3 * t + 1], i2 = triangles[3 * t + 2];
+  uvec2 key = texelFetch(visibility, int(i)).xy;
+  if (key.y == VISIBILITY_EMPTY) return;  // the background, filled beforehand
+  uvec3 corner = texelFetch(triangles, int(key.x)).xyz;
+  uint i0 = corner.x, i1 = corner.y, i2 = corner.z;
   vec3 a = position(i0), b = position(i1), c = position(i2);
   vec2 centre = vec2(pixel) + 0.5;
   vec3 direction = pc.d0.xyz + centre.x * pc.dx.xyz + centre.y * pc.dy.xyz;
@@ -42,9 +45,9 @@ void shade(uvec2 pixel) {
   vec3 u = plane_u(h, direction);
   float s = u.x + u.y + u.z;
   vec3 w = u / s;
-  vec3 colour = w.x * state_colour(flags[i0], pc.base_colour.rgb) + w.y * state_colour(flags[i1], pc.base_colour.rgb) +
-                w.z * state_colour(flags[i2], pc.base_colour.rgb);
-  vec3 normal = w.x * normals[i0].xyz + w.y * normals[i1].xyz + w.z * normals[i2].xyz;
+  vec3 colour = w.x * state_colour(flag(i0), pc.base_colour.rgb) + w.y * state_colour(flag(i1), pc.base_colour.rgb) +
+                w.z * state_colour(flag(i2), pc.base_colour.rgb);
+  vec3 normal = w.x * normal_of(i0) + w.y * normal_of(i1) + w.z * normal_of(i2);
   colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz);
   if (WIREFRAME) {
     // Each barycentric is a ratio of functions affine in the pixel, u_i / sum; its gradient in pixels
@@ -61,7 +64,7 @@ void shade(uvec2 pixel) {
 void main() {
   uint tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE;
   for (uint e = gl_WorkGroupID.x; e < args.count; e += gl_NumWorkGroups.x) {
-    uint tile = tile_list[e];
+    uint tile = texelFetch(tile_list, int(e)).x;
     uvec2 pixel = uvec2(tile % tiles_x, tile / tiles_x) * SHADE_TILE + gl_LocalInvocationID.xy;
     if (pixel.x < pc.width && pixel.y < pc.height) shade(pixel);
   }

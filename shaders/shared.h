@@ -19,14 +19,18 @@ using uint = std::uint32_t;
 #define VERTEX_SELECTED 8u
 
 // Descriptor bindings (set 0) of each compute pass, and how many it has. The C++ side writes the sets by
-// these names, the shaders declare their buffers by them: a binding cannot be matched by hand.
+// these names, the shaders declare their buffers by them: a binding cannot be matched by hand. The hot
+// passes read through texel buffers and write through storage texel buffers, not storage buffers:
+// llvmpipe turns a storage-buffer access into a loop over the SIMD lanes with a branch per lane and
+// component, and a texel fetch into one vector gather (docs/PERFORMANCE.md: about half the time).
 #define NORMALS_BINDING_POSITIONS 0
 #define NORMALS_BINDING_TRIANGLES 1
 #define NORMALS_BINDING_OFFSETS 2
 #define NORMALS_BINDING_INCIDENT 3
 #define NORMALS_BINDING_NORMALS 4
-#define NORMALS_BINDING_FACES 5
-#define NORMALS_BINDINGS 6
+#define NORMALS_BINDING_FACES 5       // written by faces.comp
+#define NORMALS_BINDING_FACES_READ 6  // the same buffer, read by normals.comp
+#define NORMALS_BINDINGS 7
 #define PICK_BINDING_POSITIONS 0
 #define PICK_BINDING_TRIANGLES 1
 #define PICK_BINDING_NEAREST 2
@@ -49,7 +53,8 @@ using uint = std::uint32_t;
 #define RASTER_BINDING_DISPATCH 5
 #define RASTER_BINDING_TILE_LIST 6
 #define RASTER_BINDING_SHADE_DISPATCH 7
-#define RASTER_BINDINGS 8
+#define RASTER_BINDING_VISIBILITY_READ 8  // the visibility buffer as two words per pixel, for tiles.comp
+#define RASTER_BINDINGS 9
 #define SHADE_BINDING_VISIBILITY 0
 #define SHADE_BINDING_TRIANGLES 1
 #define SHADE_BINDING_POSITIONS 2

@@ -3,11 +3,10 @@
 // invocation per tile reads its pixels of the visibility buffer. (The raster passes marking the tiles
 // they touched instead cost more than the rest of raster.comp together on lavapipe: a store in a loop.)
 #extension GL_GOOGLE_include_directive : require
-#extension GL_ARB_gpu_shader_int64 : require
 #include "shared.h"
 
 layout(local_size_x = TILES_GROUP) in;
-layout(std430, binding = RASTER_BINDING_VISIBILITY) readonly buffer Visibility { uint64_t visibility[]; };
+layout(binding = RASTER_BINDING_VISIBILITY_READ) uniform usamplerBuffer visibility;  // rg32ui: triangle, depth
 layout(std430, binding = RASTER_BINDING_TILE_LIST) writeonly buffer TileList { uint tile_list[]; };
 layout(std430, binding = RASTER_BINDING_SHADE_DISPATCH) buffer Dispatch { DispatchArgs args; };
 layout(push_constant) uniform Constants { RasterConstants pc; };
@@ -20,7 +19,7 @@ void main() {
   uvec2 end = min(origin + SHADE_TILE, uvec2(pc.width, pc.height));
   bool covered = false;
   for (uint y = origin.y; y < end.y && !covered; ++y)
-    for (uint x = origin.x; x < end.x && !covered; ++x) covered = uint(visibility[y * pc.width + x] >> 32) != VISIBILITY_EMPTY;
+    for (uint x = origin.x; x < end.x && !covered; ++x) covered = texelFetch(visibility, int(y * pc.width + x)).y != VISIBILITY_EMPTY;
   if (!covered) return;
   uint i = atomicAdd(args.count, 1u);
   tile_list[i] = tile;

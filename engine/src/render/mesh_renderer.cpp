@@ -2,7 +2,10 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 #include <glm/gtc/packing.hpp>
+#include <array>
+#include <span>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "engine/vk/barrier.h"
@@ -24,25 +27,80 @@ namespace engine {
 
 namespace {
 
+// Each set's descriptor type per binding (shared.h's names), as its shaders declare them: texel buffers
+// (texelFetch) for what the hot passes read, storage texel buffers (imageStore) for what they write,
+// storage buffers for atomics, indirect arguments and the passes that run once a frame.
+constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, texels = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
+                           image = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+constexpr std::array<VkDescriptorType, NORMALS_BINDINGS> normals_types{texels, texels, texels, texels, image, image, texels};
+constexpr std::array<VkDescriptorType, PICK_BINDINGS> pick_types{storage, storage, storage};
+constexpr std::array<VkDescriptorType, RESOLVE_BINDINGS> resolve_types{storage, storage, storage, storage};
+constexpr std::array<VkDescriptorType, PROJECT_BINDINGS> project_types{texels, image, image};
+constexpr std::array<VkDescriptorType, RASTER_BINDINGS> raster_types{texels,  texels,  texels,  storage, storage,
+                                                                     storage, storage, storage, texels};
+constexpr std::array<VkDescriptorType, SHADE_BINDINGS> shade_types{texels, texels, texels, texels,
+                                                                   texels, image,  texels, storage};
+
+// One descriptor: a buffer for a storage-buffer binding, a view for a texel-buffer one.
 struct Binding {
   uint32_t index;  // a *_BINDING_* name of shared.h
   VkBuffer buffer;
+  VkBufferView view = VK_NULL_HANDLE;
 };
 
-void write_storage_set(VkDevice device, VkDescriptorSet set, std::initializer_list<Binding> bindings) {
-  std::vector<VkDescriptorBufferInfo> infos;
-  for (const Binding& b : bindings) infos.push_back({b.buffer, 0, VK_WHOLE_SIZE});
+void write_set(VkDevice device, VkDescriptorSet set, std::span<const VkDescriptorType> types,
+               std::initializer_list<Binding> bindings) {
+  std::vector<VkDescriptorBufferInfo> infos(bindings.size());
   std::vector<VkWriteDescriptorSet> writes;
-  for (std::size_t i = 0; i < infos.size(); ++i) {
+  for (std::size_t i = 0; i < bindings.size(); ++i) {
+    const Binding& b = bindings.begin()[i];
     VkWriteDescriptorSet w{VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
     w.dstSet = set;
-    w.dstBinding = bindings.begin()[i].index;
+    w.dstBinding = b.index;
     w.descriptorCount = 1;
-    w.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-    w.pBufferInfo = &infos[i];
+    w.descriptorType = types[b.index];
+    infos[i] = {b.buffer, 0, VK_WHOLE_SIZE};
+    if (w.descriptorType == storage)
+      w.pBufferInfo = &infos[i];
+    else
+      w.pTexelBufferView = &b.view;
     writes.push_back(w);
   }
   vkUpdateDescriptorSets(device, static_cast<uint32_t>(writes.size()), writes.data(), 0, nullptr);
+}
+
+// The pool for `sets` of each layout.
+vk::DescriptorPool make_pool(VkDevice device, std::initializer_list<std::pair<std::span<const VkDescriptorType>, uint32_t>> sets) {
+  std::vector<VkDescriptorPoolSize> sizes{{storage, 0}, {texels, 0}, {image, 0}};
+  uint32_t count = 0;
+  for (const auto& [types, n] : sets) {
+    count += n;
+    for (VkDescriptorType t : types)
+      for (VkDescriptorPoolSize& s : sizes)
+        if (s.type == t) s.descriptorCount += n;
+  }
+  VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
+  info.maxSets = count;
+  info.poolSizeCount = static_cast<uint32_t>(sizes.size());
+  info.pPoolSizes = sizes.data();
+  VkDescriptorPool pool;
+  VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
+  return {device, pool};
+}
+
+// The compute raster reads vertices and triangles as three-component texels, which Vulkan leaves optional.
+void require_texel_formats(const vk::Context& ctx, std::size_t elements) {
+  for (VkFormat format : {VK_FORMAT_R32G32B32_SFLOAT, VK_FORMAT_R32G32B32_UINT}) {
+    VkFormatProperties p;
+    vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), format, &p);
+    if (!(p.bufferFeatures & VK_FORMAT_FEATURE_UNIFORM_TEXEL_BUFFER_BIT))
+      throw std::runtime_error(std::string(ctx.properties().deviceName) + " cannot read 3 x 32-bit texel buffers (format " +
+                               std::to_string(format) + "), which the renderer needs");
+  }
+  if (elements > ctx.properties().limits.maxTexelBufferElements)
+    throw std::runtime_error("the mesh has " + std::to_string(elements) + " vertices or triangles, more than " +
+                             std::string(ctx.properties().deviceName) + "'s texel buffer limit of " +
+                             std::to_string(ctx.properties().limits.maxTexelBufferElements));
 }
 
 VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescriptorSetLayout layout) {
@@ -86,6 +144,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     : ctx_(ctx), vertex_count_(mesh.vertex_count()), triangle_count_(mesh.triangle_count()) {
   VkDevice device = ctx.device();
   const auto n = static_cast<std::size_t>(vertex_count_), m = static_cast<std::size_t>(triangle_count_);
+  require_texel_formats(ctx, 3 * m);
   // Static data: triangles, and each vertex's incident triangles (CSR) for the normals gather.
   std::vector<uint32_t> tris(3 * m), offsets(n + 1, 0), incident(3 * m);
   for (std::size_t f = 0; f < m; ++f)
@@ -97,70 +156,80 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
   for (std::size_t f = 0; f < m; ++f)
     for (int k = 0; k < 3; ++k) incident[fill[tris[3 * f + static_cast<std::size_t>(k)]]++] = static_cast<uint32_t>(f);
-  triangles_ =
-      vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  constexpr VkBufferUsageFlags read = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
+  constexpr VkBufferUsageFlags read_write = read | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+  triangles_ = vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | read);
+  offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, read);
+  incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, read);
 
-  normals_layout_ = vk::make_storage_layout(device, NORMALS_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  pick_layout_ = vk::make_storage_layout(device, PICK_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  resolve_layout_ = vk::make_storage_layout(device, RESOLVE_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  project_layout_ = vk::make_storage_layout(device, PROJECT_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  raster_layout_ = vk::make_storage_layout(device, RASTER_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  shade_layout_ = vk::make_storage_layout(device, SHADE_BINDINGS, VK_SHADER_STAGE_COMPUTE_BIT);
-  pool_ = vk::make_descriptor_pool(
-      device,
-      {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER,
-        (NORMALS_BINDINGS + PICK_BINDINGS + RESOLVE_BINDINGS + PROJECT_BINDINGS + SHADE_BINDINGS) * frames_in_flight +
-            RASTER_BINDINGS}},
-      5 * frames_in_flight + 1);
-  faces_ = vk::Buffer(ctx, m * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
-  screen_ = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
-  clip_ = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  normals_layout_ = vk::make_layout(device, normals_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  pick_layout_ = vk::make_layout(device, pick_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  resolve_layout_ = vk::make_layout(device, resolve_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  project_layout_ = vk::make_layout(device, project_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  raster_layout_ = vk::make_layout(device, raster_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  shade_layout_ = vk::make_layout(device, shade_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  pool_ = make_pool(device, {{normals_types, frames_in_flight},
+                             {pick_types, frames_in_flight},
+                             {resolve_types, frames_in_flight},
+                             {project_types, frames_in_flight},
+                             {shade_types, frames_in_flight},
+                             {raster_types, 1}});
+  faces_ = vk::Buffer(ctx, m * 16, read_write, false);
+  screen_ = vk::Buffer(ctx, n * 16, read_write, false);
+  clip_ = vk::Buffer(ctx, n * 16, read_write, false);
   large_ = vk::Buffer(ctx, 2 * m * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);  // at most two halves per triangle
   constexpr VkBufferUsageFlags dispatch_usage =
       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
   shade_dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
   raster_set_ = allocate_set(device, pool_, raster_layout_);
+  const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
+                     faces_texels = view(views_, faces_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
+                     screen_texels = view(views_, screen_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
+                     clip_texels = view(views_, clip_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
 
   for (Frame& fr : frames_) {
-    fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
-    fr.normals = vk::Buffer(
-        ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
-        false);
+    fr.positions = vk::Buffer(ctx, n * 12, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | read, true);
+    fr.flags = vk::Buffer(ctx, n * 4, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | read, true);
+    fr.normals = vk::Buffer(ctx, n * 16, VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | read_write, false);
     fr.nearest = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
     fr.pick_result = vk::Buffer(ctx, sizeof(gpu::PickResult), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
     std::fill_n(fr.flags.as<uint32_t>(), n, 0u);
     *fr.pick_result.as<gpu::PickResult>() = {};
+    fr.positions_texels = view(views_, fr.positions.handle(), VK_FORMAT_R32G32B32_SFLOAT);
+    fr.flags_texels = view(views_, fr.flags.handle(), VK_FORMAT_R32_UINT);
+    fr.normals_texels = view(views_, fr.normals.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
     fr.normals_set = allocate_set(device, pool_, normals_layout_);
     fr.pick_set = allocate_set(device, pool_, pick_layout_);
     fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
     fr.project_set = allocate_set(device, pool_, project_layout_);
     fr.shade_set = allocate_set(device, pool_, shade_layout_);
-    write_storage_set(device, fr.project_set,
-                      {{PROJECT_BINDING_POSITIONS, fr.positions.handle()},
-                       {PROJECT_BINDING_SCREEN, screen_.handle()},
-                       {PROJECT_BINDING_CLIP, clip_.handle()}});
-    write_storage_set(device, fr.normals_set,
-                      {{NORMALS_BINDING_POSITIONS, fr.positions.handle()},
-                       {NORMALS_BINDING_TRIANGLES, triangles_.handle()},
-                       {NORMALS_BINDING_OFFSETS, offsets_.handle()},
-                       {NORMALS_BINDING_INCIDENT, incident_.handle()},
-                       {NORMALS_BINDING_NORMALS, fr.normals.handle()},
-                       {NORMALS_BINDING_FACES, faces_.handle()}});
-    write_storage_set(device, fr.pick_set,
-                      {{PICK_BINDING_POSITIONS, fr.positions.handle()},
-                       {PICK_BINDING_TRIANGLES, triangles_.handle()},
-                       {PICK_BINDING_NEAREST, fr.nearest.handle()}});
-    write_storage_set(device, fr.resolve_set,
-                      {{RESOLVE_BINDING_POSITIONS, fr.positions.handle()},
-                       {RESOLVE_BINDING_TRIANGLES, triangles_.handle()},
-                       {RESOLVE_BINDING_NEAREST, fr.nearest.handle()},
-                       {RESOLVE_BINDING_RESULT, fr.pick_result.handle()}});
+    write_set(device, fr.project_set, project_types,
+              {{PROJECT_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
+               {PROJECT_BINDING_SCREEN, screen_.handle(), screen_texels},
+               {PROJECT_BINDING_CLIP, clip_.handle(), clip_texels}});
+    write_set(device, fr.normals_set, normals_types,
+              {{NORMALS_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
+               {NORMALS_BINDING_TRIANGLES, triangles_.handle(), triangle_texels},
+               {NORMALS_BINDING_OFFSETS, offsets_.handle(), view(views_, offsets_.handle(), VK_FORMAT_R32_UINT)},
+               {NORMALS_BINDING_INCIDENT, incident_.handle(), view(views_, incident_.handle(), VK_FORMAT_R32_UINT)},
+               {NORMALS_BINDING_NORMALS, fr.normals.handle(), fr.normals_texels},
+               {NORMALS_BINDING_FACES, faces_.handle(), faces_texels},
+               {NORMALS_BINDING_FACES_READ, faces_.handle(), faces_texels}});
+    write_set(device, fr.pick_set, pick_types,
+              {{PICK_BINDING_POSITIONS, fr.positions.handle()},
+               {PICK_BINDING_TRIANGLES, triangles_.handle()},
+               {PICK_BINDING_NEAREST, fr.nearest.handle()}});
+    write_set(device, fr.resolve_set, resolve_types,
+              {{RESOLVE_BINDING_POSITIONS, fr.positions.handle()},
+               {RESOLVE_BINDING_TRIANGLES, triangles_.handle()},
+               {RESOLVE_BINDING_NEAREST, fr.nearest.handle()},
+               {RESOLVE_BINDING_RESULT, fr.pick_result.handle()}});
     set_positions(static_cast<int>(&fr - frames_.data()), mesh.positions);
   }
+  triangle_texels_ = triangle_texels;
+  screen_texels_ = screen_texels;
+  clip_texels_ = clip_texels;
 
   normals_pipeline_layout_ =
       vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
@@ -211,37 +280,53 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
 
 void MeshRenderer::resize_visibility(VkExtent2D extent) {
   if (extent.width == visibility_extent_.width && extent.height == visibility_extent_.height && visibility_) return;
-  // Rare (a resize): the old buffer and the sets that name it may be in use by a frame in flight.
+  const VkDeviceSize pixels = VkDeviceSize{extent.width} * extent.height;
+  if (pixels > ctx_.properties().limits.maxTexelBufferElements)
+    throw std::runtime_error("a " + std::to_string(extent.width) + "x" + std::to_string(extent.height) +
+                             " image has more pixels than the compute raster's limit on " + ctx_.properties().deviceName +
+                             " (" + std::to_string(ctx_.properties().limits.maxTexelBufferElements) + "): use --raster hardware");
+  // Rare (a resize): the old buffers, their views and the sets that name them may be in use by a frame in flight.
   vkDeviceWaitIdle(ctx_.device());
-  visibility_ =
-      vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 8,
-                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT, false);
-  colour_ =
-      vk::Buffer(ctx_, VkDeviceSize{extent.width} * extent.height * 4,
-                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+  extent_views_.clear();
+  constexpr VkBufferUsageFlags texel_usage = VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
+  visibility_ = vk::Buffer(
+      ctx_, pixels * 8,
+      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+          VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+      false);
+  colour_ = vk::Buffer(ctx_, pixels * 4, texel_usage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
   const VkDeviceSize tiles =
       VkDeviceSize{(extent.width + SHADE_TILE - 1) / SHADE_TILE} * ((extent.height + SHADE_TILE - 1) / SHADE_TILE);
-  tile_list_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
+  tile_list_ = vk::Buffer(ctx_, tiles * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, false);
   visibility_extent_ = extent;
-  write_storage_set(ctx_.device(), raster_set_,
-                    {{RASTER_BINDING_SCREEN, screen_.handle()},
-                     {RASTER_BINDING_CLIP, clip_.handle()},
-                     {RASTER_BINDING_TRIANGLES, triangles_.handle()},
-                     {RASTER_BINDING_VISIBILITY, visibility_.handle()},
-                     {RASTER_BINDING_LARGE, large_.handle()},
-                     {RASTER_BINDING_DISPATCH, dispatch_.handle()},
-                     {RASTER_BINDING_TILE_LIST, tile_list_.handle()},
-                     {RASTER_BINDING_SHADE_DISPATCH, shade_dispatch_.handle()}});
+  const VkBufferView visibility_words = view(extent_views_, visibility_.handle(), VK_FORMAT_R32G32_UINT),
+                     tile_texels = view(extent_views_, tile_list_.handle(), VK_FORMAT_R32_UINT),
+                     colour_texels = view(extent_views_, colour_.handle(), VK_FORMAT_R32_UINT);
+  write_set(ctx_.device(), raster_set_, raster_types,
+            {{RASTER_BINDING_SCREEN, screen_.handle(), screen_texels_},
+             {RASTER_BINDING_CLIP, clip_.handle(), clip_texels_},
+             {RASTER_BINDING_TRIANGLES, triangles_.handle(), triangle_texels_},
+             {RASTER_BINDING_VISIBILITY, visibility_.handle()},
+             {RASTER_BINDING_LARGE, large_.handle()},
+             {RASTER_BINDING_DISPATCH, dispatch_.handle()},
+             {RASTER_BINDING_TILE_LIST, tile_list_.handle()},
+             {RASTER_BINDING_SHADE_DISPATCH, shade_dispatch_.handle()},
+             {RASTER_BINDING_VISIBILITY_READ, visibility_.handle(), visibility_words}});
   for (const Frame& fr : frames_)
-    write_storage_set(ctx_.device(), fr.shade_set,
-                      {{SHADE_BINDING_VISIBILITY, visibility_.handle()},
-                       {SHADE_BINDING_TRIANGLES, triangles_.handle()},
-                       {SHADE_BINDING_POSITIONS, fr.positions.handle()},
-                       {SHADE_BINDING_NORMALS, fr.normals.handle()},
-                       {SHADE_BINDING_FLAGS, fr.flags.handle()},
-                       {SHADE_BINDING_COLOUR, colour_.handle()},
-                       {SHADE_BINDING_TILE_LIST, tile_list_.handle()},
-                       {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()}});
+    write_set(ctx_.device(), fr.shade_set, shade_types,
+              {{SHADE_BINDING_VISIBILITY, visibility_.handle(), visibility_words},
+               {SHADE_BINDING_TRIANGLES, triangles_.handle(), triangle_texels_},
+               {SHADE_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
+               {SHADE_BINDING_NORMALS, fr.normals.handle(), fr.normals_texels},
+               {SHADE_BINDING_FLAGS, fr.flags.handle(), fr.flags_texels},
+               {SHADE_BINDING_COLOUR, colour_.handle(), colour_texels},
+               {SHADE_BINDING_TILE_LIST, tile_list_.handle(), tile_texels},
+               {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()}});
+}
+
+VkBufferView MeshRenderer::view(std::vector<vk::BufferView>& owner, VkBuffer buffer, VkFormat format) const {
+  owner.push_back(vk::make_buffer_view(ctx_.device(), buffer, format));
+  return owner.back();
 }
 
 MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest

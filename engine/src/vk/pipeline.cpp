@@ -13,11 +13,11 @@ ShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t byte
   return {device, module};
 }
 
-DescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages) {
-  std::vector<VkDescriptorSetLayoutBinding> bindings(count);
-  for (uint32_t i = 0; i < count; ++i) bindings[i] = {i, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, stages, nullptr};
+DescriptorSetLayout make_layout(VkDevice device, std::span<const VkDescriptorType> types, VkShaderStageFlags stages) {
+  std::vector<VkDescriptorSetLayoutBinding> bindings(types.size());
+  for (uint32_t i = 0; i < types.size(); ++i) bindings[i] = {i, types[i], 1, stages, nullptr};
   VkDescriptorSetLayoutCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-  info.bindingCount = count;
+  info.bindingCount = static_cast<uint32_t>(bindings.size());
   info.pBindings = bindings.data();
   VkDescriptorSetLayout layout;
   VK_CHECK(vkCreateDescriptorSetLayout(device, &info, nullptr, &layout));
@@ -98,6 +98,16 @@ ImageView make_image_view(VkDevice device, VkImage image, VkFormat format, VkIma
   info.subresourceRange = {aspect, 0, 1, 0, 1};
   VkImageView view;
   VK_CHECK(vkCreateImageView(device, &info, nullptr, &view));
+  return {device, view};
+}
+
+BufferView make_buffer_view(VkDevice device, VkBuffer buffer, VkFormat format) {
+  VkBufferViewCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  info.buffer = buffer;
+  info.format = format;
+  info.range = VK_WHOLE_SIZE;
+  VkBufferView view;
+  VK_CHECK(vkCreateBufferView(device, &info, nullptr, &view));
   return {device, view};
 }
 

@@ -101,8 +101,11 @@ class MeshRenderer {
     bool computed = false;  // the last frame recorded here used the compute raster
     VkDescriptorSet normals_set = VK_NULL_HANDLE, pick_set = VK_NULL_HANDLE, resolve_set = VK_NULL_HANDLE,
                     project_set = VK_NULL_HANDLE, shade_set = VK_NULL_HANDLE;
+    VkBufferView positions_texels = VK_NULL_HANDLE, flags_texels = VK_NULL_HANDLE, normals_texels = VK_NULL_HANDLE;  // views_ own them
   };
   void resize_visibility(VkExtent2D extent);
+  // A view of `buffer` as texels of `format`, owned by `owner`.
+  VkBufferView view(std::vector<vk::BufferView>& owner, VkBuffer buffer, VkFormat format) const;
   void record_raster(VkCommandBuffer cmd, const DrawSettings& settings) const;
   void record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const;
 
@@ -113,6 +116,10 @@ class MeshRenderer {
   // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
   // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
   vk::Buffer faces_, screen_, clip_, visibility_, colour_, tile_list_, large_, dispatch_, shade_dispatch_;
+  // Texel views of those buffers (after them: destroyed first): of the mesh's buffers, and of the buffers
+  // sized by the image, remade with them.
+  std::vector<vk::BufferView> views_, extent_views_;
+  VkBufferView triangle_texels_ = VK_NULL_HANDLE, screen_texels_ = VK_NULL_HANDLE, clip_texels_ = VK_NULL_HANDLE;
   VkExtent2D visibility_extent_{0, 0};
   uint32_t large_threshold_ = 1024;  // measured: docs/PERFORMANCE.md
   VkDescriptorSet raster_set_ = VK_NULL_HANDLE;

@@ -50,6 +50,7 @@ using QueryPool = Owned<VkQueryPool, vkDestroyQueryPool>;
 using RenderPass = Owned<VkRenderPass, vkDestroyRenderPass>;
 using Framebuffer = Owned<VkFramebuffer, vkDestroyFramebuffer>;
 using ImageView = Owned<VkImageView, vkDestroyImageView>;
+using BufferView = Owned<VkBufferView, vkDestroyBufferView>;
 using Fence = Owned<VkFence, vkDestroyFence>;
 using Semaphore = Owned<VkSemaphore, vkDestroySemaphore>;
 using Swapchain = Owned<VkSwapchainKHR, vkDestroySwapchainKHR>;

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <initializer_list>
+#include <span>
 #include <vector>
 
 #include "engine/vk/owned.h"
@@ -14,8 +15,8 @@ namespace engine::vk {
 
 ShaderModule make_shader(VkDevice device, const uint32_t* code, std::size_t bytes);
 
-// A descriptor set layout of `count` storage buffers at bindings 0..count-1, for `stages`.
-DescriptorSetLayout make_storage_layout(VkDevice device, uint32_t count, VkShaderStageFlags stages);
+// A descriptor set layout whose binding i holds one descriptor of types[i], for `stages`.
+DescriptorSetLayout make_layout(VkDevice device, std::span<const VkDescriptorType> types, VkShaderStageFlags stages);
 
 // A pipeline layout with one set layout (or none) and one push-constant range of `push_bytes`.
 PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, uint32_t push_bytes,
@@ -31,6 +32,7 @@ QueryPool make_timestamp_pool(VkDevice device, uint32_t count);  // reset from t
 Fence make_fence(VkDevice device, bool signalled);
 Semaphore make_semaphore(VkDevice device);
 ImageView make_image_view(VkDevice device, VkImage image, VkFormat format, VkImageAspectFlags aspect);
+BufferView make_buffer_view(VkDevice device, VkBuffer buffer, VkFormat format);  // the whole buffer
 Framebuffer make_framebuffer(VkDevice device, VkRenderPass pass, std::initializer_list<VkImageView> attachments,
                              VkExtent2D extent);
 
