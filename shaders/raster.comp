@@ -44,9 +44,10 @@ void main() {
     defer(t << 1);
     return;
   }
-  for (int y = box.y; y <= box.w; ++y)
-    for (int x = box.x; x <= box.z; ++x) {
-      uint64_t key;
-      if (cover(r, ivec2(x, y), t, key)) atomicMin(visibility[uint(y) * pc.width + uint(x)], key);
-    }
+  // One loop over the box's pixels, not one per row: in SIMD a loop runs as long as its longest lane, and
+  // nested loops as long as the tallest box times the widest one.
+  for (ivec2 p = box.xy; p.y <= box.w; p = p.x < box.z ? ivec2(p.x + 1, p.y) : ivec2(box.x, p.y + 1)) {
+    uint64_t key;
+    if (cover(r, p, t, key)) atomicMin(visibility[uint(p.y) * pc.width + uint(p.x)], key);
+  }
 }
