@@ -19,6 +19,7 @@ add_library(arap_core
   src/rotation_batch.cpp
   src/ordering.cpp
   src/solver.cpp
+  src/anderson.cpp
   src/subdivide.cpp
   src/thread_pool.cpp
   src/weights.cpp

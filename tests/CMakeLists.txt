@@ -20,6 +20,7 @@ arap_test(arap_mesh_tests
   arap/real_meshes_test.cpp
 )
 arap_test(arap_solver_tests
+  arap/anderson_test.cpp
   arap/cells_test.cpp
   arap/constraints_test.cpp
   arap/factor_test.cpp

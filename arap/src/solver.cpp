@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "anderson.h"
 #include "arap/rotation.h"
 #include "cells.h"
 #include "factor.h"
@@ -36,6 +37,17 @@ bool parse_energy(const std::string& text, Energy& out) {
   for (Energy e : {Energy::spokes, Energy::spokes_and_rims})
     if (text == to_string(e)) {
       out = e;
+      return true;
+    }
+  return false;
+}
+
+const char* to_string(Acceleration a) { return a == Acceleration::none ? "none" : "anderson"; }
+
+bool parse_acceleration(const std::string& text, Acceleration& out) {
+  for (Acceleration a : {Acceleration::none, Acceleration::anderson})
+    if (text == to_string(a)) {
+      out = a;
       return true;
     }
   return false;
@@ -116,6 +128,17 @@ struct Solver::Impl {
   }
   void set_rest() {
     for (int v = 0; v < rest.vertex_count(); ++v) current[v] = padded(rest.positions.row(v));
+  }
+
+  // The free vertices' coordinates as one vector (Anderson's unknowns), and back.
+  void gather_free(Eigen::VectorXd& out) const {
+    out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
+    for (std::size_t k = 0; k < free_vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = current[free_vertices[k]][c];
+  }
+  void scatter_free(const Eigen::VectorXd& in) {
+    for (std::size_t k = 0; k < free_vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c) current[free_vertices[k]][c] = in[3 * static_cast<Eigen::Index>(k) + c];
   }
 
   void place_constraints() {
@@ -268,6 +291,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   if (!(options.tolerance >= 0.0)) throw Error(fmt::format("tolerance must be >= 0 (got {})", options.tolerance));
   if (options.threads < 1 || options.threads > 256)
     throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
+  if (options.history < 1 || options.history > 50)
+    throw Error(fmt::format("the Anderson history must be in 1..50 steps (got {})", options.history));
   impl_ = std::make_unique<Impl>(rest, options);
   Impl& m = *impl_;
   const Mesh& internal = m.rest;
@@ -399,7 +424,12 @@ SolveResult Solver::solve(const Progress& progress) {
   const SolverOptions& o = m.options;
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
   const std::size_t nf = m.free_vertices.size();
+  // Anderson's history lives for one solve: a new solve follows new targets or constraints.
+  const bool accelerate = o.acceleration == Acceleration::anderson && nf > 0;
+  Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) : 0, o.history);
+  Eigen::VectorXd x, g, extrapolated;
   while (!result.converged && result.iterations < o.max_iterations) {
+    if (accelerate) m.gather_free(x);
     // The right-hand side replaces the free vertices' positions (the local step has used them), and the
     // solve replaces it with the new positions.
     t = Clock::now();
@@ -411,8 +441,23 @@ SolveResult Solver::solve(const Progress& progress) {
     t = Clock::now();
     if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool);
     result.timings.solve_ms += ms_since(t);
+    bool accelerated = false;
+    if (accelerate) {
+      t = Clock::now();
+      m.gather_free(g);
+      accelerated = anderson.step(x, g, extrapolated, &m.pool);
+      if (accelerated) m.scatter_free(extrapolated);
+      result.timings.accelerate_ms += ms_since(t);
+    }
     t = Clock::now();
-    const double next = m.local_step(m.current.data(), false);
+    double next = m.local_step(m.current.data(), false);
+    if (accelerated && !(next <= energy)) {
+      // The safeguard: back to the plain step G(x), which cannot raise the energy, and a new history.
+      ++result.rejected_steps;
+      m.scatter_free(g);
+      next = m.local_step(m.current.data(), false);
+      anderson.restart();
+    }
     result.timings.local_ms += ms_since(t);
     ++result.iterations;
     result.energy.push_back(next);

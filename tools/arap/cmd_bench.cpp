@@ -8,6 +8,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
+#include <limits>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -51,8 +53,13 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int repeat) {
-  const Mesh mesh = resolve_mesh(spec);
+// The bench protocol's constraints on a mesh.
+struct Protocol {
+  std::vector<int> fixed, handles;
+  Positions targets;
+};
+
+Protocol protocol(const Mesh& mesh) {
   const int n = mesh.vertex_count();
   std::vector<int> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), 0);
@@ -64,6 +71,13 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
   Positions targets(handle_count, 3);
   for (int h = 0; h < handle_count; ++h)
     targets.row(h) = mesh.positions.row(handles[static_cast<std::size_t>(h)]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
+  return {fixed, handles, targets};
+}
+
+nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int repeat) {
+  const Mesh mesh = resolve_mesh(spec);
+  const int n = mesh.vertex_count();
+  const auto [fixed, handles, targets] = protocol(mesh);
 
   std::vector<double> precompute, per_iteration, local, rhs, solve;
   double final_energy = 0;
@@ -90,6 +104,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"threads", base.threads},
           {"energy_type", to_string(base.energy)},
           {"weights", to_string(base.weights)},
+          {"acceleration", to_string(base.acceleration)},
           {"iterations", iterations},
           {"repeat", repeat},
           {"precompute_ms", median(precompute)},
@@ -99,6 +114,66 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"backsubstitution_ms", median(solve)},
           {"final_energy", final_energy},
           {"peak_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0}};
+}
+
+// The settle benchmark of one mesh: both methods run to tolerance 1e-12 (or 5,000 iterations); E* is the
+// lower final energy; per method, the iterations and milliseconds (from the solve's start, the
+// factorisation excluded) until E <= E* (1 + 1e-2) and E* (1 + 1e-3). One row per method.
+nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base) {
+  const Mesh mesh = resolve_mesh(spec);
+  const Protocol p = protocol(mesh);
+  struct Run {
+    Acceleration method;
+    std::vector<double> energy, ms;  // per iteration, from E_0
+    SolveResult result;
+  };
+  std::vector<Run> runs;
+  for (Acceleration method : {Acceleration::none, Acceleration::anderson}) {
+    SolverOptions o = base;
+    o.acceleration = method;
+    o.tolerance = 1e-12;
+    o.max_iterations = 5000;
+    Solver solver(mesh, o);
+    solver.set_constraints(p.fixed, p.handles);
+    solver.set_targets(p.targets);
+    Run run{method, {}, {0.0}, {}};
+    const auto start = std::chrono::steady_clock::now();
+    run.result = solver.solve([&](int, double) {
+      run.ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+      return true;
+    });
+    run.energy = run.result.energy;
+    runs.push_back(std::move(run));
+  }
+  double e_star = std::numeric_limits<double>::infinity();
+  for (const Run& r : runs) e_star = std::min(e_star, r.energy.back());
+  nlohmann::json rows = nlohmann::json::array();
+  for (const Run& r : runs) {
+    nlohmann::json iterations, ms;
+    for (const auto& [name, eps] : {std::pair{"1e-2", 1e-2}, std::pair{"1e-3", 1e-3}}) {
+      const auto hit = std::find_if(r.energy.begin(), r.energy.end(), [&](double e) { return e <= e_star * (1.0 + eps); });
+      const auto k = static_cast<std::size_t>(hit - r.energy.begin());
+      iterations[name] = hit == r.energy.end() ? nlohmann::json() : nlohmann::json(k);
+      ms[name] = hit == r.energy.end() ? nlohmann::json() : nlohmann::json(r.ms[k]);
+    }
+    rows.push_back({{"mesh", spec},
+                    {"vertices", mesh.vertex_count()},
+                    {"threads", base.threads},
+                    {"energy_type", to_string(base.energy)},
+                    {"weights", to_string(base.weights)},
+                    {"acceleration", to_string(r.method)},
+                    {"history", base.history},
+                    {"e_star", e_star},
+                    {"final_energy", r.energy.back()},
+                    {"iterations", r.result.iterations},
+                    {"converged", r.result.converged},
+                    {"rejected_steps", r.result.rejected_steps},
+                    {"accelerate_ms", r.result.timings.accelerate_ms},
+                    {"solve_ms", r.ms.back()},
+                    {"settle_iterations", iterations},
+                    {"settle_ms", ms}});
+  }
+  return rows;
 }
 
 // Runs one row in a child process and reads its JSON back through a pipe.
@@ -144,9 +219,10 @@ void add_bench(CLI::App& app) {
     std::vector<std::string> meshes;
     std::vector<int> threads = {1, 2};
     int repeat = 3;
-    bool json = false, render = false, wireframe = false;
+    bool json = false, render = false, wireframe = false, settle = false;
     int width = 1280, height = 720, frames = 100;
-    std::string energy, weights, raster = "both";
+    std::string raster = "both";
+    SolverNames names;
     SolverOptions solver;
   };
   auto opts = std::make_shared<Options>();
@@ -159,9 +235,9 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--threads", opts->threads, "Thread counts to run (each a row)")->check(CLI::Range(1, 256));
   cmd->add_option("--iterations", opts->solver.max_iterations, "Iterations per solve")->check(CLI::Range(1, 100000));
   cmd->add_option("--repeat", opts->repeat, "Runs per row; the times are medians")->check(CLI::Range(1, 1000));
-  cmd->add_option("--energy", opts->energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
-  cmd->add_option("--weights", opts->weights, "cotangent, cotangent-clamped or uniform")
-      ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
+  add_method_options(*cmd, opts->solver, opts->names);
+  cmd->add_flag("--settle", opts->settle,
+                "Iterations and ms until the energy is within 1e-2 and 1e-3 of E* (both methods run to 1e-12), per method");
   cmd->add_flag("--json", opts->json, "Print one JSON object {\"rows\": [...]} instead of a table");
   cmd->add_flag("--render", opts->render, "Time the renderer instead (default mesh armadillo at 1280x720): frame median and p95");
   cmd->add_option("--width", opts->width, "--render: image width")->check(CLI::Range(1, 16384));
@@ -171,7 +247,7 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--raster", opts->raster, "--render: compute, hardware, auto (as arap render) or both (a row each)")
       ->check(CLI::IsMember({"compute", "hardware", "auto", "both"}));
   cmd->callback([opts] {
-    apply_names(opts->solver, opts->energy, opts->weights);
+    apply_names(opts->solver, opts->names);
     if (opts->render) {
       nlohmann::json rows = nlohmann::json::array();
       for (const std::string& mesh : opts->meshes.empty() ? std::vector<std::string>{"armadillo"} : opts->meshes) {
@@ -196,6 +272,31 @@ void add_bench(CLI::App& app) {
     }
     const std::vector<std::string> meshes = opts->meshes.empty() ? default_meshes : opts->meshes;
     nlohmann::json rows = nlohmann::json::array();
+    if (opts->settle) {
+      if (!opts->json)
+        std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9} {:>14} {:>10} {:>10} {:>10} {:>10} {:>9}\n", "mesh", "vertices", "thr",
+                                 "method", "E*", "its 1e-2", "its 1e-3", "ms 1e-2", "ms 1e-3", "rejected");
+      const auto cell = [](const nlohmann::json& v, const char* format) {
+        return v.is_null() ? std::string("-") : fmt::format(fmt::runtime(format), v.get<double>());
+      };
+      for (const std::string& mesh : meshes)
+        for (int threads : opts->threads) {
+          SolverOptions o = opts->solver;
+          o.threads = threads;
+          for (const nlohmann::json& row : settle_rows(mesh, o)) {
+            rows.push_back(row);
+            if (opts->json) continue;
+            std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9} {:>14.8g} {:>10} {:>10} {:>10} {:>10} {:>9}\n", mesh,
+                                     row["vertices"].get<int>(), threads, row["acceleration"].get<std::string>(),
+                                     row["e_star"].get<double>(), cell(row["settle_iterations"]["1e-2"], "{:.0f}"),
+                                     cell(row["settle_iterations"]["1e-3"], "{:.0f}"), cell(row["settle_ms"]["1e-2"], "{:.1f}"),
+                                     cell(row["settle_ms"]["1e-3"], "{:.1f}"), row["rejected_steps"].get<int>())
+                      << std::flush;
+          }
+        }
+      if (opts->json) std::cout << nlohmann::json{{"rows", rows}}.dump(2) << '\n';
+      return;
+    }
     if (!opts->json)
       std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>10} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh", "vertices", "thr",
                                "precompute", "ms/iter", "local", "rhs", "solve", "final energy", "peak MB");

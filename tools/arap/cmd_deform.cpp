@@ -12,19 +12,29 @@
 
 namespace arap::cli {
 
-void add_solver_options(CLI::App& cmd, SolverOptions& o, std::string& energy, std::string& weights) {
+void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
+  cmd.add_option("--energy", names.energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
+  cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
+      ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
+  cmd.add_option("--accelerate", names.acceleration,
+                 fmt::format("none or anderson (default {}): Anderson-accelerated local-global iterations",
+                             to_string(o.acceleration)))
+      ->check(CLI::IsMember({"none", "anderson"}));
+  cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from")->check(CLI::Range(1, 50));
+}
+
+void add_solver_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--iterations", o.max_iterations, "Maximum local-global iterations")->check(CLI::Range(0, 1000000));
   cmd.add_option("--tolerance", o.tolerance, "Stop when |E_{k-1} - E_k| / E_k falls below this (0: run every iteration)")
       ->check(CLI::NonNegativeNumber);
-  cmd.add_option("--energy", energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
-  cmd.add_option("--weights", weights, "cotangent, cotangent-clamped or uniform")
-      ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
+  add_method_options(cmd, o, names);
   cmd.add_option("--threads", o.threads, "Threads for the local step and right-hand side")->check(CLI::Range(1, 256));
 }
 
-void apply_names(SolverOptions& o, const std::string& energy, const std::string& weights) {
-  if (!energy.empty()) parse_energy(energy, o.energy);
-  if (!weights.empty()) parse_weights(weights, o.weights);
+void apply_names(SolverOptions& o, const SolverNames& names) {
+  if (!names.energy.empty()) parse_energy(names.energy, o.energy);
+  if (!names.weights.empty()) parse_weights(names.weights, o.weights);
+  if (!names.acceleration.empty()) parse_acceleration(names.acceleration, o.acceleration);
 }
 
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const SolveResult& r) {
@@ -35,7 +45,10 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"energy_type", to_string(o.energy)},
           {"weights", to_string(o.weights)},
           {"threads", o.threads},
+          {"acceleration", to_string(o.acceleration)},
+          {"history", o.history},
           {"iterations", r.iterations},
+          {"rejected_steps", r.rejected_steps},
           {"converged", r.converged},
           {"tolerance", o.tolerance},
           {"energy", r.energy},
@@ -44,12 +57,14 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"ms_per_iteration", per_iteration},
           {"local_ms", r.timings.local_ms},
           {"rhs_ms", r.timings.rhs_ms},
-          {"backsubstitution_ms", r.timings.solve_ms}};
+          {"backsubstitution_ms", r.timings.solve_ms},
+          {"accelerate_ms", r.timings.accelerate_ms}};
 }
 
 void add_deform(CLI::App& app) {
   struct Options {
-    std::string mesh, constraints, out, report, energy, weights;
+    std::string mesh, constraints, out, report;
+    SolverNames names;
     SolverOptions solver;
   };
   auto opts = std::make_shared<Options>();
@@ -58,12 +73,12 @@ void add_deform(CLI::App& app) {
   cmd->add_option("--constraints", opts->constraints,
                   "JSON: {\"fixed\": [i, ...], \"handles\": [{\"vertex\": i, \"position\": [x, y, z]}, ...]}")
       ->required();
-  add_solver_options(*cmd, opts->solver, opts->energy, opts->weights);
+  add_solver_options(*cmd, opts->solver, opts->names);
   cmd->add_option("--out", opts->out, "Write the posed mesh (.obj, .off, .ply)");
   cmd->add_option("--report", opts->report, "Write a JSON report (energies, iterations, timings)");
   cmd->callback([opts] {
     if (!opts->out.empty()) format_from_path(opts->out);
-    apply_names(opts->solver, opts->energy, opts->weights);
+    apply_names(opts->solver, opts->names);
     const LoadedMesh loaded = load_reporting(opts->mesh);
     const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());
     Solver solver(loaded.mesh, opts->solver);

@@ -9,7 +9,7 @@ namespace arap::cli {
 void add_edit(CLI::App& app) {
   struct Options {
     engine::EditOptions edit;
-    std::string energy, weights;
+    SolverNames names;
   };
   auto all = std::make_shared<Options>();
   engine::EditOptions* opts = &all->edit;
@@ -22,9 +22,9 @@ void add_edit(CLI::App& app) {
   cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
   add_raster_option(*cmd, opts->raster);
   cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
-  add_solver_options(*cmd, opts->solver, all->energy, all->weights);
+  add_solver_options(*cmd, opts->solver, all->names);
   cmd->callback([all] {
-    apply_names(all->edit.solver, all->energy, all->weights);
+    apply_names(all->edit.solver, all->names);
     engine::EditOptions o = all->edit;
     o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
     int code = 0;

@@ -19,10 +19,15 @@ void add_bench(CLI::App& app);
 void add_render(CLI::App& app);
 void add_edit(CLI::App& app);
 
-// The solver flags shared by deform and bench: --iterations, --tolerance, --energy, --weights, --threads.
-// The names land in `energy` and `weights`; apply_names() turns them into the options.
-void add_solver_options(CLI::App& cmd, SolverOptions& options, std::string& energy, std::string& weights);
-void apply_names(SolverOptions& options, const std::string& energy, const std::string& weights);
+// The solver flags given by name; apply_names() turns them into the options.
+struct SolverNames {
+  std::string energy, weights, acceleration;
+};
+// The method: --energy, --weights, --accelerate, --history (deform, edit and bench).
+void add_method_options(CLI::App& cmd, SolverOptions& options, SolverNames& names);
+// The method and the stopping rule and threads: --iterations, --tolerance, --threads too (deform and edit).
+void add_solver_options(CLI::App& cmd, SolverOptions& options, SolverNames& names);
+void apply_names(SolverOptions& options, const SolverNames& names);
 // The report of one solve: the keys `arap deform --report` documents.
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& options, const SolveResult& result);
 

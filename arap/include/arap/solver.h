@@ -26,6 +26,13 @@ inline constexpr Energy energies[] = {Energy::spokes, Energy::spokes_and_rims};
 const char* to_string(Energy e);
 bool parse_energy(const std::string& text, Energy& out);
 
+enum class Acceleration {
+  none,      // plain local-global iterations
+  anderson,  // Anderson acceleration of the local-global map (Peng et al. 2018), with an energy safeguard
+};
+const char* to_string(Acceleration a);
+bool parse_acceleration(const std::string& text, Acceleration& out);
+
 struct SolverOptions {
   // The default pair: with spokes and rims each triangle's terms form its own Dirichlet energy, which is
   // non-negative for cotangent weights even on obtuse triangles, so E >= 0 and both steps decrease it.
@@ -35,6 +42,11 @@ struct SolverOptions {
   int max_iterations = 100;
   double tolerance = 1e-6;  // stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration
   int threads = 1;
+  // Anderson: each step extrapolates from the last `history` steps of the local-global map; a step whose
+  // energy (its rotations fitted) exceeds the last accepted one is replaced by the plain step, and the
+  // history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
+  Acceleration acceleration = Acceleration::none;
+  int history = 5;
 };
 
 struct SolveTimings {
@@ -42,14 +54,16 @@ struct SolveTimings {
   double local_ms = 0;       // covariances, rotation fits and energy, summed over the iterations
   double rhs_ms = 0;         // right-hand sides
   double solve_ms = 0;       // back-substitution
+  double accelerate_ms = 0;  // Anderson's least squares and extrapolation
   double total_ms = 0;       // the whole solve() call
 };
 
 struct SolveResult {
   Positions positions;  // #V by 3
   int iterations = 0;
-  std::vector<double> energy;  // E_0 (the initial guess), then after each iteration
+  std::vector<double> energy;  // E_0 (the initial guess), then after each iteration (one local step and one solve)
   bool converged = false;
+  int rejected_steps = 0;  // Anderson steps the safeguard replaced by the plain step (one more local step each)
   SolveTimings timings;
 };
 

@@ -1,0 +1,34 @@
+#pragma once
+// Anderson acceleration of a fixed-point map x -> G(x) (Walker & Ni 2011, type II; for local-global
+// geometry solvers, Peng, Deng, Zhang, Geng, Qin and Liu 2018): from the last m steps' secant pairs,
+//   dG_j = G(x_j+1) - G(x_j),  dF_j = F(x_j+1) - F(x_j)  with F(x) = G(x) - x,
+// the next point is G(x_k) - dG theta, theta minimising |F(x_k) - dF theta|. The caller safeguards it.
+#include <Eigen/Core>
+
+#include "thread_pool.h"
+
+namespace arap {
+
+class Anderson {
+ public:
+  // `size` unknowns, at most `history` secant pairs kept.
+  Anderson(Eigen::Index size, int history);
+
+  // Takes x_k and g = G(x_k), records the secant pair with the previous call's, and writes the
+  // extrapolated point into `out`. False (and out left alone) while there is no pair yet.
+  bool step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out, ThreadPool* pool = nullptr);
+  // Forgets the pairs; the last call's point stays, so the next call starts a new pair from it.
+  void restart() { count_ = 0, next_ = 0; }
+  int pairs() const { return count_; }
+
+ private:
+  Eigen::Index size_;
+  int history_;
+  Eigen::MatrixXd dg_, df_;  // the pairs, column next_ the oldest once count_ == history_
+  Eigen::MatrixXd gram_;     // dF^T dF, kept up to date a column at a time
+  Eigen::VectorXd last_g_, last_f_;
+  bool has_last_ = false;
+  int count_ = 0, next_ = 0;
+};
+
+}  // namespace arap

@@ -1,0 +1,169 @@
+// Anderson acceleration: the extrapolation against a closed form (on a linear map it is GMRES, exact after
+// as many steps as unknowns), and the accelerated solver against the plain one: the same fixed point, a
+// monotone energy, fewer iterations, the same result on any thread count, warm starts.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <random>
+
+#include "anderson.h"
+#include "arap/mesh_io.h"
+#include "arap/solver.h"
+#include "test_support.h"
+
+namespace arap {
+namespace {
+
+TEST(Anderson, SolvesALinearFixedPointInAsManyStepsAsUnknowns) {
+  // G(x) = A x + b with |A| < 1: the plain iteration converges linearly; Anderson with a history of n
+  // spans the Krylov space after n pairs and lands on x* = (I - A)^-1 b.
+  constexpr int n = 6;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd a(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) a(i, j) = 0.15 * u(rng);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) b[i] = u(rng);
+  const Eigen::VectorXd exact = (Eigen::MatrixXd::Identity(n, n) - a).lu().solve(b);
+  Anderson anderson(n, n);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n), plain = x, next;
+  for (int k = 0; k < n + 2; ++k) {
+    const Eigen::VectorXd g = a * x + b;
+    x = anderson.step(x, g, next) ? next : g;
+    plain = a * plain + b;
+  }
+  EXPECT_LT((x - exact).norm(), 1e-8 * exact.norm());  // the ridge and the normal equations cost digits
+  EXPECT_GT((plain - exact).norm(), 1e3 * (x - exact).norm());  // the plain iteration is far behind
+  EXPECT_EQ(anderson.pairs(), n);
+}
+
+TEST(Anderson, KeepsOnlyTheLastPairsAndRestartsEmpty) {
+  Anderson anderson(3, 2);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(3), next;
+  EXPECT_FALSE(anderson.step(x, Eigen::VectorXd::Constant(3, 1.0), next));  // no pair yet
+  for (int k = 0; k < 4; ++k) anderson.step(x, Eigen::VectorXd::Constant(3, 0.5 + k), next);
+  EXPECT_EQ(anderson.pairs(), 2);
+  anderson.restart();
+  EXPECT_EQ(anderson.pairs(), 0);
+  EXPECT_TRUE(anderson.step(x, Eigen::VectorXd::Constant(3, 2.0), next));  // a pair with the last point
+}
+
+struct Bent {
+  Mesh mesh;
+  std::vector<int> fixed, handles;
+  Positions targets;
+};
+
+// The bench protocol: the lowest 5% fixed, the highest 2% moved by a quarter of the diagonal in x.
+Bent bent(const std::filesystem::path& path) {
+  Bent b{load_mesh(path).mesh, {}, {}, {}};
+  const Mesh& m = b.mesh;
+  std::vector<int> order(static_cast<std::size_t>(m.vertex_count()));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) { return m.positions(x, 1) < m.positions(y, 1); });
+  const int n = m.vertex_count(), nf = std::max(1, n * 5 / 100), nh = std::max(1, n * 2 / 100);
+  b.fixed.assign(order.begin(), order.begin() + nf);
+  b.handles.assign(order.end() - nh, order.end());
+  const double diagonal = (m.positions.colwise().maxCoeff() - m.positions.colwise().minCoeff()).norm();
+  b.targets.resize(nh, 3);
+  for (int h = 0; h < nh; ++h)
+    b.targets.row(h) = m.positions.row(b.handles[static_cast<std::size_t>(h)]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
+  return b;
+}
+
+SolveResult solve(const Bent& b, SolverOptions o, Solver** keep = nullptr) {
+  static std::unique_ptr<Solver> last;
+  last = std::make_unique<Solver>(b.mesh, o);
+  last->set_constraints(b.fixed, b.handles);
+  last->set_targets(b.targets);
+  if (keep) *keep = last.get();
+  return last->solve();
+}
+
+SolverOptions method(Acceleration a, Energy e = Energy::spokes_and_rims, double tolerance = 1e-12, int iterations = 5000) {
+  SolverOptions o;
+  o.acceleration = a;
+  o.energy = e;
+  o.tolerance = tolerance;
+  o.max_iterations = iterations;
+  return o;
+}
+
+struct Case {
+  const char* file;
+  bool external;
+  Energy energy;
+  friend std::ostream& operator<<(std::ostream& os, const Case& c) { return os << c.file << " " << to_string(c.energy); }
+};
+
+class Accelerated : public ::testing::TestWithParam<Case> {
+ protected:
+  Bent load() {
+    const Case c = GetParam();
+    std::filesystem::path path = test::source_dir() / "assets" / c.file;
+    if (c.external) path = test::source_dir() / "assets/external" / c.file;
+    if (!std::filesystem::exists(path)) ADD_FAILURE() << path << " is missing: run tools/fetch-meshes";
+    return bent(path);
+  }
+};
+
+TEST_P(Accelerated, ReachesThePlainFixedPointMonotonicallyAndSooner) {
+  const Bent b = load();
+  const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
+  const SolveResult fast = solve(b, method(Acceleration::anderson, GetParam().energy));
+  ASSERT_TRUE(plain.converged && fast.converged);
+  const double e_star = std::min(plain.energy.back(), fast.energy.back());
+  EXPECT_NEAR(fast.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
+  // One entry per iteration, each no higher than the one before (the safeguard's promise).
+  ASSERT_EQ(fast.energy.size(), static_cast<std::size_t>(fast.iterations) + 1);
+  for (std::size_t k = 1; k < fast.energy.size(); ++k) EXPECT_LE(fast.energy[k], fast.energy[k - 1]) << "iteration " << k;
+  EXPECT_LE(fast.rejected_steps, fast.iterations);
+  // Within 1e-3 of E* in fewer iterations than the plain method.
+  const auto settle = [&](const SolveResult& r) {
+    for (std::size_t k = 0; k < r.energy.size(); ++k)
+      if (r.energy[k] <= e_star + 1e-3 * std::abs(e_star)) return static_cast<int>(k);
+    return -1;
+  };
+  EXPECT_LT(settle(fast), settle(plain));
+  EXPECT_GT(settle(fast), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Accelerated,
+                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes_and_rims},
+                                           Case{"cactus.obj", false, Energy::spokes},
+                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+
+TEST(Accelerated, ThreadsGiveTheSameIterates) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  SolverOptions one = method(Acceleration::anderson, Energy::spokes_and_rims, 0, 40), two = one;
+  two.threads = 2;
+  const SolveResult a = solve(b, one), c = solve(b, two);
+  EXPECT_EQ(a.energy, c.energy);
+  EXPECT_EQ(a.rejected_steps, c.rejected_steps);
+  EXPECT_EQ(a.positions, c.positions);
+}
+
+TEST(Accelerated, AWarmStartAtTheSolutionStaysThere) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  Solver* solver = nullptr;
+  const SolveResult first = solve(b, method(Acceleration::anderson), &solver);
+  ASSERT_TRUE(first.converged);
+  const SolveResult again = solver->solve();
+  EXPECT_TRUE(again.converged);
+  EXPECT_LE(again.iterations, 2);
+  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+}
+
+TEST(Accelerated, AHistoryOutOfRangeIsRefused) {
+  const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
+  SolverOptions o;
+  o.history = 0;
+  EXPECT_THROW(Solver(m, o), Error);
+  o.history = 51;
+  EXPECT_THROW(Solver(m, o), Error);
+}
+
+}  // namespace
+}  // namespace arap
