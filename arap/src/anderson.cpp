@@ -39,21 +39,25 @@ Anderson::Anderson(Eigen::Index size, int history)
     : size_(size), history_(history), dg_(size, history), df_(size, history), gram_(history, history) {}
 
 bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::VectorXd& out, ThreadPool* pool) {
-  Eigen::VectorXd f = g - x;
+  // Into buffers kept from step to step: a fresh vector of this size is a fresh mapping of pages that the
+  // kernel must fault in and zero, which cost more than the arithmetic.
+  f_.resize(size_);
+  f_.noalias() = g - x;
   Eigen::VectorXd rhs;
   if (has_last_) {
     const int c = next_;
-    dg_.col(c) = g - last_g_;
-    df_.col(c) = f - last_f_;
+    dg_.col(c).noalias() = g - last_g_;
+    df_.col(c).noalias() = f_ - last_f_;
     count_ = std::min(count_ + 1, history_);
     next_ = (next_ + 1) % history_;
-    const Eigen::MatrixXd d = dots(df_, count_, df_.col(c), f, pool);
+    const Eigen::MatrixXd d = dots(df_, count_, df_.col(c), f_, pool);
     gram_.row(c).head(count_) = d.col(0).transpose();
     gram_.col(c).head(count_) = d.col(0);
     rhs = d.col(1);
   }
+  last_g_.resize(size_);
   last_g_ = g;
-  last_f_ = std::move(f);
+  last_f_.swap(f_);
   has_last_ = true;
   if (count_ == 0) return false;
   // The normal equations, regularised relative to their scale: the pairs grow nearly dependent as the
@@ -62,7 +66,9 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   a.diagonal().array() += 1e-10 * std::max(a.diagonal().maxCoeff(), 1e-300);
   const Eigen::VectorXd theta = a.ldlt().solve(rhs);
   if (!theta.allFinite()) return false;
-  out = g - dg_.leftCols(count_) * theta;
+  out.resize(size_);
+  out = g;
+  out.noalias() -= dg_.leftCols(count_) * theta;
   return true;
 }
 

@@ -26,7 +26,7 @@ class Anderson {
   int history_;
   Eigen::MatrixXd dg_, df_;  // the pairs, column next_ the oldest once count_ == history_
   Eigen::MatrixXd gram_;     // dF^T dF, kept up to date a column at a time
-  Eigen::VectorXd last_g_, last_f_;
+  Eigen::VectorXd last_g_, last_f_, f_;
   bool has_last_ = false;
   int count_ = 0, next_ = 0;
 };

@@ -123,6 +123,7 @@ TEST_P(MatchesDenseReference, IteratesAndEnergies) {
   o.threads = c.threads;
   o.max_iterations = 1;
   o.tolerance = 0;
+  o.acceleration = Acceleration::none;  // the plain local-global step, step by step
   Solver solver = make_solver(m, s, o);
 
   test::DenseArap dense(m, c.energy, c.weights);

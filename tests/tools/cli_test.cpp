@@ -296,6 +296,57 @@ TEST(Cli, GenerateWritesEveryKind) {
   EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(one)).out)["vertices"], 441);
 }
 
+TEST(Cli, BenchSettleComparesBothMethodsAgainstOneEStar) {
+  const Result r = run("bench --settle cow --threads 1 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto rows = nlohmann::json::parse(r.out.substr(r.out.find('{')))["rows"];
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["acceleration"], "none");
+  EXPECT_EQ(rows[1]["acceleration"], "anderson");
+  const double e_star = std::min(rows[0]["final_energy"].get<double>(), rows[1]["final_energy"].get<double>());
+  for (const auto& row : rows) {
+    EXPECT_EQ(row["vertices"], 2904);
+    EXPECT_DOUBLE_EQ(row["e_star"].get<double>(), e_star);
+    EXPECT_TRUE(row["converged"].get<bool>());
+    // Looser comes first, and no sooner than the start.
+    const int loose = row["settle_iterations"]["1e-2"], tight = row["settle_iterations"]["1e-3"];
+    EXPECT_GT(loose, 0);
+    EXPECT_GE(tight, loose);
+    EXPECT_GE(row["settle_ms"]["1e-3"].get<double>(), row["settle_ms"]["1e-2"].get<double>());
+  }
+  EXPECT_EQ(rows[0]["rejected_steps"], 0);
+  EXPECT_LT(rows[1]["settle_iterations"]["1e-3"].get<int>(), rows[0]["settle_iterations"]["1e-3"].get<int>());
+}
+
+TEST(Cli, DeformReportsTheMethod) {
+  // The same bend by both methods: one fixed point (the energies agree), the plain one never rejects, and
+  // Anderson gets there in fewer iterations.
+  const auto constraints = arap::test::write_file(
+      "bar-method.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}]})");
+  nlohmann::json reports[2];
+  const char* methods[2] = {"none", "anderson"};
+  for (int k = 0; k < 2; ++k) {
+    const auto report = arap::test::scratch_dir() / (std::string(methods[k]) + ".json");
+    const Result r = run("deform " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --constraints " +
+                         quoted(constraints) + " --iterations 5000 --tolerance 1e-12 --history 4 --accelerate " + methods[k] +
+                         " --report " + quoted(report));
+    ASSERT_EQ(r.code, 0) << r.out;
+    reports[k] = nlohmann::json::parse(arap::test::read_file(report));
+    EXPECT_EQ(reports[k]["acceleration"], methods[k]);
+    EXPECT_EQ(reports[k]["history"], 4);
+    for (const char* key : {"rejected_steps", "accelerate_ms"}) EXPECT_TRUE(reports[k].contains(key)) << key;
+  }
+  EXPECT_EQ(reports[0]["rejected_steps"], 0);
+  EXPECT_EQ(reports[0]["accelerate_ms"], 0.0);
+  EXPECT_LT(reports[1]["iterations"].get<int>(), reports[0]["iterations"].get<int>());
+  const double plain = reports[0]["energy"].back(), fast = reports[1]["energy"].back();
+  EXPECT_NEAR(fast, plain, 1e-8 * plain);
+  EXPECT_EQ(run("deform " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --constraints " + quoted(constraints) +
+                " --accelerate fast")
+                .code,
+            2);  // a usage error, as for any option value out of its set
+}
+
 TEST(Cli, BenchRenderReportsFrameTimes) {
   // Both rasters by default, a row each, in one run.
   const Result r = run("bench --render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +

@@ -45,7 +45,7 @@ struct SolverOptions {
   // Anderson: each step extrapolates from the last `history` steps of the local-global map; a step whose
   // energy (its rotations fitted) exceeds the last accepted one is replaced by the plain step, and the
   // history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
-  Acceleration acceleration = Acceleration::none;
+  Acceleration acceleration = Acceleration::anderson;
   int history = 5;
 };
 
