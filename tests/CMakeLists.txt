@@ -25,6 +25,7 @@ arap_test(arap_solver_tests
   arap/constraints_test.cpp
   arap/factor_test.cpp
   arap/rotation_test.cpp
+  arap/rigidity_test.cpp
   arap/solver_test.cpp
   arap/thread_pool_test.cpp
 )

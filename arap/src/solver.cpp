@@ -62,6 +62,7 @@ struct Solver::Impl {
   std::vector<int> rank;   // the caller's vertex v is internal vertex rank[v]
   SolverOptions options;
   std::unique_ptr<Cells> cells;  // built after the renumbering
+  CornerWeights corners;         // the weights the cells were built from (vertex_energies)
   ThreadPool pool;
   std::vector<Edge> edges;         // undirected, with w_ij summed over the edge's triangles, sorted by (i, j)
   std::vector<double> weight_sum;  // per vertex, the sum of its edges' weights (its Laplacian diagonal)
@@ -297,8 +298,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   Impl& m = *impl_;
   const Mesh& internal = m.rest;
   const int n = internal.vertex_count();
-  const CornerWeights c = corner_weights(internal, options.weights);
-  m.cells = std::make_unique<Cells>(options.energy, internal, c);
+  m.corners = corner_weights(internal, options.weights);
+  m.cells = std::make_unique<Cells>(options.energy, internal, m.corners);
 
   // The edges and their summed weights, sorted by (i, j), from the cells' one-rings (sorted by neighbour).
   UnionFind parts(static_cast<std::size_t>(n));
@@ -495,6 +496,45 @@ Positions Solver::current_positions() const { return impl_->to_caller(impl_->cur
 const SolverOptions& Solver::options() const { return impl_->options; }
 int Solver::vertex_count() const { return impl_->rest.vertex_count(); }
 int Solver::factorizations() const { return impl_->factorizations; }
+
+double Solver::refit_rotations() { return impl_->local_step(impl_->current.data(), false); }
+
+Eigen::VectorXd Solver::vertex_energies(bool per_area) const {
+  const Impl& m = *impl_;
+  const Mesh& rest = m.rest;
+  const CornerWeights& c = m.corners;
+  const int n = rest.vertex_count();
+  Eigen::VectorXd energy = Eigen::VectorXd::Zero(n), area = Eigen::VectorXd::Zero(n);
+  const auto edge = [&](int j, int k) {
+    return Eigen::Vector3d(m.current[j][0] - m.current[k][0], m.current[j][1] - m.current[k][1], m.current[j][2] - m.current[k][2]);
+  };
+  const auto term = [&](int cell, int j, int k, double w) {
+    const Rotation& r = m.r[static_cast<std::size_t>(cell)];
+    const Eigen::Map<const Eigen::Matrix3d> rotation(r.c);  // column-major, as stored
+    const Eigen::Vector3d e = (rest.positions.row(j) - rest.positions.row(k)).transpose();
+    return w * (edge(j, k) - rotation * e).squaredNorm();
+  };
+  for (int f = 0; f < rest.triangle_count(); ++f) {
+    const int t[3] = {rest.triangles(f, 0), rest.triangles(f, 1), rest.triangles(f, 2)};
+    const Eigen::Vector3d a = rest.positions.row(t[0]), b = rest.positions.row(t[1]), d = rest.positions.row(t[2]);
+    const double third = (b - a).cross(d - a).norm() / 6.0;
+    for (int corner = 0; corner < 3; ++corner) {
+      area[t[corner]] += third;
+      const int j = t[(corner + 1) % 3], k = t[(corner + 2) % 3];
+      const double w = c(f, corner);
+      if (m.options.energy == Energy::spokes) {
+        energy[j] += term(j, j, k, w);
+        energy[k] += term(k, j, k, w);
+      } else {
+        for (int cell : t) energy[cell] += term(cell, j, k, w);
+      }
+    }
+  }
+  Eigen::VectorXd out(n);
+  for (int v = 0; v < n; ++v)
+    out[m.order[static_cast<std::size_t>(v)]] = per_area ? (area[v] > 0 ? energy[v] / area[v] : 0.0) : energy[v];
+  return out;
+}
 
 double Solver::energy_of(const Positions& pose) {
   Impl& m = *impl_;

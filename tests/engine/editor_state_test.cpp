@@ -186,6 +186,40 @@ TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {
   for (const auto& [v, target] : after) EXPECT_LT((p->exact.row(v).transpose() - target).norm(), 1e-9) << "handle " << v;
 }
 
+TEST_F(EditorState, ADragSettlesAtTheToleranceNotAtAHiddenCap) {
+  // The plain method needs hundreds of iterations for this drag: the editor's solve runs until the
+  // tolerance is met and says so, and the pose is the one a direct solve to the tolerance reaches.
+  arap::SolverOptions o = editor_->solver_options();
+  EXPECT_GE(o.max_iterations, 10000) << "the editor's cap is a safety net, far above a settle";
+  o.acceleration = arap::Acceleration::none;
+  editor_->set_solver_options(o);
+  const int top = paint_bar();
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const Eigen::Vector2d start = pixel_of(top);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(200, 150));
+  ASSERT_TRUE(editor_->wait_solver(120));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  EXPECT_EQ(p->stop, SolveStop::converged);
+  EXPECT_TRUE(p->converged);
+  EXPECT_GT(p->iterations, 100);
+  EXPECT_GE(editor_->settle_seconds(), 0.0) << "the settled pose arrived";
+  EXPECT_LE(editor_->settle_seconds(), editor_->seconds_since_input());
+  ASSERT_FALSE(editor_->settle_history().empty());
+  EXPECT_EQ(editor_->settle_history().back(), editor_->settle_seconds());
+
+  const arap::Constraints c = editor_->constraints();
+  arap::SolverOptions reference = o;
+  reference.tolerance = 1e-12;
+  reference.max_iterations = 100000;
+  arap::Solver direct(mesh_, reference);
+  direct.set_constraints(c.fixed, c.handle_vertices());
+  direct.set_targets(c.handle_positions());
+  const double e_star = direct.solve().energy.back();
+  EXPECT_LT(direct.energy_of(p->exact), e_star * (1 + 1e-3)) << p->iterations << " iterations";
+}
+
 TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {
   const int top = paint_bar();
   const std::map<int, Eigen::Vector3d> before = handles();

@@ -123,6 +123,42 @@ TEST(SolverWorker, ANewerRequestCutsTheRunningSolveShort) {
   EXPECT_TRUE(p.converged);
 }
 
+TEST(SolverWorker, EveryPoseSaysWhyItsSolveStopped) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  worker.post(bend(m, 0.5, 1));
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const PublishedPose& settled = newest(worker);
+  EXPECT_EQ(settled.stop, SolveStop::converged);
+  EXPECT_TRUE(settled.final);
+  EXPECT_GT(settled.solve_ms, 0.0);
+
+  SolveRequest capped = bend(m, 1.0, 2);
+  capped.options.tolerance = 1e-14;
+  capped.options.max_iterations = 3;
+  worker.post(capped);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const PublishedPose& cap = newest(worker);
+  EXPECT_EQ(cap.request_id, 2u);
+  EXPECT_EQ(cap.stop, SolveStop::cap);
+  EXPECT_EQ(cap.iterations, 3);
+  EXPECT_FALSE(cap.converged);
+
+  SolveRequest held = bend(m, 1.0, 3);
+  held.hold = true;
+  worker.post(held);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  EXPECT_EQ(newest(worker).stop, SolveStop::held);
+}
+
+TEST(SolverWorker, IntermediatePosesAreStillSettling) {
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  start_endless_solve(worker, m);
+  EXPECT_EQ(worker.pose().stop, SolveStop::running);
+  EXPECT_FALSE(worker.pose().final);
+}
+
 TEST(SolverWorker, GoingAwayStopsARunningSolve) {
   // Closing the editor or opening another mesh destroys the worker: that must not wait for the solve.
   const arap::Mesh m = test_mesh();

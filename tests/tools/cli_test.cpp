@@ -313,6 +313,14 @@ TEST(Cli, BenchSettleComparesBothMethodsAgainstOneEStar) {
     EXPECT_GT(loose, 0);
     EXPECT_GE(tight, loose);
     EXPECT_GE(row["settle_ms"]["1e-3"].get<double>(), row["settle_ms"]["1e-2"].get<double>());
+    // Each is the first iteration whose energy is within that fraction of E*, read off the curve.
+    const std::vector<double> energy = row["energy"];
+    ASSERT_EQ(energy.size(), row["iterations"].get<std::size_t>() + 1);
+    for (const auto& [name, eps] : {std::pair{"1e-2", 1e-2}, std::pair{"1e-3", 1e-3}}) {
+      const int k = row["settle_iterations"][name];
+      EXPECT_LE(energy[static_cast<std::size_t>(k)] - e_star, eps * e_star) << name;
+      EXPECT_GT(energy[static_cast<std::size_t>(k - 1)] - e_star, eps * e_star) << name;
+    }
   }
   EXPECT_EQ(rows[0]["rejected_steps"], 0);
   EXPECT_LT(rows[1]["settle_iterations"]["1e-3"].get<int>(), rows[0]["settle_iterations"]["1e-3"].get<int>());

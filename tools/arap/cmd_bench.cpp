@@ -171,7 +171,8 @@ nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base) {
                     {"accelerate_ms", r.result.timings.accelerate_ms},
                     {"solve_ms", r.ms.back()},
                     {"settle_iterations", iterations},
-                    {"settle_ms", ms}});
+                    {"settle_ms", ms},
+                    {"energy", r.energy}});  // E_0, then per iteration: the convergence curve
   }
   return rows;
 }

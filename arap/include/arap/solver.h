@@ -101,6 +101,15 @@ class Solver {
   int factorizations() const;
   // The energy of any pose, with rotations fitted to it: min over R of E(p', R).
   double energy_of(const Positions& pose);
+  // Fits every cell's rotation to the current iterate, as a local step does, and returns the energy with
+  // them (after set_pose, before vertex_energies).
+  double refit_rotations();
+  // Each vertex's share of the energy at the current iterate with the rotations of the last local step
+  // (fitted to it after any solve): the terms of its cell, so that they sum to E. With per_area, divided
+  // by the cell's rest area (a third of its triangles'): a dimensionless measure of how far the
+  // neighbourhood is from rigid, 0 where it is rigid and comparable across meshes and scales (the
+  // editor's rigidity heat map). In the caller's vertex order.
+  Eigen::VectorXd vertex_energies(bool per_area) const;
 
  private:
   struct Impl;

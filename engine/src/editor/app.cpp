@@ -287,8 +287,15 @@ void App::panel() {
     ImGui::Text("GPU: normals %.2f, mesh %.2f, pick %.2f, panel %.2f ms", gpu.normals_ms, gpu.mesh_ms, gpu.pick_ms,
                 gpu.overlay_ms);
   if (const PublishedPose* p = ed.last_pose()) {
-    ImGui::Text("last solve: %d iterations, %s, E = %.4g", p->iterations, p->converged ? "converged" : "running",
-                p->energy.empty() ? 0.0 : p->energy.back());
+    const double energy = p->energy.empty() ? 0.0 : p->energy.back();
+    if (p->stop == SolveStop::converged && ed.settle_seconds() >= 0)
+      ImGui::Text("settled: %d iterations, %.2f s after the last input, E = %.4g", p->iterations, ed.settle_seconds(), energy);
+    else if (p->stop == SolveStop::cap)
+      ImGui::TextColored(ImVec4(1, 0.7f, 0.3f, 1), "stopped at the safety cap of %d iterations (not converged), E = %.4g",
+                         p->iterations, energy);
+    else
+      ImGui::Text("%s: %d iterations, %.2f s since the last input, E = %.4g", to_string(p->stop), p->iterations,
+                  ed.seconds_since_input(), energy);
     ImGui::Text("%.1f ms per iteration, %.0f ms to prepare", p->last_iteration_ms, p->precompute_ms);
     if (p->energy.size() > 1) {
       std::vector<float> e(p->energy.begin(), p->energy.end());
@@ -340,7 +347,7 @@ void App::panel() {
     int energy = position(arap::energies, o.energy), weights = position(arap::weight_kinds, o.weights);
     bool changed = combo("energy", energy, arap::energies);
     changed |= combo("weights", weights, arap::weight_kinds);
-    changed |= ImGui::SliderInt("iterations", &o.max_iterations, 1, 1000);
+    changed |= ImGui::SliderInt("safety cap (iterations)", &o.max_iterations, 10, 100000, "%d", ImGuiSliderFlags_Logarithmic);
     float log_tol = static_cast<float>(std::log10(std::max(o.tolerance, 1e-12)));
     if (ImGui::SliderFloat("log10 tolerance", &log_tol, -12.0f, -1.0f)) {
       o.tolerance = std::pow(10.0, log_tol);
@@ -574,7 +581,13 @@ int App::teardown() {
     if (!session_.editor->solver_error().empty()) std::cerr << "arap edit: solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
       std::cerr << fmt::format("arap edit: last pose: request {}, {} iterations, {}\n", p->request_id, p->iterations,
-                               p->converged ? "converged" : "not converged");
+                               to_string(p->stop));
+    std::vector<double> settle = session_.editor->settle_history();
+    if (!settle.empty()) {
+      std::sort(settle.begin(), settle.end());
+      std::cerr << fmt::format("arap edit: settled {} times; from the last input to the settled pose: median {:.3f} s, max {:.3f} s\n",
+                               settle.size(), settle[settle.size() / 2], settle.back());
+    }
   }
   // In order, so that the messages of destruction (leaks) are counted before the verdict.
   imgui_.reset();

@@ -29,6 +29,7 @@ std::optional<glm::dvec3> intersect(const Ray& ray, const glm::dvec3& point, con
 }  // namespace
 
 Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pick_(std::move(pick)), worker_(mesh_) {
+  options_.max_iterations = interactive_safety_cap;
   const int n = mesh_.vertex_count();
   state_.role.assign(static_cast<std::size_t>(n), role_free);
   state_.target = mesh_.positions;
@@ -322,6 +323,8 @@ void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool 
   r.start_pose = start;
   r.hold = hold;
   r.id = ++request_id_;
+  input_time_ = std::chrono::steady_clock::now();
+  settle_seconds_ = -1;
   worker_.post(std::move(r));
   dirty_ = false;
 }
@@ -349,8 +352,17 @@ void Editor::update() {
     exact_ = p.exact;
     pose_ = p;
     have_pose_ = true;
+    if (p.request_id == request_id_ && p.stop == SolveStop::converged && settle_seconds_ < 0) {
+      settle_seconds_ = seconds_since_input();
+      if (settle_history_.size() < 100000) settle_history_.push_back(settle_seconds_);
+    }
     if (p.last_iteration_ms > 0) iterations_per_second_ = 1000.0 / p.last_iteration_ms;
   }
+}
+
+double Editor::seconds_since_input() const {
+  if (request_id_ == 0) return 0;
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - input_time_).count();
 }
 
 bool Editor::wait_solver(double timeout_seconds) {

@@ -15,6 +15,18 @@ bool same_options(const arap::SolverOptions& a, const arap::SolverOptions& b) {
 
 }  // namespace
 
+const char* to_string(SolveStop s) {
+  switch (s) {
+    case SolveStop::running: return "settling";
+    case SolveStop::converged: return "settled";
+    case SolveStop::cap: return "stopped at the safety cap";
+    case SolveStop::replaced: return "replaced by newer input";
+    case SolveStop::held: return "held";
+    case SolveStop::error: return "failed";
+  }
+  return "?";
+}
+
 SolverWorker::SolverWorker(arap::Mesh rest) : rest_(std::move(rest)) {
   thread_ = std::thread([this] { run(); });
 }
@@ -78,8 +90,9 @@ void SolverWorker::run() {
     }
     PublishedPose info;
     info.request_id = request.id;
+    const auto t0 = Clock::now();
+    const auto elapsed_ms = [&] { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
     try {
-      const auto t0 = Clock::now();
       if (!solver || !same_options(options, request.options)) {
         phase_ = 1;
         solver.emplace(rest_, request.options);  // new weights: keep the pose reached so far
@@ -96,6 +109,8 @@ void SolverWorker::run() {
         current = request.start_pose ? *request.start_pose : solver->current_positions();
         info.final = true;
         info.converged = true;
+        info.stop = SolveStop::held;
+        info.solve_ms = elapsed_ms();
         publish(current, info);
         continue;
       }
@@ -110,6 +125,7 @@ void SolverWorker::run() {
           if (pending_.has_value() || stop_) return false;  // a newer request, or the worker is going away
         }
         if (Clock::now() - last > std::chrono::milliseconds(8)) {
+          info.solve_ms = elapsed_ms();
           publish(solver->current_positions(), info);
           last = Clock::now();
         }
@@ -121,11 +137,17 @@ void SolverWorker::run() {
       info.converged = r.converged;
       info.last_iteration_ms =
           r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+      info.stop = r.converged                               ? SolveStop::converged
+                  : r.iterations >= request.options.max_iterations ? SolveStop::cap
+                                                                   : SolveStop::replaced;
       info.final = true;
+      info.solve_ms = elapsed_ms();
       publish(current, info);
     } catch (const std::exception& e) {
       info.error = e.what();
       info.final = true;
+      info.stop = SolveStop::error;
+      info.solve_ms = elapsed_ms();
       publish(current, info);
     }
   }

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "arap/solver.h"
+#include "engine/editor/solver_worker.h"
 
 namespace engine {
 
@@ -15,7 +16,12 @@ struct EditOptions {
   int width = 1280, height = 720;
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
   bool validation = false;      // any validation message then fails the run (exit 1)
-  arap::SolverOptions solver;   // the panel's starting solver settings
+  // The panel's starting solver settings: solves run to the tolerance, under a large safety cap.
+  arap::SolverOptions solver = [] {
+    arap::SolverOptions o;
+    o.max_iterations = interactive_safety_cap;
+    return o;
+  }();
 };
 
 // Runs until the window closes or the script quits; returns the process exit code. Throws

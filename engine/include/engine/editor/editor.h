@@ -3,6 +3,7 @@
 // groups, dragging, the camera, undo and redo, and the requests to the solver worker. GLFW callbacks and
 // the script player call the same input methods, so scripted sessions go through the real path.
 #include <Eigen/Core>
+#include <chrono>
 #include <deque>
 #include <functional>
 #include <optional>
@@ -69,6 +70,12 @@ class Editor {
   int viewport_width() const { return width_; }
   int viewport_height() const { return height_; }
   const PublishedPose* last_pose() const { return have_pose_ ? &pose_ : nullptr; }
+  // Seconds since the last input that posted a request (a drag step, a paint, an option); 0 before any.
+  double seconds_since_input() const;
+  // From the last input to the arrival of its settled pose, once it has arrived (else negative).
+  double settle_seconds() const { return settle_seconds_; }
+  // Every settle time so far (seconds), for the exit summary.
+  const std::vector<double>& settle_history() const { return settle_history_; }
   bool solver_busy() const { return worker_.busy() || dirty_; }
   bool wait_solver(double timeout_seconds);
   const std::string& solver_error() const { return error_; }
@@ -127,6 +134,9 @@ class Editor {
   std::deque<Snapshot> undo_, redo_;
   bool dirty_ = false;
   std::uint64_t request_id_ = 0;
+  std::chrono::steady_clock::time_point input_time_{};
+  double settle_seconds_ = -1;
+  std::vector<double> settle_history_;
   PublishedPose pose_;
   bool have_pose_ = false;
   std::string error_;

@@ -27,13 +27,29 @@ struct SolveRequest {
   std::uint64_t id = 0;                       // echoed in the published pose
 };
 
+// Why a solve is over (or that it is not yet), for the panel and the exit summary.
+enum class SolveStop {
+  running,    // iterating; this is an intermediate pose
+  converged,  // the relative energy change met the tolerance: the pose is settled
+  cap,        // the safety cap of iterations was reached before the tolerance
+  replaced,   // a newer request arrived and this solve was cut short
+  held,       // the request asked for its start pose to be shown as it is
+  error,      // the factorization or the solve failed; the positions are the last good ones
+};
+const char* to_string(SolveStop s);
+
+// The editor's solves run to the tolerance; this cap only guards against a solve that never meets it.
+inline constexpr int interactive_safety_cap = 20000;
+
 struct PublishedPose {
   std::vector<float> positions;  // 3 per vertex, ready for the GPU
   arap::Positions exact;         // the same in double precision (export, undo)
   std::uint64_t request_id = 0;
   int iterations = 0;          // of the current solve so far
-  bool converged = false;      // the last iteration met the tolerance
+  bool converged = false;      // the last iteration met the tolerance (or the pose was held)
   bool final = false;          // the solve of this request is over (converged, out of iterations, or replaced)
+  SolveStop stop = SolveStop::running;
+  double solve_ms = 0;         // from the worker taking the request to this pose
   std::vector<double> energy;  // E_0 ... of the current solve
   double last_iteration_ms = 0;
   double precompute_ms = 0;
