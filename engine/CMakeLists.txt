@@ -17,6 +17,7 @@ add_library(arap_engine
   src/editor/script.cpp
   src/editor/solver_worker.cpp
   src/render/camera.cpp
+  src/render/heat_map.cpp
   src/render/mesh_renderer.cpp
   src/render/target.cpp
   src/render/offscreen.cpp

@@ -1,10 +1,12 @@
-// The surface colour both rasters share: per-vertex state colours, and a two-sided headlight (the normal
-// is turned towards the eye, so any mesh reads well whatever its orientation).
+// The surface colour both rasters share: per-vertex state colours (or a heat map's, packed in the flags),
+// and a two-sided headlight (the normal is turned towards the eye, so any mesh reads well whatever its
+// orientation).
 vec3 state_colour(uint flags, vec3 base) {
   if ((flags & VERTEX_HOVERED) != 0u) return vec3(1.0, 0.9, 0.2);
   if ((flags & VERTEX_SELECTED) != 0u) return vec3(0.3, 0.9, 0.4);
   if ((flags & VERTEX_HANDLE) != 0u) return vec3(0.95, 0.35, 0.15);
   if ((flags & VERTEX_FIXED) != 0u) return vec3(0.25, 0.45, 0.95);
+  if ((flags & VERTEX_COLOURED) != 0u) return unpackUnorm4x8(flags).yzw;
   return base;
 }
 

@@ -17,6 +17,8 @@ using uint = std::uint32_t;
 #define VERTEX_HANDLE 2u
 #define VERTEX_HOVERED 4u
 #define VERTEX_SELECTED 8u
+// A colour of its own (the rigidity heat map) instead of the surface's: R, G, B in bits 8-15, 16-23, 24-31.
+#define VERTEX_COLOURED 16u
 
 // Descriptor bindings (set 0) of each compute pass, and how many it has. The C++ side writes the sets by
 // these names, the shaders declare their buffers by them: a binding cannot be matched by hand. The hot

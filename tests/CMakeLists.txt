@@ -35,7 +35,7 @@ target_compile_options(arap_solver_tests PRIVATE -Wno-psabi)
 arap_test(arap_cli_tests tools/cli_test.cpp)
 add_dependencies(arap_cli_tests arap)
 target_include_directories(arap_cli_tests PRIVATE /usr/include/stb)
-target_link_libraries(arap_cli_tests PRIVATE ${STB_LIBRARY})
+target_link_libraries(arap_cli_tests PRIVATE ${STB_LIBRARY} arap_engine)
 
 # Vulkan tests: lavapipe, validation layers on (the fixture fails a test on any message).
 arap_test(arap_render_tests engine/render_test.cpp)
@@ -53,7 +53,7 @@ add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $
 set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
 
 # The editor's gestures, with a CPU pick and no window.
-arap_test(arap_editor_state_tests engine/editor_state_test.cpp)
+arap_test(arap_editor_state_tests engine/editor_state_test.cpp engine/heat_map_test.cpp)
 target_link_libraries(arap_editor_state_tests PRIVATE arap_engine)
 
 arap_test(arap_worker_tests engine/worker_test.cpp)

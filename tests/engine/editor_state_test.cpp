@@ -12,7 +12,10 @@
 #include <set>
 
 #include "arap/mesh_io.h"
+#include "arap/solver.h"
 #include "engine/editor/editor.h"
+#include "engine/render/heat_map.h"
+#include "shared.h"
 #include "pinhole.h"
 #include "test_support.h"
 
@@ -218,6 +221,48 @@ TEST_F(EditorState, ADragSettlesAtTheToleranceNotAtAHiddenCap) {
   direct.set_targets(c.handle_positions());
   const double e_star = direct.solve().energy.back();
   EXPECT_LT(direct.energy_of(p->exact), e_star * (1 + 1e-3)) << p->iterations << " iterations";
+}
+
+TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
+  const int top = paint_bar();
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const Eigen::Vector2d start = pixel_of(top);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(150, 0));
+  editor_->key(GLFW_KEY_H, {});
+  ASSERT_TRUE(editor_->rigidity_map());
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  ASSERT_EQ(p->rigidity.size(), static_cast<std::size_t>(mesh_.vertex_count()));
+  // The published values are the solver's for the shown pose, computed afresh here.
+  arap::Solver reference(mesh_);
+  reference.set_pose(p->exact);
+  reference.refit_rotations();
+  const Eigen::VectorXd expected = reference.vertex_energies(true);
+  double top_value = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    EXPECT_NEAR(p->rigidity[static_cast<std::size_t>(v)], expected[v], 1e-6 * expected.maxCoeff() + 1e-12) << "vertex " << v;
+    top_value = std::max(top_value, expected[v]);
+  }
+  ASSERT_GT(top_value, 0.0);
+  // Free vertices carry their colour on the scale, constrained ones their state colour.
+  const double scale = editor_->rigidity_scale();
+  EXPECT_GT(scale, 0.0);
+  EXPECT_LE(scale, top_value);
+  const std::set<int> fixed_set = fixed();
+  const std::map<int, Eigen::Vector3d> handle_set = handles();
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const std::uint32_t f = editor_->flags()[static_cast<std::size_t>(v)];
+    if (fixed_set.count(v) || handle_set.count(v)) {
+      EXPECT_EQ(f & VERTEX_COLOURED, 0u) << "vertex " << v;
+    } else if ((f & VERTEX_HOVERED) == 0) {
+      EXPECT_EQ(f, coloured_flags(viridis(p->rigidity[static_cast<std::size_t>(v)] / scale))) << "vertex " << v;
+    }
+  }
+  editor_->key(GLFW_KEY_H, {});
+  EXPECT_FALSE(editor_->rigidity_map());
+  for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
 }
 
 TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {

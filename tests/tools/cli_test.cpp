@@ -12,6 +12,7 @@
 #include "arap/constraints.h"
 #include "arap/dense_arap.h"
 #include "arap/mesh_io.h"
+#include "engine/render/heat_map.h"
 #include "engine/pinhole.h"
 #include "test_support.h"
 
@@ -228,6 +229,45 @@ TEST(Cli, RenderWritesAPngAndPicks) {
   const Result verbose = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --pick 1,1 --verbose");
   ASSERT_EQ(verbose.code, 0) << verbose.out;
   EXPECT_NE(verbose.out.find("(cpu): chosen"), std::string::npos) << "lavapipe is listed as chosen: " << verbose.out;
+}
+
+TEST(Cli, RenderColoursRigidityWithALegend) {
+  // The cactus scaled by 1.2 has rigidity 6 (1.2 - 1)^2 = 0.24 at every vertex (spokes and rims): with the
+  // scale's top at 0.48 the surface is viridis(0.5), with the automatic scale (the 99th percentile, 0.24)
+  // viridis(1); shading scales the colour, so the channel ratios of the mesh's pixels tell them apart.
+  const auto cactus = arap::test::source_dir() / "assets/cactus.obj";
+  arap::Mesh scaled = arap::load_mesh(cactus).mesh;
+  scaled.positions *= 1.2;
+  const auto scaled_path = arap::test::scratch_dir() / "cactus-scaled.obj";
+  arap::save_mesh(scaled_path.string(), scaled);
+  for (const char* raster : {"compute", "hardware"})
+    for (const auto& [colour_max, expected] : {std::pair{std::string(" --colour-max 0.48"), engine::viridis(0.5)},
+                                               std::pair{std::string(), engine::viridis(1.0)}}) {
+      const auto png = arap::test::scratch_dir() / "rigidity.png";
+      const Result r = run("render " + quoted(cactus) + " --positions " + quoted(scaled_path) + " --colour rigidity" + colour_max +
+                           " --raster " + raster + " --width 320 --height 240 --background 0,0,0 --validation --out " + quoted(png));
+      ASSERT_EQ(r.code, 0) << r.out;
+      EXPECT_NE(r.out.find(colour_max.empty() ? "colour scale 0 .. 0.24" : "colour scale 0 .. 0.48"), std::string::npos) << r.out;
+      int iw = 0, ih = 0, channels = 0;
+      unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
+      ASSERT_NE(image, nullptr);
+      std::vector<double> red, blue;  // over green, on the mesh (left of the legend)
+      bool legend_top = false;
+      for (int y = 0; y < ih; ++y)
+        for (int x = 0; x < iw; ++x) {
+          const unsigned char* p = image + 3 * (y * iw + x);
+          if (x < iw * 2 / 3 && p[1] > 40) red.push_back(p[0] / double(p[1])), blue.push_back(p[2] / double(p[1]));
+          legend_top |= x > iw * 2 / 3 && p[0] == 0xfd && p[1] == 0xe7 && p[2] == 0x25;
+        }
+      stbi_image_free(image);
+      ASSERT_GT(red.size(), 500u) << raster;
+      std::nth_element(red.begin(), red.begin() + red.size() / 2, red.end());
+      std::nth_element(blue.begin(), blue.begin() + blue.size() / 2, blue.end());
+      EXPECT_NEAR(red[red.size() / 2], expected[0] / expected[1], 0.08) << raster << colour_max;
+      EXPECT_NEAR(blue[blue.size() / 2], expected[2] / expected[1], 0.08) << raster << colour_max;
+      EXPECT_TRUE(legend_top) << "the legend's bar tops out at viridis(1)";
+    }
+  EXPECT_NE(run("render " + quoted(cactus) + " --colour heat --out x.png").code, 0);
 }
 
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {

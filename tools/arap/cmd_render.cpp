@@ -9,6 +9,8 @@
 #include "arap/constraints.h"
 #include "arap/diagnostics.h"
 #include "commands.h"
+#include "arap/solver.h"
+#include "engine/render/heat_map.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
 
@@ -36,7 +38,8 @@ void add_raster_option(CLI::App& cmd, std::string& raster) {
 
 void add_render(CLI::App& app) {
   struct Options {
-    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto";
+    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state";
+    double colour_max = 0;
     std::vector<std::string> picks;
     int width = 800, height = 600;
     bool wireframe = false, validation = false, verbose = false;
@@ -50,6 +53,12 @@ void add_render(CLI::App& app) {
   cmd->add_option("--height", opts->height, "Image height")->check(CLI::Range(1, 16384));
   cmd->add_option("--camera", opts->camera, "\"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\" (default: the box from +Z)");
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
+  cmd->add_option("--colour", opts->colour,
+                  "state (fixed and handle colours) or rigidity: each vertex's share of the ARAP energy of the --positions "
+                  "pose per rest area, in viridis from 0 (rigid), with a legend")
+      ->check(CLI::IsMember({"state", "rigidity"}));
+  cmd->add_option("--colour-max", opts->colour_max, "The rigidity at the top of the colour scale (default: the 99th percentile)")
+      ->check(CLI::PositiveNumber);
   add_raster_option(*cmd, opts->raster);
   cmd->add_option("--background", opts->background, "R,G,B in 0..255 for every pixel no triangle covers");
   cmd->add_option("--out", opts->out, "Write the image (.png)");
@@ -108,6 +117,20 @@ void add_render(CLI::App& app) {
     uint32_t* flags = renderer.flags(0);
     for (int v : constraints.fixed) flags[v] = VERTEX_FIXED;
     for (const HandleTarget& h : constraints.handles) flags[h.vertex] = VERTEX_HANDLE;
+    double scale = 0;
+    if (opts->colour == "rigidity") {
+      Solver solver(loaded.mesh);
+      solver.set_pose(mesh.positions);
+      solver.refit_rotations();
+      const Eigen::VectorXd rigidity = solver.vertex_energies(true);
+      const std::vector<double> values(rigidity.begin(), rigidity.end());
+      scale = opts->colour_max > 0 ? opts->colour_max : engine::auto_scale(values);
+      std::vector<uint32_t> coloured(flags, flags + mesh.vertex_count());
+      engine::colour_vertices(values, scale, coloured);
+      std::copy(coloured.begin(), coloured.end(), flags);
+      std::cerr << fmt::format("rigidity: max {:.4g}, 99th percentile {:.4g}, colour scale 0 .. {:.4g}\n", rigidity.maxCoeff(),
+                               engine::auto_scale(values), scale);
+    }
 
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);
@@ -118,7 +141,9 @@ void add_render(CLI::App& app) {
     const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
     target.render(engine::mesh_frame(renderer, draw), background);
     if (!opts->out.empty()) {
-      engine::write_png(opts->out, target.pixels(), target.extent().width, target.extent().height);
+      std::vector<uint8_t> pixels = target.pixels();
+      if (scale > 0) engine::draw_legend(pixels, target.extent().width, target.extent().height, scale, "rigidity");
+      engine::write_png(opts->out, pixels, target.extent().width, target.extent().height);
       std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height, ctx.properties().deviceName);
     }
     for (const auto& [x, y] : picks) {

@@ -21,6 +21,7 @@
 #include "arap/mesh_io.h"
 #include "engine/editor/editor.h"
 #include "engine/editor/script.h"
+#include "engine/render/heat_map.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
 #include "engine/render/swapchain.h"
@@ -159,6 +160,7 @@ class App {
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
   void panel();
+  void rigidity_legend(Editor& ed);
   bool run_script();  // false when the script asked to quit
   void screenshot_now(const std::string& path);
 
@@ -271,6 +273,31 @@ void App::screenshot_now(const std::string& path) {
   screenshot_path_ = path;
 }
 
+// The heat map's colour bar: viridis from 0 (rigid) to the scale, and the scale's control.
+void App::rigidity_legend(Editor& ed) {
+  ImDrawList* draw = ImGui::GetWindowDrawList();
+  const ImVec2 at = ImGui::GetCursorScreenPos();
+  const float w = 220.0f, h = 14.0f;
+  constexpr int steps = 32;
+  for (int k = 0; k < steps; ++k) {
+    const std::array<float, 3> a = viridis(k / double(steps)), b = viridis((k + 1) / double(steps));
+    draw->AddRectFilledMultiColor(ImVec2(at.x + w * k / steps, at.y), ImVec2(at.x + w * (k + 1) / steps, at.y + h),
+                                  ImColor(a[0], a[1], a[2]), ImColor(b[0], b[1], b[2]), ImColor(b[0], b[1], b[2]),
+                                  ImColor(a[0], a[1], a[2]));
+  }
+  ImGui::Dummy(ImVec2(w, h));
+  ImGui::Text("0 (rigid)");
+  ImGui::SameLine(w - 40.0f);
+  ImGui::Text("%.3g", ed.rigidity_scale());
+  bool automatic = ed.rigidity_scale_fixed <= 0;
+  if (ImGui::Checkbox("auto scale (99th percentile)", &automatic))
+    ed.rigidity_scale_fixed = automatic ? 0.0 : std::max(ed.rigidity_scale(), 1e-9);
+  if (!automatic) {
+    float top = static_cast<float>(ed.rigidity_scale_fixed);
+    if (ImGui::SliderFloat("scale", &top, 1e-4f, 10.0f, "%.3g", ImGuiSliderFlags_Logarithmic)) ed.rigidity_scale_fixed = top;
+  }
+}
+
 void App::panel() {
   Editor& ed = *session_.editor;
   ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
@@ -331,6 +358,10 @@ void App::panel() {
     ImGui::SameLine();
     if (ImGui::Button("clear")) ed.clear_constraints();
     ImGui::Checkbox("wireframe (W)", &ed.wireframe);
+    ImGui::SameLine();
+    bool heat = ed.rigidity_map();
+    if (ImGui::Checkbox("rigidity heat map (H)", &heat)) ed.set_rigidity_map(heat);
+    if (ed.rigidity_map()) rigidity_legend(ed);
     int raster = static_cast<int>(raster_);
     ImGui::Text("raster:");
     ImGui::SameLine();
@@ -401,7 +432,7 @@ void App::panel() {
         "left-drag: orbit, or drag a handle group (alt: rotate it about its centre)\n"
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
-        "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe\n"
+        "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
         "drop a mesh file on the window to open it");
   }
   if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());

@@ -10,6 +10,7 @@
 
 #include "arap/diagnostics.h"
 #include "arap/mesh_io.h"
+#include "engine/render/heat_map.h"
 #include "shared.h"
 
 namespace engine {
@@ -157,6 +158,19 @@ void Editor::refresh_flags() {
     if (r >= role_handle && r - role_handle == drag_group_ && gesture_ != Gesture::none) f |= VERTEX_SELECTED;
     flags_[v] = f;
   }
+  if (rigidity_map_ && rigidity_.size() == flags_.size()) {
+    rigidity_scale_ = rigidity_scale_fixed > 0 ? rigidity_scale_fixed : auto_scale(rigidity_);
+    colour_vertices(rigidity_, rigidity_scale_, flags_);
+  }
+}
+
+void Editor::set_rigidity_map(bool on) {
+  if (on == rigidity_map_) return;
+  rigidity_map_ = on;
+  worker_.set_rigidity(on);
+  if (on) dirty_ = true;  // a pose that carries the map
+  else rigidity_.clear();
+  refresh_flags();
 }
 
 void Editor::paint_at(double x, double y) {
@@ -302,6 +316,7 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_N: new_handle_group(); break;
     case GLFW_KEY_F: frame_mesh(); break;
     case GLFW_KEY_W: wireframe = !wireframe; break;
+    case GLFW_KEY_H: set_rigidity_map(!rigidity_map_); break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
     default: break;
@@ -357,6 +372,10 @@ void Editor::update() {
       if (settle_history_.size() < 100000) settle_history_.push_back(settle_seconds_);
     }
     if (p.last_iteration_ms > 0) iterations_per_second_ = 1000.0 / p.last_iteration_ms;
+    if (rigidity_map_ && !p.rigidity.empty()) {
+      rigidity_ = p.rigidity;
+      refresh_flags();
+    }
   }
 }
 

@@ -59,7 +59,7 @@ bool SolverWorker::wait_idle(double timeout_seconds) const {
                         [this] { return !solving_ && !pending_.has_value(); });
 }
 
-void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info) {
+void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info, const arap::Solver* solver) {
   PublishedPose& slot = slots_.write_slot();
   std::vector<float> positions = std::move(slot.positions);  // reuse the slot's storage
   slot = info;
@@ -68,6 +68,10 @@ void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info) 
     for (int k = 0; k < 3; ++k) positions[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(p(v, k));
   slot.positions = std::move(positions);
   slot.exact = p;
+  if (rigidity_ && solver) {
+    const Eigen::VectorXd r = solver->vertex_energies(true);
+    slot.rigidity.assign(r.begin(), r.end());
+  }
   slots_.publish();
 }
 
@@ -111,7 +115,8 @@ void SolverWorker::run() {
         info.converged = true;
         info.stop = SolveStop::held;
         info.solve_ms = elapsed_ms();
-        publish(current, info);
+        if (rigidity_) solver->refit_rotations();  // to the held pose
+        publish(current, info, &*solver);
         continue;
       }
       phase_ = 3;
@@ -126,7 +131,7 @@ void SolverWorker::run() {
         }
         if (Clock::now() - last > std::chrono::milliseconds(8)) {
           info.solve_ms = elapsed_ms();
-          publish(solver->current_positions(), info);
+          publish(solver->current_positions(), info, &*solver);
           last = Clock::now();
         }
         return true;
@@ -142,13 +147,13 @@ void SolverWorker::run() {
                                                                    : SolveStop::replaced;
       info.final = true;
       info.solve_ms = elapsed_ms();
-      publish(current, info);
+      publish(current, info, &*solver);
     } catch (const std::exception& e) {
       info.error = e.what();
       info.final = true;
       info.stop = SolveStop::error;
       info.solve_ms = elapsed_ms();
-      publish(current, info);
+      publish(current, info, nullptr);
     }
   }
 }

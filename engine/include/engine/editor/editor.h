@@ -83,6 +83,11 @@ class Editor {
   int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
   const char* solver_phase() const { return worker_.phase(); }
+  // The rigidity heat map (key H): free vertices coloured by E_i / A_i from 0 (rigid) to the scale.
+  void set_rigidity_map(bool on);
+  bool rigidity_map() const { return rigidity_map_; }
+  double rigidity_scale() const { return rigidity_scale_; }  // the top of the colour scale now
+  double rigidity_scale_fixed = 0;                            // 0: the 99th percentile of the pose
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
   bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
   bool wireframe = false;
@@ -141,6 +146,9 @@ class Editor {
   bool have_pose_ = false;
   std::string error_;
   double iterations_per_second_ = 0;
+  bool rigidity_map_ = false;
+  std::vector<double> rigidity_;  // of the shown pose, while the map is on
+  double rigidity_scale_ = 0;
 };
 
 }  // namespace engine

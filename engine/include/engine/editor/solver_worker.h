@@ -54,6 +54,7 @@ struct PublishedPose {
   double last_iteration_ms = 0;
   double precompute_ms = 0;
   std::string error;  // a failed factorization or solve: the message, positions unchanged
+  std::vector<double> rigidity;  // per vertex, E_i / A_i (Solver::vertex_energies), while the heat map is on
 };
 
 class SolverWorker {
@@ -72,12 +73,14 @@ class SolverWorker {
   bool busy() const;
   // What the worker is doing now, for the panel: "idle", "building the solver", "factoring", "iterating".
   const char* phase() const { return phase_names[phase_.load()]; }
+  // Whether published poses carry each vertex's rigidity (the heat map; it costs a pass over the triangles).
+  void set_rigidity(bool on) { rigidity_ = on; }
   // For tests and scripts: blocks until the worker is idle with nothing pending (or the timeout passes).
   bool wait_idle(double timeout_seconds) const;
 
  private:
   void run();
-  void publish(const arap::Positions& p, const PublishedPose& info);
+  void publish(const arap::Positions& p, const PublishedPose& info, const arap::Solver* solver);
 
   arap::Mesh rest_;
   mutable std::mutex mutex_;
@@ -87,6 +90,7 @@ class SolverWorker {
   TripleBuffer<PublishedPose> slots_;
   static constexpr const char* phase_names[4] = {"idle", "building the solver", "factoring", "iterating"};
   std::atomic<int> phase_{0};
+  std::atomic<bool> rigidity_{false};
   std::thread thread_;
 };
 
