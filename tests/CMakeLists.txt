@@ -26,6 +26,7 @@ arap_test(arap_solver_tests
   arap/factor_test.cpp
   arap/rotation_test.cpp
   arap/rigidity_test.cpp
+  arap/smooth_rotations_test.cpp
   arap/solver_test.cpp
   arap/thread_pool_test.cpp
 )

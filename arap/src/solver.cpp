@@ -31,10 +31,17 @@ struct Edge {
 
 }  // namespace
 
-const char* to_string(Energy e) { return e == Energy::spokes ? "spokes" : "spokes-and-rims"; }
+const char* to_string(Energy e) {
+  switch (e) {
+    case Energy::spokes: return "spokes";
+    case Energy::spokes_and_rims: return "spokes-and-rims";
+    case Energy::smooth_rotations: return "smooth-rotations";
+  }
+  return "?";
+}
 
 bool parse_energy(const std::string& text, Energy& out) {
-  for (Energy e : {Energy::spokes, Energy::spokes_and_rims})
+  for (Energy e : energies)
     if (text == to_string(e)) {
       out = e;
       return true;
@@ -106,6 +113,25 @@ struct Solver::Impl {
   // order (no per-cell arrays to write and read again, and the same sum for any thread count).
   std::vector<double> batch_energy;
 
+  // Smooth rotations (Levi & Gotsman): each rotation is fitted to its cell's covariance plus
+  // bend * sum_j w_ij R_j^T. Neighbours couple, so the cells are fitted colour by colour (no two
+  // neighbours share a colour): each fit is then the exact minimum over R_i with the others held, so the
+  // energy cannot rise, and the result does not depend on the thread count.
+  struct Neighbour {
+    int vertex;
+    double w;
+  };
+  bool smooth = false;
+  double bend = 0.0;                          // alpha times the rest area
+  double edge_length = 1.0;                   // root mean square rest edge length
+  std::vector<int> ring_start;                // vertex i's neighbours are ring[ring_start[i] .. ring_start[i+1]]
+  std::vector<Neighbour> ring;
+  std::vector<int> colour_start, by_colour;   // the vertices of colour c: by_colour[colour_start[c] .. colour_start[c+1]]
+  std::vector<Eigen::Matrix3d> cov;           // S_i of the last local step
+  std::vector<double> deformed_sq;            // per cell
+  std::vector<Eigen::Quaterniond> warm, saved_warm;  // the fits' warm starts
+  std::vector<Rotation, CacheAligned<Rotation>> saved_r;
+
   Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
     rank.resize(order.size());
@@ -141,6 +167,22 @@ struct Solver::Impl {
     for (std::size_t k = 0; k < free_vertices.size(); ++k)
       for (int c = 0; c < 3; ++c) current[free_vertices[k]][c] = in[3 * static_cast<Eigen::Index>(k) + c];
   }
+  // Smooth rotations: the rotations are state of their own, so Anderson extrapolates them with the
+  // positions: after the free coordinates, every rotation's 9 entries times a typical edge length (so
+  // that a rotation's change weighs like the change of an edge it turns).
+  void gather_state(Eigen::VectorXd& out) const {
+    gather_free(out);
+    const Eigen::Index base = out.size();
+    out.conservativeResize(base + 9 * static_cast<Eigen::Index>(r.size() - 1));
+    for (std::size_t v = 0; v + 1 < r.size(); ++v)
+      for (int e = 0; e < 9; ++e) out[base + 9 * static_cast<Eigen::Index>(v) + e] = edge_length * r[v].c[e];
+  }
+  void scatter_state(const Eigen::VectorXd& in) {
+    scatter_free(in);
+    const Eigen::Index base = 3 * static_cast<Eigen::Index>(free_vertices.size());
+    for (std::size_t v = 0; v + 1 < r.size(); ++v)
+      for (int e = 0; e < 9; ++e) r[v].c[e] = in[base + 9 * static_cast<Eigen::Index>(v) + e] / edge_length;
+  }
 
   void place_constraints() {
     for (int v = 0; v < rest.vertex_count(); ++v)
@@ -148,9 +190,92 @@ struct Solver::Impl {
     for (std::size_t h = 0; h < handles.size(); ++h) current[handles[h]] = padded(targets.row(static_cast<Eigen::Index>(h)));
   }
 
+  Eigen::Map<const Eigen::Matrix3d> rotation_of(int v) const { return Eigen::Map<const Eigen::Matrix3d>(r[v].c); }
+
+  void save_rotations() {
+    saved_r = r;
+    saved_warm = warm;
+  }
+  void restore_rotations() {
+    r = saved_r;
+    warm = saved_warm;
+  }
+
+  // One Gauss-Seidel sweep over the colours: returns E(p, R) with the new rotations.
+  double smooth_local_step(const Vec4* p) {
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      RotationBatch batch;
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq.data() + first);
+        for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
+      }
+    });
+    for (std::size_t c = 0; c + 1 < colour_start.size(); ++c) {
+      const std::size_t begin = static_cast<std::size_t>(colour_start[c]), size = static_cast<std::size_t>(colour_start[c + 1]) - begin;
+      pool.parallel_for(size, [&](std::size_t from, std::size_t to) {
+        for (std::size_t k = begin + from; k < begin + to; ++k) {
+          const int v = by_colour[k];
+          Eigen::Matrix3d s = cov[static_cast<std::size_t>(v)];
+          for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
+            s += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
+          const Eigen::Matrix3d fitted = fit_rotation(s, warm[static_cast<std::size_t>(v)]);
+          for (int e = 0; e < 9; ++e) r[static_cast<std::size_t>(v)].c[e] = fitted(e % 3, e / 3);
+        }
+      });
+    }
+    return smooth_energy();
+  }
+
+  // E with the current covariances and rotations, summed per batch in a fixed order.
+  double smooth_energy() {
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t index = begin; index < end; ++index) {
+        double sum = 0.0;
+        for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v)
+          sum += deformed_sq[v] - 2.0 * (rotation_of(static_cast<int>(v)).cwiseProduct(cov[v].transpose())).sum() +
+                 bending_share(static_cast<int>(v), true);
+        batch_energy[index] = sum;
+      }
+    });
+    return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
+  }
+
+  // bend sum_j w_ij |R_i - R_j|^2 over i's neighbours j, or only those after i (each edge once).
+  double bending_share(int i, bool after_only) const {
+    double sum = 0.0;
+    for (int q = ring_start[i]; q < ring_start[i + 1]; ++q) {
+      const Neighbour& nb = ring[static_cast<std::size_t>(q)];
+      if (after_only && nb.vertex < i) continue;
+      sum += nb.w * (rotation_of(i) - rotation_of(nb.vertex)).squaredNorm();
+    }
+    return bend * sum;
+  }
+
   // Fits every cell's rotation to `p` and returns the energy E(p, R) with those rotations. `exact` fits by
   // SVD and leaves the iteration state alone (energy_of).
   double local_step(const Vec4* p, bool exact) {
+    if (smooth) {
+      if (!exact) return smooth_local_step(p);
+      // No closed form: sweeps from the current rotations until E settles, then the state back.
+      save_rotations();
+      const std::vector<Eigen::Matrix3d> saved_cov = cov;
+      const std::vector<double> saved_sq = deformed_sq;
+      double e = smooth_local_step(p);
+      for (int sweep = 0; sweep < 500; ++sweep) {
+        const double next = smooth_local_step(p);
+        const bool done = std::abs(e - next) <= 1e-14 * std::max(std::abs(next), cells->rest_sq());
+        e = next;
+        if (done) break;
+      }
+      restore_rotations();
+      cov = saved_cov;
+      deformed_sq = saved_sq;
+      return e;
+    }
     const auto n = static_cast<std::size_t>(rest.vertex_count());
     pool.parallel_for(
         batch_energy.size(),
@@ -206,6 +331,53 @@ struct Solver::Impl {
     for (int c = 0; c < 4; ++c) quaternions[c * RotationBatch::size + lane] = static_cast<float>(q[c]);
     for (int k = 0; k < 9; ++k) out.c[k] = rotation(k % 3, k / 3);
     return rotation.cwiseProduct(s.transpose()).sum();
+  }
+
+  // The one-rings with their weights, a greedy colouring of the vertex graph, and the rest area.
+  void setup_smooth() {
+    const int n = rest.vertex_count();
+    ring_start.assign(static_cast<std::size_t>(n) + 1, 0);
+    for (const Edge& e : edges) ++ring_start[e.i + 1], ++ring_start[e.j + 1];
+    for (int v = 0; v < n; ++v) ring_start[v + 1] += ring_start[v];
+    ring.resize(static_cast<std::size_t>(ring_start[n]));
+    std::vector<int> fill(ring_start.begin(), ring_start.end() - 1);
+    for (const Edge& e : edges) {
+      ring[static_cast<std::size_t>(fill[e.i]++)] = {e.j, e.w};
+      ring[static_cast<std::size_t>(fill[e.j]++)] = {e.i, e.w};
+    }
+    std::vector<int> colour(static_cast<std::size_t>(n), -1);
+    int colours = 0;
+    std::vector<char> taken;
+    for (int v = 0; v < n; ++v) {
+      taken.assign(static_cast<std::size_t>(colours) + 1, 0);
+      for (int q = ring_start[v]; q < ring_start[v + 1]; ++q) {
+        const int c = colour[static_cast<std::size_t>(ring[static_cast<std::size_t>(q)].vertex)];
+        if (c >= 0) taken[static_cast<std::size_t>(c)] = 1;
+      }
+      int c = 0;
+      while (taken[static_cast<std::size_t>(c)]) ++c;
+      colour[static_cast<std::size_t>(v)] = c;
+      colours = std::max(colours, c + 1);
+    }
+    colour_start.assign(static_cast<std::size_t>(colours) + 1, 0);
+    for (int c : colour) ++colour_start[static_cast<std::size_t>(c) + 1];
+    for (int c = 0; c < colours; ++c) colour_start[static_cast<std::size_t>(c) + 1] += colour_start[static_cast<std::size_t>(c)];
+    by_colour.resize(static_cast<std::size_t>(n));
+    std::vector<int> at(colour_start.begin(), colour_start.end() - 1);
+    for (int v = 0; v < n; ++v) by_colour[static_cast<std::size_t>(at[static_cast<std::size_t>(colour[static_cast<std::size_t>(v)])]++)] = v;
+    double area = 0.0;
+    for (int f = 0; f < rest.triangle_count(); ++f) {
+      const Eigen::Vector3d a = rest.positions.row(rest.triangles(f, 0)), b = rest.positions.row(rest.triangles(f, 1)),
+                            c = rest.positions.row(rest.triangles(f, 2));
+      area += 0.5 * (b - a).cross(c - a).norm();
+    }
+    bend = options.smoothness * area;
+    double sq = 0.0;
+    for (const Edge& e : edges) sq += (rest.positions.row(e.i) - rest.positions.row(e.j)).squaredNorm();
+    edge_length = edges.empty() ? 1.0 : std::max(std::sqrt(sq / static_cast<double>(edges.size())), 1e-300);
+    cov.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Zero());
+    deformed_sq.assign(static_cast<std::size_t>(n), 0.0);
+    warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
   }
 
   void build_system() {
@@ -292,6 +464,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   if (!(options.tolerance >= 0.0)) throw Error(fmt::format("tolerance must be >= 0 (got {})", options.tolerance));
   if (options.threads < 1 || options.threads > 256)
     throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
+  if (!(options.smoothness >= 0.0) || !std::isfinite(options.smoothness))
+    throw Error(fmt::format("the smoothness must be a finite number >= 0 (got {})", options.smoothness));
   if (options.history < 1 || options.history > 50)
     throw Error(fmt::format("the Anderson history must be in 1..50 steps (got {})", options.history));
   impl_ = std::make_unique<Impl>(rest, options);
@@ -299,7 +473,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   const Mesh& internal = m.rest;
   const int n = internal.vertex_count();
   m.corners = corner_weights(internal, options.weights);
-  m.cells = std::make_unique<Cells>(options.energy, internal, m.corners);
+  m.smooth = options.energy == Energy::smooth_rotations;
+  m.cells = std::make_unique<Cells>(m.smooth ? Energy::spokes : options.energy, internal, m.corners);
 
   // The edges and their summed weights, sorted by (i, j), from the cells' one-rings (sorted by neighbour).
   UnionFind parts(static_cast<std::size_t>(n));
@@ -327,6 +502,7 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   m.stream_r = m.r.size() * sizeof(Rotation) > cache_resident_bytes;
   m.constrained.assign(n, 0);
   m.targets.resize(0, 3);
+  if (m.smooth) m.setup_smooth();
   m.setup_ms = ms_since(t0);
 }
 
@@ -427,9 +603,54 @@ SolveResult Solver::solve(const Progress& progress) {
   const std::size_t nf = m.free_vertices.size();
   // Anderson's history lives for one solve: a new solve follows new targets or constraints.
   const bool accelerate = o.acceleration == Acceleration::anderson && nf > 0;
-  Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) : 0, o.history);
+  // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
+  const bool joint = accelerate && m.smooth;
+  Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
+                    o.history);
   Eigen::VectorXd x, g, extrapolated;
   while (!result.converged && result.iterations < o.max_iterations) {
+    if (joint) {
+      m.gather_state(x);
+      t = Clock::now();
+      m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
+        m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
+                                  m.coupling.data(), m.current.data(), m.current.data());
+      });
+      result.timings.rhs_ms += ms_since(t);
+      t = Clock::now();
+      m.factor.solve_in_place(m.current.data(), &m.pool);
+      result.timings.solve_ms += ms_since(t);
+      t = Clock::now();
+      double next = m.local_step(m.current.data(), false);  // G's rotations, and E(G(x))
+      result.timings.local_ms += ms_since(t);
+      t = Clock::now();
+      m.gather_state(g);
+      const bool accelerated = anderson.step(x, g, extrapolated, &m.pool);
+      result.timings.accelerate_ms += ms_since(t);
+      if (accelerated) {
+        m.save_rotations();
+        t = Clock::now();
+        m.scatter_state(extrapolated);
+        const double candidate = m.local_step(m.current.data(), false);  // proper rotations at the new point
+        result.timings.local_ms += ms_since(t);
+        if (candidate <= energy) {
+          next = candidate;
+        } else {  // the safeguard: back to G(x) and its rotations, and a new history
+          ++result.rejected_steps;
+          m.restore_rotations();
+          m.scatter_free(g);
+          next = m.local_step(m.current.data(), false);
+          anderson.restart();
+        }
+      }
+      ++result.iterations;
+      result.energy.push_back(next);
+      if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
+        result.converged = true;
+      energy = next;
+      if (progress && !progress(result.iterations, next)) break;
+      continue;
+    }
     if (accelerate) m.gather_free(x);
     // The right-hand side replaces the free vertices' positions (the local step has used them), and the
     // solve replaces it with the new positions.
@@ -448,6 +669,8 @@ SolveResult Solver::solve(const Progress& progress) {
       m.gather_free(g);
       accelerated = anderson.step(x, g, extrapolated, &m.pool);
       if (accelerated) m.scatter_free(extrapolated);
+      // Smooth rotations carry state from sweep to sweep: a rejected point must not leave its rotations.
+      if (accelerated && m.smooth) m.save_rotations();
       result.timings.accelerate_ms += ms_since(t);
     }
     t = Clock::now();
@@ -455,6 +678,7 @@ SolveResult Solver::solve(const Progress& progress) {
     if (accelerated && !(next <= energy)) {
       // The safeguard: back to the plain step G(x), which cannot raise the energy, and a new history.
       ++result.rejected_steps;
+      if (m.smooth) m.restore_rotations();
       m.scatter_free(g);
       next = m.local_step(m.current.data(), false);
       anderson.restart();
@@ -482,6 +706,17 @@ SolveResult Solver::solve(const Progress& progress) {
 void Solver::reset() {
   impl_->set_rest();
   for (auto& q : impl_->rotations) q = identity_quaternions(impl_->batch_energy.size());
+  if (impl_->smooth) {  // the rotations are the sweeps' state, not only a warm start
+    impl_->r.assign(impl_->r.size(), Rotation{{1, 0, 0, 0, 1, 0, 0, 0, 1}});
+    impl_->warm.assign(impl_->warm.size(), Eigen::Quaterniond::Identity());
+  }
+}
+
+std::vector<Eigen::Matrix3d> Solver::rotations() const {
+  const Impl& m = *impl_;
+  std::vector<Eigen::Matrix3d> out(m.order.size());
+  for (std::size_t k = 0; k < m.order.size(); ++k) out[static_cast<std::size_t>(m.order[k])] = m.rotation_of(static_cast<int>(k));
+  return out;
 }
 
 void Solver::set_pose(const Positions& pose) {
@@ -522,7 +757,7 @@ Eigen::VectorXd Solver::vertex_energies(bool per_area) const {
       area[t[corner]] += third;
       const int j = t[(corner + 1) % 3], k = t[(corner + 2) % 3];
       const double w = c(f, corner);
-      if (m.options.energy == Energy::spokes) {
+      if (m.options.energy != Energy::spokes_and_rims) {
         energy[j] += term(j, j, k, w);
         energy[k] += term(k, j, k, w);
       } else {
@@ -530,6 +765,8 @@ Eigen::VectorXd Solver::vertex_energies(bool per_area) const {
       }
     }
   }
+  if (m.smooth)  // half of each edge's bending term to each end
+    for (int v = 0; v < n; ++v) energy[v] += 0.5 * m.bending_share(v, false);
   Eigen::VectorXd out(n);
   for (int v = 0; v < n; ++v)
     out[m.order[static_cast<std::size_t>(v)]] = per_area ? (area[v] > 0 ? energy[v] / area[v] : 0.0) : energy[v];

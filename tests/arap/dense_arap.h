@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <map>
 #include <vector>
 
 #include "arap/mesh.h"
@@ -128,6 +129,50 @@ struct DenseArap {
   }
   std::vector<int> index;  // per vertex: its row among the free vertices, or -1
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+};
+
+// Smooth rotations (Levi & Gotsman) written out plainly: the spokes terms plus alpha A sum over the
+// edges ij (each once) of w_ij |R_i - R_j|^2, with w_ij the sum of the terms' weights on the edge and A
+// the rest area.
+struct DenseSmooth {
+  DenseArap spokes;
+  std::map<std::pair<int, int>, double> edge_weight;  // (i, j), i < j
+  double bend = 0;
+
+  DenseSmooth(const Mesh& m, double alpha, Weights weights = Weights::cotangent) : spokes(m, Energy::spokes, weights) {
+    for (const auto& t : spokes.terms)
+      if (t.cell == t.j) edge_weight[{std::min(t.j, t.k), std::max(t.j, t.k)}] += t.c;  // each term twice: count one
+    double area = 0;
+    for (int f = 0; f < m.triangle_count(); ++f) {
+      const Eigen::Vector3d a = m.positions.row(m.triangles(f, 0)), b = m.positions.row(m.triangles(f, 1)),
+                            c = m.positions.row(m.triangles(f, 2));
+      area += 0.5 * (b - a).cross(c - a).norm();
+    }
+    bend = alpha * area;
+  }
+
+  double energy(const Positions& deformed, const std::vector<Eigen::Matrix3d>& r) {
+    spokes.rotations = r;
+    double e = spokes.energy(deformed);
+    for (const auto& [ij, w] : edge_weight) e += bend * w * (r[static_cast<std::size_t>(ij.first)] - r[static_cast<std::size_t>(ij.second)]).squaredNorm();
+    return e;
+  }
+
+  // The rotation of cell i that minimises the energy with every other rotation held: the SVD fit of
+  // S_i + bend sum_j w_ij R_j^T.
+  Eigen::Matrix3d best_rotation(int i, const Positions& deformed, const std::vector<Eigen::Matrix3d>& r) const {
+    Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+    for (const auto& t : spokes.terms)
+      if (t.cell == i) s += t.c * spokes.edge(spokes.rest.positions, t.j, t.k) * spokes.edge(deformed, t.j, t.k).transpose();
+    for (const auto& [ij, w] : edge_weight) {
+      if (ij.first == i) s += bend * w * r[static_cast<std::size_t>(ij.second)].transpose();
+      if (ij.second == i) s += bend * w * r[static_cast<std::size_t>(ij.first)].transpose();
+    }
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(s, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d u = svd.matrixU();
+    if ((svd.matrixV() * u.transpose()).determinant() < 0) u.col(2) *= -1;
+    return svd.matrixV() * u.transpose();
+  }
 };
 
 }  // namespace arap::test

@@ -366,6 +366,23 @@ TEST(Cli, BenchSettleComparesBothMethodsAgainstOneEStar) {
   EXPECT_LT(rows[1]["settle_iterations"]["1e-3"].get<int>(), rows[0]["settle_iterations"]["1e-3"].get<int>());
 }
 
+TEST(Cli, DeformWithSmoothRotations) {
+  const auto constraints = arap::test::write_file(
+      "bar-smooth.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}]})");
+  const auto report = arap::test::scratch_dir() / "smooth.json";
+  const std::string base = "deform " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --constraints " + quoted(constraints);
+  const Result r = run(base + " --energy smooth-rotations --smoothness 0.05 --iterations 3000 --tolerance 1e-9 --report " + quoted(report));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(arap::test::read_file(report));
+  EXPECT_EQ(j["energy_type"], "smooth-rotations");
+  EXPECT_EQ(j["smoothness"], 0.05);
+  EXPECT_TRUE(j["converged"].get<bool>());
+  EXPECT_NE(r.out.find("smooth-rotations / cotangent"), std::string::npos) << r.out;
+  const Result bad = run(base + " --energy smooth-rotations --smoothness -1");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("--smoothness"), std::string::npos) << bad.out;
+}
+
 TEST(Cli, DeformReportsTheMethod) {
   // The same bend by both methods: one fixed point (the energies agree), the plain one never rejects, and
   // Anderson gets there in fewer iterations.

@@ -13,7 +13,15 @@
 namespace arap::cli {
 
 void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
-  cmd.add_option("--energy", names.energy, "spokes or spokes-and-rims")->check(CLI::IsMember({"spokes", "spokes-and-rims"}));
+  cmd.add_option("--energy", names.energy,
+                 "spokes, spokes-and-rims (default) or smooth-rotations (spokes plus the rotations' smoothness, Levi & "
+                 "Gotsman 2014)")
+      ->check(CLI::IsMember({"spokes", "spokes-and-rims", "smooth-rotations"}));
+  cmd.add_option("--smoothness", o.smoothness,
+                 fmt::format("smooth-rotations: alpha, the weight of sum_ij w_ij |R_i - R_j|^2 per unit of rest area "
+                             "(default {})",
+                             o.smoothness))
+      ->check(CLI::NonNegativeNumber);
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
@@ -47,6 +55,7 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"threads", o.threads},
           {"acceleration", to_string(o.acceleration)},
           {"history", o.history},
+          {"smoothness", o.smoothness},
           {"iterations", r.iterations},
           {"rejected_steps", r.rejected_steps},
           {"converged", r.converged},

@@ -20,9 +20,13 @@ namespace arap {
 enum class Energy {
   spokes,           // Sorkine & Alexa: cell i holds the edges from i to its neighbours
   spokes_and_rims,  // Chao et al. 2010: cell i holds every edge of the triangles around i
+  // Levi & Gotsman 2014 (CGAL's SRE_ARAP): the spokes energy plus alpha A sum over edges ij of
+  // w_ij |R_i - R_j|^2 (A the rest area, alpha SolverOptions::smoothness), which smooths the rotations
+  // across the surface; the local step fits each rotation with its neighbours' (colour by colour).
+  smooth_rotations,
 };
 
-inline constexpr Energy energies[] = {Energy::spokes, Energy::spokes_and_rims};
+inline constexpr Energy energies[] = {Energy::spokes, Energy::spokes_and_rims, Energy::smooth_rotations};
 const char* to_string(Energy e);
 bool parse_energy(const std::string& text, Energy& out);
 
@@ -47,6 +51,7 @@ struct SolverOptions {
   // history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
   Acceleration acceleration = Acceleration::anderson;
   int history = 5;
+  double smoothness = 0.02;  // alpha of Energy::smooth_rotations (CGAL's example value); >= 0
 };
 
 struct SolveTimings {
@@ -110,6 +115,8 @@ class Solver {
   // neighbourhood is from rigid, 0 where it is rigid and comparable across meshes and scales (the
   // editor's rigidity heat map). In the caller's vertex order.
   Eigen::VectorXd vertex_energies(bool per_area) const;
+  // The rotations of the last local step, one per vertex in the caller's order (tests, diagnostics).
+  std::vector<Eigen::Matrix3d> rotations() const;
 
  private:
   struct Impl;

@@ -378,6 +378,13 @@ void App::panel() {
     int energy = position(arap::energies, o.energy), weights = position(arap::weight_kinds, o.weights);
     bool changed = combo("energy", energy, arap::energies);
     changed |= combo("weights", weights, arap::weight_kinds);
+    if (arap::energies[energy] == arap::Energy::smooth_rotations) {
+      float alpha = static_cast<float>(o.smoothness);
+      if (ImGui::SliderFloat("smoothness", &alpha, 0.0f, 1.0f, "%.3f", ImGuiSliderFlags_Logarithmic)) {
+        o.smoothness = alpha;
+        changed = true;
+      }
+    }
     changed |= ImGui::SliderInt("safety cap (iterations)", &o.max_iterations, 10, 100000, "%d", ImGuiSliderFlags_Logarithmic);
     float log_tol = static_cast<float>(std::log10(std::max(o.tolerance, 1e-12)));
     if (ImGui::SliderFloat("log10 tolerance", &log_tol, -12.0f, -1.0f)) {

@@ -10,7 +10,7 @@ using Clock = std::chrono::steady_clock;
 
 bool same_options(const arap::SolverOptions& a, const arap::SolverOptions& b) {
   return a.energy == b.energy && a.weights == b.weights && a.max_iterations == b.max_iterations && a.tolerance == b.tolerance &&
-         a.threads == b.threads && a.acceleration == b.acceleration && a.history == b.history;
+         a.threads == b.threads && a.acceleration == b.acceleration && a.history == b.history && a.smoothness == b.smoothness;
 }
 
 }  // namespace
