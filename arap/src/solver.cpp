@@ -608,18 +608,32 @@ SolveResult Solver::solve(const Progress& progress) {
   Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
                     o.history);
   Eigen::VectorXd x, g, extrapolated;
+  // The right-hand side replaces the free vertices' positions (the local step has used them), and the
+  // solve replaces it with the new positions.
+  const auto global_step = [&] {
+    t = Clock::now();
+    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
+      m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
+                                m.coupling.data(), m.current.data(), m.current.data());
+    });
+    result.timings.rhs_ms += ms_since(t);
+    t = Clock::now();
+    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool);
+    result.timings.solve_ms += ms_since(t);
+  };
+  // Records an iteration ending at energy `next`; false when the caller's progress stops the solve.
+  const auto finish = [&](double next) {
+    ++result.iterations;
+    result.energy.push_back(next);
+    if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
+      result.converged = true;
+    energy = next;
+    return !progress || progress(result.iterations, next);
+  };
   while (!result.converged && result.iterations < o.max_iterations) {
     if (joint) {
       m.gather_state(x);
-      t = Clock::now();
-      m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
-        m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
-                                  m.coupling.data(), m.current.data(), m.current.data());
-      });
-      result.timings.rhs_ms += ms_since(t);
-      t = Clock::now();
-      m.factor.solve_in_place(m.current.data(), &m.pool);
-      result.timings.solve_ms += ms_since(t);
+      global_step();
       t = Clock::now();
       double next = m.local_step(m.current.data(), false);  // G's rotations, and E(G(x))
       result.timings.local_ms += ms_since(t);
@@ -643,34 +657,17 @@ SolveResult Solver::solve(const Progress& progress) {
           anderson.restart();
         }
       }
-      ++result.iterations;
-      result.energy.push_back(next);
-      if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
-        result.converged = true;
-      energy = next;
-      if (progress && !progress(result.iterations, next)) break;
+      if (!finish(next)) break;
       continue;
     }
     if (accelerate) m.gather_free(x);
-    // The right-hand side replaces the free vertices' positions (the local step has used them), and the
-    // solve replaces it with the new positions.
-    t = Clock::now();
-    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
-      m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
-                                m.coupling.data(), m.current.data(), m.current.data());
-    });
-    result.timings.rhs_ms += ms_since(t);
-    t = Clock::now();
-    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool);
-    result.timings.solve_ms += ms_since(t);
+    global_step();
     bool accelerated = false;
     if (accelerate) {
       t = Clock::now();
       m.gather_free(g);
       accelerated = anderson.step(x, g, extrapolated, &m.pool);
       if (accelerated) m.scatter_free(extrapolated);
-      // Smooth rotations carry state from sweep to sweep: a rejected point must not leave its rotations.
-      if (accelerated && m.smooth) m.save_rotations();
       result.timings.accelerate_ms += ms_since(t);
     }
     t = Clock::now();
@@ -678,18 +675,12 @@ SolveResult Solver::solve(const Progress& progress) {
     if (accelerated && !(next <= energy)) {
       // The safeguard: back to the plain step G(x), which cannot raise the energy, and a new history.
       ++result.rejected_steps;
-      if (m.smooth) m.restore_rotations();
       m.scatter_free(g);
       next = m.local_step(m.current.data(), false);
       anderson.restart();
     }
     result.timings.local_ms += ms_since(t);
-    ++result.iterations;
-    result.energy.push_back(next);
-    if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
-      result.converged = true;
-    energy = next;
-    if (progress && !progress(result.iterations, next)) break;
+    if (!finish(next)) break;
   }
   if (!all_finite(m.current)) {
     m.current = before;
