@@ -9,9 +9,9 @@ namespace arap {
 namespace {
 
 // a's first `columns` columns dotted with b and with c, in one pass over a (the pairs do not fit in the
-// caches at the bench meshes' sizes), in parallel chunks summed in a fixed order (the same result for any
-// thread count). Returns columns x 2.
-Eigen::MatrixXd dots(const Eigen::MatrixXd& a, int columns, const Eigen::VectorXd& b, const Eigen::VectorXd& c,
+// caches at the bench meshes' sizes), summed in double, in parallel chunks summed in a fixed order (the
+// same result for any thread count). Returns columns x 2.
+Eigen::MatrixXd dots(const Eigen::MatrixXf& a, int columns, const Eigen::VectorXd& b, const Eigen::VectorXd& c,
                      ThreadPool* pool) {
   constexpr Eigen::Index chunk = 1 << 12;
   const Eigen::Index chunks = std::max<Eigen::Index>((b.size() + chunk - 1) / chunk, 1);
@@ -19,9 +19,11 @@ Eigen::MatrixXd dots(const Eigen::MatrixXd& a, int columns, const Eigen::VectorX
   auto work = [&](std::size_t begin, std::size_t end) {
     for (auto k = static_cast<Eigen::Index>(begin); k < static_cast<Eigen::Index>(end); ++k) {
       const Eigen::Index first = k * chunk, n = std::min(chunk, b.size() - first);
-      const auto block = a.block(first, 0, n, columns);
-      partial.col(k).head(columns) = block.transpose() * b.segment(first, n);
-      partial.col(k).tail(columns) = block.transpose() * c.segment(first, n);
+      for (int j = 0; j < columns; ++j) {
+        const auto column = a.col(j).segment(first, n).cast<double>().array();
+        partial(j, k) = (column * b.segment(first, n).array()).sum();
+        partial(columns + j, k) = (column * c.segment(first, n).array()).sum();
+      }
     }
   };
   if (pool) pool->parallel_for(static_cast<std::size_t>(chunks), work, 2);
@@ -46,11 +48,12 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   Eigen::VectorXd rhs;
   if (has_last_) {
     const int c = next_;
-    dg_.col(c).noalias() = g - last_g_;
-    df_.col(c).noalias() = f_ - last_f_;
+    dg_.col(c) = (g - last_g_).cast<float>();
+    df_.col(c) = (f_ - last_f_).cast<float>();
     count_ = std::min(count_ + 1, history_);
     next_ = (next_ + 1) % history_;
-    const Eigen::MatrixXd d = dots(df_, count_, df_.col(c), f_, pool);
+    const Eigen::VectorXd newest = df_.col(c).cast<double>();
+    const Eigen::MatrixXd d = dots(df_, count_, newest, f_, pool);
     gram_.row(c).head(count_) = d.col(0).transpose();
     gram_.col(c).head(count_) = d.col(0);
     rhs = d.col(1);
@@ -68,7 +71,7 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   if (!theta.allFinite()) return false;
   out.resize(size_);
   out = g;
-  out.noalias() -= dg_.leftCols(count_) * theta;
+  for (int j = 0; j < count_; ++j) out.array() -= theta[j] * dg_.col(j).cast<double>().array();
   return true;
 }
 

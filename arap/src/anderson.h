@@ -24,7 +24,10 @@ class Anderson {
  private:
   Eigen::Index size_;
   int history_;
-  Eigen::MatrixXd dg_, df_;  // the pairs, column next_ the oldest once count_ == history_
+  // The pairs, column next_ the oldest once count_ == history_. Single precision: theta only needs to be
+  // roughly right (the safeguard keeps the energy monotone, and at the fixed point dG = 0), and half the
+  // memory traffic is also half the factor that the pairs push out of the cache before each solve.
+  Eigen::MatrixXf dg_, df_;
   Eigen::MatrixXd gram_;     // dF^T dF, kept up to date a column at a time
   Eigen::VectorXd last_g_, last_f_, f_;
   bool has_last_ = false;
