@@ -622,9 +622,11 @@ int App::teardown() {
                                to_string(p->stop));
     std::vector<double> settle = session_.editor->settle_history();
     if (!settle.empty()) {
+      const double last = settle.back();
       std::sort(settle.begin(), settle.end());
-      std::cerr << fmt::format("arap edit: settled {} times; from the last input to the settled pose: median {:.3f} s, max {:.3f} s\n",
-                               settle.size(), settle[settle.size() / 2], settle.back());
+      std::cerr << fmt::format(
+          "arap edit: settled {} times; from the last input to the settled pose: median {:.3f} s, max {:.3f} s, last {:.3f} s\n",
+          settle.size(), settle[settle.size() / 2], settle.back(), last);
     }
   }
   // In order, so that the messages of destruction (leaks) are counted before the verdict.
