@@ -383,6 +383,26 @@ TEST(Cli, DeformWithSmoothRotations) {
   EXPECT_NE(bad.out.find("--smoothness"), std::string::npos) << bad.out;
 }
 
+TEST(Cli, DeformStartsFromAnInitialPose) {
+  // From its own solution a solve has nothing left to do; a pose of another mesh is refused.
+  const auto bar = arap::test::source_dir() / "assets/bar.obj";
+  const auto constraints = arap::test::write_file(
+      "bar-initial.json", R"({"fixed": [0, 1, 2, 3, 4, 5, 6], "handles": [{"vertex": 649, "position": [1.0, 4.0, 0.5]}]})");
+  const auto solved = arap::test::scratch_dir() / "bar-solved.obj";
+  const auto first = arap::test::scratch_dir() / "first.json", again = arap::test::scratch_dir() / "again.json";
+  const std::string base = "deform " + quoted(bar) + " --constraints " + quoted(constraints) + " --tolerance 1e-9 --iterations 5000";
+  ASSERT_EQ(run(base + " --out " + quoted(solved) + " --report " + quoted(first)).code, 0);
+  const Result r = run(base + " --initial " + quoted(solved) + " --report " + quoted(again));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json a = nlohmann::json::parse(arap::test::read_file(first)), b = nlohmann::json::parse(arap::test::read_file(again));
+  EXPECT_GT(a["iterations"].get<int>(), 10);
+  EXPECT_LE(b["iterations"].get<int>(), 2);
+  EXPECT_NEAR(b["energy"][0].get<double>(), a["energy"].back().get<double>(), 1e-9 * a["energy"].back().get<double>());
+  const Result other = run(base + " --initial " + quoted(arap::test::source_dir() / "assets/cactus.obj"));
+  EXPECT_EQ(other.code, 1);
+  EXPECT_NE(other.out.find("cactus.obj: has 1768 vertices"), std::string::npos) << other.out;
+}
+
 TEST(Cli, DeformReportsTheMethod) {
   // The same bend by both methods: one fixed point (the energies agree), the plain one never rejects, and
   // Anderson gets there in fewer iterations.

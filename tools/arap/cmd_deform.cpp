@@ -72,7 +72,7 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
 
 void add_deform(CLI::App& app) {
   struct Options {
-    std::string mesh, constraints, out, report;
+    std::string mesh, constraints, out, report, initial;
     SolverNames names;
     SolverOptions solver;
   };
@@ -85,12 +85,21 @@ void add_deform(CLI::App& app) {
   add_solver_options(*cmd, opts->solver, opts->names);
   cmd->add_option("--out", opts->out, "Write the posed mesh (.obj, .off, .ply)");
   cmd->add_option("--report", opts->report, "Write a JSON report (energies, iterations, timings)");
+  cmd->add_option("--initial", opts->initial,
+                  "Start from this pose (a mesh file with the same vertex count) instead of the rest pose");
   cmd->callback([opts] {
     if (!opts->out.empty()) format_from_path(opts->out);
     apply_names(opts->solver, opts->names);
     const LoadedMesh loaded = load_reporting(opts->mesh);
     const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());
     Solver solver(loaded.mesh, opts->solver);
+    if (!opts->initial.empty()) {
+      const LoadedMesh start = load_reporting(opts->initial);
+      if (start.mesh.vertex_count() != loaded.mesh.vertex_count())
+        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->initial, start.mesh.vertex_count(), opts->mesh,
+                                loaded.mesh.vertex_count()));
+      solver.set_pose(start.mesh.positions);
+    }
     solver.set_constraints(c.fixed, c.handle_vertices());
     solver.set_targets(c.handle_positions());
     auto last = std::chrono::steady_clock::now();

@@ -1,7 +1,9 @@
 #pragma once
 // `arap edit`: the window, the renderer, the Dear ImGui panel, the editor and the solver worker, and the
 // replay of input scripts.
+#include <algorithm>
 #include <string>
+#include <thread>
 
 #include "arap/solver.h"
 #include "engine/editor/solver_worker.h"
@@ -16,10 +18,13 @@ struct EditOptions {
   int width = 1280, height = 720;
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
   bool validation = false;      // any validation message then fails the run (exit 1)
-  // The panel's starting solver settings: solves run to the tolerance, under a large safety cap.
+  // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, on up to
+  // four cores (how soon a drag settles is the solver's time: armadillo 0.58-0.71 s on one thread, 0.48-0.55
+  // s on two, here).
   arap::SolverOptions solver = [] {
     arap::SolverOptions o;
     o.max_iterations = interactive_safety_cap;
+    o.threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
     return o;
   }();
 };
