@@ -264,18 +264,24 @@ TEST(Solver, ThreadCountsAgree) {
   arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
   for (std::size_t h = 0; h < handles.size(); ++h)
     targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.4, 0.1, 0.0);
-  arap::Positions reference;
-  for (int threads : {1, 2, 3}) {
-    arap::SolverOptions o;
-    o.threads = threads;
-    o.max_iterations = 8;
-    o.tolerance = 0;
-    arap::Solver solver(m, o);
-    solver.set_constraints(fixed, handles);
-    solver.set_targets(targets);
-    const arap::Positions p = solver.solve().positions;
-    if (threads == 1) reference = p;
-    else EXPECT_LT((p - reference).cwiseAbs().maxCoeff(), 1e-10) << threads << " threads";
+  // The parallel back-substitution merges in another order, so threads agree to rounding. Anderson keeps its
+  // pairs in single precision, where a rounding difference can round an entry the other way: a part in
+  // 1e8 of a step, not of the pose.
+  for (const auto& [method, bound] : {std::pair{arap::Acceleration::none, 1e-10}, std::pair{arap::Acceleration::anderson, 1e-8}}) {
+    arap::Positions reference;
+    for (int threads : {1, 2, 3}) {
+      arap::SolverOptions o;
+      o.threads = threads;
+      o.max_iterations = 8;
+      o.tolerance = 0;
+      o.acceleration = method;
+      arap::Solver solver(m, o);
+      solver.set_constraints(fixed, handles);
+      solver.set_targets(targets);
+      const arap::Positions p = solver.solve().positions;
+      if (threads == 1) reference = p;
+      else EXPECT_LT((p - reference).cwiseAbs().maxCoeff(), bound) << threads << " threads, " << arap::to_string(method);
+    }
   }
 }
 
