@@ -213,16 +213,38 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
       }
     });
+    // A colour's cells in batches of RotationBatch::size fixed by the colour's order (not by the threads'
+    // split), so every thread count fits the same batches.
+    constexpr std::size_t lanes = RotationBatch::size;
     for (std::size_t c = 0; c + 1 < colour_start.size(); ++c) {
-      const std::size_t begin = static_cast<std::size_t>(colour_start[c]), size = static_cast<std::size_t>(colour_start[c + 1]) - begin;
-      pool.parallel_for(size, [&](std::size_t from, std::size_t to) {
-        for (std::size_t k = begin + from; k < begin + to; ++k) {
-          const int v = by_colour[k];
-          Eigen::Matrix3d s = cov[static_cast<std::size_t>(v)];
-          for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
-            s += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
-          const Eigen::Matrix3d fitted = fit_rotation(s, warm[static_cast<std::size_t>(v)]);
-          for (int e = 0; e < 9; ++e) r[static_cast<std::size_t>(v)].c[e] = fitted(e % 3, e / 3);
+      const std::size_t begin = static_cast<std::size_t>(colour_start[c]), end = static_cast<std::size_t>(colour_start[c + 1]);
+      pool.parallel_for((end - begin + lanes - 1) / lanes, [&](std::size_t from, std::size_t to) {
+        RotationBatch batch;
+        for (std::size_t b = from; b < to; ++b) {
+          const std::size_t first = begin + b * lanes;
+          const int count = static_cast<int>(std::min(lanes, end - first));
+          for (int lane = 0; lane < count; ++lane) {
+            const int v = by_colour[first + static_cast<std::size_t>(lane)];
+            Eigen::Matrix3d s = cov[static_cast<std::size_t>(v)];
+            for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
+              s += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
+            for (int e = 0; e < 9; ++e) batch.s[e][lane] = s(e / 3, e % 3);
+            const Eigen::Quaterniond& w = warm[static_cast<std::size_t>(v)];
+            const double start[4] = {w.w(), w.x(), w.y(), w.z()};
+            for (int e = 0; e < 4; ++e) batch.q[e][lane] = batch.p[e][lane] = start[e];  // no drift to extrapolate
+          }
+          fit_rotations(batch, count);
+          for (int lane = 0; lane < count; ++lane) {
+            const auto v = static_cast<std::size_t>(by_colour[first + static_cast<std::size_t>(lane)]);
+            Eigen::Matrix3d fitted;
+            if (batch.accepted[lane] != 0.0) {
+              for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
+              warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+            } else {
+              fitted = fit_rotation(covariance(batch, lane), warm[v]);  // the scalar fit, which falls back to the SVD
+            }
+            for (int e = 0; e < 9; ++e) r[v].c[e] = fitted(e % 3, e / 3);
+          }
         }
       });
     }
