@@ -18,7 +18,7 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
                  "Gotsman 2014)")
       ->check(CLI::IsMember({"spokes", "spokes-and-rims", "smooth-rotations"}));
   cmd.add_option("--smoothness", o.smoothness,
-                 fmt::format("smooth-rotations: alpha, the weight of sum_ij w_ij |R_i - R_j|^2 per unit of rest area "
+                 fmt::format("smooth-rotations: alpha, the weight of the sum over edges ij of w_ij |R_i - R_j|^2, per unit of rest area "
                              "(default {})",
                              o.smoothness))
       ->check(CLI::NonNegativeNumber);
