@@ -652,6 +652,24 @@ SolveResult Solver::solve(const Progress& progress) {
     energy = next;
     return !progress || progress(result.iterations, next);
   };
+  // After a rejection the next iterations take the plain step while the history rebuilds: 1, then 2, 4, ...
+  // up to 16 while rejections follow each other (bunny00: 183 -> 119 iterations to 1e-3, 323 -> 68
+  // rejections; docs/PERFORMANCE.md). The pairs are still recorded meanwhile.
+  constexpr int longest_backoff = 16;
+  int skip = 0, backoff = 0;
+  const auto rejected = [&] {
+    ++result.rejected_steps;
+    anderson.restart();
+    backoff = backoff > 0 ? std::min(2 * backoff, longest_backoff) : 1;
+    skip = backoff;
+  };
+  // Whether to try the extrapolation Anderson offers.
+  const auto try_it = [&](bool offered) {
+    if (!offered) return false;
+    if (skip == 0) return true;
+    --skip;
+    return false;
+  };
   while (!result.converged && result.iterations < o.max_iterations) {
     if (joint) {
       m.gather_state(x);
@@ -661,6 +679,7 @@ SolveResult Solver::solve(const Progress& progress) {
       result.timings.local_ms += ms_since(t);
       t = Clock::now();
       m.gather_state(g);
+      // (No back-off here: it doubled the iterations of smooth rotations on the cow and on armadillo.)
       const bool accelerated = anderson.step(x, g, extrapolated, &m.pool);
       result.timings.accelerate_ms += ms_since(t);
       if (accelerated) {
@@ -688,7 +707,7 @@ SolveResult Solver::solve(const Progress& progress) {
     if (accelerate) {
       t = Clock::now();
       m.gather_free(g);
-      accelerated = anderson.step(x, g, extrapolated, &m.pool);
+      accelerated = try_it(anderson.step(x, g, extrapolated, &m.pool));
       if (accelerated) m.scatter_free(extrapolated);
       result.timings.accelerate_ms += ms_since(t);
     }
@@ -696,10 +715,11 @@ SolveResult Solver::solve(const Progress& progress) {
     double next = m.local_step(m.current.data(), false);
     if (accelerated && !(next <= energy)) {
       // The safeguard: back to the plain step G(x), which cannot raise the energy, and a new history.
-      ++result.rejected_steps;
       m.scatter_free(g);
       next = m.local_step(m.current.data(), false);
-      anderson.restart();
+      rejected();
+    } else if (accelerated) {
+      backoff = 0;
     }
     result.timings.local_ms += ms_since(t);
     if (!finish(next)) break;

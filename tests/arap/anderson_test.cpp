@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <random>
 
 #include "anderson.h"
@@ -154,6 +155,35 @@ TEST(Accelerated, AWarmStartAtTheSolutionStaysThere) {
   EXPECT_TRUE(again.converged);
   EXPECT_LE(again.iterations, 2);
   EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+}
+
+TEST(Accelerated, BacksOffAfterARejectionOnBunny00) {
+  // bunny00 under the bench protocol rejects many extrapolations. Restarting and extrapolating again at once
+  // took 183 iterations to 1e-3 of the converged energy (323 rejections); taking plain steps while the
+  // history rebuilds takes 119 (68).
+  const Mesh m = load_mesh(test::source_dir() / "assets/external/bunny00.off").mesh;
+  std::vector<int> order(static_cast<std::size_t>(m.vertex_count()));
+  for (int v = 0; v < m.vertex_count(); ++v) order[static_cast<std::size_t>(v)] = v;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return m.positions(a, 1) < m.positions(b, 1); });
+  const std::size_t n = order.size();
+  const std::vector<int> fixed(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n * 5 / 100));
+  const std::vector<int> handles(order.end() - static_cast<std::ptrdiff_t>(n * 2 / 100), order.end());
+  const double diagonal = (m.positions.colwise().maxCoeff() - m.positions.colwise().minCoeff()).norm();
+  Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
+  for (std::size_t h = 0; h < handles.size(); ++h)
+    targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
+  SolverOptions o;
+  o.tolerance = 1e-12;
+  o.max_iterations = 3000;
+  Solver solver(m, o);
+  solver.set_constraints(fixed, handles);
+  solver.set_targets(targets);
+  const SolveResult r = solver.solve();
+  ASSERT_TRUE(r.converged);
+  const double e_star = r.energy.back();
+  const auto settled = std::find_if(r.energy.begin(), r.energy.end(), [&](double e) { return e <= e_star * (1 + 1e-3); });
+  EXPECT_LE(settled - r.energy.begin(), 130);
+  EXPECT_LT(r.rejected_steps, 150);
 }
 
 TEST(Accelerated, AHistoryOutOfRangeIsRefused) {
