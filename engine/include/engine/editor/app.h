@@ -19,8 +19,7 @@ struct EditOptions {
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
   bool validation = false;      // any validation message then fails the run (exit 1)
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, on up to
-  // four cores (how soon a drag settles is the solver's time: armadillo 0.58-0.71 s on one thread, 0.48-0.55
-  // s on two, here).
+  // four cores (how soon a drag settles is the solver's time: docs/PERFORMANCE.md, the editor after a drag).
   arap::SolverOptions solver = [] {
     arap::SolverOptions o;
     o.max_iterations = interactive_safety_cap;
