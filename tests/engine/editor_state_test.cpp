@@ -260,6 +260,18 @@ TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
       EXPECT_EQ(f, coloured_flags(viridis(p->rigidity[static_cast<std::size_t>(v)] / scale))) << "vertex " << v;
     }
   }
+  // A fixed scale recolours at once.
+  const double fixed_top = 4 * scale;
+  editor_->set_rigidity_scale(fixed_top);
+  EXPECT_EQ(editor_->rigidity_scale(), fixed_top);
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const std::uint32_t f = editor_->flags()[static_cast<std::size_t>(v)];
+    if ((f & VERTEX_COLOURED) != 0 && (f & VERTEX_HOVERED) == 0) {
+      EXPECT_EQ(f, coloured_flags(viridis(p->rigidity[static_cast<std::size_t>(v)] / fixed_top))) << "vertex " << v;
+    }
+  }
+  editor_->set_rigidity_scale(0);
+  EXPECT_EQ(editor_->rigidity_scale(), scale);
   editor_->key(GLFW_KEY_H, {});
   EXPECT_FALSE(editor_->rigidity_map());
   for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);

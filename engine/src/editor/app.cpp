@@ -88,8 +88,8 @@ class ImGuiLayer {
       ImGui::StyleColorsDark();
       glfw_ = ImGui_ImplGlfw_InitForVulkan(window, true);
       if (!glfw_) throw std::runtime_error("Dear ImGui's GLFW backend did not start");
-      pool_ = vk::make_descriptor_pool(device_, {{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16}}, 16,
-                                       VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT);
+      const VkDescriptorPoolSize samplers{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
+      pool_ = vk::make_descriptor_pool(device_, {&samplers, 1}, 16, VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT);
       ImGui_ImplVulkan_InitInfo info{};
       info.Instance = ctx.instance();
       info.PhysicalDevice = ctx.physical_device();
@@ -289,12 +289,12 @@ void App::rigidity_legend(Editor& ed) {
   ImGui::Text("0 (rigid)");
   ImGui::SameLine(w - 40.0f);
   ImGui::Text("%.3g", ed.rigidity_scale());
-  bool automatic = ed.rigidity_scale_fixed <= 0;
+  bool automatic = ed.rigidity_scale_fixed() <= 0;
   if (ImGui::Checkbox("auto scale (99th percentile)", &automatic))
-    ed.rigidity_scale_fixed = automatic ? 0.0 : std::max(ed.rigidity_scale(), 1e-9);
+    ed.set_rigidity_scale(automatic ? 0.0 : std::max(ed.rigidity_scale(), 1e-9));
   if (!automatic) {
-    float top = static_cast<float>(ed.rigidity_scale_fixed);
-    if (ImGui::SliderFloat("scale", &top, 1e-4f, 10.0f, "%.3g", ImGuiSliderFlags_Logarithmic)) ed.rigidity_scale_fixed = top;
+    float top = static_cast<float>(ed.rigidity_scale_fixed());
+    if (ImGui::SliderFloat("scale", &top, 1e-4f, 10.0f, "%.3g", ImGuiSliderFlags_Logarithmic)) ed.set_rigidity_scale(top);
   }
 }
 

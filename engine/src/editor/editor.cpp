@@ -159,9 +159,13 @@ void Editor::refresh_flags() {
     flags_[v] = f;
   }
   if (rigidity_map_ && rigidity_.size() == flags_.size()) {
-    rigidity_scale_ = rigidity_scale_fixed > 0 ? rigidity_scale_fixed : auto_scale(rigidity_);
-    colour_vertices(rigidity_, rigidity_scale_, flags_);
+    colour_vertices(rigidity_, rigidity_scale(), flags_);
   }
+}
+
+void Editor::set_rigidity_scale(double top) {
+  rigidity_fixed_ = top > 0 && std::isfinite(top) ? top : 0.0;
+  refresh_flags();
 }
 
 void Editor::set_rigidity_map(bool on) {
@@ -374,6 +378,7 @@ void Editor::update() {
     if (p.last_iteration_ms > 0) iterations_per_second_ = 1000.0 / p.last_iteration_ms;
     if (rigidity_map_ && !p.rigidity.empty()) {
       rigidity_ = p.rigidity;
+      rigidity_auto_ = auto_scale(rigidity_);
       refresh_flags();
     }
   }

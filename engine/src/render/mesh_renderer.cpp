@@ -79,13 +79,7 @@ vk::DescriptorPool make_pool(VkDevice device, std::initializer_list<std::pair<st
       for (VkDescriptorPoolSize& s : sizes)
         if (s.type == t) s.descriptorCount += n;
   }
-  VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-  info.maxSets = count;
-  info.poolSizeCount = static_cast<uint32_t>(sizes.size());
-  info.pPoolSizes = sizes.data();
-  VkDescriptorPool pool;
-  VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
-  return {device, pool};
+  return vk::make_descriptor_pool(device, sizes, count);
 }
 
 // The compute raster reads vertices and triangles as three-component texels, which Vulkan leaves optional.

@@ -53,13 +53,13 @@ Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const u
   return {device, pipeline};
 }
 
-DescriptorPool make_descriptor_pool(VkDevice device, std::initializer_list<VkDescriptorPoolSize> sizes, uint32_t max_sets,
+DescriptorPool make_descriptor_pool(VkDevice device, std::span<const VkDescriptorPoolSize> sizes, uint32_t max_sets,
                                     VkDescriptorPoolCreateFlags flags) {
   VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   info.flags = flags;
   info.maxSets = max_sets;
   info.poolSizeCount = static_cast<uint32_t>(sizes.size());
-  info.pPoolSizes = sizes.begin();
+  info.pPoolSizes = sizes.data();
   VkDescriptorPool pool;
   VK_CHECK(vkCreateDescriptorPool(device, &info, nullptr, &pool));
   return {device, pool};

@@ -86,8 +86,10 @@ class Editor {
   // The rigidity heat map (key H): free vertices coloured by E_i / A_i from 0 (rigid) to the scale.
   void set_rigidity_map(bool on);
   bool rigidity_map() const { return rigidity_map_; }
-  double rigidity_scale() const { return rigidity_scale_; }  // the top of the colour scale now
-  double rigidity_scale_fixed = 0;                            // 0: the 99th percentile of the pose
+  double rigidity_scale() const { return rigidity_fixed_ > 0 ? rigidity_fixed_ : rigidity_auto_; }  // the scale's top now
+  // A fixed top of the colour scale, or 0 for the 99th percentile of the shown pose.
+  void set_rigidity_scale(double top);
+  double rigidity_scale_fixed() const { return rigidity_fixed_; }
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
   bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
   bool wireframe = false;
@@ -148,7 +150,8 @@ class Editor {
   double iterations_per_second_ = 0;
   bool rigidity_map_ = false;
   std::vector<double> rigidity_;  // of the shown pose, while the map is on
-  double rigidity_scale_ = 0;
+  double rigidity_auto_ = 0;   // the 99th percentile of rigidity_, computed when a pose arrives
+  double rigidity_fixed_ = 0;
 };
 
 }  // namespace engine

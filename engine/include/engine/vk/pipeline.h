@@ -26,7 +26,7 @@ PipelineLayout make_pipeline_layout(VkDevice device, VkDescriptorSetLayout set, 
 Pipeline make_compute_pipeline(VkDevice device, VkPipelineLayout layout, const uint32_t* code, std::size_t bytes,
                                std::initializer_list<uint32_t> constants = {});
 
-DescriptorPool make_descriptor_pool(VkDevice device, std::initializer_list<VkDescriptorPoolSize> sizes, uint32_t max_sets,
+DescriptorPool make_descriptor_pool(VkDevice device, std::span<const VkDescriptorPoolSize> sizes, uint32_t max_sets,
                                     VkDescriptorPoolCreateFlags flags = 0);
 QueryPool make_timestamp_pool(VkDevice device, uint32_t count);  // reset from the host, ready to write
 Fence make_fence(VkDevice device, bool signalled);
