@@ -14,6 +14,7 @@ add_library(arap_engine
   src/editor/app.cpp
   src/editor/editor.cpp
   src/editor/orbit_camera.cpp
+  src/editor/profiler.cpp
   src/editor/script.cpp
   src/editor/solver_worker.cpp
   src/render/camera.cpp

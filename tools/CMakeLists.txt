@@ -5,6 +5,7 @@ add_executable(arap
   arap/cmd_bench_render.cpp
   arap/cmd_deform.cpp
   arap/cmd_edit.cpp
+  arap/cmd_profile.cpp
   arap/cmd_generate.cpp
   arap/cmd_info.cpp
   arap/cmd_render.cpp

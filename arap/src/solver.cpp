@@ -93,6 +93,7 @@ struct Solver::Impl {
   // right-hand side and the solution in turn, with no gather or scatter around the solve.
   Factor factor;
   bool system_ready = true;  // false after set_constraints failed to factor, until it succeeds
+  const SolveTimings* running = nullptr;  // the timings of the solve in progress (progress_timings)
 
   // Iteration state: the pose and the warm start.
   Vec4Array current;
@@ -614,6 +615,11 @@ SolveResult Solver::solve(const Progress& progress) {
     return result;
   }
   const Vec4Array before = m.current;
+  m.running = &result.timings;
+  struct Clear {
+    const SolveTimings*& p;
+    ~Clear() { p = nullptr; }
+  } clear{m.running};
   m.place_constraints();
   auto t = Clock::now();
   double energy = m.local_step(m.current.data(), false);
@@ -760,6 +766,8 @@ void Solver::set_pose(const Positions& pose) {
 }
 
 Positions Solver::current_positions() const { return impl_->to_caller(impl_->current); }
+
+SolveTimings Solver::progress_timings() const { return impl_->running ? *impl_->running : SolveTimings{}; }
 
 const SolverOptions& Solver::options() const { return impl_->options; }
 int Solver::vertex_count() const { return impl_->rest.vertex_count(); }

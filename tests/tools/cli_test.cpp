@@ -7,6 +7,9 @@
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 
 #include "arap/constraints.h"
@@ -44,7 +47,7 @@ std::string quoted(const std::filesystem::path& p) {
 }
 
 TEST(Cli, HelpForEverySubcommand) {
-  for (const char* sub : {"", "info ", "convert ", "generate ", "deform ", "bench ", "render ", "edit "}) {
+  for (const char* sub : {"", "info ", "convert ", "generate ", "deform ", "bench ", "render ", "edit ", "profile "}) {
     const Result r = run(std::string(sub) + "--help");
     EXPECT_EQ(r.code, 0) << sub << r.out;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << r.out;
@@ -488,3 +491,134 @@ TEST(Cli, RenderErrors) {
 }
 
 }  // namespace
+
+namespace {
+
+std::vector<std::vector<std::string>> read_csv(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> row;
+    std::stringstream s(line);
+    for (std::string cell; std::getline(s, cell, ',');) row.push_back(cell);
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST(Cli, ProfileWritesAConsistentReportTraceCsvAndPlot) {
+  // The editor's loop, offscreen, on the default circle drag for 60 frames (its first still phase is at
+  // frames 64-93, so the drag is a burst of moves and the release at frame 59).
+  const auto dir = arap::test::scratch_dir();
+  const auto report = dir / "profile.json", trace = dir / "trace.json", csv = dir / "frames.csv", plot = dir / "frames.png";
+  const auto cactus = arap::test::source_dir() / "assets/cactus.obj";
+  const Result r = run("profile " + quoted(cactus) + " --frames 60 --width 320 --height 240 --threads 1 --validation --out " +
+                       quoted(report) + " --trace " + quoted(trace) + " --csv " + quoted(csv) + " --plot " + quoted(plot));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("60 frames at 320x240"), std::string::npos) << r.out;
+  std::ifstream in(report);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["frames"], 60);
+  const auto& f = j["frame_ms"];
+  EXPECT_GT(f["p50"].get<double>(), 0.0);
+  EXPECT_LE(f["p50"].get<double>(), f["p95"].get<double>());
+  EXPECT_LE(f["p95"].get<double>(), f["p99"].get<double>());
+  EXPECT_LE(f["p99"].get<double>(), f["max"].get<double>());
+  for (const char* part : {"events", "update", "imgui", "record", "submit"}) EXPECT_TRUE(j["cpu_ms"].contains(part)) << part;
+  for (const char* pass : {"normals", "raster", "shade", "pick", "panel"}) EXPECT_TRUE(j["gpu_ms"].contains(pass)) << pass;
+  EXPECT_GT(j["gpu_ms"]["raster"].get<double>() + j["gpu_ms"]["shade"].get<double>(), 0.0);
+  EXPECT_GT(j["solver_iterations_per_second"].get<double>(), 0.0);
+  EXPECT_EQ(j["width"], 320);
+  EXPECT_EQ(j["height"], 240);
+  EXPECT_TRUE(j["device"].contains("name") && j["device"].contains("driver") && j["device"].contains("kind"));
+  EXPECT_TRUE(j.contains("cpus") && j.contains("mesh") && j.contains("raster"));
+
+  // The CSV: a row per frame, in order, the parts within the frame, no pose newer than its request.
+  const auto rows = read_csv(csv);
+  ASSERT_EQ(rows.size(), 61u);
+  const auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(rows[0].begin(), rows[0].end(), name) - rows[0].begin());
+  };
+  const std::size_t start = col("start_ms"), frame_ms = col("frame_ms"), posted = col("posted"), shown = col("shown");
+  ASSERT_LT(shown, rows[0].size());
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    EXPECT_EQ(std::stoll(rows[i][0]), static_cast<long long>(i - 1));
+    double parts = 0;
+    for (const char* p : {"cpu_events_ms", "cpu_update_ms", "cpu_imgui_ms", "cpu_record_ms", "cpu_submit_ms"})
+      parts += std::stod(rows[i][col(p)]);
+    EXPECT_LE(parts, std::stod(rows[i][frame_ms]) + 0.01) << "frame " << i - 1;
+    EXPECT_LE(std::stoull(rows[i][shown]), std::stoull(rows[i][posted]));
+  }
+  // The solver latency recomputed from the rows: from each frame that posted a new request to the end of
+  // the first frame that shows it or a newer one.
+  std::vector<double> latencies;
+  for (std::size_t i = 2; i < rows.size(); ++i) {
+    const auto k = std::stoull(rows[i][posted]);
+    if (k == std::stoull(rows[i - 1][posted])) continue;
+    for (std::size_t g = i; g < rows.size(); ++g)
+      if (std::stoull(rows[g][shown]) >= k) {
+        latencies.push_back(std::stod(rows[g][start]) + std::stod(rows[g][frame_ms]) - std::stod(rows[i][start]));
+        break;
+      }
+  }
+  ASSERT_GT(latencies.size(), 20u) << "the drag posts a request per frame";
+  std::sort(latencies.begin(), latencies.end());
+  EXPECT_EQ(j["solver_latency_ms"]["count"].get<std::size_t>(), latencies.size());
+  EXPECT_NEAR(j["solver_latency_ms"]["p50"].get<double>(), latencies[(latencies.size() + 1) / 2 - 1], 0.01);
+  EXPECT_LE(j["solver_latency_ms"]["p50"].get<double>(), j["solver_latency_ms"]["p95"].get<double>());
+
+  // The trace: three named tracks with slices, and a flow arrow per answered input.
+  std::ifstream tin(trace);
+  const nlohmann::json t = nlohmann::json::parse(tin);
+  std::map<int, std::string> names;
+  std::map<int, int> slices;
+  int starts = 0, finishes = 0;
+  std::set<std::string> solver_names;
+  for (const auto& e : t["traceEvents"]) {
+    const std::string ph = e["ph"];
+    if (ph == "M" && e["name"] == "thread_name") names[e["tid"].get<int>()] = e["args"]["name"];
+    if (ph == "X") {
+      ++slices[e["tid"].get<int>()];
+      EXPECT_GE(e["dur"].get<double>(), 0.0);
+      if (e["tid"] == 3) solver_names.insert(e["name"].get<std::string>().substr(0, 7));
+    }
+    starts += ph == "s";
+    finishes += ph == "f";
+  }
+  EXPECT_EQ(names[1], "UI thread");
+  EXPECT_EQ(names[2], "GPU");
+  EXPECT_EQ(names[3], "solver thread");
+  EXPECT_GE(slices[1], 60 * 6);  // each frame and its five parts
+  EXPECT_GT(slices[2], 0);
+  EXPECT_GT(slices[3], 0);
+  for (const char* kind : {"request", "iterati", "local s", "solve", "right-h"}) EXPECT_EQ(solver_names.count(kind), 1u) << kind;
+  EXPECT_EQ(starts, static_cast<int>(latencies.size()));
+  EXPECT_EQ(finishes, starts);
+
+  int w = 0, h = 0, channels = 0;
+  unsigned char* image = stbi_load(plot.string().c_str(), &w, &h, &channels, 3);
+  ASSERT_NE(image, nullptr);
+  int white = 0, red = 0;
+  for (int p = 0; p < w * h; ++p) {
+    white += image[3 * p] == 240 && image[3 * p + 1] == 240 && image[3 * p + 2] == 240;  // the frame-time line
+    red += image[3 * p] == 230 && image[3 * p + 1] == 60 && image[3 * p + 2] == 60;      // the 16.7 ms line
+  }
+  stbi_image_free(image);
+  EXPECT_EQ(w, 1200);
+  EXPECT_EQ(h, 600);
+  EXPECT_GT(white, 100);
+  EXPECT_GT(red, 100);
+}
+
+TEST(Cli, ProfileRefusesWhatItCannotRun) {
+  const auto cactus = arap::test::source_dir() / "assets/cactus.obj";
+  EXPECT_EQ(run("profile no-such-mesh.off --frames 10").code, 1);
+  EXPECT_EQ(run("profile " + quoted(cactus) + " --frames 2").code, 2);  // fewer than the script needs
+  const auto empty = arap::test::scratch_dir() / "no-handles.json";
+  std::ofstream(empty) << R"({"fixed": [0], "handles": []})";
+  const Result r = run("profile " + quoted(cactus) + " --frames 20 --constraints " + quoted(empty));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("needs a handle"), std::string::npos) << r.out;
+}

@@ -11,6 +11,14 @@ namespace arap::cli {
 // A path, or NAME[.subK] for assets/external/NAME.off midpoint-subdivided K times.
 Mesh resolve_mesh(const std::string& spec);
 
+// The bench protocol's constraints: fixed, the 5% of the vertices with the lowest y; handles, the 2% with
+// the highest y, their targets moved by 0.25 x the bounding-box diagonal in x.
+struct Protocol {
+  std::vector<int> fixed, handles;
+  Positions targets;
+};
+Protocol protocol(const Mesh& mesh);
+
 // Frame times of `spec` on the offscreen target: one JSON row per raster ("compute", "hardware" or
 // "auto"), all timed in one process with one mesh and one device, taking turns frame by frame.
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,

@@ -53,11 +53,7 @@ double median(std::vector<double> v) {
   return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
-// The bench protocol's constraints on a mesh.
-struct Protocol {
-  std::vector<int> fixed, handles;
-  Positions targets;
-};
+}  // namespace
 
 Protocol protocol(const Mesh& mesh) {
   const int n = mesh.vertex_count();
@@ -73,6 +69,8 @@ Protocol protocol(const Mesh& mesh) {
     targets.row(h) = mesh.positions.row(handles[static_cast<std::size_t>(h)]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
   return {fixed, handles, targets};
 }
+
+namespace {
 
 nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int repeat) {
   const Mesh mesh = resolve_mesh(spec);

@@ -18,6 +18,7 @@ void add_deform(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_render(CLI::App& app);
 void add_edit(CLI::App& app);
+void add_profile(CLI::App& app);
 
 // The solver flags given by name; apply_names() turns them into the options.
 struct SolverNames {

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   arap::cli::add_bench(app);
   arap::cli::add_render(app);
   arap::cli::add_edit(app);
+  arap::cli::add_profile(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -99,6 +99,8 @@ class Solver {
   void set_pose(const Positions& pose);
   // The current iterate, in the caller's vertex order (inside a Progress callback: the latest iteration).
   Positions current_positions() const;
+  // Inside a Progress callback: the running solve's timings so far (the profiler's per-iteration parts).
+  SolveTimings progress_timings() const;
 
   const SolverOptions& options() const;
   int vertex_count() const;

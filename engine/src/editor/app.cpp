@@ -20,6 +20,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "engine/editor/editor.h"
+#include "engine/editor/profiler.h"
 #include "engine/editor/script.h"
 #include "engine/render/heat_map.h"
 #include "engine/render/mesh_renderer.h"
@@ -86,8 +87,10 @@ class ImGuiLayer {
     try {
       ImGui::GetIO().IniFilename = nullptr;
       ImGui::StyleColorsDark();
-      glfw_ = ImGui_ImplGlfw_InitForVulkan(window, true);
-      if (!glfw_) throw std::runtime_error("Dear ImGui's GLFW backend did not start");
+      if (window != nullptr) {  // headless: the app sets the display size and the time step itself
+        glfw_ = ImGui_ImplGlfw_InitForVulkan(window, true);
+        if (!glfw_) throw std::runtime_error("Dear ImGui's GLFW backend did not start");
+      }
       const VkDescriptorPoolSize samplers{VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, 16};
       pool_ = vk::make_descriptor_pool(device_, {&samplers, 1}, 16, VK_DESCRIPTOR_POOL_CREATE_FREE_DESCRIPTOR_SET_BIT);
       ImGui_ImplVulkan_InitInfo info{};
@@ -152,6 +155,7 @@ class App {
 
  private:
   void setup();
+  void install_callbacks();
   void loop();
   int teardown();
   void open(const std::string& path);                   // synchronous (scripts); a failure keeps the session
@@ -169,7 +173,10 @@ class App {
   std::unique_ptr<Window> window_;
   std::shared_ptr<vk::ValidationLog> log_ = std::make_shared<vk::ValidationLog>();
   std::unique_ptr<vk::Context> ctx_;
-  std::unique_ptr<SwapchainTarget> target_;
+  std::unique_ptr<SwapchainTarget> swapchain_;  // a window's, or
+  std::unique_ptr<OffscreenTarget> offscreen_;  // headless
+  RenderTarget* target_ = nullptr;              // whichever is in use
+  bool offscreen_shot_ = false;                 // headless: the next frame is read back for a screenshot
   Session session_;
   std::unique_ptr<ImGuiLayer> imgui_;
   int last_frame_ = 0;
@@ -190,6 +197,12 @@ class App {
   long long frame_ = 0;
   double frame_ms_ = 0;
   std::vector<double> frame_times_;  // for the summary printed at exit
+  Profiler live_{10.0};              // the profiler panel's last 10 s (and "record trace")
+  bool show_profiler_ = false;
+  std::string trace_message_;
+  void profiler_panel();
+  void key(int glfw_key, Mods mods);  // P toggles the profiler panel; the rest goes to the editor
+  bool has_screenshot() const { return swapchain_ ? swapchain_->has_screenshot() : offscreen_shot_ && !offscreen_->pixels().empty(); }
   std::string screenshot_path_;
   bool quit_ = false;
 };
@@ -232,6 +245,7 @@ void App::install(const arap::Mesh& mesh, const std::string& name) {
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
+    next.editor->record_solver_spans(true);  // the profiler's solver track
     session_ = std::move(next);
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
     error_.clear();
@@ -269,7 +283,7 @@ std::optional<PickHit> App::pick(double x, double y) {
 }
 
 void App::screenshot_now(const std::string& path) {
-  target_->request_screenshot();
+  if (swapchain_) swapchain_->request_screenshot();
   screenshot_path_ = path;
 }
 
@@ -296,6 +310,60 @@ void App::rigidity_legend(Editor& ed) {
     float top = static_cast<float>(ed.rigidity_scale_fixed());
     if (ImGui::SliderFloat("scale", &top, 1e-4f, 10.0f, "%.3g", ImGuiSliderFlags_Logarithmic)) ed.set_rigidity_scale(top);
   }
+}
+
+void App::key(int glfw_key, Mods mods) {
+  if (glfw_key == GLFW_KEY_P && !mods.ctrl && !mods.alt && !session_.editor->ui_wants_keyboard) {
+    show_profiler_ = !show_profiler_;
+    return;
+  }
+  session_.editor->key(glfw_key, mods);
+}
+
+// The live figures of `arap profile` over the last 10 s, rolling graphs, and the trace of those 10 s.
+void App::profiler_panel() {
+  ImGui::SetNextWindowPos(ImVec2(static_cast<float>(target_->extent().width) - 430.0f, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(420, 0), ImGuiCond_FirstUseEver);
+  ImGui::Begin("profiler (P)", &show_profiler_, ImGuiWindowFlags_AlwaysAutoResize);
+  const nlohmann::json s = live_.summary();
+  ImGui::Text("%d frames in the last 10 s", s["frames"].get<int>());
+  ImGui::Text("frame: p50 %.1f, p95 %.1f, p99 %.1f, max %.1f ms", s["frame_ms"]["p50"].get<double>(),
+              s["frame_ms"]["p95"].get<double>(), s["frame_ms"]["p99"].get<double>(), s["frame_ms"]["max"].get<double>());
+  std::string cpu = "CPU p50:", gpu = "GPU p50:";
+  for (const char* part : cpu_part_names) cpu += fmt::format(" {} {:.2f}", part, s["cpu_ms"][part].get<double>());
+  for (const char* pass : gpu_pass_names) gpu += fmt::format(" {} {:.2f}", pass, s["gpu_ms"][pass].get<double>());
+  ImGui::TextUnformatted(cpu.c_str());
+  ImGui::TextUnformatted(gpu.c_str());
+  ImGui::Text("solver latency: p50 %.1f, p95 %.1f ms (%d inputs); settled: p50 %.0f, p95 %.0f ms (%d)",
+              s["solver_latency_ms"]["p50"].get<double>(), s["solver_latency_ms"]["p95"].get<double>(),
+              s["solver_latency_ms"]["count"].get<int>(), s["settle_latency_ms"]["p50"].get<double>(),
+              s["settle_latency_ms"]["p95"].get<double>(), s["settle_latency_ms"]["count"].get<int>());
+  ImGui::Text("solver: %.0f iterations per second while solving", s["solver_iterations_per_second"].get<double>());
+  std::vector<float> cpu_ms, gpu_ms, latency;
+  for (const FrameSample& f : live_.frames()) {
+    cpu_ms.push_back(static_cast<float>(f.frame_ms));
+    double g = 0;
+    for (double v : f.gpu_ms) g += v;
+    gpu_ms.push_back(static_cast<float>(g));
+  }
+  for (const Latency& l : live_.solver_latencies()) latency.push_back(static_cast<float>(l.ms));
+  const auto plot = [](const char* label, const std::vector<float>& v) {
+    if (!v.empty()) ImGui::PlotLines(label, v.data(), static_cast<int>(v.size()), 0, nullptr, 0.0f, FLT_MAX, ImVec2(300, 50));
+  };
+  plot("frame (CPU)", cpu_ms);
+  plot("GPU passes", gpu_ms);
+  plot("solver latency", latency);
+  if (ImGui::Button("record trace (the last 10 s)")) {
+    const std::string path = path_[0] != 0 && std::string(path_).ends_with(".json") ? std::string(path_) : "arap-trace.json";
+    try {
+      live_.write_trace(path);
+      trace_message_ = fmt::format("wrote {} (open it in ui.perfetto.dev or chrome://tracing)", path);
+    } catch (const std::exception& e) {
+      trace_message_ = e.what();
+    }
+  }
+  if (!trace_message_.empty()) ImGui::TextWrapped("%s", trace_message_.c_str());
+  ImGui::End();
 }
 
 void App::panel() {
@@ -440,6 +508,7 @@ void App::panel() {
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
+        "P: the profiler\n"
         "drop a mesh file on the window to open it");
   }
   if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());
@@ -456,12 +525,12 @@ bool App::run_script() {
     ++next_event_;
     switch (e.type) {
       case EventType::mouse_move:
-        glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
+        if (window_) glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
         ed.mouse_move(e.x, e.y);
         break;
       case EventType::mouse_down:
       case EventType::mouse_up: ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods); break;
-      case EventType::key: ed.key(e.key, e.mods); break;
+      case EventType::key: key(e.key, e.mods); break;
       case EventType::scroll: ed.scroll(e.dy); break;
       case EventType::wait_solver:
         if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
@@ -485,28 +554,68 @@ bool App::run_script() {
 void App::setup() {
   // The input first, so that a bad mesh, constraints file or script is reported before any window opens.
   if (!options_.script.empty()) script_ = load_script(options_.script);
+  else script_ = options_.events;
   if (!is_raster_name(options_.raster))
     throw std::runtime_error(fmt::format("raster '{}' is not one of compute, hardware, auto", options_.raster));
-  const arap::Mesh first = load_for_editing(options_.mesh);
-  std::optional<arap::Constraints> constraints;
+  const arap::Mesh first = options_.mesh_value ? *options_.mesh_value : load_for_editing(options_.mesh);
+  std::optional<arap::Constraints> constraints = options_.constraints_value;
   if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
 
-  window_ = std::make_unique<Window>(options_.width, options_.height, "arap", options_.script.empty());
+  if (options_.headless && script_.empty())
+    throw std::runtime_error("a headless run needs a script (its input and its end)");
+  if (!options_.headless) window_ = std::make_unique<Window>(options_.width, options_.height, "arap", options_.script.empty());
   vk::ContextOptions co;
   co.validation = options_.validation;
   co.log = log_;
-  co.instance_extensions = Window::instance_extensions();
-  co.swapchain = true;
-  co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
+  if (window_) {
+    co.instance_extensions = Window::instance_extensions();
+    co.swapchain = true;
+    co.make_surface = [&](VkInstance instance) { return window_->create_surface(instance); };
+  }
   ctx_ = std::make_unique<vk::Context>(co);
   raster_ = choose_raster(options_.raster, *ctx_);
-  target_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
+  if (window_) {
+    swapchain_ = std::make_unique<SwapchainTarget>(*ctx_, *window_);
+    target_ = swapchain_.get();
+  } else {
+    offscreen_ = std::make_unique<OffscreenTarget>(*ctx_, static_cast<uint32_t>(options_.width), static_cast<uint32_t>(options_.height));
+    // The readback stays on: it stands for the present, and llvmpipe may finish a frame's raster only
+    // when a later command needs its image (cmd_bench_render.cpp).
+    target_ = offscreen_.get();
+  }
   if (raster_ == Raster::compute && !target_->can_fill()) {
     std::cerr << "arap: warning: this window's images take no transfers: the compute raster is off, the hardware one draws\n";
     raster_ = Raster::hardware;
   }
   install(first, options_.mesh.empty() ? "cactus" : options_.mesh);
   if (constraints) session_.editor->set_constraints(*constraints);
+  if (options_.profiler) {
+    const VkPhysicalDeviceProperties& p = ctx_->properties();
+    VkPhysicalDeviceDriverProperties driver{};  // Vulkan 1.2, which the context requires
+    driver.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_DRIVER_PROPERTIES;
+    VkPhysicalDeviceProperties2 p2{};
+    p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
+    p2.pNext = &driver;
+    vkGetPhysicalDeviceProperties2(ctx_->physical_device(), &p2);
+    const char* kind = p.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU              ? "cpu"
+                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU   ? "discrete"
+                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU ? "integrated"
+                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU    ? "virtual"
+                                                                                : "other";
+    options_.profiler->info["device"] = {
+        {"name", p.deviceName}, {"driver", fmt::format("{} {}", driver.driverName, driver.driverInfo)}, {"kind", kind}};
+    options_.profiler->info["raster"] = raster_ == Raster::compute ? "compute" : "hardware";
+    options_.profiler->info["width"] = target_->extent().width;
+    options_.profiler->info["height"] = target_->extent().height;
+    options_.profiler->info["vertices"] = first.vertex_count();
+    options_.profiler->info["triangles"] = first.triangle_count();
+    options_.profiler->info["window"] = window_ != nullptr;
+  }
+  if (window_) install_callbacks();
+  imgui_ = std::make_unique<ImGuiLayer>(window_ ? window_->handle() : nullptr, *ctx_, target_->render_pass());
+}
+
+void App::install_callbacks() {
   // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
   glfwSetWindowUserPointer(window_->handle(), this);
   glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
@@ -522,52 +631,95 @@ void App::setup() {
     static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->scroll(dy);
   });
   glfwSetKeyCallback(window_->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
-    if (action == GLFW_PRESS) static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->key(key, mods_of(mods));
+    if (action == GLFW_PRESS) static_cast<App*>(glfwGetWindowUserPointer(w))->key(key, mods_of(mods));
   });
   glfwSetDropCallback(window_->handle(), [](GLFWwindow* w, int count, const char** paths) {
     if (count > 0) static_cast<App*>(glfwGetWindowUserPointer(w))->pending_open_ = paths[0];
   });
-
-  imgui_ = std::make_unique<ImGuiLayer>(window_->handle(), *ctx_, target_->render_pass());
 }
 
 void App::loop() {
   bool screenshot_pending_quit = false;
-  auto last = std::chrono::steady_clock::now();
-  while (!window_->should_close() && !quit_) {
-    glfwPollEvents();
+  using Clock = ProfileClock;
+  auto last = Clock::now();
+  const auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+  FrameSample sample;  // this frame's, recorded once the next one starts (its frame_ms)
+  bool have_sample = false;
+  while (!(window_ && window_->should_close()) && !quit_) {
+    const auto frame_start = Clock::now();
+    if (have_sample) {
+      sample.frame_ms = std::chrono::duration<double, std::milli>(frame_start - sample.start).count();
+      live_.add_frame(sample);
+      if (options_.profiler) options_.profiler->add_frame(sample);
+    }
+    std::vector<SolverSpan> spans = session_.editor->take_solver_spans();
+    if (options_.profiler) options_.profiler->add_spans(spans);
+    live_.add_spans(std::move(spans));
+    sample = FrameSample{};
+    sample.frame = frame_;
+    sample.start = frame_start;
+    have_sample = true;
+
+    if (window_) glfwPollEvents();
     if (!pending_open_.empty() && !loading_.valid()) {
       loading_name_ = std::exchange(pending_open_, {});
       loading_ = std::async(std::launch::async, [path = loading_name_] { return arap::load_mesh(path); });
     }
     if (loading_.valid() && loading_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) finish_loading();
-    Editor& ed = *session_.editor;
+    Editor* editor = session_.editor.get();
     const VkExtent2D extent = target_->extent();
-    if (extent.width > 0) ed.set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
+    if (extent.width > 0) editor->set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
     // Scripts start once the panel has been laid out (ImGui hides auto-sized windows in their first frame).
-    if (!script_.empty() && frame_ >= 2 && !run_script()) break;
+    const bool out_of_input = !window_ && next_event_ == script_.size() && screenshot_path_.empty();
+    if ((!script_.empty() && frame_ >= 2 && !run_script()) || (options_.max_frames > 0 && frame_ >= options_.max_frames) ||
+        out_of_input) {
+      have_sample = false;  // this frame was not drawn
+      break;
+    }
+    Editor& ed = *session_.editor;  // a script may have opened another mesh
     if (!options_.screenshot.empty() && !screenshot_pending_quit && frame_ > 2 && !ed.solver_busy()) {
       ed.wait_solver(600.0);
       screenshot_now(options_.screenshot);
       screenshot_pending_quit = true;
     }
+    sample.cpu_ms[0] = since(frame_start);
+    auto t = Clock::now();
     ed.update();
+    sample.cpu_ms[1] = since(t);
+    sample.posted = ed.request_id();
+    if (const PublishedPose* p = ed.last_pose()) {
+      sample.shown = p->request_id;
+      sample.iterations = p->iterations;
+      sample.energy = p->energy.empty() ? 0.0 : p->energy.back();
+      sample.stop = p->stop;
+    }
 
+    t = Clock::now();
     ImGui_ImplVulkan_NewFrame();
-    ImGui_ImplGlfw_NewFrame();
+    if (window_) {
+      ImGui_ImplGlfw_NewFrame();
+    } else {
+      ImGuiIO& io = ImGui::GetIO();
+      io.DisplaySize = ImVec2(static_cast<float>(extent.width), static_cast<float>(extent.height));
+      io.DeltaTime = 1.0f / 60.0f;
+    }
     ImGui::NewFrame();
     panel();
+    if (show_profiler_) profiler_panel();
     ImGui::Render();
     ed.ui_wants_mouse = ImGui::GetIO().WantCaptureMouse && script_.empty();
     ed.ui_wants_keyboard = ImGui::GetIO().WantCaptureKeyboard && script_.empty();
+    sample.cpu_ms[2] = since(t);
 
     const Camera cam = ed.camera();
     DrawSettings draw;
     draw.raster = raster_;
     draw.eye = glm::vec3(cam.eye);
     draw.wireframe = ed.wireframe;
+    double record_ms = 0;  // the recorder's callbacks; the rest of draw_frame is submit, wait and present
     FrameRecorder recorder;
     recorder.before_pass = [&](VkCommandBuffer c, int f) {
+      const auto r0 = Clock::now();
       const VkExtent2D e = target_->extent();
       draw.view_projection = glm::mat4(cam.view_projection(static_cast<double>(e.width) / std::max(e.height, 1u)));
       draw.extent = e;
@@ -582,30 +734,59 @@ void App::loop() {
       drawn_raster_ = draw.raster;
       drawn_camera_ = cam;
       drawn_extent_ = e;
+      record_ms += since(r0);
     };
     if (draw.raster == Raster::compute)
       recorder.fill = [&](VkCommandBuffer c, int f, const FrameImage& image) {
+        const auto r0 = Clock::now();
         session_.renderer->record_fill(c, f, draw, image);
+        record_ms += since(r0);
       };
     recorder.in_pass = [&](VkCommandBuffer c, int f) {
+      const auto r0 = Clock::now();
       session_.renderer->record_draw(c, f, draw);
       session_.renderer->record_overlay_begin(c, f);
       ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), c);
       session_.renderer->record_overlay_end(c, f);
+      record_ms += since(r0);
     };
-    if (target_->draw_frame(recorder, {0.16f, 0.17f, 0.20f})) ++frame_;
-    else std::this_thread::sleep_for(std::chrono::milliseconds(10));  // minimised
-    if (!screenshot_path_.empty() && target_->has_screenshot()) {
-      write_png(screenshot_path_, target_->screenshot(), target_->screenshot_extent().width, target_->screenshot_extent().height);
+    t = Clock::now();
+    const bool drawn = target_->draw_frame(recorder, {0.16f, 0.17f, 0.20f});
+    sample.cpu_ms[3] = record_ms;
+    sample.cpu_ms[4] = std::max(0.0, since(t) - record_ms);
+    if (drawn) {
+      const PassTimes gpu = session_.renderer->pass_times(last_frame_);
+      sample.gpu_ms = {gpu.normals_ms, gpu.raster_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms};
+      ++frame_;
+      if (offscreen_ && !screenshot_path_.empty()) offscreen_shot_ = true;
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));  // minimised
+    }
+    if (!screenshot_path_.empty() && has_screenshot()) {
+      if (swapchain_)
+        write_png(screenshot_path_, swapchain_->screenshot(), swapchain_->screenshot_extent().width,
+                  swapchain_->screenshot_extent().height);
+      else
+        write_png(screenshot_path_, offscreen_->pixels(), target_->extent().width, target_->extent().height);
+      offscreen_shot_ = false;
       message_ = fmt::format("wrote {}", screenshot_path_);
       screenshot_path_.clear();
       if (screenshot_pending_quit) quit_ = true;
     }
-    const auto now = std::chrono::steady_clock::now();
+    const auto now = Clock::now();
     const double ms = std::chrono::duration<double, std::milli>(now - last).count();
     frame_ms_ = 0.9 * frame_ms_ + 0.1 * ms;
     if (frame_times_.size() < 100000) frame_times_.push_back(ms);
     last = now;
+  }
+  if (have_sample) {  // the last frame, up to now
+    sample.frame_ms = std::chrono::duration<double, std::milli>(Clock::now() - sample.start).count();
+    live_.add_frame(sample);
+    if (options_.profiler) options_.profiler->add_frame(sample);
+  }
+  if (options_.profiler) {
+    session_.editor->wait_solver(5.0);
+    options_.profiler->add_spans(session_.editor->take_solver_spans());
   }
 }
 
@@ -632,7 +813,9 @@ int App::teardown() {
   // In order, so that the messages of destruction (leaks) are counted before the verdict.
   imgui_.reset();
   session_ = {};
-  target_.reset();
+  target_ = nullptr;
+  swapchain_.reset();
+  offscreen_.reset();
   ctx_.reset();
   if (log_->errors + log_->warnings > 0) {
     std::cerr << fmt::format("arap: {} Vulkan validation errors and {} warnings\n", log_->errors.load(), log_->warnings.load());

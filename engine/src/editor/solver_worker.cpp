@@ -1,6 +1,7 @@
 #include "engine/editor/solver_worker.h"
 
 #include <chrono>
+#include <utility>
 
 namespace engine {
 
@@ -75,6 +76,23 @@ void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info, 
   slots_.publish();
 }
 
+const char* to_string(SolverSpan::Kind k) {
+  static constexpr const char* names[] = {"request", "prepare", "iteration", "local step", "right-hand side", "solve",
+                                          "acceleration", "publish"};
+  return names[static_cast<int>(k)];
+}
+
+void SolverWorker::span(SolverSpan::Kind kind, std::uint64_t id, int iteration, Clock::time_point start, Clock::time_point end) {
+  if (!spans_on_) return;
+  std::lock_guard lock(span_mutex_);
+  if (spans_.size() < 1000000) spans_.push_back({kind, id, iteration, start, end});
+}
+
+std::vector<SolverSpan> SolverWorker::take_spans() {
+  std::lock_guard lock(span_mutex_);
+  return std::exchange(spans_, {});
+}
+
 void SolverWorker::run() {
   std::optional<arap::Solver> solver;
   arap::SolverOptions options;
@@ -109,6 +127,7 @@ void SolverWorker::run() {
       solver->set_constraints(request.fixed, request.handles);
       solver->set_targets(request.targets);
       info.precompute_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      span(SolverSpan::prepare, request.id, 0, t0, Clock::now());
       if (request.hold) {
         current = request.start_pose ? *request.start_pose : solver->current_positions();
         info.final = true;
@@ -122,17 +141,39 @@ void SolverWorker::run() {
       phase_ = 3;
       // Publish the iterate at most every 8 ms while solving; stop as soon as a newer request waits.
       auto last = Clock::now();
+      auto iteration_start = last;
+      arap::SolveTimings before;
       const arap::SolveResult r = solver->solve([&](int iteration, double energy) {
         info.energy.push_back(energy);
         info.iterations = iteration;
+        if (spans_on_) {  // the iteration, and its parts in the order they run, from the running totals
+          const auto now = Clock::now();
+          const arap::SolveTimings t = solver->progress_timings();
+          span(SolverSpan::iteration, request.id, iteration, iteration_start, now);
+          auto at = iteration_start;
+          const std::pair<SolverSpan::Kind, double> parts[] = {{SolverSpan::rhs, t.rhs_ms - before.rhs_ms},
+                                                               {SolverSpan::solve, t.solve_ms - before.solve_ms},
+                                                               {SolverSpan::accelerate, t.accelerate_ms - before.accelerate_ms},
+                                                               {SolverSpan::local, t.local_ms - before.local_ms}};
+          for (const auto& [kind, ms] : parts) {
+            const auto until = std::min(now, at + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double, std::milli>(ms)));
+            span(kind, request.id, iteration, at, until);
+            at = until;
+          }
+          before = t;
+          iteration_start = now;
+        }
         {
           std::lock_guard lock(mutex_);
           if (pending_.has_value() || stop_) return false;  // a newer request, or the worker is going away
         }
         if (Clock::now() - last > std::chrono::milliseconds(8)) {
           info.solve_ms = elapsed_ms();
+          const auto p0 = Clock::now();
           publish(solver->current_positions(), info, &*solver);
           last = Clock::now();
+          span(SolverSpan::publish, request.id, iteration, p0, last);
+          iteration_start = last;
         }
         return true;
       });
@@ -148,6 +189,7 @@ void SolverWorker::run() {
       info.final = true;
       info.solve_ms = elapsed_ms();
       publish(current, info, &*solver);
+      span(SolverSpan::request, request.id, r.iterations, t0, Clock::now());
     } catch (const std::exception& e) {
       info.error = e.what();
       info.final = true;

@@ -54,9 +54,6 @@ void colour_vertices(const std::vector<double>& values, double scale, std::vecto
       flags[v] |= coloured_flags(viridis(values[v] / scale));
 }
 
-namespace {
-
-// Text from stb_easy_font's quads, in white with a dark outline, `zoom` pixels per font unit.
 void draw_text(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, int x, int y, int zoom,
                const std::string& text) {
   std::vector<char> buffer(text.size() * 300 + 64);
@@ -75,8 +72,6 @@ void draw_text(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32
       }
   }
 }
-
-}  // namespace
 
 void draw_legend(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, double scale,
                  const std::string& title) {

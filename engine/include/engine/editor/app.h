@@ -2,10 +2,16 @@
 // `arap edit`: the window, the renderer, the Dear ImGui panel, the editor and the solver worker, and the
 // replay of input scripts.
 #include <algorithm>
+#include <optional>
 #include <string>
+#include <vector>
 #include <thread>
 
+#include "arap/constraints.h"
+#include "arap/mesh.h"
 #include "arap/solver.h"
+#include "engine/editor/script.h"
+#include "engine/editor/profiler.h"
 #include "engine/editor/solver_worker.h"
 
 namespace engine {
@@ -18,6 +24,17 @@ struct EditOptions {
   int width = 1280, height = 720;
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
   bool validation = false;      // any validation message then fails the run (exit 1)
+  // Headless: the same loop on an offscreen image (no window or display; input from the script only,
+  // and the run ends when the script has no events left).
+  bool headless = false;
+  long long max_frames = 0;  // the run ends after this many frames (0: no limit)
+  // When set, every frame and the solver thread's spans are recorded into it (`arap profile`), and its
+  // info gets the device, the raster and the mesh.
+  Profiler* profiler = nullptr;
+  // In memory instead of files (`arap profile`): the mesh (over `mesh`), the constraints, the script's events.
+  std::optional<arap::Mesh> mesh_value;
+  std::optional<arap::Constraints> constraints_value;
+  std::vector<ScriptEvent> events;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, on up to
   // four cores (how soon a drag settles is the solver's time: docs/PERFORMANCE.md, the editor after a drag).
   arap::SolverOptions solver = [] {

@@ -65,6 +65,11 @@ class Editor {
   const std::vector<float>& positions() const { return display_; }
   // Changes whenever positions() does (the renderer recomputes normals only then).
   std::uint64_t positions_version() const { return display_version_; }
+  // The newest request posted to the solver (0 before any): a pose with this id answers the last input.
+  std::uint64_t request_id() const { return request_id_; }
+  // The profiler's view of the worker thread (SolverWorker::record_spans, take_spans).
+  void record_solver_spans(bool on) { worker_.record_spans(on); }
+  std::vector<SolverSpan> take_solver_spans() { return worker_.take_spans(); }
   const std::vector<uint32_t>& flags() const { return flags_; }
   Camera camera() const { return camera_.camera(); }
   int viewport_width() const { return width_; }

@@ -4,6 +4,7 @@
 // refactors only when the constraint set changes, iterates warm-started, stops early when a newer request
 // arrives, publishes every iteration's positions through a triple buffer, and sleeps once converged.
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -57,6 +58,17 @@ struct PublishedPose {
   std::vector<double> rigidity;  // per vertex, E_i / A_i (Solver::vertex_energies), while the heat map is on
 };
 
+// What the worker thread did, for the profiler's trace: a request from taking it to its last pose, its
+// preparation (solver, factor), each iteration with its parts (from the solver's running timings, laid
+// out in order within the iteration), and each publication.
+struct SolverSpan {
+  enum Kind { request, prepare, iteration, local, rhs, solve, accelerate, publish } kind = request;
+  std::uint64_t request_id = 0;
+  int number = 0;  // the iteration (a request: its iteration count)
+  std::chrono::steady_clock::time_point start, end;
+};
+const char* to_string(SolverSpan::Kind k);
+
 class SolverWorker {
  public:
   explicit SolverWorker(arap::Mesh rest);
@@ -77,6 +89,9 @@ class SolverWorker {
   void set_rigidity(bool on) { rigidity_ = on; }
   // For tests and scripts: blocks until the worker is idle with nothing pending (or the timeout passes).
   bool wait_idle(double timeout_seconds) const;
+  // While on, the worker records SolverSpans; take_spans() hands over those recorded so far.
+  void record_spans(bool on) { spans_on_ = on; }
+  std::vector<SolverSpan> take_spans();
 
  private:
   void run();
@@ -91,6 +106,11 @@ class SolverWorker {
   static constexpr const char* phase_names[4] = {"idle", "building the solver", "factoring", "iterating"};
   std::atomic<int> phase_{0};
   std::atomic<bool> rigidity_{false};
+  std::atomic<bool> spans_on_{false};
+  std::mutex span_mutex_;
+  std::vector<SolverSpan> spans_;
+  void span(SolverSpan::Kind kind, std::uint64_t id, int iteration, std::chrono::steady_clock::time_point start,
+            std::chrono::steady_clock::time_point end);
   std::thread thread_;
 };
 

@@ -23,6 +23,10 @@ double auto_scale(const std::vector<double>& values);
 // Sets flags[v] |= coloured_flags(viridis(value[v] / scale)) for every vertex without a state bit.
 void colour_vertices(const std::vector<double>& values, double scale, std::vector<std::uint32_t>& flags);
 
+// White text (stb_easy_font) with its top left at (x, y), `zoom` pixels per font unit.
+void draw_text(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, int x, int y, int zoom,
+               const std::string& text);
+
 // Draws a vertical colour bar with "0" at the bottom, the scale at its top and a title, in the image's
 // right margin (RGBA, row-major from the top).
 void draw_legend(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, double scale,

@@ -1,0 +1,179 @@
+// `arap profile MESH`: the editor's own frame loop (engine::run_editor, as `arap edit` runs it) on the
+// offscreen target or in a window, driven by a script, with every frame and the solver thread recorded:
+// a summary on standard output, and optionally the JSON report, a CSV row per frame, a Chrome trace and
+// a plot.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <thread>
+
+#include "arap/diagnostics.h"
+#include "bench.h"
+#include "commands.h"
+#include "engine/editor/app.h"
+#include "engine/render/camera.h"
+
+namespace arap::cli {
+
+namespace {
+
+// The default drag: press on the handle vertex nearest the camera, then move it along a circle of radius
+// 0.2 x the bounding-box diagonal in the camera plane, one step per frame, in bursts of 60 frames with 30
+// still frames after each (where the solver may settle), until frame `frames`.
+std::vector<engine::ScriptEvent> circle_script(const Mesh& mesh, const std::vector<int>& handles, int frames, int width,
+                                               int height) {
+  const MeshStats s = compute_stats(mesh);
+  const glm::dvec3 lo(s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()), hi(s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z());
+  const engine::Camera camera = engine::default_camera(lo, hi);
+  const glm::dmat4 vp = camera.view_projection(static_cast<double>(width) / height);
+  const auto pixel = [&](const glm::dvec3& p) {
+    const glm::dvec4 c = vp * glm::dvec4(p, 1.0);
+    return glm::dvec2((c.x / c.w * 0.5 + 0.5) * width, (c.y / c.w * 0.5 + 0.5) * height);
+  };
+  int grab = handles.front();
+  for (int v : handles)
+    if (mesh.positions(v, 2) > mesh.positions(grab, 2)) grab = v;
+  const glm::dvec3 p(mesh.positions(grab, 0), mesh.positions(grab, 1), mesh.positions(grab, 2));
+  const glm::dvec3 right = glm::normalize(glm::cross(camera.target - camera.eye, camera.up));
+  const glm::dvec3 up = glm::normalize(glm::cross(right, camera.target - camera.eye));
+  const double radius = 0.2 * glm::distance(lo, hi);
+  // The centre of the vertex's pixel: a ray exactly through a vertex at a silhouette can pass every triangle.
+  const glm::dvec2 start = glm::floor(pixel(p)) + 0.5;
+  std::vector<engine::ScriptEvent> events;
+  auto add = [&](int frame, engine::EventType type, double x = 0, double y = 0) {
+    engine::ScriptEvent e;
+    e.frame = frame;
+    e.type = type;
+    e.x = x, e.y = y;
+    events.push_back(e);
+  };
+  add(2, engine::EventType::wait_solver);
+  add(3, engine::EventType::mouse_move, start.x, start.y);
+  add(3, engine::EventType::mouse_down);
+  const auto moving = [](int f) { return f >= 4 && (f - 4) % 90 < 60; };
+  int steps = 0;
+  for (int f = 4; f < frames - 1; ++f) steps += moving(f);
+  int step = 0;
+  for (int f = 4; f < frames - 1; ++f) {
+    if (!moving(f)) continue;
+    const double a = 2.0 * M_PI * ++step / std::max(steps, 1);
+    const glm::dvec2 q = pixel(p + radius * (std::sin(a) * right + (1.0 - std::cos(a)) * up));
+    add(f, engine::EventType::mouse_move, start.x + (q.x - pixel(p).x), start.y + (q.y - pixel(p).y));
+  }
+  add(frames - 1, engine::EventType::mouse_up);
+  add(frames, engine::EventType::quit);
+  return events;
+}
+
+}  // namespace
+
+void add_profile(CLI::App& app) {
+  struct Options {
+    std::string mesh, script, constraints, out, trace, csv, plot, raster = "auto";
+    int frames = 600, width = 1280, height = 720;
+    bool window = false, validation = false;
+    SolverOptions solver = engine::EditOptions{}.solver;
+    SolverNames names;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = app.add_subcommand(
+      "profile", "Profile the editor's frame loop on a scripted drag: frame times, GPU passes, solver latency");
+  cmd->add_option("mesh", o->mesh, "Mesh file, or NAME[.subK] from assets/external/ (as arap bench)")->required();
+  cmd->add_option("--frames", o->frames, "Frames to run (default 600)")->check(CLI::Range(8, 1000000));
+  cmd->add_option("--width", o->width, "Image width")->check(CLI::Range(64, 8192));
+  cmd->add_option("--height", o->height, "Image height")->check(CLI::Range(64, 8192));
+  add_raster_option(*cmd, o->raster);
+  cmd->add_option("--script", o->script,
+                  "Input events JSON (as arap edit --script); the run ends when it quits, runs out or reaches --frames. Default: press on the handle and drag it "
+                  "around a circle of 0.2 x the diagonal, 60 frames moving and 30 still in turn");
+  cmd->add_option("--constraints", o->constraints,
+                  "Constraints JSON; default: the bench protocol's (lowest 5% in y fixed, highest 2% a handle at rest)");
+  cmd->add_option("--out", o->out, "Write the report as JSON");
+  cmd->add_option("--trace", o->trace, "Write a Chrome trace (JSON: ui.perfetto.dev, chrome://tracing)");
+  cmd->add_option("--csv", o->csv, "Write a row per frame");
+  cmd->add_option("--plot", o->plot, "Write a plot of the frame times and solver latencies (.png)");
+  cmd->add_flag("--window", o->window, "In a window (needs a display) instead of the offscreen image");
+  cmd->add_flag("--validation", o->validation, "Vulkan validation layers on; any message fails the run");
+  add_solver_options(*cmd, o->solver, o->names);
+  cmd->callback([o] {
+    apply_names(o->solver, o->names);
+    const Mesh mesh = resolve_mesh(o->mesh);
+    engine::EditOptions e;
+    e.mesh = o->mesh;
+    e.mesh_value = mesh;
+    e.width = o->width, e.height = o->height;
+    e.raster = o->raster;
+    e.solver = o->solver;
+    e.headless = !o->window;
+    e.validation = o->validation || std::getenv("ARAP_VALIDATION") != nullptr;
+    if (!o->constraints.empty()) {
+      e.constraints_value = load_constraints(o->constraints, mesh.vertex_count());
+    } else {
+      const Protocol p = protocol(mesh);
+      Constraints c;
+      c.fixed = p.fixed;
+      for (int v : p.handles) c.handles.push_back({v, mesh.positions.row(v).transpose()});
+      e.constraints_value = c;
+    }
+    if (!o->script.empty()) {
+      e.script = o->script;
+      e.max_frames = o->frames;  // a script that never quits still ends
+    } else {
+      if (e.constraints_value->handles.empty()) throw Error(fmt::format("{}: the default drag needs a handle", o->constraints));
+      e.events = circle_script(mesh, e.constraints_value->handle_vertices(), o->frames, o->width, o->height);
+    }
+    engine::Profiler profiler;
+    e.profiler = &profiler;
+    int code = 0;
+    try {
+      code = engine::run_editor(e);
+    } catch (const arap::Error&) {
+      throw;
+    } catch (const std::exception& ex) {
+      throw Error(ex.what());
+    }
+    nlohmann::json report = profiler.summary();
+    report.update(profiler.info);
+    report["mesh"] = o->mesh;
+    report["cpus"] = std::thread::hardware_concurrency();
+    report["solver"] = {{"energy", to_string(o->solver.energy)},
+                        {"acceleration", to_string(o->solver.acceleration)},
+                        {"threads", o->solver.threads},
+                        {"tolerance", o->solver.tolerance}};
+    const auto& f = report["frame_ms"];
+    std::cout << fmt::format(
+        "{}: {} frames at {}x{} on {} ({} raster)\n"
+        "  frame time: p50 {:.1f} ms, p95 {:.1f} ms, p99 {:.1f} ms, max {:.1f} ms\n",
+        o->mesh, report["frames"].get<int>(), o->width, o->height, report["device"]["name"].get<std::string>(),
+        report["raster"].get<std::string>(), f["p50"].get<double>(), f["p95"].get<double>(), f["p99"].get<double>(),
+        f["max"].get<double>());
+    std::string cpu = "  CPU p50:", gpu = "  GPU p50:";
+    for (const char* part : engine::cpu_part_names) cpu += fmt::format(" {} {:.2f}", part, report["cpu_ms"][part].get<double>());
+    for (const char* pass : engine::gpu_pass_names) gpu += fmt::format(" {} {:.2f}", pass, report["gpu_ms"][pass].get<double>());
+    std::cout << cpu << " ms\n" << gpu << " ms\n";
+    const auto& sl = report["solver_latency_ms"];
+    const auto& st = report["settle_latency_ms"];
+    std::cout << fmt::format(
+        "  solver latency: p50 {:.1f} ms, p95 {:.1f} ms ({} inputs); settle latency: p50 {:.0f} ms, p95 {:.0f} ms ({} settled)\n"
+        "  solver: {:.0f} iterations per second while solving\n",
+        sl["p50"].get<double>(), sl["p95"].get<double>(), sl["count"].get<int>(), st["p50"].get<double>(),
+        st["p95"].get<double>(), st["count"].get<int>(), report["solver_iterations_per_second"].get<double>());
+    if (!o->out.empty()) {
+      std::ofstream out(o->out);
+      out << report.dump(2) << '\n';
+      if (!out) throw Error(fmt::format("{}: cannot write the report", o->out));
+    }
+    try {
+      if (!o->csv.empty()) profiler.write_csv(o->csv);
+      if (!o->trace.empty()) profiler.write_trace(o->trace);
+      if (!o->plot.empty()) profiler.write_plot(o->plot);
+    } catch (const std::exception& ex) {
+      throw Error(ex.what());
+    }
+    if (code != 0) throw Error("the editor reported Vulkan validation messages");
+  });
+}
+
+}  // namespace arap::cli
