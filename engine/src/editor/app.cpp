@@ -322,21 +322,30 @@ void App::key(int glfw_key, Mods mods) {
 
 // The live figures of `arap profile` over the last 10 s, rolling graphs, and the trace of those 10 s.
 void App::profiler_panel() {
-  ImGui::SetNextWindowPos(ImVec2(static_cast<float>(target_->extent().width) - 430.0f, 10), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSize(ImVec2(420, 0), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowPos(ImVec2(static_cast<float>(target_->extent().width) - 10.0f, 10), ImGuiCond_FirstUseEver,
+                          ImVec2(1, 0));  // by its top right corner
   ImGui::Begin("profiler (P)", &show_profiler_, ImGuiWindowFlags_AlwaysAutoResize);
   const nlohmann::json s = live_.summary();
   ImGui::Text("%d frames in the last 10 s", s["frames"].get<int>());
   ImGui::Text("frame: p50 %.1f, p95 %.1f, p99 %.1f, max %.1f ms", s["frame_ms"]["p50"].get<double>(),
               s["frame_ms"]["p95"].get<double>(), s["frame_ms"]["p99"].get<double>(), s["frame_ms"]["max"].get<double>());
-  std::string cpu = "CPU p50:", gpu = "GPU p50:";
-  for (const char* part : cpu_part_names) cpu += fmt::format(" {} {:.2f}", part, s["cpu_ms"][part].get<double>());
-  for (const char* pass : gpu_pass_names) gpu += fmt::format(" {} {:.2f}", pass, s["gpu_ms"][pass].get<double>());
-  ImGui::TextUnformatted(cpu.c_str());
-  ImGui::TextUnformatted(gpu.c_str());
-  ImGui::Text("solver latency: p50 %.1f, p95 %.1f ms (%d inputs); settled: p50 %.0f, p95 %.0f ms (%d)",
-              s["solver_latency_ms"]["p50"].get<double>(), s["solver_latency_ms"]["p95"].get<double>(),
-              s["solver_latency_ms"]["count"].get<int>(), s["settle_latency_ms"]["p50"].get<double>(),
+  if (ImGui::BeginTable("parts", 4, ImGuiTableFlags_SizingFixedFit)) {  // p50s: the CPU's parts, the GPU's passes
+    for (int k = 0; k < cpu_part_count; ++k) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::Text("CPU %s", cpu_part_names[k]);
+      ImGui::TableNextColumn();
+      ImGui::Text("%6.2f ms   ", s["cpu_ms"][cpu_part_names[k]].get<double>());
+      ImGui::TableNextColumn();
+      ImGui::Text("GPU %s", gpu_pass_names[k]);
+      ImGui::TableNextColumn();
+      ImGui::Text("%6.2f ms", s["gpu_ms"][gpu_pass_names[k]].get<double>());
+    }
+    ImGui::EndTable();
+  }
+  ImGui::Text("solver latency: p50 %.1f, p95 %.1f ms (%d inputs)", s["solver_latency_ms"]["p50"].get<double>(),
+              s["solver_latency_ms"]["p95"].get<double>(), s["solver_latency_ms"]["count"].get<int>());
+  ImGui::Text("settle latency: p50 %.0f, p95 %.0f ms (%d settled)", s["settle_latency_ms"]["p50"].get<double>(),
               s["settle_latency_ms"]["p95"].get<double>(), s["settle_latency_ms"]["count"].get<int>());
   ImGui::Text("solver: %.0f iterations per second while solving", s["solver_iterations_per_second"].get<double>());
   std::vector<float> cpu_ms, gpu_ms, latency;

@@ -36,11 +36,13 @@ struct EditOptions {
   std::optional<arap::Constraints> constraints_value;
   std::vector<ScriptEvent> events;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, on up to
-  // four cores (how soon a drag settles is the solver's time: docs/PERFORMANCE.md, the editor after a drag).
+  // four cores, leaving one to the frame loop (and to lavapipe, which renders on the CPU): on two cores a
+  // second solver thread made the frames and the settling slower (`arap profile armadillo --threads 1`
+  // and 2, docs/PERFORMANCE.md).
   arap::SolverOptions solver = [] {
     arap::SolverOptions o;
     o.max_iterations = interactive_safety_cap;
-    o.threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
+    o.threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()) - 1, 1, 4);
     return o;
   }();
 };
