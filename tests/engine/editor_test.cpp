@@ -221,5 +221,40 @@ TEST(Editor, BadCommandLineInputIsAClearError) {
   EXPECT_EQ(run_editor({{{"type", "teleport"}}}, "unknown"), 1);
 }
 
+TEST(Editor, PShowsTheProfilerPanel) {
+  // The panel opens at the top right (where the scene's background is otherwise): the screenshot with P
+  // pressed is dark there with the panel, and without P it is not.
+  const std::string dir = arap::test::scratch_dir().string();
+  std::vector<double> dark_share;
+  for (bool press : {false, true}) {
+    std::vector<Events> events;
+    if (press) events.push_back({{"frame", 3}, {"type", "key"}, {"key", "P"}});
+    events.push_back({{"frame", 30}, {"type", "screenshot"}, {"path", dir + "/profiler.png"}});
+    events.push_back({{"frame", 32}, {"type", "quit"}});
+    ASSERT_EQ(run_editor(events, press ? "profiler-on" : "profiler-off"), 0);
+    int w = 0, h = 0, ch = 0;
+    unsigned char* shot = stbi_load((dir + "/profiler.png").c_str(), &w, &h, &ch, 3);
+    ASSERT_NE(shot, nullptr);
+    int dark = 0, area = 0;  // ImGui's window background is darker than the scene's (0.16, 0.17, 0.20)
+    for (int y = 40; y < 150; ++y)
+      for (int x = w - 300; x < w - 20; ++x, ++area) dark += shot[3 * (y * w + x) + 2] < 40;
+    stbi_image_free(shot);
+    dark_share.push_back(static_cast<double>(dark) / area);
+  }
+  EXPECT_LT(dark_share[0], 0.05) << "no panel without P";
+  EXPECT_GT(dark_share[1], 0.5) << "the profiler panel with P";
+}
+
+TEST(Editor, ProfileRunsInAWindowToo) {
+  const auto report = arap::test::scratch_dir() / "profile-window.json";
+  const std::string command = std::string(ARAP_EXECUTABLE) + " profile '" + (arap::test::source_dir() / "assets/cactus.obj").string() +
+                              "' --window --frames 30 --width 320 --height 240 --validation --out '" + report.string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  const nlohmann::json j = nlohmann::json::parse(arap::test::read_file(report));
+  EXPECT_EQ(j["frames"], 30);
+  EXPECT_EQ(j["window"], true);
+  EXPECT_GT(j["solver_latency_ms"]["count"].get<int>(), 5);
+}
+
 }  // namespace
 }  // namespace engine

@@ -576,6 +576,7 @@ TEST(Cli, ProfileWritesAConsistentReportTraceCsvAndPlot) {
   std::map<int, int> slices;
   int starts = 0, finishes = 0;
   std::set<std::string> solver_names;
+  std::map<std::string, double> solver_us;  // the time in each part of the iterations
   for (const auto& e : t["traceEvents"]) {
     const std::string ph = e["ph"];
     if (ph == "M" && e["name"] == "thread_name") names[e["tid"].get<int>()] = e["args"]["name"];
@@ -583,6 +584,7 @@ TEST(Cli, ProfileWritesAConsistentReportTraceCsvAndPlot) {
       ++slices[e["tid"].get<int>()];
       EXPECT_GE(e["dur"].get<double>(), 0.0);
       if (e["tid"] == 3) solver_names.insert(e["name"].get<std::string>().substr(0, 7));
+      if (e["tid"] == 3) solver_us[e["name"].get<std::string>()] += e["dur"].get<double>();
     }
     starts += ph == "s";
     finishes += ph == "f";
@@ -594,6 +596,7 @@ TEST(Cli, ProfileWritesAConsistentReportTraceCsvAndPlot) {
   EXPECT_GT(slices[2], 0);
   EXPECT_GT(slices[3], 0);
   for (const char* kind : {"request", "iterati", "local s", "solve", "right-h"}) EXPECT_EQ(solver_names.count(kind), 1u) << kind;
+  for (const char* part : {"local step", "solve", "right-hand side"}) EXPECT_GT(solver_us[part], 0.0) << part;
   EXPECT_EQ(starts, static_cast<int>(latencies.size()));
   EXPECT_EQ(finishes, starts);
 

@@ -198,6 +198,8 @@ class App {
   double frame_ms_ = 0;
   std::vector<double> frame_times_;  // for the summary printed at exit
   Profiler live_{10.0};              // the profiler panel's last 10 s (and "record trace")
+  bool clock_calibrated_ = false;    // the device's timestamps against steady_clock (Context::device_clock_offset)
+  double clock_offset_ns_ = 0;
   bool show_profiler_ = false;
   std::string trace_message_;
   void profiler_panel();
@@ -766,6 +768,12 @@ void App::loop() {
     if (drawn) {
       const PassTimes gpu = session_.renderer->pass_times(last_frame_);
       sample.gpu_ms = {gpu.normals_ms, gpu.raster_ms, gpu.mesh_ms, gpu.pick_ms, gpu.overlay_ms};
+      if (frame_ % 30 == 0) clock_calibrated_ = ctx_->device_clock_offset(clock_offset_ns_);  // drift: now and then
+      if (clock_calibrated_)
+        for (std::size_t k = 0; k < gpu.begin_ticks.size(); ++k)
+          if (gpu.begin_ticks[k] != 0)
+            sample.gpu_start_ns[k] =
+                static_cast<double>(gpu.begin_ticks[k]) * ctx_->properties().limits.timestampPeriod + clock_offset_ns_;
       ++frame_;
       if (offscreen_ && !screenshot_path_.empty()) offscreen_shot_ = true;
     } else {

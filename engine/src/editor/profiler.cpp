@@ -177,11 +177,14 @@ nlohmann::json Profiler::trace() const {
     }
     double total = 0;
     for (double v : f.gpu_ms) total += v;
-    double g = at - total;  // ending where the frame's submit and wait end
+    double g = at - total;  // uncalibrated: ending where the frame's submit and wait end
+    const double epoch_ns = std::chrono::duration<double, std::nano>(epoch_.time_since_epoch()).count();
     for (int k = 0; k < gpu_pass_count; ++k) {
-      if (f.gpu_ms[static_cast<std::size_t>(k)] <= 0) continue;
-      slice(gpu_pass_names[k], "gpu", gpu, g, f.gpu_ms[static_cast<std::size_t>(k)]);
-      g += f.gpu_ms[static_cast<std::size_t>(k)];
+      const auto i = static_cast<std::size_t>(k);
+      if (f.gpu_ms[i] <= 0) continue;
+      const double start = f.gpu_start_ns[i] > 0 ? (f.gpu_start_ns[i] - epoch_ns) * 1e-6 : g;
+      slice(gpu_pass_names[k], "gpu", gpu, start, f.gpu_ms[i], {{"calibrated", f.gpu_start_ns[i] > 0}});
+      g += f.gpu_ms[i];
     }
   }
   for (const SolverSpan& s : spans_) {

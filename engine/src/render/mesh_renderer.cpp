@@ -594,11 +594,12 @@ PassTimes MeshRenderer::pass_times(int f) const {
   const auto span = [&](int begin, int end) { return static_cast<double>(t[end] - t[begin]) * period; };
   PassTimes times{span(QUERY_NORMALS_BEGIN, QUERY_NORMALS_END), span(QUERY_RASTER_BEGIN, QUERY_RASTER_END),
                   span(QUERY_MESH_BEGIN, QUERY_MESH_END), span(QUERY_PICK_BEGIN, QUERY_PICK_END), 0.0};
-  if (!frames_[static_cast<std::size_t>(f)].computed) times.raster_ms = 0;  // its timestamps bracket nothing
+  times.begin_ticks = {t[QUERY_NORMALS_BEGIN], t[QUERY_RASTER_BEGIN], t[QUERY_MESH_BEGIN], t[QUERY_PICK_BEGIN], 0};
+  if (!frames_[static_cast<std::size_t>(f)].computed) times.raster_ms = 0, times.begin_ticks[1] = 0;  // its timestamps bracket nothing
   // The overlay pair exists only in frames that drew one.
   if (vkGetQueryPoolResults(ctx_.device(), queries_, first + QUERY_OVERLAY_BEGIN, 2, 2 * sizeof(uint64_t),
                             t + QUERY_OVERLAY_BEGIN, sizeof(uint64_t), VK_QUERY_RESULT_64_BIT) == VK_SUCCESS)
-    times.overlay_ms = span(QUERY_OVERLAY_BEGIN, QUERY_OVERLAY_END);
+    times.overlay_ms = span(QUERY_OVERLAY_BEGIN, QUERY_OVERLAY_END), times.begin_ticks[4] = t[QUERY_OVERLAY_BEGIN];
   return times;
 }
 

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstring>
 #include <iostream>
 
@@ -189,6 +190,29 @@ void Context::choose_device(bool swapchain) {
   features.features.fillModeNonSolid = VK_TRUE;
   std::vector<const char*> device_extensions;
   if (swapchain) device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
+  // Optional: VK_EXT_calibrated_timestamps with both the device's and the monotonic clock, for the
+  // profiler's trace (GPU passes placed on the CPU's clock).
+  bool calibrate = false;
+  {
+    uint32_t n = 0;
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, nullptr);
+    std::vector<VkExtensionProperties> exts(n);
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &n, exts.data());
+    for (const auto& e : exts) calibrate |= std::strcmp(e.extensionName, VK_EXT_CALIBRATED_TIMESTAMPS_EXTENSION_NAME) == 0;
+    const auto domains_of = reinterpret_cast<PFN_vkGetPhysicalDeviceCalibrateableTimeDomainsEXT>(
+        vkGetInstanceProcAddr(instance_, "vkGetPhysicalDeviceCalibrateableTimeDomainsEXT"));
+    if (calibrate && domains_of != nullptr) {
+      uint32_t count = 0;
+      domains_of(physical_, &count, nullptr);
+      std::vector<VkTimeDomainEXT> domains(count);
+      domains_of(physical_, &count, domains.data());
+      const auto has = [&](VkTimeDomainEXT d) { return std::find(domains.begin(), domains.end(), d) != domains.end(); };
+      calibrate = has(VK_TIME_DOMAIN_DEVICE_EXT) && has(VK_TIME_DOMAIN_CLOCK_MONOTONIC_EXT);
+    } else {
+      calibrate = false;
+    }
+    if (calibrate) device_extensions.push_back(VK_EXT_CALIBRATED_TIMESTAMPS_EXTENSION_NAME);
+  }
   VkDeviceCreateInfo info{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
   info.pNext = &features;
   info.queueCreateInfoCount = 1;
@@ -197,6 +221,8 @@ void Context::choose_device(bool swapchain) {
   info.ppEnabledExtensionNames = device_extensions.data();
   VK_CHECK(vkCreateDevice(physical_, &info, nullptr, &device_));
   vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
+  if (calibrate)
+    calibrated_ = reinterpret_cast<PFN_vkGetCalibratedTimestampsEXT>(vkGetDeviceProcAddr(device_, "vkGetCalibratedTimestampsEXT"));
   VkCommandPoolCreateInfo pool{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pool.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
   pool.queueFamilyIndex = queue_family_;
@@ -204,6 +230,16 @@ void Context::choose_device(bool swapchain) {
 }
 
 Context::~Context() { release(); }
+
+bool Context::device_clock_offset(double& offset_ns) const {
+  if (calibrated_ == nullptr) return false;
+  VkCalibratedTimestampInfoEXT info[2] = {{VK_STRUCTURE_TYPE_CALIBRATED_TIMESTAMP_INFO_EXT, nullptr, VK_TIME_DOMAIN_DEVICE_EXT},
+                                          {VK_STRUCTURE_TYPE_CALIBRATED_TIMESTAMP_INFO_EXT, nullptr, VK_TIME_DOMAIN_CLOCK_MONOTONIC_EXT}};
+  uint64_t t[2] = {}, deviation = 0;
+  if (calibrated_(device_, 2, info, t, &deviation) != VK_SUCCESS) return false;
+  offset_ns = static_cast<double>(t[1]) - static_cast<double>(t[0]) * properties_.limits.timestampPeriod;
+  return true;
+}
 
 void Context::release() {
   if (device_ != VK_NULL_HANDLE) {

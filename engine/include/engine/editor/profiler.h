@@ -33,6 +33,9 @@ struct FrameSample {
   // The GPU passes of the last frame that finished in this frame's slot (the timestamps lag by the
   // frames in flight; offscreen, each frame finishes before the next).
   std::array<double, gpu_pass_count> gpu_ms{};
+  // Where the device clock is calibrated (VK_EXT_calibrated_timestamps): each pass's start on
+  // steady_clock, in ns since its epoch (CLOCK_MONOTONIC); 0 where unknown.
+  std::array<double, gpu_pass_count> gpu_start_ns{};
   std::uint64_t posted = 0;  // the newest request posted once this frame's input was handled
   std::uint64_t shown = 0;   // the request whose pose this frame drew (0: none yet)
   int iterations = 0;        // of that pose's solve so far
@@ -76,10 +79,10 @@ class Profiler {
   nlohmann::json summary() const;
   // One row per frame: frame, start_ms, frame_ms, the parts, the passes, posted, shown, iterations, energy, stop.
   void write_csv(const std::string& path) const;
-  // Chrome trace events: the UI thread's frames and parts, the GPU passes on their own track (each frame's
-  // passes placed back to back, ending at its submit's end: the device clock is not calibrated against the
-  // CPU's), the solver thread's requests, iterations and their parts, and a flow arrow from each input to
-  // the frame that first shows its answer.
+  // Chrome trace events: the UI thread's frames and parts, the GPU passes on their own track (at their
+  // calibrated start, or else back to back, ending at the end of their frame's submit), the solver thread's
+  // requests, iterations and their parts, and a flow arrow from each input to the frame that first shows
+  // its answer.
   nlohmann::json trace() const;
   void write_trace(const std::string& path) const;
   // Frame time (CPU) with the GPU passes stacked under it, and the solver latency, against the frame

@@ -48,6 +48,8 @@ struct DrawSettings {
 // `raster`: the compute raster's passes (0 for hardware); `mesh`: its shade pass, or the hardware draw.
 struct PassTimes {
   double normals_ms = 0, raster_ms = 0, mesh_ms = 0, pick_ms = 0, overlay_ms = 0;
+  // Each pass's first timestamp in device ticks (normals, raster, mesh, pick, overlay; 0: not recorded).
+  std::array<std::uint64_t, 5> begin_ticks{};
 };
 
 class MeshRenderer {

@@ -55,6 +55,11 @@ class Context {
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
   const std::vector<DeviceReport>& device_reports() const { return reports_; }
 
+  // The device's timestamp clock against CLOCK_MONOTONIC (steady_clock's, on Linux), by
+  // VK_EXT_calibrated_timestamps where the device has it: monotonic ns = ticks x timestampPeriod + offset.
+  // False where it cannot be calibrated.
+  bool device_clock_offset(double& offset_ns) const;
+
   // A memory type with `required` properties among `type_bits`; throws when there is none.
   uint32_t memory_type(uint32_t type_bits, VkMemoryPropertyFlags required) const;
 
@@ -86,6 +91,7 @@ class Context {
   VkCommandPool pool_ = VK_NULL_HANDLE;
   std::vector<DeviceReport> reports_;
   std::shared_ptr<ValidationLog> log_;
+  PFN_vkGetCalibratedTimestampsEXT calibrated_ = nullptr;  // null without VK_EXT_calibrated_timestamps
 };
 
 }  // namespace engine::vk
