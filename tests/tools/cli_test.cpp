@@ -589,6 +589,22 @@ TEST(Cli, ProfileWritesAConsistentReportTraceCsvAndPlot) {
     starts += ph == "s";
     finishes += ph == "f";
   }
+  // The GPU passes at their calibrated timestamps (lavapipe has VK_EXT_calibrated_timestamps): each lies
+  // within the UI frame that submitted it, so a wrong offset or scale of the device clock shows.
+  std::vector<std::pair<double, double>> frame_spans;
+  for (const auto& e : t["traceEvents"])
+    if (e["ph"] == "X" && e["tid"] == 1 && e["name"].get<std::string>().rfind("frame ", 0) == 0)
+      frame_spans.emplace_back(e["ts"].get<double>(), e["ts"].get<double>() + e["dur"].get<double>());
+  int calibrated = 0, inside = 0;
+  for (const auto& e : t["traceEvents"]) {
+    if (e["ph"] != "X" || e["tid"] != 2 || !e["args"]["calibrated"].get<bool>()) continue;
+    ++calibrated;
+    const double a = e["ts"].get<double>(), b = a + e["dur"].get<double>();
+    inside += std::any_of(frame_spans.begin(), frame_spans.end(),
+                          [&](const auto& f) { return a >= f.first - 500.0 && b <= f.second + 500.0; });  // 0.5 ms slack
+  }
+  EXPECT_GT(calibrated, 60);
+  EXPECT_EQ(inside, calibrated);
   EXPECT_EQ(names[1], "UI thread");
   EXPECT_EQ(names[2], "GPU");
   EXPECT_EQ(names[3], "solver thread");
