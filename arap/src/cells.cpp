@@ -189,7 +189,67 @@ ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* 
   }
 }
 
+// Newton: out_i = sum_q w_q (v_i - v_m) - scale (sum_q N_m u_mi - N_i sum_q u_im).
+ARAP_SIMD_CLONES void gather_hessian_rows(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                          const double* weight, const Vec3* reverse_u, const Vec3* own_u, const Rotation* n,
+                                          const Vec4* v, double scale, Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    const Vec4 vi = v[i];
+    Vec4 lv = {}, a0 = {}, a1 = {}, a2 = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const int m = neighbour[q];
+      lv += weight[q] * (vi - v[m]);
+      const Rotation& nm = n[m];
+      a0 += nm.column(0) * reverse_u[q].x;
+      a1 += nm.column(1) * reverse_u[q].y;
+      a2 += nm.column(2) * reverse_u[q].z;
+    }
+    a0 -= n[i].column(0) * own_u[i].x;
+    a1 -= n[i].column(1) * own_u[i].y;
+    a2 -= n[i].column(2) * own_u[i].z;
+    Vec4 o = lv - scale * (a0 + a1 + a2);
+    o[3] = 0.0;
+    out[i] = o;
+  }
+}
+
 }  // namespace
+
+// u_im of entry q (cell i): spokes w_im (p_m - p_i), spokes and rims the stored vector.
+Vec4 Cells::term(int i, int q) const {
+  const auto k = static_cast<std::size_t>(q);
+  Vec4 u = spokes_ ? weight_[k] * (rest_[static_cast<std::size_t>(neighbour_[k])] - rest_[static_cast<std::size_t>(i)])
+                   : covariance_[k];
+  u[3] = 0.0;
+  return u;
+}
+
+void Cells::prepare_hessian() {
+  if (!edge_w_.empty() || neighbour_.empty()) return;
+  const std::size_t n = start_.size() - 1, entries = neighbour_.size();
+  edge_w_.resize(entries);
+  reverse_u_.resize(entries);
+  own_u_.assign(n, Vec3{0, 0, 0});
+  for (std::size_t i = 0; i < n; ++i)
+    for (int q = start_[i]; q < start_[i + 1]; ++q) {
+      const auto k = static_cast<std::size_t>(q);
+      const auto m = static_cast<std::size_t>(neighbour_[k]);
+      edge_w_[k] = spokes_ ? weight_[k] : covariance_[k][3];
+      const Vec4 u = term(static_cast<int>(i), q);
+      own_u_[i].x += u[0], own_u_[i].y += u[1], own_u_[i].z += u[2];
+      // The rings are symmetric (the vertices of the triangles around a vertex) and sorted.
+      const auto first = neighbour_.begin() + start_[m], last = neighbour_.begin() + start_[m + 1];
+      const int back = static_cast<int>(std::lower_bound(first, last, static_cast<int>(i)) - neighbour_.begin());
+      const Vec4 r = term(static_cast<int>(m), back);
+      reverse_u_[k] = {r[0], r[1], r[2]};
+    }
+}
+
+void Cells::hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const {
+  gather_hessian_rows(rows, count, start_.data(), neighbour_.data(), edge_w_.data(), reverse_u_.data(), own_u_.data(), n, v,
+                      scale, out);
+}
 
 void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {
   if (spokes_)

@@ -51,8 +51,19 @@ class Cells {
 
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
   double rest_sq() const { return rest_sq_; }
+  // kappa: sum_i deformed_sq_i = kappa p'^T L_w p' (2 for spokes, 3 for spokes and rims).
+  double cells_per_term() const { return 2.0 * half_k_; }
+
+  // Newton's Hessian (solver.cpp), after prepare_hessian(). For a change v of the pose, cell i's
+  // covariance changes by dS_i = sum_m u_im (v_m - v_i)^T (covariances() of v), and its best rotation
+  // turns about a_i = vee(R_i^T dS_i^T - dS_i R_i) (times the stiffness tr(Y_i) I - Y_i). For the rows
+  // given: out_i = (L_w v)_i - scale sum over the cells c whose terms involve i of N_c dS_c/dv_i, with
+  // N_c = R_c [t_c]x for the cells' t_c: the adjoint, gathered over i's ring (no two rows conflict).
+  void prepare_hessian();
+  void hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const;
 
  private:
+  Vec4 term(int i, int q) const;  // u_im of entry q (of cell i), lane 3 zero
   struct Neighbour {  // one neighbour while the terms are gathered in the constructor
     int m;
     double w;           // edge weight w_im (summed over the edge's triangles)
@@ -67,6 +78,9 @@ class Cells {
   bool spokes_ = true;
   std::vector<int> start_;      // vertex i's neighbours are entries start_[i] .. start_[i+1] of each array
   std::vector<int> neighbour_;  // m
+  std::vector<double> edge_w_;  // Newton: w_im per entry
+  std::vector<Vec3> reverse_u_; // Newton: u_mi of entry q (i, m): m's term for its neighbour i
+  std::vector<Vec3> own_u_;     // Newton: sum_m u_im per vertex
   std::vector<double> weight_;  // spokes: w_im
   Vec4Array rest_;              // spokes: the rest positions
   Vec4Array covariance_;        // spokes and rims: (u, w)

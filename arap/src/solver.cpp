@@ -2,9 +2,11 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <numeric>
 
@@ -49,10 +51,17 @@ bool parse_energy(const std::string& text, Energy& out) {
   return false;
 }
 
-const char* to_string(Acceleration a) { return a == Acceleration::none ? "none" : "anderson"; }
+const char* to_string(Acceleration a) {
+  switch (a) {
+    case Acceleration::none: return "none";
+    case Acceleration::anderson: return "anderson";
+    case Acceleration::newton: return "newton";
+  }
+  return "?";
+}
 
 bool parse_acceleration(const std::string& text, Acceleration& out) {
-  for (Acceleration a : {Acceleration::none, Acceleration::anderson})
+  for (Acceleration a : accelerations)
     if (text == to_string(a)) {
       out = a;
       return true;
@@ -403,6 +412,125 @@ struct Solver::Impl {
     warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
   }
 
+  // Newton. E(p') = min_R E(p', R) has the gradient 2 kappa (L_w p' - b) and the Hessian
+  // 2 kappa L_w - 2 B^T T B: the second term is how each cell's best rotation turns with the pose, with
+  // B as in Cells::hessian_rows and T_i = (tr(Y_i) I - Y_i)^-1, Y_i = R_i^T S_i^T (symmetric at the fit).
+  // Both agree with finite differences of the energy to 7 digits (docs/PERFORMANCE.md, session 10).
+  std::vector<Eigen::Matrix3d> curvature;  // T_i
+  Vec4Array newton_x, newton_z, newton_r, newton_p, newton_ap, newton_delta, newton_lg;
+  std::vector<Rotation, CacheAligned<Rotation>> newton_n;  // N_i = R_i [t_i]x of the last product
+  std::vector<double> partial;
+
+  // K0_i^(-1/2), K0_i the stiffness at rest (R = I, p' = p), where T_i = K0_i^-1 exactly. Where a fit is
+  // close to ambiguous (two singular values summing to about 0), T_i would be unbounded; it is clamped to
+  // at most 1 / min_stiffness times K0_i^-1, in the generalized sense.
+  std::vector<Eigen::Matrix3d> rest_inv_sqrt;
+
+  void newton_setup() {
+    if (!rest_inv_sqrt.empty()) return;
+    cells->prepare_hessian();
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    rest_inv_sqrt.resize(n);
+    Vec4Array p(n);
+    for (std::size_t v = 0; v < n; ++v) p[v] = padded(rest.positions.row(static_cast<Eigen::Index>(v)));
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      RotationBatch batch;
+      double sq[RotationBatch::size];
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        cells->covariances(static_cast<int>(first), count, p.data(), batch, sq);
+        for (int lane = 0; lane < count; ++lane) {
+          const std::size_t i = first + static_cast<std::size_t>(lane);
+          const Eigen::Matrix3d y = covariance(batch, lane).transpose();
+          const Eigen::Matrix3d ys = 0.5 * (y + y.transpose());
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+          eig.computeDirect(ys.trace() * Eigen::Matrix3d::Identity() - ys);
+          const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(1e-12 * std::max(eig.eigenvalues()[2], 1e-300));
+          rest_inv_sqrt[i] = eig.eigenvectors() * lambda.cwiseSqrt().cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
+        }
+      }
+    });
+  }
+
+  void newton_curvatures(const Vec4* p) {
+    constexpr double min_stiffness = 1e-3;
+    newton_setup();
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    curvature.resize(n);
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      RotationBatch batch;
+      double sq[RotationBatch::size];
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        cells->covariances(static_cast<int>(first), count, p, batch, sq);
+        for (int lane = 0; lane < count; ++lane) {
+          const std::size_t i = first + static_cast<std::size_t>(lane);
+          const Eigen::Matrix3d y = rotation_of(static_cast<int>(i)).transpose() * covariance(batch, lane).transpose();
+          const Eigen::Matrix3d ys = 0.5 * (y + y.transpose());
+          const Eigen::Matrix3d k = ys.trace() * Eigen::Matrix3d::Identity() - ys;
+          const Eigen::Matrix3d& h = rest_inv_sqrt[i];
+          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+          eig.computeDirect(h * k * h);
+          const Eigen::Matrix3d q = h * eig.eigenvectors();
+          curvature[i] = q * eig.eigenvalues().cwiseMax(min_stiffness).cwiseInverse().asDiagonal() * q.transpose();
+        }
+      }
+    });
+  }
+
+  // out = (L_w - B^T T B / kappa) v over the free rows (v and out zero at the constrained ones); L_w v
+  // alone without `rotations`.
+  void hessian_product(const Vec4Array& v, Vec4Array& out, bool rotations = true) {
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    newton_n.resize(n + 1);  // + 1: Rotation::column
+    if (!rotations)
+      std::fill(newton_n.begin(), newton_n.end(), Rotation{});
+    else
+      pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+        RotationBatch batch;
+        double sq[RotationBatch::size];
+        for (std::size_t index = begin; index < end; ++index) {
+          const std::size_t first = index * RotationBatch::size;
+          const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+          cells->covariances(static_cast<int>(first), count, v.data(), batch, sq);
+          for (int lane = 0; lane < count; ++lane) {
+            const std::size_t i = first + static_cast<std::size_t>(lane);
+            const auto rot = rotation_of(static_cast<int>(i));
+            const Eigen::Matrix3d m = rot.transpose() * covariance(batch, lane).transpose();  // R^T dS^T
+            const Eigen::Vector3d a(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));  // vee(m - m^T)
+            const Eigen::Vector3d t = curvature[i] * a;
+            Eigen::Matrix3d cross;
+            cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+            Eigen::Map<Eigen::Matrix3d>(newton_n[i].c) = rot * cross;
+          }
+        }
+      });
+    const double scale = 1.0 / cells->cells_per_term();
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      cells->hessian_rows(free_vertices.data() + begin, end - begin, v.data(), newton_n.data(), scale, out.data());
+    });
+  }
+
+  // sum over the free rows of a . b, in fixed blocks (the same sum for any thread count).
+  double dot(const Vec4Array& a, const Vec4Array& b) {
+    constexpr std::size_t block = 1024;
+    const std::size_t nf = free_vertices.size(), blocks = (nf + block - 1) / block;
+    partial.assign(blocks, 0.0);
+    pool.parallel_for(blocks, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        Vec4 s = {};
+        for (std::size_t q = k * block; q < std::min(nf, (k + 1) * block); ++q) {
+          const auto v = static_cast<std::size_t>(free_vertices[q]);
+          s += a[v] * b[v];
+        }
+        partial[k] = sum3(s);
+      }
+    }, 4);
+    return std::accumulate(partial.begin(), partial.end(), 0.0);
+  }
+
   void build_system() {
     const auto t0 = Clock::now();
     const int n = rest.vertex_count();
@@ -630,7 +758,9 @@ SolveResult Solver::solve(const Progress& progress) {
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
   const std::size_t nf = m.free_vertices.size();
   // Anderson's history lives for one solve: a new solve follows new targets or constraints.
-  const bool accelerate = o.acceleration == Acceleration::anderson && nf > 0;
+  // (Newton has no form for smooth rotations, whose rotations are unknowns of their own: Anderson there.)
+  const bool accelerate =
+      (o.acceleration == Acceleration::anderson || (o.acceleration == Acceleration::newton && m.smooth)) && nf > 0;
   // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
   const bool joint = accelerate && m.smooth;
   Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
@@ -646,7 +776,7 @@ SolveResult Solver::solve(const Progress& progress) {
     });
     result.timings.rhs_ms += ms_since(t);
     t = Clock::now();
-    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool);
+    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool), ++result.linear_solves;
     result.timings.solve_ms += ms_since(t);
   };
   // Records an iteration ending at energy `next`; false when the caller's progress stops the solve.
@@ -676,7 +806,95 @@ SolveResult Solver::solve(const Progress& progress) {
     --skip;
     return false;
   };
+  const bool newton = o.acceleration == Acceleration::newton && !m.smooth && nf > 0;
+  if (newton)
+    for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_p, &m.newton_ap, &m.newton_delta, &m.newton_lg})
+      a->assign(m.current.size(), Vec4{});
+  const auto each_free = [&](auto&& f) {
+    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) f(static_cast<std::size_t>(m.free_vertices[k]));
+    });
+  };
+  double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
+    if (newton) {
+      constexpr int max_cg = 30;
+      constexpr double forcing = 0.1;
+      t = Clock::now();
+      m.newton_curvatures(m.current.data());  // T at x, with the rotations fitted to x
+      Vec4Array &x0 = m.newton_x, &z = m.newton_z, &res = m.newton_r, &p = m.newton_p, &ap = m.newton_ap,
+                &delta = m.newton_delta, &lg = m.newton_lg;
+      x0 = m.current;
+      result.timings.accelerate_ms += ms_since(t);
+      global_step();  // the local-global point, whose step from x is the first preconditioned residual
+      t = Clock::now();
+      lg = m.current;
+      each_free([&](std::size_t v) { z[v] = lg[v] - x0[v]; p[v] = z[v]; delta[v] = Vec4{}; });
+      m.hessian_product(z, res, false);  // r0 = b - L x = L z0
+      double rz = m.dot(res, z);
+      const double rz0 = rz;
+      // Steihaug's truncated CG on the Newton system, preconditioned by L (so its first iterate is the
+      // local-global step), inside the trust region ||d||_L <= radius: it stops at the boundary, at negative
+      // curvature (which it follows to the boundary) or at the forcing residual. Then the radius follows how
+      // well the quadratic model predicted the energy's decrease.
+      if (radius <= 0) radius = std::sqrt(rz0);
+      double dmd = 0, dmp = 0, pmp = rz, q = 0;  // d^T L d, d^T L p, p^T L p, and the model's change
+      bool boundary = false;
+      const auto to_boundary = [&](double pap) {
+        const double tau = (-dmp + std::sqrt(std::max(0.0, dmp * dmp + pmp * (radius * radius - dmd)))) / pmp;
+        each_free([&](std::size_t v) { delta[v] += tau * p[v]; });
+        q += -tau * rz + 0.5 * tau * tau * pap;
+        dmd = radius * radius;
+        boundary = true;
+      };
+      for (int k = 0; k < max_cg && rz > 0.0; ++k) {
+        m.hessian_product(p, ap);
+        const double pap = m.dot(p, ap);
+        const double alpha = rz / pap;
+        if (!(pap > 0.0) || dmd + 2 * alpha * dmp + alpha * alpha * pmp >= radius * radius) {
+          to_boundary(pap);
+          break;
+        }
+        each_free([&](std::size_t v) { delta[v] += alpha * p[v]; res[v] -= alpha * ap[v]; z[v] = res[v]; });
+        q -= 0.5 * alpha * rz;
+        dmd += 2 * alpha * dmp + alpha * alpha * pmp;
+        if (k + 1 == max_cg) break;
+        result.timings.accelerate_ms += ms_since(t);
+        t = Clock::now();
+        m.factor.solve_in_place(z.data(), &m.pool);
+        ++result.linear_solves;
+        result.timings.solve_ms += ms_since(t);
+        t = Clock::now();
+        const double next_rz = m.dot(res, z);
+        if (next_rz <= forcing * forcing * rz0) break;
+        const double beta = next_rz / rz;
+        dmp = beta * (dmp + alpha * pmp);
+        pmp = next_rz + beta * beta * pmp;
+        rz = next_rz;
+        each_free([&](std::size_t v) { p[v] = z[v] + beta * p[v]; });
+      }
+      each_free([&](std::size_t v) { m.current[v] = x0[v] + delta[v]; });
+      result.timings.accelerate_ms += ms_since(t);
+      t = Clock::now();
+      double next = m.local_step(m.current.data(), false);
+      const double predicted = -2.0 * m.cells->cells_per_term() * q, actual = energy - next;
+      const double rho = predicted > 0 ? actual / predicted : -1.0;
+      if (rho < 0.25) radius = 0.25 * std::sqrt(dmd);
+      else if (rho > 0.75 && boundary) radius *= 2.0;
+      if (!(next <= energy)) {  // the safeguard: the local-global point, which cannot raise the energy
+        m.current = lg;
+        next = m.local_step(m.current.data(), false);
+        ++result.rejected_steps;
+        if (!(next <= energy)) {  // only by rounding, at the minimum: stay at x, which is converged
+          m.current = x0;
+          m.local_step(m.current.data(), false);  // its rotations again
+          next = energy;
+        }
+      }
+      result.timings.local_ms += ms_since(t);
+      if (!finish(next)) break;
+      continue;
+    }
     if (joint) {
       m.gather_state(x);
       global_step();

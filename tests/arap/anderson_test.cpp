@@ -1,6 +1,8 @@
 // Anderson acceleration: the extrapolation against a closed form (on a linear map it is GMRES, exact after
 // as many steps as unknowns), and the accelerated solver against the plain one: the same fixed point, a
-// monotone energy, fewer iterations, the same result on any thread count, warm starts.
+// monotone energy, fewer iterations, the same result on any thread count, warm starts. Newton's method
+// against the same: the same minimum, monotone, and the few steps of a second-order method (which a wrong
+// Hessian loses).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -184,6 +186,57 @@ TEST(Accelerated, BacksOffAfterARejectionOnBunny00) {
   const auto settled = std::find_if(r.energy.begin(), r.energy.end(), [&](double e) { return e <= e_star * (1 + 1e-3); });
   EXPECT_LE(settled - r.energy.begin(), 130);
   EXPECT_LT(r.rejected_steps, 150);
+}
+
+class Newton : public Accelerated {};
+
+TEST_P(Newton, ReachesThePlainMinimumMonotonicallyInFewSteps) {
+  const Bent b = load();
+  const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
+  const SolveResult newton = solve(b, method(Acceleration::newton, GetParam().energy));
+  ASSERT_TRUE(plain.converged && newton.converged);
+  const double e_star = std::min(plain.energy.back(), newton.energy.back());
+  EXPECT_NEAR(newton.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
+  ASSERT_EQ(newton.energy.size(), static_cast<std::size_t>(newton.iterations) + 1);
+  for (std::size_t k = 1; k < newton.energy.size(); ++k) EXPECT_LE(newton.energy[k], newton.energy[k - 1]) << "step " << k;
+  // To a relative change of 1e-12 in a few steps: the local-global iteration converges linearly and needs
+  // hundreds; a Newton step with a wrong Hessian falls back to it.
+  EXPECT_LE(newton.iterations, 30);
+  EXPECT_LT(newton.iterations * 5, plain.iterations);
+  EXPECT_GT(newton.linear_solves, newton.iterations);  // the CG steps' back-substitutions are counted
+  EXPECT_EQ(plain.linear_solves, plain.iterations);
+}
+
+// (Spokes on the cactus and the cow go below zero, where cotangent weights are negative: neither method
+// settles there, docs/ARCHITECTURE.md; the bar's spokes energy is bounded.)
+INSTANTIATE_TEST_SUITE_P(Meshes, Newton,
+                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes},
+                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+
+TEST(NewtonMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  SolverOptions one = method(Acceleration::newton, Energy::spokes_and_rims, 0, 12), two = one;
+  two.threads = 2;
+  const SolveResult a = solve(b, one), c = solve(b, two);
+  EXPECT_EQ(a.energy, c.energy);
+  EXPECT_EQ(a.linear_solves, c.linear_solves);
+  EXPECT_EQ(a.positions, c.positions);
+  Solver* solver = nullptr;
+  const SolveResult first = solve(b, method(Acceleration::newton), &solver);
+  ASSERT_TRUE(first.converged);
+  const SolveResult again = solver->solve();
+  EXPECT_LE(again.iterations, 2);
+  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+}
+
+TEST(NewtonMethod, SmoothRotationsUseAnderson) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  const SolveResult newton = solve(b, method(Acceleration::newton, Energy::smooth_rotations, 1e-8, 2000));
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-8, 2000));
+  EXPECT_EQ(newton.energy, anderson.energy);
+  EXPECT_EQ(newton.linear_solves, newton.iterations);
 }
 
 TEST(Accelerated, AHistoryOutOfRangeIsRefused) {

@@ -114,10 +114,10 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"peak_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0}};
 }
 
-// The settle benchmark of one mesh: both methods run to tolerance 1e-12 (or 5,000 iterations); E* is the
+// The settle benchmark of one mesh: each method (none, anderson, newton) runs to tolerance 1e-12 (or 5,000 iterations); E* is the
 // lower final energy; per method, the iterations and milliseconds (from the solve's start, the
 // factorisation excluded) until E <= E* (1 + 1e-2) and E* (1 + 1e-3). One row per method.
-nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base) {
+nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base, const std::vector<std::string>& methods) {
   const Mesh mesh = resolve_mesh(spec);
   const Protocol p = protocol(mesh);
   struct Run {
@@ -126,7 +126,9 @@ nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base) {
     SolveResult result;
   };
   std::vector<Run> runs;
-  for (Acceleration method : {Acceleration::none, Acceleration::anderson}) {
+  for (const std::string& name : methods) {
+    Acceleration method = Acceleration::none;
+    parse_acceleration(name, method);
     SolverOptions o = base;
     o.acceleration = method;
     o.tolerance = 1e-12;
@@ -166,11 +168,13 @@ nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base) {
                     {"iterations", r.result.iterations},
                     {"converged", r.result.converged},
                     {"rejected_steps", r.result.rejected_steps},
+                    {"linear_solves", r.result.linear_solves},
                     {"accelerate_ms", r.result.timings.accelerate_ms},
                     {"solve_ms", r.ms.back()},
                     {"settle_iterations", iterations},
                     {"settle_ms", ms},
-                    {"energy", r.energy}});  // E_0, then per iteration: the convergence curve
+                    {"energy", r.energy},  // E_0, then per iteration: the convergence curve
+                    {"ms", r.ms}});
   }
   return rows;
 }
@@ -223,6 +227,7 @@ void add_bench(CLI::App& app) {
     std::string raster = "both";
     SolverNames names;
     SolverOptions solver;
+    std::vector<std::string> methods{"none", "anderson", "newton"};
   };
   auto opts = std::make_shared<Options>();
   opts->solver.max_iterations = 100;
@@ -236,7 +241,9 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--repeat", opts->repeat, "Runs per row; the times are medians")->check(CLI::Range(1, 1000));
   add_method_options(*cmd, opts->solver, opts->names);
   cmd->add_flag("--settle", opts->settle,
-                "Iterations and ms until the energy is within 1e-2 and 1e-3 of E* (both methods run to 1e-12), per method");
+                "Iterations and ms until the energy is within 1e-2 and 1e-3 of E* (each method run to 1e-12: none, anderson, newton), per method");
+  cmd->add_option("--methods", opts->methods, "--settle: the methods to run (default none anderson newton); E* is the lowest they reach")
+      ->check(CLI::IsMember({"none", "anderson", "newton"}));
   cmd->add_flag("--json", opts->json, "Print one JSON object {\"rows\": [...]} instead of a table");
   cmd->add_flag("--render", opts->render, "Time the renderer instead (default mesh armadillo at 1280x720): frame median and p95");
   cmd->add_option("--width", opts->width, "--render: image width")->check(CLI::Range(1, 16384));
@@ -282,7 +289,7 @@ void add_bench(CLI::App& app) {
         for (int threads : opts->threads) {
           SolverOptions o = opts->solver;
           o.threads = threads;
-          for (const nlohmann::json& row : settle_rows(mesh, o)) {
+          for (const nlohmann::json& row : settle_rows(mesh, o, opts->methods)) {
             rows.push_back(row);
             if (opts->json) continue;
             std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9} {:>14.8g} {:>10} {:>10} {:>10} {:>10} {:>9}\n", mesh,

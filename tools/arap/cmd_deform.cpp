@@ -25,9 +25,10 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
-                 fmt::format("none or anderson (default {}): Anderson-accelerated local-global iterations",
+                 fmt::format("none, anderson or newton (default {}): plain local-global iterations, Anderson-accelerated "
+                             "ones, or Newton steps in a trust region (the exact Hessian, CG preconditioned by the global step)",
                              to_string(o.acceleration)))
-      ->check(CLI::IsMember({"none", "anderson"}));
+      ->check(CLI::IsMember({"none", "anderson", "newton"}));
   cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from")->check(CLI::Range(1, 50));
 }
 
@@ -58,6 +59,7 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"smoothness", o.smoothness},
           {"iterations", r.iterations},
           {"rejected_steps", r.rejected_steps},
+          {"linear_solves", r.linear_solves},
           {"converged", r.converged},
           {"tolerance", o.tolerance},
           {"energy", r.energy},

@@ -33,7 +33,13 @@ bool parse_energy(const std::string& text, Energy& out);
 enum class Acceleration {
   none,      // plain local-global iterations
   anderson,  // Anderson acceleration of the local-global map (Peng et al. 2018), with an energy safeguard
+  // Newton's method on E(p') = min_R E(p', R), with the exact Hessian (the rotations' response included)
+  // in a trust region: each step is conjugate gradients preconditioned with the global step's factor
+  // (their first iterate is the local-global step), and the local-global step replaces a step that would
+  // raise the energy. For spokes and spokes-and-rims; smooth rotations use Anderson.
+  newton,
 };
+inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton};
 const char* to_string(Acceleration a);
 bool parse_acceleration(const std::string& text, Acceleration& out);
 
@@ -59,7 +65,7 @@ struct SolveTimings {
   double local_ms = 0;       // covariances, rotation fits and energy, summed over the iterations
   double rhs_ms = 0;         // right-hand sides
   double solve_ms = 0;       // back-substitution
-  double accelerate_ms = 0;  // Anderson's least squares and extrapolation
+  double accelerate_ms = 0;  // Anderson's least squares and extrapolation; Newton's Hessian products and CG
   double total_ms = 0;       // the whole solve() call
 };
 
@@ -68,7 +74,8 @@ struct SolveResult {
   int iterations = 0;
   std::vector<double> energy;  // E_0 (the initial guess), then after each iteration (one local step and one solve)
   bool converged = false;
-  int rejected_steps = 0;  // Anderson steps the safeguard replaced by the plain step (one more local step each)
+  int rejected_steps = 0;  // Anderson or Newton steps the safeguard replaced by the plain step (one more local step each)
+  int linear_solves = 0;   // back-substitutions: one per plain or Anderson iteration, 1 + the CG steps per Newton step
   SolveTimings timings;
 };
 

@@ -471,12 +471,12 @@ void App::panel() {
       changed = true;
     }
     changed |= ImGui::SliderInt("threads", &o.threads, 1, 8);
-    bool anderson = o.acceleration == arap::Acceleration::anderson;
-    if (ImGui::Checkbox("Anderson acceleration", &anderson)) {
-      o.acceleration = anderson ? arap::Acceleration::anderson : arap::Acceleration::none;
+    int method = position(arap::accelerations, o.acceleration);
+    if (combo("acceleration", method, arap::accelerations)) {
+      o.acceleration = arap::accelerations[method];
       changed = true;
     }
-    if (anderson) changed |= ImGui::SliderInt("history", &o.history, 1, 20);
+    if (o.acceleration == arap::Acceleration::anderson) changed |= ImGui::SliderInt("history", &o.history, 1, 20);
     if (changed) {
       o.energy = arap::energies[energy];
       o.weights = arap::weight_kinds[weights];
