@@ -426,38 +426,10 @@ struct Solver::Impl {
   // at most 1 / min_stiffness times K0_i^-1, in the generalized sense.
   std::vector<Eigen::Matrix3d> rest_inv_sqrt;
 
-  void newton_setup() {
-    if (!rest_inv_sqrt.empty()) return;
-    cells->prepare_hessian();
+  // f(i, S_i) for every cell i, S_i its covariance in the pose p; in parallel, by batches.
+  template <class F>
+  void for_each_covariance(const Vec4* p, const F& f) {
     const auto n = static_cast<std::size_t>(rest.vertex_count());
-    rest_inv_sqrt.resize(n);
-    Vec4Array p(n);
-    for (std::size_t v = 0; v < n; ++v) p[v] = padded(rest.positions.row(static_cast<Eigen::Index>(v)));
-    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
-      RotationBatch batch;
-      double sq[RotationBatch::size];
-      for (std::size_t index = begin; index < end; ++index) {
-        const std::size_t first = index * RotationBatch::size;
-        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
-        cells->covariances(static_cast<int>(first), count, p.data(), batch, sq);
-        for (int lane = 0; lane < count; ++lane) {
-          const std::size_t i = first + static_cast<std::size_t>(lane);
-          const Eigen::Matrix3d y = covariance(batch, lane).transpose();
-          const Eigen::Matrix3d ys = 0.5 * (y + y.transpose());
-          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-          eig.computeDirect(ys.trace() * Eigen::Matrix3d::Identity() - ys);
-          const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(1e-12 * std::max(eig.eigenvalues()[2], 1e-300));
-          rest_inv_sqrt[i] = eig.eigenvectors() * lambda.cwiseSqrt().cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
-        }
-      }
-    });
-  }
-
-  void newton_curvatures(const Vec4* p) {
-    constexpr double min_stiffness = 1e-3;
-    newton_setup();
-    const auto n = static_cast<std::size_t>(rest.vertex_count());
-    curvature.resize(n);
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
       double sq[RotationBatch::size];
@@ -465,18 +437,40 @@ struct Solver::Impl {
         const std::size_t first = index * RotationBatch::size;
         const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
         cells->covariances(static_cast<int>(first), count, p, batch, sq);
-        for (int lane = 0; lane < count; ++lane) {
-          const std::size_t i = first + static_cast<std::size_t>(lane);
-          const Eigen::Matrix3d y = rotation_of(static_cast<int>(i)).transpose() * covariance(batch, lane).transpose();
-          const Eigen::Matrix3d ys = 0.5 * (y + y.transpose());
-          const Eigen::Matrix3d k = ys.trace() * Eigen::Matrix3d::Identity() - ys;
-          const Eigen::Matrix3d& h = rest_inv_sqrt[i];
-          Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-          eig.computeDirect(h * k * h);
-          const Eigen::Matrix3d q = h * eig.eigenvectors();
-          curvature[i] = q * eig.eigenvalues().cwiseMax(min_stiffness).cwiseInverse().asDiagonal() * q.transpose();
-        }
+        for (int lane = 0; lane < count; ++lane) f(first + static_cast<std::size_t>(lane), covariance(batch, lane));
       }
+    });
+  }
+
+  void newton_setup() {
+    if (!rest_inv_sqrt.empty()) return;
+    cells->prepare_hessian();
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    rest_inv_sqrt.resize(n);
+    Vec4Array p(n);
+    for (std::size_t v = 0; v < n; ++v) p[v] = padded(rest.positions.row(static_cast<Eigen::Index>(v)));
+    for_each_covariance(p.data(), [&](std::size_t i, const Eigen::Matrix3d& s) {
+      const Eigen::Matrix3d ys = 0.5 * (s + s.transpose());
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(ys.trace() * Eigen::Matrix3d::Identity() - ys);
+      const Eigen::Vector3d lambda = eig.eigenvalues().cwiseMax(1e-12 * std::max(eig.eigenvalues()[2], 1e-300));
+      rest_inv_sqrt[i] = eig.eigenvectors() * lambda.cwiseSqrt().cwiseInverse().asDiagonal() * eig.eigenvectors().transpose();
+    });
+  }
+
+  void newton_curvatures(const Vec4* p) {
+    constexpr double min_stiffness = 1e-3;
+    newton_setup();
+    curvature.resize(static_cast<std::size_t>(rest.vertex_count()));
+    for_each_covariance(p, [&](std::size_t i, const Eigen::Matrix3d& s) {
+      const Eigen::Matrix3d y = rotation_of(static_cast<int>(i)).transpose() * s.transpose();
+      const Eigen::Matrix3d ys = 0.5 * (y + y.transpose());
+      const Eigen::Matrix3d k = ys.trace() * Eigen::Matrix3d::Identity() - ys;
+      const Eigen::Matrix3d& h = rest_inv_sqrt[i];
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(h * k * h);
+      const Eigen::Matrix3d q = h * eig.eigenvectors();
+      curvature[i] = q * eig.eigenvalues().cwiseMax(min_stiffness).cwiseInverse().asDiagonal() * q.transpose();
     });
   }
 
@@ -488,26 +482,16 @@ struct Solver::Impl {
     if (!rotations)
       std::fill(newton_n.begin(), newton_n.end(), Rotation{});
     else
-      pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
-        RotationBatch batch;
-        double sq[RotationBatch::size];
-        for (std::size_t index = begin; index < end; ++index) {
-          const std::size_t first = index * RotationBatch::size;
-          const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
-          cells->covariances(static_cast<int>(first), count, v.data(), batch, sq);
-          for (int lane = 0; lane < count; ++lane) {
-            const std::size_t i = first + static_cast<std::size_t>(lane);
-            const auto rot = rotation_of(static_cast<int>(i));
-            const Eigen::Matrix3d m = rot.transpose() * covariance(batch, lane).transpose();  // R^T dS^T
-            const Eigen::Vector3d a(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));  // vee(m - m^T)
-            const Eigen::Vector3d t = curvature[i] * a;
-            Eigen::Matrix3d cross;
-            cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-            Eigen::Map<Eigen::Matrix3d>(newton_n[i].c) = rot * cross;
-          }
-        }
+      for_each_covariance(v.data(), [&](std::size_t i, const Eigen::Matrix3d& ds) {
+        const auto rot = rotation_of(static_cast<int>(i));
+        const Eigen::Matrix3d m = rot.transpose() * ds.transpose();                         // R^T dS^T
+        const Eigen::Vector3d a(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));  // vee(m - m^T)
+        const Eigen::Vector3d t = curvature[i] * a;
+        Eigen::Matrix3d cross;
+        cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
+        Eigen::Map<Eigen::Matrix3d>(newton_n[i].c) = rot * cross;
       });
-    const double scale = 1.0 / cells->cells_per_term();
+    const double scale = rotations ? 1.0 / cells->cells_per_term() : 0.0;
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
       cells->hessian_rows(free_vertices.data() + begin, end - begin, v.data(), newton_n.data(), scale, out.data());
     });

@@ -6,6 +6,16 @@
 
 namespace arap::cli {
 
+int run_editor_reporting(const engine::EditOptions& options) {
+  try {
+    return engine::run_editor(options);
+  } catch (const arap::Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(e.what());
+  }
+}
+
 void add_edit(CLI::App& app) {
   struct Options {
     engine::EditOptions edit;
@@ -27,15 +37,7 @@ void add_edit(CLI::App& app) {
     apply_names(all->edit.solver, all->names);
     engine::EditOptions o = all->edit;
     o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
-    int code = 0;
-    try {
-      code = engine::run_editor(o);
-    } catch (const arap::Error&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw Error(e.what());
-    }
-    if (code != 0) throw Error("the editor reported Vulkan validation messages");
+    if (run_editor_reporting(o) != 0) throw Error("the editor reported Vulkan validation messages");
   });
 }
 

@@ -126,14 +126,7 @@ void add_profile(CLI::App& app) {
     }
     engine::Profiler profiler;
     e.profiler = &profiler;
-    int code = 0;
-    try {
-      code = engine::run_editor(e);
-    } catch (const arap::Error&) {
-      throw;
-    } catch (const std::exception& ex) {
-      throw Error(ex.what());
-    }
+    const int code = run_editor_reporting(e);  // the report still comes when validation complained
     nlohmann::json report = profiler.summary();
     report.update(profiler.info);
     report["mesh"] = o->mesh;

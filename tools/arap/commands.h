@@ -9,6 +9,10 @@
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
 
+namespace engine {
+struct EditOptions;
+}
+
 namespace arap::cli {
 
 void add_info(CLI::App& app);
@@ -19,6 +23,9 @@ void add_bench(CLI::App& app);
 void add_render(CLI::App& app);
 void add_edit(CLI::App& app);
 void add_profile(CLI::App& app);
+
+// engine::run_editor, with its std::exceptions turned into arap::Error (exit 1); returns its exit code.
+int run_editor_reporting(const engine::EditOptions& options);
 
 // The solver flags given by name; apply_names() turns them into the options.
 struct SolverNames {
