@@ -339,15 +339,18 @@ TEST(Cli, GenerateWritesEveryKind) {
   EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(one)).out)["vertices"], 441);
 }
 
-TEST(Cli, BenchSettleComparesBothMethodsAgainstOneEStar) {
+TEST(Cli, BenchSettleComparesTheMethodsAgainstOneEStar) {
   const Result r = run("bench --settle cow --threads 1 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto rows = nlohmann::json::parse(r.out.substr(r.out.find('{')))["rows"];
-  ASSERT_EQ(rows.size(), 2u);
+  ASSERT_EQ(rows.size(), 3u);
   EXPECT_EQ(rows[0]["acceleration"], "none");
   EXPECT_EQ(rows[1]["acceleration"], "anderson");
-  const double e_star = std::min(rows[0]["final_energy"].get<double>(), rows[1]["final_energy"].get<double>());
+  EXPECT_EQ(rows[2]["acceleration"], "newton");
+  const double e_star = std::min({rows[0]["final_energy"].get<double>(), rows[1]["final_energy"].get<double>(),
+                                  rows[2]["final_energy"].get<double>()});
   for (const auto& row : rows) {
+    EXPECT_EQ(row["ms"].size(), row["energy"].size());
     EXPECT_EQ(row["vertices"], 2904);
     EXPECT_DOUBLE_EQ(row["e_star"].get<double>(), e_star);
     EXPECT_TRUE(row["converged"].get<bool>());
@@ -367,6 +370,16 @@ TEST(Cli, BenchSettleComparesBothMethodsAgainstOneEStar) {
   }
   EXPECT_EQ(rows[0]["rejected_steps"], 0);
   EXPECT_LT(rows[1]["settle_iterations"]["1e-3"].get<int>(), rows[0]["settle_iterations"]["1e-3"].get<int>());
+  EXPECT_LT(rows[2]["settle_iterations"]["1e-3"].get<int>(), rows[1]["settle_iterations"]["1e-3"].get<int>());
+  EXPECT_GT(rows[2]["linear_solves"].get<int>(), rows[2]["iterations"].get<int>());
+  EXPECT_EQ(rows[0]["linear_solves"], rows[0]["iterations"]);
+  // --methods picks the rows.
+  const Result one = run("bench --settle cow --threads 1 --methods newton --json");
+  ASSERT_EQ(one.code, 0) << one.out;
+  const auto only = nlohmann::json::parse(one.out.substr(one.out.find('{')))["rows"];
+  ASSERT_EQ(only.size(), 1u);
+  EXPECT_EQ(only[0]["acceleration"], "newton");
+  EXPECT_EQ(run("bench --settle cow --methods gauss-seidel").code, 2);
 }
 
 TEST(Cli, DeformWithSmoothRotations) {
