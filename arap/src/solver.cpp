@@ -801,6 +801,16 @@ SolveResult Solver::solve(const Progress& progress) {
   };
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
+    // Newton's first step is the local-global one: from a new target far away the quadratic model is
+    // poor, and a radius grown on that step overshot (armadillo: three rejected steps, none without).
+    if (newton && result.iterations == 0) {
+      global_step();
+      t = Clock::now();
+      const double next = m.local_step(m.current.data(), false);
+      result.timings.local_ms += ms_since(t);
+      if (!finish(next)) break;
+      continue;
+    }
     if (newton) {
       constexpr int max_cg = 30;
       constexpr double forcing = 0.1;
