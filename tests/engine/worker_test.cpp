@@ -151,6 +151,55 @@ TEST(SolverWorker, EveryPoseSaysWhyItsSolveStopped) {
   EXPECT_EQ(newest(worker).stop, SolveStop::held);
 }
 
+TEST(SolverWorker, RecordsASpanForEachRequestAndIteration) {
+  // The profiler's solver track: with spans on, a solve leaves its preparation, one span per iteration
+  // (numbered 1..N, in order, not overlapping) with its parts inside it, and the request around them all.
+  // Taken from this thread while the worker writes them.
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  worker.record_spans(true);
+  worker.post(bend(m, 0.5, 1));
+  std::vector<SolverSpan> spans;
+  while (worker.busy()) {
+    for (const SolverSpan& s : worker.take_spans()) spans.push_back(s);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  for (const SolverSpan& s : worker.take_spans()) spans.push_back(s);
+  const PublishedPose& pose = newest(worker);
+  ASSERT_EQ(pose.stop, SolveStop::converged);
+  const auto request = std::find_if(spans.begin(), spans.end(), [](const SolverSpan& s) { return s.kind == SolverSpan::request; });
+  ASSERT_NE(request, spans.end());
+  EXPECT_EQ(request->request_id, 1u);
+  EXPECT_EQ(request->number, pose.iterations);
+  int iterations = 0;
+  std::chrono::steady_clock::time_point last_end{};
+  const SolverSpan* iteration = nullptr;
+  for (const SolverSpan& s : spans) {
+    EXPECT_LE(s.start, s.end);
+    EXPECT_GE(s.start, request->start);
+    EXPECT_LE(s.end, request->end);
+    if (s.kind == SolverSpan::iteration) {
+      EXPECT_EQ(s.number, ++iterations);
+      EXPECT_GE(s.start, last_end);
+      last_end = s.end;
+      iteration = &s;
+    } else if (s.kind == SolverSpan::local || s.kind == SolverSpan::rhs || s.kind == SolverSpan::solve ||
+               s.kind == SolverSpan::accelerate) {
+      ASSERT_NE(iteration, nullptr);
+      EXPECT_EQ(s.number, iteration->number);
+      EXPECT_GE(s.start, iteration->start);
+      EXPECT_LE(s.end, iteration->end);
+    }
+  }
+  EXPECT_EQ(iterations, pose.iterations);
+  EXPECT_EQ(std::count_if(spans.begin(), spans.end(), [](const SolverSpan& s) { return s.kind == SolverSpan::prepare; }), 1);
+  worker.record_spans(false);
+  worker.post(bend(m, 0.6, 2));
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  EXPECT_TRUE(worker.take_spans().empty());
+}
+
 TEST(SolverWorker, IntermediatePosesAreStillSettling) {
   const arap::Mesh m = test_mesh();
   SolverWorker worker(m);
