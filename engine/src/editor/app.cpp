@@ -808,22 +808,23 @@ void App::loop() {
 }
 
 int App::teardown() {
+  const char* who = options_.profiler ? "arap profile" : "arap edit";  // the exit summary's prefix
   if (!frame_times_.empty()) {
     std::vector<double> t = frame_times_;
     std::sort(t.begin(), t.end());
     std::cerr << fmt::format(
-        "arap edit: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n", t.size(),
+        "{}: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n", who, t.size(),
         ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100], session_.editor->solver_iterations_per_second());
-    if (!session_.editor->solver_error().empty()) std::cerr << "arap edit: solver: " << session_.editor->solver_error() << '\n';
+    if (!session_.editor->solver_error().empty()) std::cerr << who << ": solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
-      std::cerr << fmt::format("arap edit: last pose: request {}, {} iterations, {}\n", p->request_id, p->iterations,
+      std::cerr << fmt::format("{}: last pose: request {}, {} iterations, {}\n", who, p->request_id, p->iterations,
                                to_string(p->stop));
     std::vector<double> settle = session_.editor->settle_history();
     if (!settle.empty()) {
       const double last = settle.back();
       std::sort(settle.begin(), settle.end());
       std::cerr << fmt::format(
-          "arap edit: settled {} times; from the last input to the settled pose: median {:.3f} s, max {:.3f} s, last {:.3f} s\n",
+          "{}: settled {} times; from the last input to the settled pose: median {:.3f} s, max {:.3f} s, last {:.3f} s\n", who,
           settle.size(), settle[settle.size() / 2], settle.back(), last);
     }
   }
