@@ -6,7 +6,6 @@
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <numeric>
 
@@ -497,6 +496,109 @@ struct Solver::Impl {
     });
   }
 
+  // One Newton step from the current iterate (its rotations fitted) at `energy`: Steihaug's truncated CG in
+  // the trust region, then the safeguard. Returns the new energy.
+  double newton_step(double energy, double& radius, SolveResult& result) {
+    auto t = Clock::now();
+    constexpr int max_cg = 30;
+    constexpr double forcing = 0.1;
+    newton_curvatures(current.data());  // T at x, with the rotations fitted to x
+    Vec4Array &x0 = newton_x, &z = newton_z, &res = newton_r, &p = newton_p, &ap = newton_ap,
+              &delta = newton_delta, &lg = newton_lg;
+    x0 = current;
+    result.timings.accelerate_ms += ms_since(t);
+    global_step(result.timings, result.linear_solves);  // the local-global point: its step from x is the first residual
+    t = Clock::now();
+    lg = current;
+    each_free([&](std::size_t v) { z[v] = lg[v] - x0[v]; p[v] = z[v]; delta[v] = Vec4{}; });
+    hessian_product(z, res, false);  // r0 = b - L x = L z0
+    double rz = dot(res, z);
+    const double rz0 = rz;
+    // Steihaug's truncated CG on the Newton system, preconditioned by L (so its first iterate is the
+    // local-global step), inside the trust region ||d||_L <= radius: it stops at the boundary, at negative
+    // curvature (which it follows to the boundary) or at the forcing residual. Then the radius follows how
+    // well the quadratic model predicted the energy's decrease.
+    if (radius <= 0) radius = std::sqrt(rz0);
+    double dmd = 0, dmp = 0, pmp = rz, q = 0;  // d^T L d, d^T L p, p^T L p, and the model's change
+    bool boundary = false;
+    const auto to_boundary = [&](double pap) {
+      const double tau = (-dmp + std::sqrt(std::max(0.0, dmp * dmp + pmp * (radius * radius - dmd)))) / pmp;
+      each_free([&](std::size_t v) { delta[v] += tau * p[v]; });
+      q += -tau * rz + 0.5 * tau * tau * pap;
+      dmd = radius * radius;
+      boundary = true;
+    };
+    for (int k = 0; k < max_cg && rz > 0.0; ++k) {
+      hessian_product(p, ap);
+      const double pap = dot(p, ap);
+      const double alpha = rz / pap;
+      if (!(pap > 0.0) || dmd + 2 * alpha * dmp + alpha * alpha * pmp >= radius * radius) {
+        to_boundary(pap);
+        break;
+      }
+      each_free([&](std::size_t v) { delta[v] += alpha * p[v]; res[v] -= alpha * ap[v]; z[v] = res[v]; });
+      q -= 0.5 * alpha * rz;
+      dmd += 2 * alpha * dmp + alpha * alpha * pmp;
+      if (k + 1 == max_cg) break;
+      result.timings.accelerate_ms += ms_since(t);
+      t = Clock::now();
+      factor.solve_in_place(z.data(), &pool);
+      ++result.linear_solves;
+      result.timings.solve_ms += ms_since(t);
+      t = Clock::now();
+      const double next_rz = dot(res, z);
+      if (next_rz <= forcing * forcing * rz0) break;
+      const double beta = next_rz / rz;
+      dmp = beta * (dmp + alpha * pmp);
+      pmp = next_rz + beta * beta * pmp;
+      rz = next_rz;
+      each_free([&](std::size_t v) { p[v] = z[v] + beta * p[v]; });
+    }
+    each_free([&](std::size_t v) { current[v] = x0[v] + delta[v]; });
+    result.timings.accelerate_ms += ms_since(t);
+    t = Clock::now();
+    double next = local_step(current.data(), false);
+    const double predicted = -2.0 * cells->cells_per_term() * q, actual = energy - next;
+    const double rho = predicted > 0 ? actual / predicted : -1.0;
+    if (rho < 0.25) radius = 0.25 * std::sqrt(dmd);
+    else if (rho > 0.75 && boundary) radius *= 2.0;
+    if (!(next <= energy)) {  // the safeguard: the local-global point, which cannot raise the energy
+      current = lg;
+      next = local_step(current.data(), false);
+      ++result.rejected_steps;
+      if (!(next <= energy)) {  // only by rounding, at the minimum: stay at x, which is converged
+        current = x0;
+        local_step(current.data(), false);  // its rotations again
+        next = energy;
+      }
+    }
+    result.timings.local_ms += ms_since(t);
+    return next;
+  }
+
+  // The right-hand side replaces the free vertices' positions (the local step has used them), and the
+  // solve replaces it with the new positions.
+  void global_step(SolveTimings& timings, int& solves) {
+    auto t = Clock::now();
+    const std::size_t nf = free_vertices.size();
+    pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
+      cells->right_hand_sides(free_vertices.data() + begin, end - begin, r.data(), coupling_start.data() + begin,
+                              coupling.data(), current.data(), current.data());
+    });
+    timings.rhs_ms += ms_since(t);
+    t = Clock::now();
+    if (nf > 0) factor.solve_in_place(current.data(), &pool), ++solves;
+    timings.solve_ms += ms_since(t);
+  }
+
+  // f(v) for every free vertex v, in parallel.
+  template <class F>
+  void each_free(const F& f) {
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) f(static_cast<std::size_t>(free_vertices[k]));
+    });
+  }
+
   // sum over the free rows of a . b, in fixed blocks (the same sum for any thread count).
   double dot(const Vec4Array& a, const Vec4Array& b) {
     constexpr std::size_t block = 1024;
@@ -750,19 +852,7 @@ SolveResult Solver::solve(const Progress& progress) {
   Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
                     o.history);
   Eigen::VectorXd x, g, extrapolated;
-  // The right-hand side replaces the free vertices' positions (the local step has used them), and the
-  // solve replaces it with the new positions.
-  const auto global_step = [&] {
-    t = Clock::now();
-    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
-      m.cells->right_hand_sides(m.free_vertices.data() + begin, end - begin, m.r.data(), m.coupling_start.data() + begin,
-                                m.coupling.data(), m.current.data(), m.current.data());
-    });
-    result.timings.rhs_ms += ms_since(t);
-    t = Clock::now();
-    if (nf > 0) m.factor.solve_in_place(m.current.data(), &m.pool), ++result.linear_solves;
-    result.timings.solve_ms += ms_since(t);
-  };
+  const auto global_step = [&] { m.global_step(result.timings, result.linear_solves); };
   // Records an iteration ending at energy `next`; false when the caller's progress stops the solve.
   const auto finish = [&](double next) {
     ++result.iterations;
@@ -794,99 +884,12 @@ SolveResult Solver::solve(const Progress& progress) {
   if (newton)
     for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_p, &m.newton_ap, &m.newton_delta, &m.newton_lg})
       a->assign(m.current.size(), Vec4{});
-  const auto each_free = [&](auto&& f) {
-    m.pool.parallel_for(nf, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t k = begin; k < end; ++k) f(static_cast<std::size_t>(m.free_vertices[k]));
-    });
-  };
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
-    // Newton's first step is the local-global one: from a new target far away the quadratic model is
-    // poor, and a radius grown on that step overshot (armadillo: three rejected steps, none without).
-    if (newton && result.iterations == 0) {
-      global_step();
-      t = Clock::now();
-      const double next = m.local_step(m.current.data(), false);
-      result.timings.local_ms += ms_since(t);
-      if (!finish(next)) break;
-      continue;
-    }
-    if (newton) {
-      constexpr int max_cg = 30;
-      constexpr double forcing = 0.1;
-      t = Clock::now();
-      m.newton_curvatures(m.current.data());  // T at x, with the rotations fitted to x
-      Vec4Array &x0 = m.newton_x, &z = m.newton_z, &res = m.newton_r, &p = m.newton_p, &ap = m.newton_ap,
-                &delta = m.newton_delta, &lg = m.newton_lg;
-      x0 = m.current;
-      result.timings.accelerate_ms += ms_since(t);
-      global_step();  // the local-global point, whose step from x is the first preconditioned residual
-      t = Clock::now();
-      lg = m.current;
-      each_free([&](std::size_t v) { z[v] = lg[v] - x0[v]; p[v] = z[v]; delta[v] = Vec4{}; });
-      m.hessian_product(z, res, false);  // r0 = b - L x = L z0
-      double rz = m.dot(res, z);
-      const double rz0 = rz;
-      // Steihaug's truncated CG on the Newton system, preconditioned by L (so its first iterate is the
-      // local-global step), inside the trust region ||d||_L <= radius: it stops at the boundary, at negative
-      // curvature (which it follows to the boundary) or at the forcing residual. Then the radius follows how
-      // well the quadratic model predicted the energy's decrease.
-      if (radius <= 0) radius = std::sqrt(rz0);
-      double dmd = 0, dmp = 0, pmp = rz, q = 0;  // d^T L d, d^T L p, p^T L p, and the model's change
-      bool boundary = false;
-      const auto to_boundary = [&](double pap) {
-        const double tau = (-dmp + std::sqrt(std::max(0.0, dmp * dmp + pmp * (radius * radius - dmd)))) / pmp;
-        each_free([&](std::size_t v) { delta[v] += tau * p[v]; });
-        q += -tau * rz + 0.5 * tau * tau * pap;
-        dmd = radius * radius;
-        boundary = true;
-      };
-      for (int k = 0; k < max_cg && rz > 0.0; ++k) {
-        m.hessian_product(p, ap);
-        const double pap = m.dot(p, ap);
-        const double alpha = rz / pap;
-        if (!(pap > 0.0) || dmd + 2 * alpha * dmp + alpha * alpha * pmp >= radius * radius) {
-          to_boundary(pap);
-          break;
-        }
-        each_free([&](std::size_t v) { delta[v] += alpha * p[v]; res[v] -= alpha * ap[v]; z[v] = res[v]; });
-        q -= 0.5 * alpha * rz;
-        dmd += 2 * alpha * dmp + alpha * alpha * pmp;
-        if (k + 1 == max_cg) break;
-        result.timings.accelerate_ms += ms_since(t);
-        t = Clock::now();
-        m.factor.solve_in_place(z.data(), &m.pool);
-        ++result.linear_solves;
-        result.timings.solve_ms += ms_since(t);
-        t = Clock::now();
-        const double next_rz = m.dot(res, z);
-        if (next_rz <= forcing * forcing * rz0) break;
-        const double beta = next_rz / rz;
-        dmp = beta * (dmp + alpha * pmp);
-        pmp = next_rz + beta * beta * pmp;
-        rz = next_rz;
-        each_free([&](std::size_t v) { p[v] = z[v] + beta * p[v]; });
-      }
-      each_free([&](std::size_t v) { m.current[v] = x0[v] + delta[v]; });
-      result.timings.accelerate_ms += ms_since(t);
-      t = Clock::now();
-      double next = m.local_step(m.current.data(), false);
-      const double predicted = -2.0 * m.cells->cells_per_term() * q, actual = energy - next;
-      const double rho = predicted > 0 ? actual / predicted : -1.0;
-      if (rho < 0.25) radius = 0.25 * std::sqrt(dmd);
-      else if (rho > 0.75 && boundary) radius *= 2.0;
-      if (!(next <= energy)) {  // the safeguard: the local-global point, which cannot raise the energy
-        m.current = lg;
-        next = m.local_step(m.current.data(), false);
-        ++result.rejected_steps;
-        if (!(next <= energy)) {  // only by rounding, at the minimum: stay at x, which is converged
-          m.current = x0;
-          m.local_step(m.current.data(), false);  // its rotations again
-          next = energy;
-        }
-      }
-      result.timings.local_ms += ms_since(t);
-      if (!finish(next)) break;
+    // Newton's first step is the local-global one (below): from a new target far away the quadratic model
+    // is poor, and a radius grown on that step overshot (armadillo: three rejected steps, none without).
+    if (newton && result.iterations > 0) {
+      if (!finish(m.newton_step(energy, radius, result))) break;
       continue;
     }
     if (joint) {

@@ -9,20 +9,12 @@
 
 #include "arap/diagnostics.h"
 #include "bench.h"
+#include "engine/editor/profiler.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
 
 namespace arap::cli {
 
-namespace {
-
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  if (v.empty()) return 0.0;
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5))];
-}
-
-}  // namespace
 
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
                             const std::vector<std::string>& rasters) {
@@ -66,12 +58,13 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
   nlohmann::json rows = nlohmann::json::array();
   for (const Run& r : runs) {
     // The GPU passes by name: the compute raster's visibility buffer and shade pass, or the hardware draw.
-    nlohmann::json gpu = {{"normals", percentile(r.normals, 0.5)}};
+    const engine::Percentiles wall = engine::percentiles(r.wall);
+    nlohmann::json gpu = {{"normals", engine::percentiles(r.normals).p50}};
     if (r.draw.raster == engine::Raster::compute) {
-      gpu["raster"] = percentile(r.raster, 0.5);
-      gpu["shade"] = percentile(r.shading, 0.5);
+      gpu["raster"] = engine::percentiles(r.raster).p50;
+      gpu["shade"] = engine::percentiles(r.shading).p50;
     } else {
-      gpu["mesh"] = percentile(r.shading, 0.5);
+      gpu["mesh"] = engine::percentiles(r.shading).p50;
     }
     rows.push_back({{"mesh", spec},
                     {"vertices", mesh.vertex_count()},
@@ -82,7 +75,7 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
                     {"raster", engine::to_string(r.draw.raster)},
                     {"wireframe", wireframe},
                     {"device", ctx.properties().deviceName},
-                    {"frame_ms", {{"p50", percentile(r.wall, 0.5)}, {"p95", percentile(r.wall, 0.95)}}},
+                    {"frame_ms", {{"p50", wall.p50}, {"p95", wall.p95}}},
                     {"gpu_ms", gpu}});
   }
   return rows;

@@ -176,7 +176,7 @@ class App {
   std::unique_ptr<SwapchainTarget> swapchain_;  // a window's, or
   std::unique_ptr<OffscreenTarget> offscreen_;  // headless
   RenderTarget* target_ = nullptr;              // whichever is in use
-  bool offscreen_shot_ = false;                 // headless: the next frame is read back for a screenshot
+  bool offscreen_shot_ = false;                 // headless: a frame was drawn (and read back) since the screenshot's request
   Session session_;
   std::unique_ptr<ImGuiLayer> imgui_;
   int last_frame_ = 0;
@@ -608,11 +608,9 @@ void App::setup() {
     p2.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2;
     p2.pNext = &driver;
     vkGetPhysicalDeviceProperties2(ctx_->physical_device(), &p2);
-    const char* kind = p.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU              ? "cpu"
-                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_DISCRETE_GPU   ? "discrete"
-                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_INTEGRATED_GPU ? "integrated"
-                       : p.deviceType == VK_PHYSICAL_DEVICE_TYPE_VIRTUAL_GPU    ? "virtual"
-                                                                                : "other";
+    std::string kind;
+    for (const vk::DeviceReport& r : ctx_->device_reports())
+      if (r.chosen) kind = r.type;
     options_.profiler->info["device"] = {
         {"name", p.deviceName}, {"driver", fmt::format("{} {}", driver.driverName, driver.driverInfo)}, {"kind", kind}};
     options_.profiler->info["raster"] = raster_ == Raster::compute ? "compute" : "hardware";
@@ -656,16 +654,21 @@ void App::loop() {
   const auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
   FrameSample sample;  // this frame's, recorded once the next one starts (its frame_ms)
   bool have_sample = false;
-  while (!(window_ && window_->should_close()) && !quit_) {
-    const auto frame_start = Clock::now();
+  // The last frame's sample, to `now`, and the worker's spans so far: into the panel's profiler and
+  // `arap profile`'s.
+  const auto record = [&](Clock::time_point now) {
     if (have_sample) {
-      sample.frame_ms = std::chrono::duration<double, std::milli>(frame_start - sample.start).count();
+      sample.frame_ms = std::chrono::duration<double, std::milli>(now - sample.start).count();
       live_.add_frame(sample);
       if (options_.profiler) options_.profiler->add_frame(sample);
     }
     std::vector<SolverSpan> spans = session_.editor->take_solver_spans();
     if (options_.profiler) options_.profiler->add_spans(spans);
     live_.add_spans(std::move(spans));
+  };
+  while (!(window_ && window_->should_close()) && !quit_) {
+    const auto frame_start = Clock::now();
+    record(frame_start);
     sample = FrameSample{};
     sample.frame = frame_;
     sample.start = frame_start;
@@ -677,9 +680,8 @@ void App::loop() {
       loading_ = std::async(std::launch::async, [path = loading_name_] { return arap::load_mesh(path); });
     }
     if (loading_.valid() && loading_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) finish_loading();
-    Editor* editor = session_.editor.get();
     const VkExtent2D extent = target_->extent();
-    if (extent.width > 0) editor->set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
+    if (extent.width > 0) session_.editor->set_viewport(static_cast<int>(extent.width), static_cast<int>(extent.height));
     // Scripts start once the panel has been laid out (ImGui hides auto-sized windows in their first frame).
     const bool out_of_input = !window_ && next_event_ == script_.size() && screenshot_path_.empty();
     if ((!script_.empty() && frame_ >= 2 && !run_script()) || (options_.max_frames > 0 && frame_ >= options_.max_frames) ||
@@ -796,25 +798,21 @@ void App::loop() {
     if (frame_times_.size() < 100000) frame_times_.push_back(ms);
     last = now;
   }
-  if (have_sample) {  // the last frame, up to now
-    sample.frame_ms = std::chrono::duration<double, std::milli>(Clock::now() - sample.start).count();
-    live_.add_frame(sample);
-    if (options_.profiler) options_.profiler->add_frame(sample);
-  }
+  record(Clock::now());  // the last frame, up to now
   if (options_.profiler) {
+    have_sample = false;
     session_.editor->wait_solver(5.0);
-    options_.profiler->add_spans(session_.editor->take_solver_spans());
+    record(Clock::now());  // the spans of a solve that was still running
   }
 }
 
 int App::teardown() {
   const char* who = options_.profiler ? "arap profile" : "arap edit";  // the exit summary's prefix
   if (!frame_times_.empty()) {
-    std::vector<double> t = frame_times_;
-    std::sort(t.begin(), t.end());
-    std::cerr << fmt::format(
-        "{}: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n", who, t.size(),
-        ctx_->properties().deviceName, t[t.size() / 2], t[t.size() * 95 / 100], session_.editor->solver_iterations_per_second());
+    const Percentiles t = percentiles(frame_times_);
+    std::cerr << fmt::format("{}: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
+                             who, t.count, ctx_->properties().deviceName, t.p50, t.p95,
+                             session_.editor->solver_iterations_per_second());
     if (!session_.editor->solver_error().empty()) std::cerr << who << ": solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
       std::cerr << fmt::format("{}: last pose: request {}, {} iterations, {}\n", who, p->request_id, p->iterations,

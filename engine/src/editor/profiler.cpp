@@ -166,6 +166,7 @@ nlohmann::json Profiler::trace() const {
     events.push_back({{"name", "thread_sort_index"}, {"ph", "M"}, {"pid", 1}, {"tid", tid}, {"args", {{"sort_index", tid}}}});
   }
   events.push_back({{"name", "process_name"}, {"ph", "M"}, {"pid", 1}, {"args", {{"name", "arap"}}}});
+  const double epoch_ns = std::chrono::duration<double, std::nano>(epoch_.time_since_epoch()).count();
   for (const FrameSample& f : frames_) {
     const double t0 = ms(f.start);
     slice(fmt::format("frame {}", f.frame), "frame", ui, t0, f.frame_ms,
@@ -178,7 +179,6 @@ nlohmann::json Profiler::trace() const {
     double total = 0;
     for (double v : f.gpu_ms) total += v;
     double g = at - total;  // uncalibrated: ending where the frame's submit and wait end
-    const double epoch_ns = std::chrono::duration<double, std::nano>(epoch_.time_since_epoch()).count();
     for (int k = 0; k < gpu_pass_count; ++k) {
       const auto i = static_cast<std::size_t>(k);
       if (f.gpu_ms[i] <= 0) continue;

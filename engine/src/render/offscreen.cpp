@@ -46,7 +46,7 @@ void OffscreenTarget::render(const FrameRecorder& recorder, const std::array<flo
 }
 
 bool OffscreenTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
-  render(recorder, background, readback_on_);
+  render(recorder, background);
   return true;
 }
 

@@ -24,9 +24,8 @@ class OffscreenTarget final : public RenderTarget {
   VkExtent2D extent() const override { return extent_; }
   int frame_index() const override { return 0; }  // each frame completes before the next
   bool can_fill() const override { return true; }
-  // Draws, copies the image out (unless set_readback(false)) and waits: pixels() then holds it.
+  // Draws, copies the image out and waits: pixels() then holds it.
   bool draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) override;
-  void set_readback(bool on) { readback_on_ = on; }
 
   // One frame (slot 0) as draw_frame, copied out unless `readback` is false (frame timing); waits for
   // completion.
@@ -43,7 +42,6 @@ class OffscreenTarget final : public RenderTarget {
   vk::Framebuffer framebuffer_;
   vk::Buffer readback_;
   std::vector<uint8_t> pixels_;
-  bool readback_on_ = true;
 };
 
 // Writes RGBA8 pixels as a PNG (stb_image_write); throws std::runtime_error naming the file on failure.
