@@ -10,11 +10,17 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ARAP_WERROR "Treat warnings as errors" OFF)
+# tools/fuzz: only the core library and the libFuzzer targets, instrumented for coverage, ASan and UBSan.
+option(ARAP_FUZZ "Build the libFuzzer targets (clang) instead of the project" OFF)
 set(ARAP_SANITIZE "" CACHE STRING "Sanitizers to build with: 'address,undefined' or 'thread'")
 
 add_compile_options(-Wall -Wextra)
 if(ARAP_WERROR)
   add_compile_options(-Werror)
+endif()
+if(ARAP_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 if(ARAP_SANITIZE)
   add_compile_options(-fsanitize=${ARAP_SANITIZE} -fno-omit-frame-pointer -g)
@@ -30,6 +36,10 @@ find_package(Threads REQUIRED)
 
 # build/arap is the executable, so the library builds under build/lib/arap.
 add_subdirectory(arap lib/arap)
+if(ARAP_FUZZ)
+  add_subdirectory(tests/fuzz fuzz)
+  return()
+endif()
 add_subdirectory(shaders)
 add_subdirectory(engine)
 add_subdirectory(tools)

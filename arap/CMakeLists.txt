@@ -1,5 +1,5 @@
 # The mathematics: mesh, mesh I/O, diagnostics, generators, constraints files and the ARAP solver. Eigen
-# only in its public interface; tinyobjloader, fmt, nlohmann/json and METIS privately.
+# and nlohmann/json (json_text.h) in its public interface; tinyobjloader, fmt and METIS privately.
 add_library(arap_core
   src/diagnostics.cpp
   src/generate.cpp
@@ -13,6 +13,7 @@ add_library(arap_core
   src/io/read_ply.cpp
   src/io/read_stl.cpp
   src/io/text_lines.cpp
+  src/json_text.cpp
   src/cells.cpp
   src/factor.cpp
   src/rotation.cpp
@@ -29,7 +30,7 @@ target_include_directories(arap_core PUBLIC include PRIVATE src)
 # GCC's note that AVX changes how such values are passed does not apply.
 target_compile_options(arap_core PRIVATE -Wno-psabi)
 find_package(Threads REQUIRED)
-target_link_libraries(arap_core PUBLIC Eigen3::Eigen PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(arap_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt Threads::Threads)
 # The kernels (simd.h): loops over lanes for the vectoriser, fused multiply-adds allowed. Targets that
 # compile these sources again (the ThreadSanitizer tests) take ARAP_KERNEL_OPTIONS.
 set(arap_kernel_options -fopenmp-simd -fno-math-errno -ffp-contract=fast)

@@ -27,6 +27,7 @@ arap_test(arap_solver_tests
   arap/rotation_test.cpp
   arap/rigidity_test.cpp
   arap/smooth_rotations_test.cpp
+  arap/solver_faults_test.cpp
   arap/solver_test.cpp
   arap/thread_pool_test.cpp
 )

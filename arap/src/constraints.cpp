@@ -7,9 +7,10 @@
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
-
 #include <sstream>
+
 #include "arap/atomic_write.h"
+#include "arap/json_text.h"
 
 namespace arap {
 
@@ -41,12 +42,7 @@ int vertex_index(const json& j, int vertex_count, const std::string& where) {
 }  // namespace
 
 Constraints parse_constraints(const std::string& text, int vertex_count, const std::string& name) {
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::exception& e) {
-    throw Error(fmt::format("{}: not valid JSON: {}", name, e.what()));
-  }
+  const json doc = parse_json(text, name);
   if (!doc.is_object()) throw Error(fmt::format("{}: must be a JSON object with 'fixed' and 'handles'", name));
   for (const auto& [key, value] : doc.items())
     if (key != "fixed" && key != "handles")

@@ -18,7 +18,12 @@ namespace {
 // Solves M x = g for a symmetric 3x3 M by Cramer's rule (one division); false when M is not clearly
 // positive definite by Sylvester's criterion (leading minors relative to M's size): then the start is not
 // near the maximum.
-bool solve_spd(const Eigen::Matrix3d& m, const Eigen::Vector3d& g, Eigen::Vector3d& x) {
+// M and g are divided by M's size first: x is the same, and the determinant (the size cubed) cannot
+// underflow or overflow.
+bool solve_spd(Eigen::Matrix3d m, Eigen::Vector3d g, Eigen::Vector3d& x) {
+  const double size = std::abs(m(0, 0)) + std::abs(m(1, 1)) + std::abs(m(2, 2));
+  if (!(size > 0.0)) return false;
+  m /= size, g /= size;
   const double scale = std::abs(m(0, 0)) + std::abs(m(1, 1)) + std::abs(m(2, 2));
   const double eps = 1e-10 * scale;
   const double c00 = m(1, 1) * m(2, 2) - m(1, 2) * m(1, 2);
@@ -42,7 +47,7 @@ bool solve_spd(const Eigen::Matrix3d& m, const Eigen::Vector3d& g, Eigen::Vector
 // f ~ tr B + g.d - 1/2 d^T M d where g = (B21 - B12, B02 - B20, B10 - B01) and M = tr(B) I - sym(B).
 // M is positive definite exactly at the maximum (its eigenvalues are the pairwise sums of sym(B)'s), so
 // a failed positive-definiteness test means "not near the maximum" and sends the cell to the SVD. The step d is invariant to
-// the scale of S, so S needs no normalisation.
+// the scale of S; solve_spd normalises M only so that its determinant stays in range.
 Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaterniond& warm) {
   if (!covariance.allFinite()) return fit_rotation_svd(covariance);
   if (covariance.isZero(0.0)) return warm.toRotationMatrix();  // every rotation is optimal

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "anderson.h"
@@ -92,6 +93,8 @@ struct Solver::Impl {
   std::vector<int> fixed, handles;  // internal numbering
   std::vector<int> handles_given;   // the caller's numbering, as given
   Positions targets;                // #handles by 3
+  Eigen::RowVector3d rest_centre;   // of the rest bounding box, and its diagonal: the reach of a target
+  double rest_diagonal = 0.0;
   bool any_constraint = false;
   std::vector<int> free_vertices;   // the unconstrained vertices, increasing
   std::vector<int> coupling_start;  // per free vertex (by its index in free_vertices), its constrained neighbours
@@ -695,6 +698,11 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
   const auto t0 = Clock::now();
   if (rest.vertex_count() == 0 || rest.triangle_count() == 0) throw Error("the solver needs a mesh with triangles");
   if (!rest.positions.allFinite()) throw Error("the rest mesh has non-finite coordinates");
+  // Squared lengths, weights and energies must not overflow: 1e100 leaves room for 1e12-diagonal targets.
+  if (const double largest = rest.positions.cwiseAbs().maxCoeff(); largest > max_coordinate)
+    throw Error(fmt::format("the rest mesh's coordinates reach {:.3g}; the solver accepts up to {:g} (squared "
+                            "lengths would overflow): scale the mesh down",
+                            largest, max_coordinate));
   if ((rest.triangles.array() < 0).any() || (rest.triangles.array() >= rest.vertex_count()).any())
     throw Error("the rest mesh has a triangle index out of range");
   if (options.max_iterations < 0) throw Error(fmt::format("iterations must be >= 0 (got {})", options.max_iterations));
@@ -707,6 +715,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     throw Error(fmt::format("the Anderson history must be in 1..50 steps (got {})", options.history));
   impl_ = std::make_unique<Impl>(rest, options);
   Impl& m = *impl_;
+  m.rest_centre = 0.5 * (rest.positions.colwise().minCoeff() + rest.positions.colwise().maxCoeff());
+  m.rest_diagonal = (rest.positions.colwise().maxCoeff() - rest.positions.colwise().minCoeff()).norm();
   const Mesh& internal = m.rest;
   const int n = internal.vertex_count();
   m.corners = corner_weights(internal, options.weights);
@@ -799,9 +809,18 @@ void Solver::set_targets(const Positions& handle_positions) {
   Impl& m = *impl_;
   if (handle_positions.rows() != static_cast<Eigen::Index>(m.handles.size()))
     throw Error(fmt::format("{} handle targets given for {} handles", handle_positions.rows(), m.handles.size()));
-  for (Eigen::Index h = 0; h < handle_positions.rows(); ++h)
-    if (!handle_positions.row(h).allFinite())
-      throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles_given[h]));
+  for (Eigen::Index h = 0; h < handle_positions.rows(); ++h) {
+    const auto target = handle_positions.row(h);
+    if (!target.allFinite()) throw Error(fmt::format("the target of handle vertex {} is not finite", m.handles_given[h]));
+    // Beyond this, double precision cannot hold the mesh's shape beside the target, and the energy (a sum
+    // of squared lengths) overflows long before 1e300.
+    const double distance = (target - m.rest_centre).stableNorm();
+    if (!(distance <= max_target_reach * m.rest_diagonal))
+      throw Error(fmt::format("the target ({}, {}, {}) of handle vertex {} lies {:.3g} mesh diagonals from the mesh; "
+                              "targets must lie within {:g} diagonals",
+                              target[0], target[1], target[2], m.handles_given[h],
+                              distance / std::max(m.rest_diagonal, std::numeric_limits<double>::min()), max_target_reach));
+  }
   m.targets = handle_positions;
 }
 
@@ -836,8 +855,16 @@ SolveResult Solver::solve(const Progress& progress) {
   } clear{m.running};
   m.place_constraints();
   auto t = Clock::now();
+  // Never a non-finite energy reported as a result: the pose goes back to where the solve began.
+  const auto fail_non_finite = [&](int iteration) {
+    m.current = before;
+    throw Error(fmt::format("the energy is not finite at iteration {} (an overflow: the targets are too far for the "
+                            "mesh's scale); the pose was not changed",
+                            iteration));
+  };
   double energy = m.local_step(m.current.data(), false);
   result.timings.local_ms += ms_since(t);
+  if (!std::isfinite(energy)) fail_non_finite(0);
   result.energy.push_back(energy);
   const double tiny = 1e-14 * m.cells->rest_sq();  // rigid up to rounding
   const SolverOptions& o = m.options;
@@ -855,6 +882,7 @@ SolveResult Solver::solve(const Progress& progress) {
   const auto global_step = [&] { m.global_step(result.timings, result.linear_solves); };
   // Records an iteration ending at energy `next`; false when the caller's progress stops the solve.
   const auto finish = [&](double next) {
+    if (!std::isfinite(next)) fail_non_finite(result.iterations + 1);
     ++result.iterations;
     result.energy.push_back(next);
     if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))

@@ -22,7 +22,7 @@ CornerWeights corner_weights(const Mesh& mesh, Weights weights) {
       dot[k] = u.dot(v);
     }
     // |u x v| is twice the area whichever corner it is taken at; use the longest-edge-free corner 0 form.
-    const double cross = (p[1] - p[0]).cross(p[2] - p[0]).norm();
+    const double cross = (p[1] - p[0]).cross(p[2] - p[0]).stableNorm();  // no overflow of the squares
     const double largest = std::max({std::abs(dot[0]), std::abs(dot[1]), std::abs(dot[2])});
     double scale;                                                               // cot_k = dot_k * scale
     if (largest == 0.0) scale = 0.0;                                            // all three corners coincide

@@ -268,3 +268,48 @@ TEST(MeshIo, ConvertBetweenEveryFormat) {
 
 }  // namespace
 }  // namespace arap
+
+namespace arap {
+namespace {
+
+// tests/data/quirks/: what other writers put in real files, which other readers open and so does arap.
+TEST(MeshIo, OtherWritersQuirksOpen) {
+  struct Case {
+    const char* file;
+    int vertices, triangles;
+    const char* warning;  // after "PATH: "; empty: none
+  };
+  const Case cases[] = {
+      // Blender 2.4x: "Created by Blender3D 247 ..." in the header, not a comment; with CR LF too.
+      {"blender-2.4x.ply", 3, 1, "line 3: skipped the header line 'Created by Blender3D 247 - www.blender.org, source file: x.blend', which is not PLY"},
+      {"crlf-blender.ply", 3, 1, "line 3: skipped the header line 'Created by Blender3D 247 - www.blender.org, source file: x.blend', which is not PLY"},
+      // MeshLab and scanners: obj_info, a camera element before the vertices, normals, colours, quality,
+      // face colours and texture coordinates, a range_grid element after the faces.
+      {"scanner-extra-elements.ply", 3, 1, ""},
+      // OBJ with mtllib, o, g, usemtl, s, vt, vn, v/vt/vn and v//vn corners, relative indices, l, p, vp, cstype.
+      {"uv-normals-groups-materials.obj", 4, 3, ""},
+      // Meshmixer and others: a binary STL whose 80-byte header starts with "solid".
+      {"binary-with-solid-header.stl", 4, 2, ""},
+      {"crlf.obj", 4, 3, ""},
+      {"crlf.off", 3, 1, ""},
+      {"coff-colours.off", 3, 1, ""},
+      {"noff-normals.off", 3, 1, ""},
+      {"header-on-one-line.off", 3, 1, ""},
+  };
+  for (const Case& c : cases) {
+    const auto path = test::source_dir() / "tests/data/quirks" / c.file;
+    LoadedMesh loaded;
+    ASSERT_NO_THROW(loaded = load_mesh(path)) << c.file;
+    EXPECT_EQ(loaded.mesh.vertex_count(), c.vertices) << c.file;
+    EXPECT_EQ(loaded.mesh.triangle_count(), c.triangles) << c.file;
+    if (*c.warning == '\0') {
+      EXPECT_TRUE(loaded.report.warnings.empty()) << c.file << ": " << loaded.report.warnings.front();
+    } else {
+      ASSERT_EQ(loaded.report.warnings.size(), 1u) << c.file;
+      EXPECT_EQ(loaded.report.warnings[0], path.string() + ": " + c.warning) << c.file;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace arap

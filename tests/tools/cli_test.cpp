@@ -26,8 +26,9 @@ struct Result {
   std::string out;  // standard output and standard error together
 };
 
-Result run(const std::string& args) {
-  const std::string command = std::string(ARAP_EXECUTABLE) + " " + args + " 2>&1";
+// `prefix` goes before the executable (a cd, an env).
+Result run(const std::string& args, const std::string& prefix = "") {
+  const std::string command = prefix + std::string(ARAP_EXECUTABLE) + " " + args + " 2>&1";
   FILE* pipe = ::popen(command.c_str(), "r");
   Result r{-1, {}};
   if (pipe == nullptr) return r;
@@ -481,6 +482,33 @@ TEST(Cli, BenchRenderReportsFrameTimes) {
   EXPECT_EQ(rows[0]["triangles"], 4 * 5804);
   EXPECT_EQ(rows[0]["raster"], "compute");
   EXPECT_NE(run("bench --render cow --raster sideways").code, 0);
+}
+
+// tests/data/bad/: every reader's failure modes, constraint files and editor scripts. catalogue.json holds
+// each file's message; each is refused with exit code 1 and the one line "arap: error: FILE: MESSAGE".
+// Meshes go to `arap info`, constraints to `arap deform` on the cactus, scripts to `arap edit` (which
+// reads them before it needs a display).
+TEST(Cli, EveryFileOfTheBadCatalogueIsRefusedWithItsMessage) {
+  const std::filesystem::path dir = arap::test::source_dir() / "tests/data/bad";
+  const nlohmann::json catalogue = nlohmann::json::parse(arap::test::read_file(dir / "catalogue.json"));
+  std::set<std::string> files;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    if (entry.is_regular_file() && entry.path().filename() != "catalogue.json")
+      files.insert(std::filesystem::relative(entry.path(), dir).string());
+  std::set<std::string> listed;
+  for (const auto& [file, message] : catalogue.items()) listed.insert(file);
+  EXPECT_EQ(files, listed) << "every file in tests/data/bad/ has its message in catalogue.json, and only those";
+  EXPECT_GE(listed.size(), 90u);
+  const std::string cactus = quoted(arap::test::source_dir() / "assets/cactus.obj");
+  for (const auto& [file, message] : catalogue.items()) {
+    const std::string kind = file.substr(0, file.find('/'));
+    const std::string args = kind == "constraints" ? "deform " + cactus + " --constraints " + file
+                             : kind == "scripts"   ? "edit " + cactus + " --script " + file
+                                                   : "info " + file;
+    const Result r = run(args, "cd " + quoted(dir) + " && env -u DISPLAY -u WAYLAND_DISPLAY ");
+    EXPECT_EQ(r.code, 1) << file << ": " << r.out;
+    EXPECT_EQ(r.out, "arap: error: " + file + ": " + message.get<std::string>() + "\n") << file;
+  }
 }
 
 TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {

@@ -102,8 +102,12 @@ void add_deform(CLI::App& app) {
                                 loaded.mesh.vertex_count()));
       solver.set_pose(start.mesh.positions);
     }
-    solver.set_constraints(c.fixed, c.handle_vertices());
-    solver.set_targets(c.handle_positions());
+    try {
+      solver.set_constraints(c.fixed, c.handle_vertices());
+      solver.set_targets(c.handle_positions());
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}: {}", opts->constraints, e.what()));
+    }
     auto last = std::chrono::steady_clock::now();
     const SolveResult r = solver.solve([&](int iteration, double energy) {
       const auto now = std::chrono::steady_clock::now();

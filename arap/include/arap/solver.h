@@ -79,8 +79,13 @@ struct SolveResult {
   SolveTimings timings;
 };
 
+inline constexpr double max_target_reach = 1e12;  // bounding-box diagonals from the rest mesh's centre
+inline constexpr double max_coordinate = 1e100;   // the largest rest coordinate the solver accepts
+
 class Solver {
  public:
+  // Throws arap::Error for an empty mesh, an index out of range, a coordinate that is not finite or
+  // exceeds max_coordinate, or options out of range.
   Solver(const Mesh& rest, SolverOptions options = {});
   ~Solver();
   Solver(Solver&&) noexcept;
@@ -90,7 +95,8 @@ class Solver {
   // positions). Throws arap::Error for an index out of range or a vertex that is both. Refactors only when
   // the set of constrained vertices differs from the last one.
   void set_constraints(const std::vector<int>& fixed, const std::vector<int>& handles);
-  // One row per handle, in the order given to set_constraints. Throws for a wrong size or a non-finite value.
+  // One row per handle, in the order given to set_constraints. Throws for a wrong size, a non-finite value,
+  // or a target farther than max_target_reach bounding-box diagonals from the rest mesh's centre.
   void set_targets(const Positions& handle_positions);
   // Called after each iteration with its number (1-based) and energy; returning false stops the solve
   // there (the editor stops when newer targets arrive; the CLI prints progress).

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include <bit>
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -178,6 +179,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
   Encoding enc = Encoding::ascii;
   bool have_format = false;
   std::vector<Element> elements;
+  std::vector<std::string> warnings;
   while (header.next_line()) {
     const std::string_view key = header.expect_token("a header keyword");
     if (key == "comment" || key == "obj_info") continue;
@@ -210,7 +212,13 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
       p.name = header.expect_token("the property name");
       elements.back().properties.push_back(std::move(p));
     } else {
-      header.fail(fmt::format("unknown header keyword '{}'", key));
+      // Blender 2.4x writes "Created by Blender3D ..." without "comment"; other readers skip such lines.
+      // A line that mattered would leave the body unlike the declared elements, which fails below.
+      std::string_view rest = header.line_has_more() ? header.rest_of_line() : std::string_view{};
+      while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.back()))) rest.remove_suffix(1);  // a CR
+      warnings.push_back(fmt::format("{}: line {}: skipped the header line '{}{}{}', which is not PLY", name,
+                                     header.line_number(), key, rest.empty() ? "" : " ", rest));
+      continue;
     }
     if (header.line_has_more()) header.fail(fmt::format("unexpected '{}' at the end of the line", header.rest_of_line()));
   }
@@ -291,7 +299,9 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
     }
   }
   in.finish();
-  return finish_mesh(std::move(raw), name);
+  LoadedMesh loaded = finish_mesh(std::move(raw), name);
+  loaded.report.warnings.insert(loaded.report.warnings.begin(), warnings.begin(), warnings.end());
+  return loaded;
 }
 
 }  // namespace arap::io

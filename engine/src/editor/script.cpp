@@ -4,10 +4,14 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <climits>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <stdexcept>
+
+#include "arap/json_text.h"
 
 namespace engine {
 
@@ -50,17 +54,17 @@ bool takes_path(EventType t) {
 }
 
 std::vector<ScriptEvent> load_script(const std::string& path) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open the script", path));
-  nlohmann::json doc;
-  try {
-    in >> doc;
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(fmt::format("{}: not valid JSON: {}", path, e.what()));
-  }
+  return parse_script(std::string(std::istreambuf_iterator<char>(in), {}), path);
+}
+
+std::vector<ScriptEvent> parse_script(const std::string& text, const std::string& path) {
+  const nlohmann::json doc = arap::parse_json(text, path);
   if (!doc.is_object() || !doc.contains("events") || !doc["events"].is_array())
     throw std::runtime_error(fmt::format("{}: expected {{\"events\": [...]}}", path));
   std::vector<ScriptEvent> events;
+  int last_frame = 0;
   for (std::size_t i = 0; i < doc["events"].size(); ++i) {
     const nlohmann::json& e = doc["events"][i];
     const std::string where = fmt::format("{}: events[{}]", path, i);
@@ -75,9 +79,16 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
     if (!e.is_object()) throw std::runtime_error(fmt::format("{}: must be an object", where));
     ScriptEvent ev;
     if (e.contains("frame")) {
-      if (!e["frame"].is_number_integer() || e["frame"].get<long long>() < 0)
-        throw std::runtime_error(fmt::format("{}: 'frame' must be a non-negative integer", where));
-      ev.frame = e["frame"].get<int>();
+      const auto& f = e["frame"];
+      if (!f.is_number_integer() || (f.is_number_unsigned() ? f.get<unsigned long long>() > INT_MAX
+                                                             : f.get<long long>() < 0 || f.get<long long>() > INT_MAX))
+        throw std::runtime_error(fmt::format("{}: 'frame' must be an integer in 0..{}", where, INT_MAX));
+      ev.frame = f.get<int>();
+      if (ev.frame < last_frame)
+        throw std::runtime_error(
+            fmt::format("{}: frame {} comes before the frame of an earlier event ({}): frames must not go back", where,
+                        ev.frame, last_frame));
+      last_frame = ev.frame;
     }
     const std::string type = text("type");
     const auto* found =
@@ -115,6 +126,7 @@ std::vector<ScriptEvent> load_script(const std::string& path) {
       ev.dy = number("dy");
     } else if (takes_path(ev.type)) {
       ev.path = text("path");
+      if (ev.path.empty()) throw std::runtime_error(fmt::format("{}: 'path' is empty", where));
     }
     events.push_back(ev);
   }

@@ -49,5 +49,7 @@ struct ScriptEvent {
 
 // Throws std::runtime_error naming the file and the event for anything malformed.
 std::vector<ScriptEvent> load_script(const std::string& path);
+// The same for a script held in memory; `name` stands for the file in messages.
+std::vector<ScriptEvent> parse_script(const std::string& text, const std::string& name);
 
 }  // namespace engine

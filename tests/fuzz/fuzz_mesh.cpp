@@ -1,0 +1,50 @@
+// libFuzzer target for one mesh reader (ARAP_FUZZ_FORMAT: obj, off, ply or stl). Any input either parses
+// into a mesh whose indices are in range and whose coordinates are finite, or throws arap::Error; then the
+// statistics of `arap info` run on it, and for a small mesh the solver builds and solves a few iterations
+// (which may refuse it with arap::Error, never crash). Anything else is a bug the fuzzer reports.
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+
+#include "arap/diagnostics.h"
+#include "arap/mesh_io.h"
+#include "arap/solver.h"
+
+namespace {
+
+void require(bool ok) {
+  if (!ok) std::abort();  // a broken invariant: the fuzzer saves the input
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string bytes(reinterpret_cast<const char*>(data), size);
+  arap::LoadedMesh loaded;
+  try {
+    loaded = arap::parse_mesh(bytes, arap::MeshFormat::ARAP_FUZZ_FORMAT, "fuzz");
+  } catch (const arap::Error&) {
+    return 0;
+  }
+  const arap::Mesh& m = loaded.mesh;
+  require(m.vertex_count() > 0 && m.triangle_count() > 0);
+  require(m.positions.allFinite());
+  require((m.triangles.array() >= 0).all() && (m.triangles.array() < m.vertex_count()).all());
+  arap::compute_stats(m);
+  if (m.vertex_count() > 300) return 0;
+  try {
+    arap::SolverOptions o;
+    o.max_iterations = 4;
+    o.acceleration = size % 3 == 0 ? arap::Acceleration::newton : arap::Acceleration::anderson;
+    arap::Solver solver(m, o);
+    const int last = m.vertex_count() - 1;
+    solver.set_constraints({0}, {last});
+    arap::Positions target = m.positions.row(last);
+    target(0, 0) += 1.0;
+    solver.set_targets(target);
+    const arap::SolveResult r = solver.solve();
+    require(r.positions.allFinite());
+  } catch (const arap::Error&) {
+  }
+  return 0;
+}
