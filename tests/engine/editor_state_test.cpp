@@ -358,6 +358,57 @@ TEST_F(EditorState, HandleGroupsAreDraggedOneAtATime) {
   }
 }
 
+// A press a few pixels off a handle at the silhouette, where the ray passes the mesh by, grabs it; with no
+// pick radius the same press orbits. A handle hidden behind the front face is not grabbed through it.
+TEST_F(EditorState, APressNearAVisibleHandleGrabsItAndNotAHiddenOne) {
+  const arap::Positions p = pose();
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  for (int v = 0; v < mesh_.vertex_count(); ++v) centre += pixel_of(v);
+  centre /= mesh_.vertex_count();
+  int tip = 0, hidden = -1;
+  const double back = mesh_.positions.col(2).minCoeff();
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const Eigen::Vector2d px = pixel_of(v);
+    if (px.x() - px.y() > pixel_of(tip).x() - pixel_of(tip).y()) tip = v;  // the top right corner on screen
+    if (mesh_.positions(v, 2) == back && (hidden < 0 || (px - centre).norm() < (pixel_of(hidden) - centre).norm()))
+      hidden = v;
+  }
+  arap::Constraints c;
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (mesh_.positions(v, 1) < mesh_.positions.col(1).minCoeff() + 0.2) c.fixed.push_back(v);
+  c.handles = {{tip, p.row(tip).transpose()}, {hidden, p.row(hidden).transpose()}};
+  editor_->set_constraints(c);
+  ASSERT_TRUE(editor_->wait_solver(60));
+
+  const Eigen::Vector2d off = pixel_of(tip) + 4.0 * (pixel_of(tip) - centre).normalized();
+  ASSERT_FALSE(pick(off.x(), off.y())) << "the press must be where the ray misses the bar";
+  const Eigen::Vector3d eye = eigen(editor_->camera().eye);
+  editor_->pick_radius = 0;
+  press(off);
+  drag_to(off, off + Eigen::Vector2d(40, 0));
+  EXPECT_EQ(handles().at(tip), p.row(tip).transpose()) << "without a pick radius the press orbits";
+  EXPECT_NE(eigen(editor_->camera().eye), eye);
+  editor_->frame_mesh();
+  editor_->pick_radius = 6;
+  ASSERT_FALSE(pick(off.x(), off.y()));
+  const Eigen::Vector3d framed = eigen(editor_->camera().eye);
+  press(off);
+  drag_to(off, off + Eigen::Vector2d(40, 0));
+  EXPECT_GT((handles().at(tip) - p.row(tip).transpose()).norm(), 0.05) << "the press near the tip grabs its handle";
+  EXPECT_EQ(eigen(editor_->camera().eye), framed) << "and does not orbit";
+
+  // The hidden handle projects inside the front face, where the ray hits a free vertex.
+  const Eigen::Vector2d behind = pixel_of(hidden);
+  const std::optional<PickHit> front = pick(behind.x(), behind.y());
+  ASSERT_TRUE(front);
+  ASSERT_GT(mesh_.positions(front->vertex, 2), back);
+  const Eigen::Vector3d before = handles().at(hidden);
+  press(behind);
+  drag_to(behind, behind + Eigen::Vector2d(40, 0));
+  EXPECT_EQ(handles().at(hidden), before) << "a hidden handle is not grabbed through the surface";
+  EXPECT_NE(eigen(editor_->camera().eye), framed) << "the press orbits instead";
+}
+
 TEST_F(EditorState, OrbitTurnsTheViewWithTheMouse) {
   const test::Pinhole rest = model();
   const Eigen::Vector3d target = eigen(editor_->camera().target);

@@ -39,6 +39,9 @@ Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pic
   for (int v = 0; v < n; ++v)
     for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(mesh_.positions(v, k));
   flags_.assign(static_cast<std::size_t>(n), 0);
+  corner_of_.assign(static_cast<std::size_t>(n), -1);
+  for (int f = mesh_.triangle_count() - 1; f >= 0; --f)
+    for (int k = 0; k < 3; ++k) corner_of_[static_cast<std::size_t>(mesh_.triangles(f, k))] = f;
   diagonal_ = (mesh_.positions.colwise().maxCoeff() - mesh_.positions.colwise().minCoeff()).norm();
   frame_mesh();
 }
@@ -55,9 +58,52 @@ void Editor::set_viewport(int width, int height) {
   height_ = std::max(height, 1);
 }
 
+namespace {
+
+glm::dvec2 to_pixels(const glm::dvec4& clip, int width, int height) {
+  return {(clip.x / clip.w + 1.0) * 0.5 * width, (clip.y / clip.w + 1.0) * 0.5 * height};
+}
+
+}  // namespace
+
 glm::dvec2 Editor::project(const glm::dvec3& p) const {
-  const glm::dvec4 clip = camera().view_projection(static_cast<double>(width_) / height_) * glm::dvec4(p, 1.0);
-  return {(clip.x / clip.w + 1.0) * 0.5 * width_, (clip.y / clip.w + 1.0) * 0.5 * height_};
+  return to_pixels(camera().view_projection(static_cast<double>(width_) / height_) * glm::dvec4(p, 1.0), width_, height_);
+}
+
+std::optional<PickHit> Editor::pick_near(double x, double y, const std::function<bool(int)>& wanted) const {
+  const std::optional<PickHit> hit = pick_(x, y);
+  if (hit && wanted(hit->vertex)) return hit;
+  if (!(pick_radius > 0)) return hit;
+  // The wanted vertices within the radius on screen, in front of the camera, nearest first.
+  const Camera cam = camera();
+  const glm::dmat4 view_projection = cam.view_projection(static_cast<double>(width_) / height_);
+  std::vector<std::pair<double, int>> near;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const glm::dvec4 clip = view_projection * glm::dvec4(exact_(v, 0), exact_(v, 1), exact_(v, 2), 1.0);
+    if (clip.w <= 0.0 || corner_of_[static_cast<std::size_t>(v)] < 0) continue;  // behind the eye, or no triangle
+    const double d = glm::length(to_pixels(clip, width_, height_) - glm::dvec2(x, y));
+    if (d <= pick_radius && wanted(v)) near.emplace_back(d, v);
+  }
+  std::sort(near.begin(), near.end());
+  // Visible: nothing at its own pixel (a silhouette tip) or nothing there nearer than it by more than a
+  // fiftieth of the mesh; the hit under the cursor, if any, must not be nearer either. A few picks at most.
+  const double slack = 0.02 * diagonal_;
+  const double hit_depth = hit ? glm::length(hit->position - cam.eye) : 1e300;
+  for (std::size_t k = 0; k < std::min<std::size_t>(near.size(), 4); ++k) {
+    const int v = near[k].second;
+    const glm::dvec3 p(exact_(v, 0), exact_(v, 1), exact_(v, 2));
+    const double depth = glm::length(p - cam.eye);
+    if (depth > hit_depth + slack) continue;
+    const glm::dvec2 at = project(p);
+    const std::optional<PickHit> there = pick_(at.x, at.y);
+    if (there && glm::length(there->position - cam.eye) < depth - slack) continue;
+    PickHit out;
+    out.vertex = v;
+    out.triangle = corner_of_[static_cast<std::size_t>(v)];
+    out.position = p;
+    return out;
+  }
+  return hit;
 }
 
 void Editor::push_undo() {
@@ -178,7 +224,7 @@ void Editor::set_rigidity_map(bool on) {
 }
 
 void Editor::paint_at(double x, double y) {
-  const std::optional<PickHit> hit = pick_(x, y);
+  const std::optional<PickHit> hit = pick_near(x, y, [](int) { return true; });
   if (!hit) return;
   // Screen-space brush over the vertices in front: within the radius on screen, and not farther from the
   // eye than the surface under the cursor by more than a tenth of the scene.
@@ -262,7 +308,8 @@ void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
     return;
   }
   // Drag mode: a press on a handle grabs its group (alt rotates it); anywhere else orbits.
-  const std::optional<PickHit> hit = pick_(mouse_x_, mouse_y_);
+  const std::optional<PickHit> hit =
+      pick_near(mouse_x_, mouse_y_, [&](int v) { return state_.role[static_cast<std::size_t>(v)] >= role_handle; });
   int group = -1;
   if (hit) {
     const int r = state_.role[static_cast<std::size_t>(hit->vertex)];
@@ -351,7 +398,7 @@ void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool 
 void Editor::update() {
   if (hover_pending_) {
     hover_pending_ = false;
-    const std::optional<PickHit> hit = pick_(mouse_x_, mouse_y_);
+    const std::optional<PickHit> hit = pick_near(mouse_x_, mouse_y_, [](int) { return true; });
     const int hovered = hit ? hit->vertex : -1;
     if (hovered != hovered_) {
       hovered_ = hovered;

@@ -95,6 +95,9 @@ class Editor {
   // A fixed top of the colour scale, or 0 for the 99th percentile of the shown pose.
   void set_rigidity_scale(double top);
   double rigidity_scale_fixed() const { return rigidity_fixed_; }
+  // A press, a hover or a brush within this many pixels of a visible vertex takes it where the ray
+  // under the cursor misses (a thin tip, whose triangles the ray passes by) or finds no handle.
+  double pick_radius = 6.0;
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
   bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
   bool wireframe = false;
@@ -118,6 +121,8 @@ class Editor {
   void refresh_flags();
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
   glm::dvec2 project(const glm::dvec3& p) const;
+  // pick_ at (x, y), or the nearest visible `wanted` vertex within pick_radius where that finds none.
+  std::optional<PickHit> pick_near(double x, double y, const std::function<bool(int)>& wanted) const;
 
   arap::Mesh mesh_;
   PickFunction pick_;
@@ -131,6 +136,7 @@ class Editor {
   std::uint64_t display_version_ = 0;
   arap::Positions exact_;
   std::vector<uint32_t> flags_;
+  std::vector<int> corner_of_;  // per vertex, a triangle it is a corner of (-1 for an unreferenced one)
   int width_ = 1280, height_ = 720;
   double mouse_x_ = 0, mouse_y_ = 0;
   double diagonal_ = 1.0;  // of the rest mesh's bounding box
