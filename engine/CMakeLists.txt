@@ -15,6 +15,7 @@ add_library(arap_engine
   src/editor/editor.cpp
   src/editor/orbit_camera.cpp
   src/editor/profiler.cpp
+  src/editor/recovery.cpp
   src/editor/script.cpp
   src/editor/solver_worker.cpp
   src/render/camera.cpp

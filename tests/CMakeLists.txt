@@ -87,4 +87,7 @@ target_include_directories(arap_editor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_compile_definitions(arap_editor_tests PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
 add_dependencies(arap_editor_tests arap)
 add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_editor_tests>)
-set_tests_properties(engine.editor PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 300)
+# ARAP_RECOVERY: the editors these tests start autosave into the build folder, not the user's state folder.
+set_tests_properties(engine.editor PROPERTIES ENVIRONMENT
+                     "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;ARAP_RECOVERY=${CMAKE_CURRENT_BINARY_DIR}/editor-tests-recovery.json"
+                     TIMEOUT 300)

@@ -11,9 +11,11 @@
 #include <memory>
 #include <set>
 
+#include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
 #include "engine/editor/editor.h"
+#include "engine/editor/recovery.h"
 #include "engine/render/heat_map.h"
 #include "shared.h"
 #include "pinhole.h"
@@ -407,6 +409,84 @@ TEST_F(EditorState, APressNearAVisibleHandleGrabsItAndNotAHiddenOne) {
   drag_to(behind, behind + Eigen::Vector2d(40, 0));
   EXPECT_EQ(handles().at(hidden), before) << "a hidden handle is not grabbed through the surface";
   EXPECT_NE(eigen(editor_->camera().eye), framed) << "the press orbits instead";
+}
+
+// An export that fails (a missing folder) is an error naming the path, and the constraints, the pose
+// and the undo history stay as they were.
+TEST_F(EditorState, AFailedExportKeepsTheEditsAndTheHistory) {
+  const int top = paint_bar();
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const Eigen::Vector2d start = pixel_of(top);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(80, 0));
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const arap::Constraints c = editor_->constraints();
+  const arap::Positions shown = pose();
+  const std::string path = (arap::test::scratch_dir() / "no/such/folder/pose.obj").string();
+  try {
+    editor_->export_pose(path);
+    FAIL() << "the export should fail";
+  } catch (const arap::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": cannot write: No such file or directory"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(editor_->constraints().fixed, c.fixed);
+  EXPECT_EQ(handles().size(), c.handles.size());
+  EXPECT_TRUE((pose().array() == shown.array()).all());
+  ASSERT_TRUE(editor_->undo()) << "the drag is still in the history";
+  ASSERT_TRUE(editor_->wait_solver(60));
+  EXPECT_GT((pose() - shown).rowwise().norm().maxCoeff(), 0.05);
+  ASSERT_TRUE(editor_->redo());
+  EXPECT_TRUE((pose().array() == shown.array()).all());
+}
+
+// The recovery file keeps the whole session: roles with their groups, targets, the pose and the solver
+// settings; a new editor restores it exactly, and a file that does not fit is refused by name.
+TEST_F(EditorState, TheRecoveryFileRestoresTheWholeSession) {
+  const int top = paint_bar();
+  editor_->key(GLFW_KEY_N, {});  // a second handle group
+  stroke(GLFW_KEY_2, line_through(front_vertex(2.0), 6, 2));
+  arap::SolverOptions o = editor_->solver_options();
+  o.acceleration = arap::Acceleration::newton;
+  o.weights = arap::Weights::cotangent_clamped;
+  o.tolerance = 3e-7;
+  o.history = 7;
+  editor_->set_solver_options(o);
+  const Eigen::Vector2d start = pixel_of(top);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(60, 10));
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const EditSession saved = editor_->session();
+  ASSERT_EQ(saved.groups, 2);
+  const auto path = arap::test::scratch_dir() / "recovery/session.json";
+  save_recovery(path, {"/some/mesh.obj", "2026-12-17T18:00:00Z", saved}, mesh_.triangles);
+  const Recovery loaded = load_recovery(path);
+  EXPECT_EQ(loaded.mesh, "/some/mesh.obj");
+  Editor fresh(mesh_, [](double, double) { return std::nullopt; });
+  fresh.restore_session(loaded.session);
+  const EditSession back = fresh.session();
+  EXPECT_EQ(back.role, saved.role);
+  EXPECT_EQ(back.groups, 2);
+  EXPECT_TRUE((back.pose.array() == saved.pose.array()).all());
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (saved.role[static_cast<std::size_t>(v)] >= 2) {
+      EXPECT_EQ(back.target.row(v), saved.target.row(v));
+    }
+  EXPECT_EQ(back.options.acceleration, arap::Acceleration::newton);
+  EXPECT_EQ(back.options.weights, arap::Weights::cotangent_clamped);
+  EXPECT_EQ(back.options.tolerance, 3e-7);
+  EXPECT_EQ(back.options.history, 7);
+  // A session of another mesh is refused and changes nothing.
+  const arap::Mesh other = arap::make_grid(3);
+  Editor small(other, [](double, double) { return std::nullopt; });
+  EXPECT_THROW(small.restore_session(loaded.session), arap::Error);
+  EXPECT_TRUE(small.constraints().fixed.empty());
+  std::filesystem::remove(pose_path_of(path));
+  try {
+    load_recovery(path);
+    FAIL() << "a recovery file without its pose loads";
+  } catch (const arap::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("session.pose.ply: cannot open"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(EditorState, OrbitTurnsTheViewWithTheMouse) {

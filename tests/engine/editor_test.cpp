@@ -3,7 +3,11 @@
 // and redo restore exact poses; a failed load keeps the state; the screenshot shows the mesh.
 #include <gtest/gtest.h>
 #include <stb_image.h>
+#include <signal.h>
 #include <sys/wait.h>
+
+#include <chrono>
+#include <thread>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -13,6 +17,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
+#include "engine/editor/recovery.h"
 #include "pinhole.h"
 #include "test_support.h"
 
@@ -211,6 +216,63 @@ TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {
   const std::string out = editor_output("throws");
   EXPECT_NE(out.find("/nonexistent/folder/pose.obj"), std::string::npos) << out;
   EXPECT_EQ(out.find("vulkan"), std::string::npos) << out;
+}
+
+// The editor autosaves while the session changes; killed mid-session (SIGKILL: no clean exit), it leaves
+// the recovery file, and `arap edit --restore` brings back the mesh, the constraints and the exact pose,
+// then removes the file at its normal exit.
+TEST(Editor, AKilledSessionIsRestoredFromTheRecoveryFile) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const auto dir = arap::test::scratch_dir() / "killed";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string recovery = (dir / "recovery.json").string();
+  // Paint and drag as the other tests do, then stay open (the quit is a day of frames away).
+  std::vector<Events> events = paint_and_drag(m, dir.string());
+  events.push_back({{"frame", 5'000'000}, {"type", "quit"}});
+  const auto script = arap::test::write_file("killed.json", nlohmann::json{{"events", events}}.dump(1));
+  const auto log = dir / "first.log";
+  const std::string first = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets/cactus.obj").string() +
+                            "' --tolerance 1e-10 --width 800 --height 600 --recovery '" + recovery + "' --script '" +
+                            script.string() + "' > '" + log.string() + "' 2>&1 & echo $! > '" + (dir / "pid").string() + "'";
+  ASSERT_EQ(std::system(first.c_str()), 0);
+  const int pid = std::stoi(arap::test::read_file(dir / "pid"));
+  // Wait until the export after the drag exists and a save newer than it holds the dragged pose.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  arap::Positions saved;
+  bool ready = false;
+  while (!ready && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (!std::filesystem::exists(dir / "constraints.json") || !std::filesystem::exists(recovery)) continue;
+    try {
+      const Recovery r = load_recovery(recovery);
+      const arap::Positions after = arap::load_mesh(dir / "after.obj").mesh.positions;
+      if ((r.session.pose.array() == after.array()).all()) saved = r.session.pose, ready = true;
+    } catch (const std::exception&) {  // between the pose and the JSON of one save
+    }
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  std::cerr << arap::test::read_file(log);
+  ASSERT_TRUE(ready) << "no recovery file with the dragged pose within two minutes";
+  ASSERT_TRUE(std::filesystem::exists(recovery)) << "a killed editor leaves its recovery file";
+
+  // No mesh on the command line: the recovery file names it.
+  const auto restore = arap::test::write_file("restore.json", nlohmann::json{{"events", {
+      {{"type", "export"}, {"path", (dir / "restored.obj").string()}},
+      {{"type", "save_constraints"}, {"path", (dir / "restored.json").string()}},
+      {{"type", "quit"}}}}}.dump(1));
+  const std::string second = std::string(ARAP_EXECUTABLE) + " edit --restore --validation --width 800 --height 600 --recovery '" +
+                             recovery + "' --script '" + restore.string() + "' > '" + (dir / "second.log").string() + "' 2>&1";
+  const int status = std::system(second.c_str());
+  std::cerr << arap::test::read_file(dir / "second.log");
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const arap::Mesh restored = arap::load_mesh(dir / "restored.obj").mesh;
+  EXPECT_TRUE((restored.triangles.array() == m.triangles.array()).all()) << "the cactus is open again";
+  EXPECT_TRUE((restored.positions.array() == saved.array()).all()) << "the exact pose is back";
+  EXPECT_EQ(arap::test::read_file(dir / "restored.json"), arap::test::read_file(dir / "constraints.json"));
+  EXPECT_FALSE(std::filesystem::exists(recovery)) << "a normal exit removes the recovery file";
+  EXPECT_FALSE(std::filesystem::exists(pose_path_of(recovery)));
 }
 
 TEST(Editor, BadCommandLineInputIsAClearError) {

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -509,6 +510,45 @@ TEST(Cli, EveryFileOfTheBadCatalogueIsRefusedWithItsMessage) {
     EXPECT_EQ(r.code, 1) << file << ": " << r.out;
     EXPECT_EQ(r.out, "arap: error: " + file + ": " + message.get<std::string>() + "\n") << file;
   }
+}
+
+// A write that fails leaves the old file whole and no temporary file beside it: a full disk (a 64 kB
+// tmpfs) and a read-only folder (a read-only bind mount), each in a mount namespace of its own (unshare;
+// the test is skipped where the machine allows none), and a missing folder.
+TEST(Cli, FailedWritesKeepTheOldFileAndLeaveNothingBehind) {
+  const auto dir = arap::test::scratch_dir() / "writes";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir / "mnt");
+  if (std::system("unshare -rm true 2>/dev/null") != 0) GTEST_SKIP() << "no mount namespaces here (unshare -rm)";
+  const std::string old_mesh = quoted(arap::test::source_dir() / "assets/grid.obj");
+  const std::string cactus = quoted(arap::test::source_dir() / "assets/cactus.obj");
+  const std::string mnt = quoted(dir / "mnt");
+  for (const std::string& mount : {"mount -t tmpfs -o size=64k tmpfs " + mnt,
+                                  "mount --bind " + mnt + " " + mnt + " && cp " + old_mesh + " " + mnt +
+                                      "/keep.obj && mount -o remount,bind,ro " + mnt}) {
+    // The old file is the 16 kB grid; the new one, the 160 kB cactus, does not fit on the tmpfs.
+    const std::string script = mount + " && { [ -f " + mnt + "/keep.obj ] || cp " + old_mesh + " " + mnt + "/keep.obj; } && " +
+                               ARAP_EXECUTABLE + " convert " + cactus + " " + mnt + "/keep.obj; echo \"rc=$?\"; cmp -s " +
+                               old_mesh + " " + mnt + "/keep.obj && echo same; ls -a " + mnt;
+    const std::string command = "unshare -rm sh -c '" + std::regex_replace(script, std::regex("'"), "'\\''") + "' 2>&1";
+    FILE* pipe = ::popen(command.c_str(), "r");
+    ASSERT_NE(pipe, nullptr);
+    std::string out;
+    std::array<char, 4096> buf;
+    for (std::size_t n; (n = std::fread(buf.data(), 1, buf.size(), pipe)) > 0;) out.append(buf.data(), n);
+    ::pclose(pipe);
+    EXPECT_NE(out.find("rc=1"), std::string::npos) << out;
+    EXPECT_NE(out.find("arap: error: " + (dir / "mnt/keep.obj").string() + ": "), std::string::npos) << out;
+    EXPECT_TRUE(out.find("No space left on device") != std::string::npos || out.find("Read-only file system") != std::string::npos)
+        << out;
+    EXPECT_NE(out.find("same"), std::string::npos) << "the old file is whole: " << out;
+    EXPECT_EQ(out.find(".tmp-"), std::string::npos) << "no temporary file is left: " << out;
+  }
+  const Result missing = run("convert " + cactus + " " + quoted(dir / "no/such/folder/x.obj"));
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.out.find((dir / "no/such/folder/x.obj").string() + ": cannot write: No such file or directory"),
+            std::string::npos)
+      << missing.out;
 }
 
 TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {

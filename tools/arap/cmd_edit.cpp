@@ -3,6 +3,7 @@
 
 #include "commands.h"
 #include "engine/editor/app.h"
+#include "engine/editor/recovery.h"
 
 namespace arap::cli {
 
@@ -20,6 +21,7 @@ void add_edit(CLI::App& app) {
   struct Options {
     engine::EditOptions edit;
     SolverNames names;
+    bool no_autosave = false;
   };
   auto all = std::make_shared<Options>();
   engine::EditOptions* opts = &all->edit;
@@ -32,10 +34,23 @@ void add_edit(CLI::App& app) {
   cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
   add_raster_option(*cmd, opts->raster);
   cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
+  cmd->add_option("--recovery", opts->recovery,
+                  "The recovery file the session is autosaved to every 2 s (removed at a normal exit); default: "
+                  "$ARAP_RECOVERY or ~/.local/state/arap/recovery.json");
+  cmd->add_flag("--no-autosave", all->no_autosave, "Do not autosave the session");
+  cmd->add_flag("--restore", opts->restore,
+                "Restore the session a crash left in the recovery file (its mesh, constraints, pose and solver "
+                "settings) without asking");
   add_solver_options(*cmd, opts->solver, all->names);
   cmd->callback([all] {
     apply_names(all->edit.solver, all->names);
     engine::EditOptions o = all->edit;
+    if (all->no_autosave) {
+      if (o.restore) throw Error("--restore and --no-autosave exclude each other");
+      o.recovery.clear();
+    } else if (o.recovery.empty()) {
+      o.recovery = engine::default_recovery_path().string();
+    }
     o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
     if (run_editor_reporting(o) != 0) throw Error("the editor reported Vulkan validation messages");
   });

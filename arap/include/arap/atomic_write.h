@@ -1,5 +1,6 @@
 #pragma once
-// Writes a whole file or nothing: a temporary file beside the target, then a rename over it.
+// Writes a whole file or nothing: a temporary file beside the target, flushed to the disk (fsync), then a
+// rename over it. A failure (a full disk, a read-only folder) leaves the old file and no temporary one.
 #include <filesystem>
 #include <string>
 

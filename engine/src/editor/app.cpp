@@ -21,6 +21,7 @@
 #include "arap/mesh_io.h"
 #include "engine/editor/editor.h"
 #include "engine/editor/profiler.h"
+#include "engine/editor/recovery.h"
 #include "engine/editor/script.h"
 #include "engine/render/heat_map.h"
 #include "engine/render/mesh_renderer.h"
@@ -42,6 +43,7 @@ Mods mods_of(int glfw_mods) {
 // One loaded mesh with its GPU side and its editor; replaced whole when another mesh is opened.
 struct Session {
   std::string name;
+  std::string path;  // the mesh file; empty for the bundled cactus
   std::unique_ptr<MeshRenderer> renderer;
   std::unique_ptr<Editor> editor;
   std::array<std::uint64_t, frames_in_flight> positions_version{};  // per frame slot: what it holds, + 1
@@ -160,7 +162,8 @@ class App {
   int teardown();
   void open(const std::string& path);                   // synchronous (scripts); a failure keeps the session
   bool load_constraints_file(const std::string& path);  // false: error_ says why, the edits stay
-  void install(const arap::Mesh& mesh, const std::string& name);
+  void install(const arap::Mesh& mesh, const std::string& name, const std::string& path);
+  void recovery_prompt();  // the question after a crash, until it is answered
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
   void panel();
@@ -207,13 +210,15 @@ class App {
   bool has_screenshot() const { return swapchain_ ? swapchain_->has_screenshot() : offscreen_shot_ && !offscreen_->pixels().empty(); }
   std::string screenshot_path_;
   bool quit_ = false;
+  std::unique_ptr<Autosave> autosave_;
+  std::optional<Recovery> offered_;  // a crashed session's recovery file, until the user restores or discards it
 };
 
 void App::finish_loading() {
   try {
     const arap::LoadedMesh loaded = loading_.get();
     for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
-    install(loaded.mesh, loading_name_);
+    install(loaded.mesh, loading_name_, loading_name_);
   } catch (const std::exception& e) {
     error_ = e.what();  // the current mesh and edits stay
   }
@@ -232,18 +237,19 @@ arap::Mesh load_for_editing(const std::string& path) {
 
 void App::open(const std::string& path) {
   try {
-    install(load_for_editing(path), path.empty() ? "cactus" : path);
+    install(load_for_editing(path), path.empty() ? "cactus" : path, path);
   } catch (const std::exception& e) {
     error_ = e.what();
   }
 }
 
-void App::install(const arap::Mesh& mesh, const std::string& name) {
+void App::install(const arap::Mesh& mesh, const std::string& name, const std::string& path) {
   {
     // Build the new session completely before replacing the old one: a failure keeps the current edits.
     vkDeviceWaitIdle(ctx_->device());
     Session next;
     next.name = name;
+    next.path = path;
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
@@ -377,7 +383,33 @@ void App::profiler_panel() {
   ImGui::End();
 }
 
+void App::recovery_prompt() {
+  ImGui::SetNextWindowPos(ImVec2(420, 10), ImGuiCond_FirstUseEver);
+  ImGui::Begin("restore?", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+  const Recovery& r = *offered_;
+  ImGui::Text("arap did not close normally while editing %s", r.mesh.empty() ? "the bundled cactus" : r.mesh.c_str());
+  ImGui::Text("(saved %s). Restore its constraints, pose and solver settings?", r.saved.c_str());
+  if (ImGui::Button("restore")) {
+    const Recovery taken = std::move(*offered_);
+    offered_.reset();
+    if (taken.mesh != (session_.path.empty() ? std::string() : fs::absolute(session_.path).string())) open(taken.mesh);
+    try {
+      editor().restore_session(taken.session);
+      message_ = fmt::format("restored the session saved at {}", taken.saved);
+    } catch (const std::exception& e) {
+      error_ = e.what();  // the file no longer fits the mesh: the current edits stay
+    }
+  }
+  ImGui::SameLine();
+  if (ImGui::Button("discard")) {
+    remove_recovery(options_.recovery);
+    offered_.reset();
+  }
+  ImGui::End();
+}
+
 void App::panel() {
+  if (offered_) recovery_prompt();
   Editor& ed = *session_.editor;
   ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
@@ -568,7 +600,23 @@ void App::setup() {
   else script_ = options_.events;
   if (!is_raster_name(options_.raster))
     throw std::runtime_error(fmt::format("raster '{}' is not one of compute, hardware, auto", options_.raster));
-  const arap::Mesh first = options_.mesh_value ? *options_.mesh_value : load_for_editing(options_.mesh);
+  std::optional<Recovery> restored;
+  std::string mesh_path = options_.mesh;
+  if (options_.restore) {
+    if (options_.recovery.empty()) throw std::runtime_error("--restore needs a recovery file (autosave is off)");
+    restored = load_recovery(options_.recovery);
+    if (!mesh_path.empty() && fs::absolute(mesh_path).string() != restored->mesh)
+      throw std::runtime_error(fmt::format("{}: the session edits {}, not {}", options_.recovery,
+                                           restored->mesh.empty() ? "the bundled cactus" : restored->mesh, mesh_path));
+    mesh_path = restored->mesh;
+  } else if (!options_.recovery.empty() && fs::exists(options_.recovery) && !options_.headless && script_.empty()) {
+    try {
+      offered_ = load_recovery(options_.recovery);
+    } catch (const std::exception& e) {
+      std::cerr << "arap: warning: " << e.what() << " (not offered for restoring)\n";
+    }
+  }
+  const arap::Mesh first = options_.mesh_value ? *options_.mesh_value : load_for_editing(mesh_path);
   std::optional<arap::Constraints> constraints = options_.constraints_value;
   if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
 
@@ -598,8 +646,13 @@ void App::setup() {
     std::cerr << "arap: warning: this window's images take no transfers: the compute raster is off, the hardware one draws\n";
     raster_ = Raster::hardware;
   }
-  install(first, options_.mesh.empty() ? "cactus" : options_.mesh);
+  install(first, mesh_path.empty() ? "cactus" : mesh_path, mesh_path);
   if (constraints) session_.editor->set_constraints(*constraints);
+  if (restored) {
+    session_.editor->restore_session(restored->session);
+    message_ = fmt::format("restored the session saved at {}", restored->saved);
+  }
+  if (!options_.recovery.empty()) autosave_ = std::make_unique<Autosave>(options_.recovery, std::chrono::seconds(2));
   if (options_.profiler) {
     const VkPhysicalDeviceProperties& p = ctx_->properties();
     VkPhysicalDeviceDriverProperties driver{};  // Vulkan 1.2, which the context requires
@@ -690,6 +743,10 @@ void App::loop() {
       break;
     }
     Editor& ed = *session_.editor;  // a script may have opened another mesh
+    if (autosave_ && !offered_) {  // (not while a crashed session's file waits for the user's answer)
+      autosave_->update(ed, session_.path);
+      if (!autosave_->error().empty()) error_ = "autosave: " + autosave_->error();
+    }
     if (!options_.screenshot.empty() && !screenshot_pending_quit && frame_ > 2 && !ed.solver_busy()) {
       ed.wait_solver(600.0);
       screenshot_now(options_.screenshot);
@@ -807,6 +864,10 @@ void App::loop() {
 }
 
 int App::teardown() {
+  if (autosave_) {  // a normal exit: nothing to recover
+    autosave_->finish();
+    if (!offered_) remove_recovery(autosave_->path());
+  }
   const char* who = options_.profiler ? "arap profile" : "arap edit";  // the exit summary's prefix
   if (!frame_times_.empty()) {
     const Percentiles t = percentiles(frame_times_);

@@ -175,6 +175,22 @@ void Editor::set_constraints(const arap::Constraints& c) {
   dirty_ = true;
 }
 
+EditSession Editor::session() const { return {state_.role, state_.target, state_.groups, exact_, options_}; }
+
+void Editor::restore_session(const EditSession& s) {
+  const Eigen::Index n = mesh_.vertex_count();
+  if (static_cast<Eigen::Index>(s.role.size()) != n || s.target.rows() != n || s.pose.rows() != n)
+    throw arap::Error(fmt::format("the session has {} vertices, the mesh {}", s.pose.rows(), n));
+  if (s.groups < 1) throw arap::Error(fmt::format("the session has {} handle groups (at least 1)", s.groups));
+  for (int r : s.role)
+    if (r < role_free || r >= role_handle + s.groups)
+      throw arap::Error(fmt::format("the session has a vertex role {} outside 0..{}", r, role_handle + s.groups - 1));
+  if (!s.pose.allFinite() || !s.target.allFinite()) throw arap::Error("the session has non-finite positions");
+  push_undo();
+  options_ = s.options;
+  restore({{s.role, s.target, s.groups}, s.pose});
+}
+
 arap::Constraints Editor::constraints() const {
   arap::Constraints c;
   for (int v = 0; v < mesh_.vertex_count(); ++v) {

@@ -35,6 +35,11 @@ struct EditOptions {
   std::optional<arap::Mesh> mesh_value;
   std::optional<arap::Constraints> constraints_value;
   std::vector<ScriptEvent> events;
+  // The recovery file (recovery.h) the session is autosaved to every two seconds while it changes, and
+  // which a normal exit removes; empty: no autosave. A window started without a script offers to restore
+  // one that a crash left behind; `restore` restores it without asking (its mesh, unless `mesh` is set).
+  std::string recovery;
+  bool restore = false;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, on up to
   // four cores, leaving one to the frame loop (and to lavapipe, which renders on the CPU): on two cores a
   // second solver thread made the frames and the settling slower (`arap profile armadillo --threads 1`

@@ -31,6 +31,16 @@ struct PickHit {
 };
 using PickFunction = std::function<std::optional<PickHit>(double x, double y)>;
 
+// Everything the recovery file keeps of an edit: each vertex's role with its handle group, the targets,
+// the pose and the solver settings.
+struct EditSession {
+  std::vector<int> role;   // per vertex: 0 free, 1 fixed, 2 + g a handle of group g
+  arap::Positions target;  // #V by 3; meaningful for handles
+  int groups = 1;
+  arap::Positions pose;    // #V by 3
+  arap::SolverOptions options;
+};
+
 class Editor {
  public:
   Editor(arap::Mesh mesh, PickFunction pick);
@@ -58,6 +68,12 @@ class Editor {
   arap::Constraints constraints() const;
   void export_pose(const std::string& path) const;  // OBJ, OFF or PLY by extension
   void set_solver_options(const arap::SolverOptions& o);
+  EditSession session() const;
+  // Takes `s` over (an undoable step) and shows its pose without iterating; throws arap::Error for sizes
+  // or roles that do not fit this mesh.
+  void restore_session(const EditSession& s);
+  // Changes whenever session() would return something else: a new pose, constraints or settings.
+  std::uint64_t session_version() const { return display_version_ + request_id_; }
   const arap::SolverOptions& solver_options() const { return options_; }
 
   // Display.
