@@ -51,7 +51,7 @@ target_include_directories(arap_raster_tests PRIVATE /usr/include/stb)
 find_program(XVFB_RUN xvfb-run REQUIRED)
 add_executable(arap_window_tests engine/window_test.cpp)
 target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
-add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_window_tests>)
+add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:arap_window_tests>)
 set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
 
 # The editor's gestures, with a CPU pick and no window.
@@ -86,7 +86,7 @@ target_link_libraries(arap_editor_tests PRIVATE arap_engine GTest::gtest_main ${
 target_include_directories(arap_editor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} /usr/include/stb)
 target_compile_definitions(arap_editor_tests PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
 add_dependencies(arap_editor_tests arap)
-add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:arap_editor_tests>)
+add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:arap_editor_tests>)
 # ARAP_RECOVERY: the editors these tests start autosave into the build folder, not the user's state folder.
 set_tests_properties(engine.editor PROPERTIES ENVIRONMENT
                      "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;ARAP_RECOVERY=${CMAKE_CURRENT_BINARY_DIR}/editor-tests-recovery.json"

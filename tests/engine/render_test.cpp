@@ -334,3 +334,30 @@ INSTANTIATE_TEST_SUITE_P(Both, Rasters, ::testing::ValuesIn(rasters),
 
 }  // namespace
 }  // namespace engine
+
+namespace engine {
+namespace {
+
+// The fixture turns on synchronization validation with the core checks: two fills of one buffer with no
+// barrier between them are a write-after-write hazard, which it must report (so the other tests' silence
+// means something).
+TEST(SyncValidation, IsOnAndReportsAHazard) {
+  auto log = std::make_shared<vk::ValidationLog>();
+  vk::ContextOptions options;
+  options.validation = true;
+  options.log = log;
+  vk::Context ctx(options);
+  {
+    vk::Buffer buffer(ctx, 256, VK_BUFFER_USAGE_TRANSFER_DST_BIT, false);
+    ctx.immediate_submit([&](VkCommandBuffer c) {
+      vkCmdFillBuffer(c, buffer.handle(), 0, 256, 1u);
+      vkCmdFillBuffer(c, buffer.handle(), 0, 256, 2u);
+    });
+  }
+  bool hazard = false;
+  for (const auto& m : log->messages) hazard |= m.find("SYNC-HAZARD-WRITE-AFTER-WRITE") != std::string::npos;
+  EXPECT_TRUE(hazard) << "no SYNC-HAZARD-WRITE-AFTER-WRITE among " << log->messages.size() << " messages";
+}
+
+}  // namespace
+}  // namespace engine

@@ -100,7 +100,19 @@ Context::Context(const ContextOptions& options) : log_(options.log ? options.log
   info.ppEnabledLayerNames = layers.data();
   info.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
   info.ppEnabledExtensionNames = extensions.data();
-  if (validation) info.pNext = &messenger;  // also covers instance creation and destruction
+  // With validation, synchronization validation too: the hazards between passes (a write the next pass
+  // reads without a barrier) that the core checks do not see.
+  const VkValidationFeatureEnableEXT enables[] = {VK_VALIDATION_FEATURE_ENABLE_SYNCHRONIZATION_VALIDATION_EXT};
+  VkValidationFeaturesEXT features{VK_STRUCTURE_TYPE_VALIDATION_FEATURES_EXT};
+  features.enabledValidationFeatureCount = 1;
+  features.pEnabledValidationFeatures = enables;
+  features.pNext = &messenger;  // the messenger also covers instance creation and destruction
+  if (validation) {
+    extensions.push_back(VK_EXT_VALIDATION_FEATURES_EXTENSION_NAME);
+    info.enabledExtensionCount = static_cast<uint32_t>(extensions.size());
+    info.ppEnabledExtensionNames = extensions.data();
+    info.pNext = &features;
+  }
   VK_CHECK(vkCreateInstance(&info, nullptr, &instance_));
   try {  // from here on, whatever fails releases what was made before it
     if (validation) {
