@@ -12,12 +12,13 @@ namespace arap::cli {
 Mesh resolve_mesh(const std::string& spec);
 
 // The bench protocol's constraints: fixed, the 5% of the vertices with the lowest y; handles, the 2% with
-// the highest y, their targets moved by 0.25 x the bounding-box diagonal in x.
+// the highest y, their targets moved by 0.25 x the bounding-box diagonal in x. Other shares, and `flipped`
+// (fixed at the top, handles at the bottom), vary it for tools/soak.
 struct Protocol {
   std::vector<int> fixed, handles;
   Positions targets;
 };
-Protocol protocol(const Mesh& mesh);
+Protocol protocol(const Mesh& mesh, int fixed_percent = 5, int handle_percent = 2, bool flipped = false);
 
 // Frame times of `spec` on the offscreen target: one JSON row per raster ("compute", "hardware" or
 // "auto"), all timed in one process with one mesh and one device, taking turns frame by frame.

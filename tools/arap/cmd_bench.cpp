@@ -55,12 +55,13 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-Protocol protocol(const Mesh& mesh) {
+Protocol protocol(const Mesh& mesh, int fixed_percent, int handle_percent, bool flipped) {
   const int n = mesh.vertex_count();
   std::vector<int> order(static_cast<std::size_t>(n));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return mesh.positions(a, 1) < mesh.positions(b, 1); });
-  const int fixed_count = std::max(1, n * 5 / 100), handle_count = std::max(1, n * 2 / 100);
+  if (flipped) std::reverse(order.begin(), order.end());
+  const int fixed_count = std::max(1, n * fixed_percent / 100), handle_count = std::max(1, n * handle_percent / 100);
   const std::vector<int> fixed(order.begin(), order.begin() + fixed_count);
   const std::vector<int> handles(order.end() - handle_count, order.end());
   const double diagonal = (mesh.positions.colwise().maxCoeff() - mesh.positions.colwise().minCoeff()).norm();

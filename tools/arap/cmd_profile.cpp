@@ -3,10 +3,13 @@
 // a summary on standard output, and optionally the JSON report, a CSV row per frame, a Chrome trace and
 // a plot.
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <thread>
 
 #include "arap/diagnostics.h"
@@ -19,11 +22,21 @@ namespace arap::cli {
 
 namespace {
 
-// The default drag: press on the handle vertex nearest the camera, then move it along a circle of radius
-// 0.2 x the bounding-box diagonal in the camera plane, one step per frame, in bursts of 60 frames with 30
-// still frames after each (where the solver may settle), until frame `frames`.
-std::vector<engine::ScriptEvent> circle_script(const Mesh& mesh, const std::vector<int>& handles, int frames, int width,
-                                               int height) {
+void add_event(std::vector<engine::ScriptEvent>& events, int frame, engine::EventType type, double x = 0, double y = 0,
+               std::string path = {}) {
+  engine::ScriptEvent e;
+  e.frame = frame;
+  e.type = type;
+  e.x = x, e.y = y;
+  e.path = std::move(path);
+  events.push_back(std::move(e));
+}
+
+// The default drag: press on the handle vertex nearest the camera in frame `first`, then move it along a
+// circle of radius 0.2 x the bounding-box diagonal in the camera plane, one step per frame, in bursts of 60
+// frames with 30 still frames after each (where the solver may settle), and release it in frame `end - 1`.
+void circle_drag(std::vector<engine::ScriptEvent>& events, const Mesh& mesh, const std::vector<int>& handles, int first,
+                 int end, int width, int height) {
   const MeshStats s = compute_stats(mesh);
   const glm::dvec3 lo(s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()), hi(s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z());
   const engine::Camera camera = engine::default_camera(lo, hi);
@@ -41,30 +54,73 @@ std::vector<engine::ScriptEvent> circle_script(const Mesh& mesh, const std::vect
   const double radius = 0.2 * glm::distance(lo, hi);
   // The centre of the vertex's pixel: a ray exactly through a vertex at a silhouette can pass every triangle.
   const glm::dvec2 start = glm::floor(pixel(p)) + 0.5;
-  std::vector<engine::ScriptEvent> events;
-  auto add = [&](int frame, engine::EventType type, double x = 0, double y = 0) {
-    engine::ScriptEvent e;
-    e.frame = frame;
-    e.type = type;
-    e.x = x, e.y = y;
-    events.push_back(e);
-  };
-  add(2, engine::EventType::wait_solver);
-  add(3, engine::EventType::mouse_move, start.x, start.y);
-  add(3, engine::EventType::mouse_down);
-  const auto moving = [](int f) { return f >= 4 && (f - 4) % 90 < 60; };
+  add_event(events, first, engine::EventType::mouse_move, start.x, start.y);
+  add_event(events, first, engine::EventType::mouse_down);
+  const auto moving = [&](int f) { return (f - first - 1) % 90 < 60; };
   int steps = 0;
-  for (int f = 4; f < frames - 1; ++f) steps += moving(f);
+  for (int f = first + 1; f < end - 1; ++f) steps += moving(f);
   int step = 0;
-  for (int f = 4; f < frames - 1; ++f) {
+  for (int f = first + 1; f < end - 1; ++f) {
     if (!moving(f)) continue;
     const double a = 2.0 * M_PI * ++step / std::max(steps, 1);
     const glm::dvec2 q = pixel(p + radius * (std::sin(a) * right + (1.0 - std::cos(a)) * up));
-    add(f, engine::EventType::mouse_move, start.x + (q.x - pixel(p).x), start.y + (q.y - pixel(p).y));
+    add_event(events, f, engine::EventType::mouse_move, start.x + (q.x - pixel(p).x), start.y + (q.y - pixel(p).y));
   }
-  add(frames - 1, engine::EventType::mouse_up);
-  add(frames, engine::EventType::quit);
+  add_event(events, end - 1, engine::EventType::mouse_up);
+}
+
+Constraints constraints_of(const Protocol& p, const Mesh& mesh) {
+  Constraints c;
+  c.fixed = p.fixed;
+  for (int v : p.handles) c.handles.push_back({v, mesh.positions.row(v).transpose()});
+  return c;
+}
+
+// tools/soak's script: the meshes in turn, another every `open_every` frames, and within each a new
+// constraint set every `constraints_every` frames (the bench protocol's shares varied, fixed at the top or
+// the bottom; files written into `folder`), with the circle drag on its handles.
+std::vector<engine::ScriptEvent> soak_script(const std::vector<std::string>& specs, const std::vector<Mesh>& meshes, int frames,
+                                             int open_every, int constraints_every, int width, int height,
+                                             const std::filesystem::path& folder) {
+  constexpr int shares[][2] = {{5, 2}, {10, 3}, {3, 1}, {8, 4}};
+  std::vector<engine::ScriptEvent> events;
+  add_event(events, 2, engine::EventType::wait_solver);
+  for (int first = 3, block = 0; first + 10 < frames; first += constraints_every, ++block) {
+    const int period = (first - 3) / open_every;
+    const std::size_t m = static_cast<std::size_t>(period) % meshes.size();
+    if ((first - 3) % open_every == 0 && first > 3) add_event(events, first, engine::EventType::open, 0, 0, specs[m]);
+    const int* share = shares[block % 4];
+    const Protocol p = protocol(meshes[m], share[0], share[1], block % 2 == 1);
+    const auto file = folder / fmt::format("mesh{}-block{}.json", m, block);
+    save_constraints(file, constraints_of(p, meshes[m]));
+    add_event(events, first, engine::EventType::load_constraints, 0, 0, file.string());
+    circle_drag(events, meshes[m], p.handles, first + 1, std::min(first + constraints_every, frames), width, height);
+  }
+  add_event(events, frames, engine::EventType::quit);
   return events;
+}
+
+// The soak's verdict: per mesh, the resident memory and the Vulkan objects at the end of each of its
+// periods; fails when a later period ends above the first one's objects, or 10% + 16 MB above its memory.
+bool soak_verdict(const engine::Profiler& profiler, const std::vector<std::string>& specs, int open_every) {
+  std::map<std::size_t, std::pair<double, long>> first;
+  bool flat = true;
+  const auto& frames = profiler.frames();
+  std::cout << "  soak: resident memory and Vulkan objects at the end of each mesh's period\n";
+  for (long long end = 3 + open_every - 1;; end += open_every) {
+    const long long last = std::min<long long>(end, frames.back().frame);
+    const auto it = std::find_if(frames.rbegin(), frames.rend(), [&](const engine::FrameSample& f) { return f.frame <= last; });
+    if (it == frames.rend()) break;
+    const std::size_t m = static_cast<std::size_t>((last - 3) / open_every) % specs.size();
+    const bool seen = first.count(m) != 0;
+    if (!seen) first[m] = {it->rss_mb, it->vulkan_objects};
+    const bool grew = seen && (it->vulkan_objects > first[m].second || it->rss_mb > 1.1 * first[m].first + 16.0);
+    flat = flat && !grew;
+    std::cout << fmt::format("    frame {:>6}: {:<28} {:8.1f} MB, {:5} objects{}\n", last, specs[m], it->rss_mb,
+                             it->vulkan_objects, grew ? "  GREW" : "");
+    if (last == frames.back().frame) break;
+  }
+  return flat;
 }
 
 }  // namespace
@@ -73,6 +129,8 @@ void add_profile(CLI::App& app) {
   struct Options {
     std::string mesh, script, constraints, out, trace, csv, plot, raster = "auto";
     int frames = 600, width = 1280, height = 720;
+    std::vector<std::string> soak;
+    int open_every = 5000, constraints_every = 500;
     bool window = false, validation = false;
     SolverOptions solver = engine::EditOptions{}.solver;
     SolverNames names;
@@ -96,6 +154,12 @@ void add_profile(CLI::App& app) {
   cmd->add_option("--plot", o->plot, "Write a plot of the frame times and solver latencies (.png)");
   cmd->add_flag("--window", o->window, "In a window (needs a display) instead of the offscreen image");
   cmd->add_flag("--validation", o->validation, "Vulkan validation layers on; any message fails the run");
+  cmd->add_option("--soak", o->soak,
+                  "tools/soak: open these meshes in turn with MESH, another every --open-every frames, with new "
+                  "constraints every --constraints-every frames and a drag on each; fails if memory or Vulkan objects grow");
+  cmd->add_option("--open-every", o->open_every, "--soak: frames per mesh (default 5000)")->check(CLI::Range(100, 1000000));
+  cmd->add_option("--constraints-every", o->constraints_every, "--soak: frames per constraint set (default 500)")
+      ->check(CLI::Range(50, 1000000));
   add_solver_options(*cmd, o->solver, o->names);
   cmd->callback([o] {
     apply_names(o->solver, o->names);
@@ -111,18 +175,32 @@ void add_profile(CLI::App& app) {
     if (!o->constraints.empty()) {
       e.constraints_value = load_constraints(o->constraints, mesh.vertex_count());
     } else {
-      const Protocol p = protocol(mesh);
-      Constraints c;
-      c.fixed = p.fixed;
-      for (int v : p.handles) c.handles.push_back({v, mesh.positions.row(v).transpose()});
-      e.constraints_value = c;
+      e.constraints_value = constraints_of(protocol(mesh), mesh);
     }
-    if (!o->script.empty()) {
+    std::vector<std::string> soak_specs;
+    std::filesystem::path soak_folder;
+    if (!o->soak.empty()) {
+      if (!o->script.empty() || !o->constraints.empty()) throw Error("--soak makes its own script and constraints");
+      soak_specs = {o->mesh};
+      soak_specs.insert(soak_specs.end(), o->soak.begin(), o->soak.end());
+      std::vector<Mesh> meshes = {mesh};
+      for (std::size_t k = 1; k < soak_specs.size(); ++k) {
+        if (!std::filesystem::is_regular_file(soak_specs[k])) throw Error(fmt::format("{}: --soak needs mesh files", soak_specs[k]));
+        meshes.push_back(load_mesh(soak_specs[k]).mesh);
+      }
+      if (!std::filesystem::is_regular_file(o->mesh)) throw Error(fmt::format("{}: --soak needs mesh files", o->mesh));
+      soak_folder = std::filesystem::temp_directory_path() / fmt::format("arap-soak-{}", ::getpid());
+      std::filesystem::create_directories(soak_folder);
+      e.events = soak_script(soak_specs, meshes, o->frames, o->open_every, o->constraints_every, o->width, o->height, soak_folder);
+    } else if (!o->script.empty()) {
       e.script = o->script;
       e.max_frames = o->frames;  // a script that never quits still ends
     } else {
       if (e.constraints_value->handles.empty()) throw Error(fmt::format("{}: the default drag needs a handle", o->constraints));
-      e.events = circle_script(mesh, e.constraints_value->handle_vertices(), o->frames, o->width, o->height);
+      e.events.clear();
+      add_event(e.events, 2, engine::EventType::wait_solver);
+      circle_drag(e.events, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height);
+      add_event(e.events, o->frames, engine::EventType::quit);
     }
     engine::Profiler profiler;
     e.profiler = &profiler;
@@ -164,6 +242,10 @@ void add_profile(CLI::App& app) {
       if (!o->plot.empty()) profiler.write_plot(o->plot);
     } catch (const std::exception& ex) {
       throw Error(ex.what());
+    }
+    if (!soak_folder.empty()) {
+      std::filesystem::remove_all(soak_folder);
+      if (!soak_verdict(profiler, soak_specs, o->open_every)) throw Error("the soak's memory or Vulkan objects grew");
     }
     if (code != 0) throw Error("the editor reported Vulkan validation messages");
   });

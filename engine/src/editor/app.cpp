@@ -725,6 +725,7 @@ void App::loop() {
     sample = FrameSample{};
     sample.frame = frame_;
     sample.start = frame_start;
+    if (options_.profiler) sample.rss_mb = resident_mb(), sample.vulkan_objects = vk::live_objects();
     have_sample = true;
 
     if (window_) glfwPollEvents();

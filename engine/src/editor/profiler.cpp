@@ -1,6 +1,7 @@
 #include "engine/editor/profiler.h"
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -115,6 +116,13 @@ std::vector<double> of(const std::vector<Latency>& l) {
 
 }  // namespace
 
+double resident_mb() {
+  std::ifstream statm("/proc/self/statm");
+  long long size = 0, resident = 0;
+  if (!(statm >> size >> resident)) return 0;
+  return static_cast<double>(resident) * static_cast<double>(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
+
 nlohmann::json Profiler::summary() const {
   std::vector<double> frame;
   std::array<std::vector<double>, cpu_part_count> cpu;
@@ -132,6 +140,15 @@ nlohmann::json Profiler::summary() const {
   j["solver_latency_ms"] = to_json(percentiles(of(solver_latencies())), false);
   j["settle_latency_ms"] = to_json(percentiles(of(settle_latencies())), false);
   j["solver_iterations_per_second"] = solver_iterations_per_second();
+  if (!frames_.empty()) {
+    // Start: the first frame after the first tenth of the run (the caches, pipelines and pools are made).
+    const FrameSample& start = frames_[frames_.size() / 10];
+    double peak = 0;
+    long peak_objects = 0;
+    for (const FrameSample& f : frames_) peak = std::max(peak, f.rss_mb), peak_objects = std::max(peak_objects, f.vulkan_objects);
+    j["memory"] = {{"rss_mb", {{"start", start.rss_mb}, {"peak", peak}, {"end", frames_.back().rss_mb}}},
+                   {"vulkan_objects", {{"start", start.vulkan_objects}, {"peak", peak_objects}, {"end", frames_.back().vulkan_objects}}}};
+  }
   return j;
 }
 
@@ -141,12 +158,13 @@ void Profiler::write_csv(const std::string& path) const {
   out << "frame,start_ms,frame_ms";
   for (const char* p : cpu_part_names) out << ",cpu_" << p << "_ms";
   for (const char* p : gpu_pass_names) out << ",gpu_" << p << "_ms";
-  out << ",posted,shown,iterations,energy,stop\n";
+  out << ",posted,shown,iterations,energy,stop,rss_mb,vulkan_objects\n";
   for (const FrameSample& f : frames_) {
     out << fmt::format("{},{:.3f},{:.3f}", f.frame, ms(f.start), f.frame_ms);
     for (double v : f.cpu_ms) out << fmt::format(",{:.3f}", v);
     for (double v : f.gpu_ms) out << fmt::format(",{:.3f}", v);
-    out << fmt::format(",{},{},{},{:.9g},{}\n", f.posted, f.shown, f.iterations, f.energy, to_string(f.stop));
+    out << fmt::format(",{},{},{},{:.9g},{},{:.1f},{}\n", f.posted, f.shown, f.iterations, f.energy, to_string(f.stop),
+                       f.rss_mb, f.vulkan_objects);
   }
   if (!out) throw std::runtime_error(fmt::format("{}: cannot write the CSV", path));
 }

@@ -246,6 +246,7 @@ CommandBuffer::CommandBuffer(VkDevice device, VkCommandPool pool) : device_(devi
   alloc.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   alloc.commandBufferCount = 1;
   VK_CHECK(vkAllocateCommandBuffers(device, &alloc, &handle_));
+  ++live_objects();
 }
 
 }  // namespace engine::vk

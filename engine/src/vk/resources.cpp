@@ -1,5 +1,7 @@
 #include "engine/vk/resources.h"
 
+#include "engine/vk/owned.h"
+
 #include <cstring>
 
 #include "engine/vk/check.h"
@@ -14,6 +16,7 @@ VkDeviceMemory allocate(const Context& ctx, const VkMemoryRequirements& req, VkM
   alloc.memoryTypeIndex = ctx.memory_type(req.memoryTypeBits, properties);
   VkDeviceMemory memory;
   VK_CHECK(vkAllocateMemory(ctx.device(), &alloc, nullptr, &memory));
+  ++live_objects();
   return memory;
 }
 
@@ -26,6 +29,7 @@ Buffer::Buffer(const Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, 
   info.usage = usage;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   VK_CHECK(vkCreateBuffer(device_, &info, nullptr, &buffer_));
+  ++live_objects();
   try {  // a constructor that throws runs no destructor: release by hand
     VkMemoryRequirements req;
     vkGetBufferMemoryRequirements(device_, buffer_, &req);
@@ -54,8 +58,8 @@ Buffer& Buffer::operator=(Buffer&& o) noexcept {
 
 void Buffer::reset() {
   if (device_ == VK_NULL_HANDLE) return;
-  if (buffer_ != VK_NULL_HANDLE) vkDestroyBuffer(device_, buffer_, nullptr);
-  if (memory_ != VK_NULL_HANDLE) vkFreeMemory(device_, memory_, nullptr);  // unmaps too
+  if (buffer_ != VK_NULL_HANDLE) vkDestroyBuffer(device_, buffer_, nullptr), --live_objects();
+  if (memory_ != VK_NULL_HANDLE) vkFreeMemory(device_, memory_, nullptr), --live_objects();  // unmaps too
   buffer_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;
   mapped_ = nullptr;
@@ -75,6 +79,7 @@ Image::Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsag
   info.usage = usage;
   info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
   VK_CHECK(vkCreateImage(device_, &info, nullptr, &image_));
+  ++live_objects();
   try {
     VkMemoryRequirements req;
     vkGetImageMemoryRequirements(device_, image_, &req);
@@ -86,6 +91,7 @@ Image::Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsag
     view.format = format;
     view.subresourceRange = {aspect, 0, 1, 0, 1};
     VK_CHECK(vkCreateImageView(device_, &view, nullptr, &view_));
+    ++live_objects();
   } catch (...) {
     reset();
     throw;
@@ -107,9 +113,9 @@ Image& Image::operator=(Image&& o) noexcept {
 
 void Image::reset() {
   if (device_ == VK_NULL_HANDLE) return;
-  if (view_ != VK_NULL_HANDLE) vkDestroyImageView(device_, view_, nullptr);
-  if (image_ != VK_NULL_HANDLE) vkDestroyImage(device_, image_, nullptr);
-  if (memory_ != VK_NULL_HANDLE) vkFreeMemory(device_, memory_, nullptr);
+  if (view_ != VK_NULL_HANDLE) vkDestroyImageView(device_, view_, nullptr), --live_objects();
+  if (image_ != VK_NULL_HANDLE) vkDestroyImage(device_, image_, nullptr), --live_objects();
+  if (memory_ != VK_NULL_HANDLE) vkFreeMemory(device_, memory_, nullptr), --live_objects();
   view_ = VK_NULL_HANDLE;
   image_ = VK_NULL_HANDLE;
   memory_ = VK_NULL_HANDLE;

@@ -41,7 +41,12 @@ struct FrameSample {
   int iterations = 0;        // of that pose's solve so far
   double energy = 0;
   SolveStop stop = SolveStop::running;
+  double rss_mb = 0;          // the process's resident memory at the frame's start (/proc/self/statm)
+  long vulkan_objects = 0;    // vk::live_objects() then
 };
+
+// The process's resident set size in MB (Linux), 0 where unknown.
+double resident_mb();
 
 struct Percentiles {
   double p50 = 0, p95 = 0, p99 = 0, max = 0;

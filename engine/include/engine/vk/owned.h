@@ -6,15 +6,25 @@
 // nothing leaks when a later call throws, and destruction order is the members' reverse declaration order.
 #include <vulkan/vulkan.h>
 
+#include <atomic>
 #include <utility>
 
 namespace engine::vk {
+
+// How many Vulkan objects the engine's owners hold now: `arap profile` records it per frame, and the soak
+// test (tools/soak) checks that it does not grow.
+inline std::atomic<long>& live_objects() {
+  static std::atomic<long> count{0};
+  return count;
+}
 
 template <class T, void (*Destroy)(VkDevice, T, const VkAllocationCallbacks*)>
 class Owned {
  public:
   Owned() = default;
-  Owned(VkDevice device, T handle) : device_(device), handle_(handle) {}
+  Owned(VkDevice device, T handle) : device_(device), handle_(handle) {
+    if (handle_ != VK_NULL_HANDLE) ++live_objects();
+  }
   ~Owned() { reset(); }
   Owned(Owned&& o) noexcept
       : device_(std::exchange(o.device_, VK_NULL_HANDLE)), handle_(std::exchange(o.handle_, VK_NULL_HANDLE)) {}
@@ -32,7 +42,7 @@ class Owned {
   T get() const { return handle_; }
   operator T() const { return handle_; }  // NOLINT: passes straight into Vulkan calls
   void reset() {
-    if (handle_ != VK_NULL_HANDLE) Destroy(device_, handle_, nullptr);
+    if (handle_ != VK_NULL_HANDLE) Destroy(device_, handle_, nullptr), --live_objects();
     handle_ = VK_NULL_HANDLE;
   }
 
@@ -80,7 +90,7 @@ class CommandBuffer {
   VkCommandBuffer get() const { return handle_; }
   operator VkCommandBuffer() const { return handle_; }  // NOLINT: passes straight into Vulkan calls
   void reset() {
-    if (handle_ != VK_NULL_HANDLE) vkFreeCommandBuffers(device_, pool_, 1, &handle_);
+    if (handle_ != VK_NULL_HANDLE) vkFreeCommandBuffers(device_, pool_, 1, &handle_), --live_objects();
     handle_ = VK_NULL_HANDLE;
   }
 
