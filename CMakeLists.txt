@@ -23,7 +23,9 @@ if(ARAP_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(ARAP_SANITIZE)
-  add_compile_options(-fsanitize=${ARAP_SANITIZE} -fno-omit-frame-pointer -g)
+  # Debug information comes from the build type or CMAKE_CXX_FLAGS (tools/sanitize: -g1, line tables only,
+  # which is what the reports need and compiles faster).
+  add_compile_options(-fsanitize=${ARAP_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${ARAP_SANITIZE})
 endif()
 

@@ -13,6 +13,8 @@
 #include "arap/solver.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
+#include "engine/vk/pipeline.h"
+#include "engine/vk/resources.h"
 #include "render_support.h"
 
 namespace engine {
@@ -357,6 +359,26 @@ TEST(SyncValidation, IsOnAndReportsAHazard) {
   bool hazard = false;
   for (const auto& m : log->messages) hazard |= m.find("SYNC-HAZARD-WRITE-AFTER-WRITE") != std::string::npos;
   EXPECT_TRUE(hazard) << "no SYNC-HAZARD-WRITE-AFTER-WRITE among " << log->messages.size() << " messages";
+}
+
+// vk::live_objects() counts what the owners hold: a buffer is two objects (its memory and itself), an
+// image three (with its view); all go back at destruction, moved or not.
+TEST(LiveObjects, CountWhatTheOwnersHold) {
+  vk::ContextOptions options;
+  options.validation = true;
+  vk::Context ctx(options);
+  const long base = vk::live_objects();
+  {
+    vk::Buffer a(ctx, 64, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, true);
+    EXPECT_EQ(vk::live_objects(), base + 2);
+    vk::Buffer b = std::move(a);
+    EXPECT_EQ(vk::live_objects(), base + 2);
+    vk::Image image(ctx, {8, 8}, VK_FORMAT_R8G8B8A8_UNORM, VK_IMAGE_USAGE_SAMPLED_BIT, VK_IMAGE_ASPECT_COLOR_BIT);
+    EXPECT_EQ(vk::live_objects(), base + 5);
+    vk::Fence fence = vk::make_fence(ctx.device(), false);
+    EXPECT_EQ(vk::live_objects(), base + 6);
+  }
+  EXPECT_EQ(vk::live_objects(), base);
 }
 
 }  // namespace

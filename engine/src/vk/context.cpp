@@ -1,5 +1,6 @@
 #include "engine/vk/context.h"
 
+#include <dlfcn.h>
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -74,6 +75,11 @@ std::vector<std::string> Context::validation_messages() const {
 }
 
 Context::Context(const ContextOptions& options) : log_(options.log ? options.log : std::make_shared<ValidationLog>()) {
+#if defined(__SANITIZE_ADDRESS__)
+  // LeakSanitizer: the loader unloads lavapipe at vkDestroyInstance, and what its globals still point to
+  // would look leaked; kept mapped, the leak check sees those roots (tools/sanitize).
+  [[maybe_unused]] static void* const keep_icd = dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_NODELETE);
+#endif
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "arap";
   app.apiVersion = VK_API_VERSION_1_2;
