@@ -76,9 +76,12 @@ std::vector<std::string> Context::validation_messages() const {
 
 Context::Context(const ContextOptions& options) : log_(options.log ? options.log : std::make_shared<ValidationLog>()) {
 #if defined(__SANITIZE_ADDRESS__)
-  // LeakSanitizer: the loader unloads lavapipe at vkDestroyInstance, and what its globals still point to
-  // would look leaked; kept mapped, the leak check sees those roots (tools/sanitize).
-  [[maybe_unused]] static void* const keep_icd = dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_NODELETE);
+  // LeakSanitizer: the loader unloads lavapipe and the validation layer at vkDestroyInstance, and what
+  // their globals still point to would look leaked; kept mapped (RTLD_LOCAL, so nothing is interposed),
+  // the leak check sees those roots (tools/sanitize).
+  [[maybe_unused]] static void* const keep_icd = dlopen("libvulkan_lvp.so", RTLD_LAZY | RTLD_LOCAL | RTLD_NODELETE);
+  [[maybe_unused]] static void* const keep_layer =
+      dlopen("libVkLayer_khronos_validation.so", RTLD_LAZY | RTLD_LOCAL | RTLD_NODELETE);
 #endif
   VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
   app.pApplicationName = "arap";
