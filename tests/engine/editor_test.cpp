@@ -297,9 +297,11 @@ TEST(Editor, PShowsTheProfilerPanel) {
     int w = 0, h = 0, ch = 0;
     unsigned char* shot = stbi_load((dir + "/profiler.png").c_str(), &w, &h, &ch, 3);
     ASSERT_NE(shot, nullptr);
-    int dark = 0, area = 0;  // ImGui's window background is darker than the scene's (0.16, 0.17, 0.20)
+    // ImGui's window background is darker than the scene's (0.16, 0.17, 0.20). The main panel, at the top
+    // left, grows with its text (a GPU pass over 10 ms on a busy machine widens it past x = 500).
+    int dark = 0, area = 0;
     for (int y = 40; y < 150; ++y)
-      for (int x = w - 300; x < w - 20; ++x, ++area) dark += shot[3 * (y * w + x) + 2] < 40;
+      for (int x = w - 240; x < w - 20; ++x, ++area) dark += shot[3 * (y * w + x) + 2] < 40;
     stbi_image_free(shot);
     dark_share.push_back(static_cast<double>(dark) / area);
   }

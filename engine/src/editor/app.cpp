@@ -4,6 +4,7 @@
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
 #include <imgui.h>
+#include <malloc.h>
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_vulkan.h>
 
@@ -255,6 +256,12 @@ void App::install(const arap::Mesh& mesh, const std::string& name, const std::st
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
     next.editor->record_solver_spans(true);  // the profiler's solver track
     session_ = std::move(next);
+#if defined(__GLIBC__)
+    // The old mesh's solver, factor and buffers are gone: give the freed heap back to the system, or the
+    // resident memory stays at the largest mesh opened so far (tools/soak: 318 against 202 MB for the
+    // cactus after armadillo).
+    malloc_trim(0);
+#endif
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
     error_.clear();
   }
