@@ -70,17 +70,33 @@ TEST(Profiler, LatenciesRunFromTheInputFrameToTheEndOfTheShowingFrame) {
   EXPECT_DOUBLE_EQ(s["settle_latency_ms"]["p95"].get<double>(), 40.0);
 }
 
-TEST(Profiler, IterationsPerSecondCountTheWorkersIterationsOverItsBusyTime) {
-  engine::Profiler p;
-  const auto t0 = p.epoch();
+std::vector<engine::SolverSpan> two_requests(engine::ProfileClock::time_point t0) {
   std::vector<engine::SolverSpan> spans;
   spans.push_back({engine::SolverSpan::request, 1, 3, t0, t0 + std::chrono::milliseconds(20)});
   for (int i = 1; i <= 3; ++i)
     spans.push_back({engine::SolverSpan::iteration, 1, i, t0 + std::chrono::milliseconds(5 * i), t0 + std::chrono::milliseconds(5 * i + 5)});
   spans.push_back({engine::SolverSpan::request, 2, 1, t0 + std::chrono::milliseconds(100), t0 + std::chrono::milliseconds(110)});
   spans.push_back({engine::SolverSpan::iteration, 2, 1, t0 + std::chrono::milliseconds(100), t0 + std::chrono::milliseconds(110)});
-  p.add_spans(spans);
+  return spans;
+}
+
+TEST(Profiler, IterationsPerSecondCountTheWorkersIterationsOverItsBusyTime) {
+  engine::Profiler p;
+  p.add_spans(two_requests(p.epoch()));
+  EXPECT_EQ(p.spans().size(), 6u);
   EXPECT_NEAR(p.solver_iterations_per_second(), 4 / 0.030, 1e-6);  // 4 iterations in 30 ms of requests, not 110 ms
+}
+
+// A long run without a trace (the soak) must not grow by the solver's spans, yet count them the same.
+TEST(Profiler, WithoutSpansKeptItCountsThemAndHoldsNone) {
+  engine::Profiler p(0, false);
+  const auto spans = two_requests(p.epoch());
+  p.add_spans({spans.begin(), spans.begin() + 4});
+  p.add_spans({spans.begin() + 4, spans.end()});
+  EXPECT_TRUE(p.spans().empty());
+  EXPECT_NEAR(p.solver_iterations_per_second(), 4 / 0.030, 1e-6);
+  p.clear();
+  EXPECT_EQ(p.solver_iterations_per_second(), 0.0);
 }
 
 TEST(Profiler, KeepsOnlyTheLastSecondsWhenAsked) {

@@ -202,7 +202,7 @@ void add_profile(CLI::App& app) {
       circle_drag(e.events, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height);
       add_event(e.events, o->frames, engine::EventType::quit);
     }
-    engine::Profiler profiler;
+    engine::Profiler profiler(0, !o->trace.empty());  // the solver's spans only for the trace
     e.profiler = &profiler;
     const int code = run_editor_reporting(e);  // the report still comes when validation complained
     nlohmann::json report = profiler.summary();

@@ -29,11 +29,13 @@ Percentiles percentiles(std::vector<double> values) {
   return p;
 }
 
-Profiler::Profiler(double keep_seconds) : keep_seconds_(keep_seconds) {}
+Profiler::Profiler(double keep_seconds, bool keep_spans) : keep_seconds_(keep_seconds), keep_spans_(keep_spans) {}
 
 void Profiler::clear() {
   frames_.clear();
   spans_.clear();
+  busy_ms_ = 0;
+  iterations_ = 0;
 }
 
 void Profiler::add_frame(const FrameSample& s) {
@@ -41,8 +43,20 @@ void Profiler::add_frame(const FrameSample& s) {
   trim();
 }
 
+namespace {
+
+void count(const SolverSpan& s, double& busy_ms, long long& iterations) {
+  if (s.kind == SolverSpan::request) busy_ms += std::chrono::duration<double, std::milli>(s.end - s.start).count();
+  if (s.kind == SolverSpan::iteration) ++iterations;
+}
+
+}  // namespace
+
 void Profiler::add_spans(std::vector<SolverSpan> spans) {
-  for (SolverSpan& s : spans) spans_.push_back(s);
+  for (SolverSpan& s : spans) {
+    if (keep_spans_) spans_.push_back(s);
+    else count(s, busy_ms_, iterations_);
+  }
   trim();
 }
 
@@ -91,12 +105,9 @@ std::vector<Latency> Profiler::settle_latencies() const {
 }
 
 double Profiler::solver_iterations_per_second() const {
-  double busy_ms = 0;
-  long long iterations = 0;
-  for (const SolverSpan& s : spans_) {
-    if (s.kind == SolverSpan::request) busy_ms += std::chrono::duration<double, std::milli>(s.end - s.start).count();
-    if (s.kind == SolverSpan::iteration) ++iterations;
-  }
+  double busy_ms = busy_ms_;
+  long long iterations = iterations_;
+  for (const SolverSpan& s : spans_) count(s, busy_ms, iterations);
   return busy_ms > 0 ? 1000.0 * static_cast<double>(iterations) / busy_ms : 0.0;
 }
 

@@ -265,6 +265,7 @@ bool Context::device_clock_offset(double& offset_ns) const {
 void Context::release() {
   if (device_ != VK_NULL_HANDLE) {
     vkDeviceWaitIdle(device_);
+    spare_.clear();
     if (pool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, pool_, nullptr);
     vkDestroyDevice(device_, nullptr);
     device_ = VK_NULL_HANDLE;
@@ -288,20 +289,27 @@ uint32_t Context::memory_type(uint32_t type_bits, VkMemoryPropertyFlags required
 }
 
 void Context::immediate_submit(const std::function<void(VkCommandBuffer)>& record) const {
-  const CommandBuffer cmd(device_, pool_);
+  Immediate im;
+  if (spare_.empty()) {
+    im = {CommandBuffer(device_, pool_), make_fence(device_, false)};
+  } else {
+    im = std::move(spare_.back());
+    spare_.pop_back();
+  }
   VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
   begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  VK_CHECK(vkBeginCommandBuffer(cmd, &begin));
-  record(cmd);
-  VK_CHECK(vkEndCommandBuffer(cmd));
-  const Fence fence = make_fence(device_, false);
-  const VkCommandBuffer raw = cmd;
+  VK_CHECK(vkBeginCommandBuffer(im.cmd, &begin));  // resets it (the pool allows resets)
+  record(im.cmd);
+  VK_CHECK(vkEndCommandBuffer(im.cmd));
+  const VkCommandBuffer raw = im.cmd;
   VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
   submit.commandBufferCount = 1;
   submit.pCommandBuffers = &raw;
+  const VkFence fence = im.fence;
   VK_CHECK(vkQueueSubmit(queue_, 1, &submit, fence));
-  const VkFence wait = fence;
-  VK_CHECK(vkWaitForFences(device_, 1, &wait, VK_TRUE, UINT64_MAX));
+  VK_CHECK(vkWaitForFences(device_, 1, &fence, VK_TRUE, UINT64_MAX));
+  VK_CHECK(vkResetFences(device_, 1, &fence));
+  spare_.push_back(std::move(im));  // only once it is idle: after a throw it is dropped, not reused
 }
 
 }  // namespace engine::vk

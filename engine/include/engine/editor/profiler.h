@@ -65,8 +65,10 @@ struct Latency {
 
 class Profiler {
  public:
-  // Keeps the most recent `keep_seconds` of frames and spans (0: everything, for `arap profile`).
-  explicit Profiler(double keep_seconds = 0);
+  // Keeps the most recent `keep_seconds` of frames and spans (0: everything, for `arap profile`). Without
+  // `keep_spans` the solver's spans are only counted (busy time, iterations): they are what the trace needs,
+  // some 10 KB a frame while the solver runs, which a long run without a trace should not hold.
+  explicit Profiler(double keep_seconds = 0, bool keep_spans = true);
   ProfileClock::time_point epoch() const { return epoch_; }
   void add_frame(const FrameSample& s);
   void add_spans(std::vector<SolverSpan> spans);
@@ -99,6 +101,9 @@ class Profiler {
   void trim();
   ProfileClock::time_point epoch_ = ProfileClock::now();
   double keep_seconds_;
+  bool keep_spans_;
+  double busy_ms_ = 0;           // the requests' time and
+  long long iterations_ = 0;     // the iterations, of the spans not kept
   std::deque<FrameSample> frames_;
   std::deque<SolverSpan> spans_;
 };

@@ -4,6 +4,8 @@
 // it and every object made from it.
 #include <vulkan/vulkan.h>
 
+#include "engine/vk/owned.h"
+
 #include <atomic>
 #include <functional>
 #include <memory>
@@ -63,7 +65,9 @@ class Context {
   // A memory type with `required` properties among `type_bits`; throws when there is none.
   uint32_t memory_type(uint32_t type_bits, VkMemoryPropertyFlags required) const;
 
-  // Records with `record`, submits, and waits (uploads, readbacks, one-off work).
+  // Records with `record`, submits, and waits (uploads, readbacks, one-off work, the offscreen frame).
+  // Its command buffers and fences are reused: the validation layer keeps about 3 KB for every command
+  // buffer ever allocated, which grew a long offscreen run by 10 MB an hour of frames.
   void immediate_submit(const std::function<void(VkCommandBuffer)>& record) const;
 
   // Validation messages seen so far, by severity (warnings and errors fail the tests).
@@ -89,6 +93,11 @@ class Context {
   VkQueue queue_ = VK_NULL_HANDLE;
   uint32_t queue_family_ = 0;
   VkCommandPool pool_ = VK_NULL_HANDLE;
+  struct Immediate {
+    CommandBuffer cmd;
+    Fence fence;
+  };
+  mutable std::vector<Immediate> spare_;  // a stack: a nested immediate_submit takes the next one
   std::vector<DeviceReport> reports_;
   std::shared_ptr<ValidationLog> log_;
   PFN_vkGetCalibratedTimestampsEXT calibrated_ = nullptr;  // null without VK_EXT_calibrated_timestamps
