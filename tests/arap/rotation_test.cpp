@@ -136,6 +136,34 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
+// Covariances scale with the square of the mesh's size. The batch normalises its 3x3 system, so a mesh
+// from 1e-90 to 1e95 across keeps the fast path: near starts are accepted, with the SVD's answer (without
+// the normalisation, the determinant underflows to 0 or overflows to inf and every lane is refitted).
+TEST(RotationBatch, TheFastPathHoldsAtEveryScale) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  for (double size : {1e-180, 1e-60, 1.0, 1e60, 1e190}) {
+    RotationBatch batch;
+    std::vector<Eigen::Matrix3d> cov(RotationBatch::size);
+    for (int lane = 0; lane < RotationBatch::size; ++lane) {
+      Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
+      c = random_rotation(rng) * Eigen::Vector3d(scale(rng), scale(rng), scale(rng)).asDiagonal() * random_rotation(rng) * size;
+      const Eigen::Quaterniond q(Eigen::Quaterniond(fit_rotation_svd(c)) *
+                                 Eigen::Quaterniond(Eigen::AngleAxisd(1e-3, Eigen::Vector3d::UnitY())));
+      const double qs[4] = {q.w(), q.x(), q.y(), q.z()};
+      for (int k = 0; k < 4; ++k) batch.q[k][lane] = batch.p[k][lane] = qs[k];
+      for (int k = 0; k < 9; ++k) batch.s[k][lane] = c(k / 3, k % 3);
+    }
+    fit_rotations(batch, RotationBatch::size);
+    for (int lane = 0; lane < RotationBatch::size; ++lane) {
+      ASSERT_NE(batch.accepted[lane], 0.0) << "size " << size << " lane " << lane;
+      Eigen::Matrix3d r;
+      for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = batch.r[k][lane];
+      EXPECT_LT((r - fit_rotation_svd(cov[static_cast<std::size_t>(lane)])).cwiseAbs().maxCoeff(), 1e-10) << size;
+    }
+  }
+}
+
 TEST(RotationBatch, StreamedRotationsArriveWhole) {
   // A whole batch goes out by non-temporal stores, a partial one by copy; both must land exactly, and
   // leave what follows alone.

@@ -411,6 +411,42 @@ TEST_F(EditorState, APressNearAVisibleHandleGrabsItAndNotAHiddenOne) {
   EXPECT_NE(eigen(editor_->camera().eye), framed) << "the press orbits instead";
 }
 
+// Off the mesh, a handle within the radius whose own pixel shows another surface in front of it is hidden:
+// two plates, the back one's corner just inside the front one's outline; a press just outside that outline
+// orbits rather than grab the corner through the front plate.
+TEST_F(EditorState, APressOffTheMeshDoesNotGrabAHandleHiddenAtItsOwnPixel) {
+  arap::Mesh plates;
+  plates.positions.resize(8, 3);
+  plates.triangles.resize(4, 3);
+  for (int k = 0; k < 2; ++k) {
+    const double z = k == 0 ? 0.0 : -0.2;
+    plates.positions.middleRows(4 * k, 4) << -1, -1, z, 1, -1, z, 1, 1, z, -1, 1, z;
+    plates.triangles.middleRows(2 * k, 2) << 4 * k, 4 * k + 1, 4 * k + 2, 4 * k, 4 * k + 2, 4 * k + 3;
+  }
+  mesh_ = plates;
+  editor_ = std::make_unique<Editor>(mesh_, [this](double x, double y) { return pick(x, y); });
+  editor_->set_viewport(width, height);
+  editor_->pick_radius = 30;
+  const int corner = 6, front_corner = 2;  // (1, 1) on the back plate and on the front one
+  arap::Constraints c;
+  c.fixed = {0, 1, 2, 3, 4};
+  c.handles = {{corner, plates.positions.row(corner).transpose()}};
+  editor_->set_constraints(c);
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const Eigen::Vector2d centre = 0.5 * (pixel_of(0) + pixel_of(2));
+  const Eigen::Vector2d off = pixel_of(front_corner) + 5.0 * (pixel_of(front_corner) - centre).normalized();
+  ASSERT_FALSE(pick(off.x(), off.y())) << "the press is off the mesh";
+  ASSERT_LT((pixel_of(corner) - off).norm(), editor_->pick_radius) << "and the corner is within the radius";
+  const std::optional<PickHit> front = pick(pixel_of(corner).x(), pixel_of(corner).y());
+  ASSERT_TRUE(front);
+  ASSERT_EQ(front->position.z, 0.0) << "the front plate covers the corner's pixel";
+  const Eigen::Vector3d eye = eigen(editor_->camera().eye);
+  press(off);
+  drag_to(off, off + Eigen::Vector2d(40, 0));
+  EXPECT_EQ(handles().at(corner), plates.positions.row(corner).transpose()) << "the hidden corner is not grabbed";
+  EXPECT_NE(eigen(editor_->camera().eye), eye) << "the press orbits";
+}
+
 // An export that fails (a missing folder) is an error naming the path, and the constraints, the pose
 // and the undo history stay as they were.
 TEST_F(EditorState, AFailedExportKeepsTheEditsAndTheHistory) {

@@ -381,5 +381,27 @@ TEST(LiveObjects, CountWhatTheOwnersHold) {
   EXPECT_EQ(vk::live_objects(), base);
 }
 
+// immediate_submit reuses its command buffer and fence (the validation layer keeps state for every command
+// buffer ever allocated, which grew a long offscreen run); a nested call takes another pair.
+TEST(LiveObjects, ImmediateSubmitReusesItsCommandBuffers) {
+  vk::ContextOptions options;
+  options.validation = true;
+  vk::Context ctx(options);
+  std::vector<VkCommandBuffer> used, nested;
+  ctx.immediate_submit([&](VkCommandBuffer c) { used.push_back(c); });
+  const long after_first = vk::live_objects();
+  for (int i = 0; i < 50; ++i) ctx.immediate_submit([&](VkCommandBuffer c) { used.push_back(c); });
+  ctx.immediate_submit([&](VkCommandBuffer c) {
+    used.push_back(c);
+    ctx.immediate_submit([&](VkCommandBuffer d) { nested.push_back(d); });
+  });
+  ctx.immediate_submit([&](VkCommandBuffer c) { used.push_back(c); });
+  for (VkCommandBuffer c : used) EXPECT_EQ(c, used.front());
+  ASSERT_EQ(nested.size(), 1u);
+  EXPECT_NE(nested.front(), used.front());
+  EXPECT_EQ(vk::live_objects(), after_first + 2) << "the nested call's pair is kept for the next nesting";
+  EXPECT_EQ(ctx.validation_errors() + ctx.validation_warnings(), 0);
+}
+
 }  // namespace
 }  // namespace engine
