@@ -715,8 +715,9 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     throw Error(fmt::format("the Anderson history must be in 1..50 steps (got {})", options.history));
   impl_ = std::make_unique<Impl>(rest, options);
   Impl& m = *impl_;
-  m.rest_centre = 0.5 * (rest.positions.colwise().minCoeff() + rest.positions.colwise().maxCoeff());
-  m.rest_diagonal = (rest.positions.colwise().maxCoeff() - rest.positions.colwise().minCoeff()).norm();
+  const Eigen::RowVector3d lo = rest.positions.colwise().minCoeff(), hi = rest.positions.colwise().maxCoeff();
+  m.rest_centre = 0.5 * (lo + hi);
+  m.rest_diagonal = (hi - lo).norm();
   const Mesh& internal = m.rest;
   const int n = internal.vertex_count();
   m.corners = corner_weights(internal, options.weights);

@@ -131,6 +131,14 @@ class EditorState : public ::testing::Test {
     stroke(GLFW_KEY_2, line_through(top, 10, 2));
     return top;
   }
+  // paint_bar, the solve of its constraints, and a drag of the handle by `by` pixels (not waited for).
+  void drag_painted_bar(const Eigen::Vector2d& by) {
+    const int top = paint_bar();
+    ASSERT_TRUE(editor_->wait_solver(60));
+    const Eigen::Vector2d start = pixel_of(top);
+    press(start);
+    drag_to(start, start + by);
+  }
 
   arap::Mesh mesh_;
   std::unique_ptr<Editor> editor_;
@@ -198,11 +206,7 @@ TEST_F(EditorState, ADragSettlesAtTheToleranceNotAtAHiddenCap) {
   EXPECT_GE(o.max_iterations, 10000) << "the editor's cap is a safety net, far above a settle";
   o.acceleration = arap::Acceleration::none;
   editor_->set_solver_options(o);
-  const int top = paint_bar();
-  ASSERT_TRUE(editor_->wait_solver(60));
-  const Eigen::Vector2d start = pixel_of(top);
-  press(start);
-  drag_to(start, start + Eigen::Vector2d(200, 150));
+  drag_painted_bar({200, 150});
   ASSERT_TRUE(editor_->wait_solver(120));
   const PublishedPose* p = editor_->last_pose();
   ASSERT_NE(p, nullptr);
@@ -226,11 +230,7 @@ TEST_F(EditorState, ADragSettlesAtTheToleranceNotAtAHiddenCap) {
 }
 
 TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
-  const int top = paint_bar();
-  ASSERT_TRUE(editor_->wait_solver(60));
-  const Eigen::Vector2d start = pixel_of(top);
-  press(start);
-  drag_to(start, start + Eigen::Vector2d(150, 0));
+  drag_painted_bar({150, 0});
   editor_->key(GLFW_KEY_H, {});
   ASSERT_TRUE(editor_->rigidity_map());
   ASSERT_TRUE(editor_->wait_solver(60));
@@ -450,11 +450,7 @@ TEST_F(EditorState, APressOffTheMeshDoesNotGrabAHandleHiddenAtItsOwnPixel) {
 // An export that fails (a missing folder) is an error naming the path, and the constraints, the pose
 // and the undo history stay as they were.
 TEST_F(EditorState, AFailedExportKeepsTheEditsAndTheHistory) {
-  const int top = paint_bar();
-  ASSERT_TRUE(editor_->wait_solver(60));
-  const Eigen::Vector2d start = pixel_of(top);
-  press(start);
-  drag_to(start, start + Eigen::Vector2d(80, 0));
+  drag_painted_bar({80, 0});
   ASSERT_TRUE(editor_->wait_solver(60));
   const arap::Constraints c = editor_->constraints();
   const arap::Positions shown = pose();
@@ -583,11 +579,7 @@ TEST_F(EditorState, WheelZoomsTowardsTheTargetAndFrameRestores) {
 }
 
 TEST_F(EditorState, ResetAndClearKeys) {
-  const int top = paint_bar();
-  ASSERT_TRUE(editor_->wait_solver(60));
-  const Eigen::Vector2d start = pixel_of(top);
-  press(start);
-  drag_to(start, start + Eigen::Vector2d(100, 0));
+  drag_painted_bar({100, 0});
   ASSERT_TRUE(editor_->wait_solver(60));
   ASSERT_GT((editor_->last_pose()->exact - mesh_.positions).cwiseAbs().maxCoeff(), 0.1);
   editor_->key(GLFW_KEY_R, {});  // the handles return to rest, and so does the pose, exactly

@@ -257,9 +257,8 @@ void App::install(const arap::Mesh& mesh, const std::string& name, const std::st
     next.editor->record_solver_spans(true);  // the profiler's solver track
     session_ = std::move(next);
 #if defined(__GLIBC__)
-    // The old mesh's solver, factor and buffers are gone: give the freed heap back to the system, or the
-    // resident memory stays at the largest mesh opened so far (tools/soak: 318 against 202 MB for the
-    // cactus after armadillo).
+    // The old mesh's solver, factor and buffers are gone (hundreds of MB at 416k vertices): give the freed
+    // heap back to the system rather than keep the resident memory of the largest mesh opened so far.
     malloc_trim(0);
 #endif
     message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());

@@ -79,10 +79,12 @@ std::optional<PickHit> Editor::pick_near(double x, double y, const std::function
   const glm::dmat4 view_projection = cam.view_projection(static_cast<double>(width_) / height_);
   std::vector<std::pair<double, int>> near;
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    // Unreferenced vertices, and the unwanted ones before any arithmetic (a press wants handles only).
+    if (corner_of_[static_cast<std::size_t>(v)] < 0 || !wanted(v)) continue;
     const glm::dvec4 clip = view_projection * glm::dvec4(exact_(v, 0), exact_(v, 1), exact_(v, 2), 1.0);
-    if (clip.w <= 0.0 || corner_of_[static_cast<std::size_t>(v)] < 0) continue;  // behind the eye, or no triangle
+    if (clip.w <= 0.0) continue;  // behind the eye
     const double d = glm::length(to_pixels(clip, width_, height_) - glm::dvec2(x, y));
-    if (d <= pick_radius && wanted(v)) near.emplace_back(d, v);
+    if (d <= pick_radius) near.emplace_back(d, v);
   }
   std::sort(near.begin(), near.end());
   // Visible: nothing at its own pixel (a silhouette tip) or nothing there nearer than it by more than a
