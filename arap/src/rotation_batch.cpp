@@ -39,15 +39,14 @@ ARAP_INLINE double newton_step(const M3& s, double& w, double& x, double& y, dou
   const double b20 = r.a02 * s.a00 + r.a12 * s.a01 + r.a22 * s.a02;
   const double b21 = r.a02 * s.a10 + r.a12 * s.a11 + r.a22 * s.a12;
   const double b22 = r.a02 * s.a20 + r.a12 * s.a21 + r.a22 * s.a22;
-  // M and g divided by M's size: d is the same, and the determinant (S's scale cubed) can neither
-  // underflow nor overflow for meshes from 1e-100 to 1e100 across.
+  // Not normalised: the determinant (S's scale cubed) stays in range for meshes from about 1e-30 to 1e30
+  // across; beyond, the test below fails (an underflow to 0, an overflow to inf) and the scalar fit, which
+  // normalises, takes the cell. Normalising here cost 7% of armadillo's local step.
+  const double g0 = b21 - b12, g1 = b02 - b20, g2 = b10 - b01;
   const double t = b00 + b11 + b22;
-  const double size = std::fabs(t - b00) + std::fabs(t - b11) + std::fabs(t - b22);
-  const double k = size > 0.0 ? 1.0 / size : 0.0;
-  const double g0 = (b21 - b12) * k, g1 = (b02 - b20) * k, g2 = (b10 - b01) * k;
-  const double m00 = (t - b00) * k, m11 = (t - b11) * k, m22 = (t - b22) * k;
-  const double m01 = -0.5 * (b01 + b10) * k, m02 = -0.5 * (b02 + b20) * k, m12 = -0.5 * (b12 + b21) * k;
-  const double scale = std::fabs(m00) + std::fabs(m11) + std::fabs(m22);  // 1, or 0
+  const double m00 = t - b00, m11 = t - b11, m22 = t - b22;
+  const double m01 = -0.5 * (b01 + b10), m02 = -0.5 * (b02 + b20), m12 = -0.5 * (b12 + b21);
+  const double scale = std::fabs(m00) + std::fabs(m11) + std::fabs(m22);
   const double eps = 1e-10 * scale;
   const double c00 = m11 * m22 - m12 * m12, c01 = m02 * m12 - m01 * m22, c02 = m01 * m12 - m02 * m11;
   const double det = m00 * c00 + m01 * c01 + m02 * c02;

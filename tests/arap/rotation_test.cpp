@@ -136,10 +136,10 @@ TEST(RotationBatch, AcceptsOnlyTheMaximumAndExtrapolatesTheWarmStart) {
   EXPECT_LT(accepted_far, far) << "far starts are sent to the scalar fit, at least sometimes";
 }
 
-// Covariances scale with the square of the mesh's size. The batch normalises its 3x3 system, so a mesh
-// from 1e-90 to 1e95 across keeps the fast path: near starts are accepted, with the SVD's answer (without
-// the normalisation, the determinant underflows to 0 or overflows to inf and every lane is refitted).
-TEST(RotationBatch, TheFastPathHoldsAtEveryScale) {
+// Covariances scale with the square of the mesh's size. The batch keeps its fast path for meshes from
+// 1e-30 to 1e30 across (covariances 1e-60 to 1e60); beyond, where its determinant under- or overflows, it
+// must refuse the lanes (the scalar fit, which normalises, takes them), never accept a wrong answer.
+TEST(RotationBatch, TheFastPathHoldsAcrossScalesAndRefusesBeyond) {
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> scale(0.5, 2.0);
   for (double size : {1e-180, 1e-60, 1.0, 1e60, 1e190}) {
@@ -155,11 +155,18 @@ TEST(RotationBatch, TheFastPathHoldsAtEveryScale) {
       for (int k = 0; k < 9; ++k) batch.s[k][lane] = c(k / 3, k % 3);
     }
     fit_rotations(batch, RotationBatch::size);
+    const bool in_range = size >= 1e-60 && size <= 1e60;
     for (int lane = 0; lane < RotationBatch::size; ++lane) {
-      ASSERT_NE(batch.accepted[lane], 0.0) << "size " << size << " lane " << lane;
+      const Eigen::Matrix3d& c = cov[static_cast<std::size_t>(lane)];
+      if (batch.accepted[lane] == 0.0) {
+        EXPECT_FALSE(in_range) << "size " << size << " lane " << lane << " left the fast path";
+        Eigen::Quaterniond warm(batch.p[0][lane], batch.p[1][lane], batch.p[2][lane], batch.p[3][lane]);
+        EXPECT_LT((fit_rotation(c, warm) - fit_rotation_svd(c)).cwiseAbs().maxCoeff(), 1e-10) << "the scalar fit, " << size;
+        continue;
+      }
       Eigen::Matrix3d r;
       for (int k = 0; k < 9; ++k) r(k / 3, k % 3) = batch.r[k][lane];
-      EXPECT_LT((r - fit_rotation_svd(cov[static_cast<std::size_t>(lane)])).cwiseAbs().maxCoeff(), 1e-10) << size;
+      EXPECT_LT((r - fit_rotation_svd(c)).cwiseAbs().maxCoeff(), 1e-10) << size;
     }
   }
 }
