@@ -22,6 +22,7 @@ arap_test(arap_mesh_tests
 arap_test(arap_solver_tests
   arap/anderson_test.cpp
   arap/cells_test.cpp
+  arap/coarse_test.cpp
   arap/constraints_test.cpp
   arap/factor_test.cpp
   arap/rotation_test.cpp

@@ -62,8 +62,13 @@ class Cells {
   void prepare_hessian();
   void hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const;
 
- private:
+  // Cell i's entries q = ring_begin(i) .. ring_end(i)-1: neighbour(q) = m and its term u_im (coarse.cpp).
+  int ring_begin(int i) const { return start_[static_cast<std::size_t>(i)]; }
+  int ring_end(int i) const { return start_[static_cast<std::size_t>(i) + 1]; }
+  int neighbour(int q) const { return neighbour_[static_cast<std::size_t>(q)]; }
   Vec4 term(int i, int q) const;  // u_im of entry q (of cell i), lane 3 zero
+
+ private:
   struct Neighbour {  // one neighbour while the terms are gathered in the constructor
     int m;
     double w;           // edge weight w_im (summed over the edge's triangles)

@@ -13,6 +13,7 @@
 #include "anderson.h"
 #include "arap/rotation.h"
 #include "cells.h"
+#include "coarse.h"
 #include "factor.h"
 #include "ordering.h"
 #include "rotation_batch.h"
@@ -56,6 +57,7 @@ const char* to_string(Acceleration a) {
     case Acceleration::none: return "none";
     case Acceleration::anderson: return "anderson";
     case Acceleration::newton: return "newton";
+    case Acceleration::two_level: return "two-level";
   }
   return "?";
 }
@@ -427,6 +429,9 @@ struct Solver::Impl {
   // close to ambiguous (two singular values summing to about 0), T_i would be unbounded; it is clamped to
   // at most 1 / min_stiffness times K0_i^-1, in the generalized sense.
   std::vector<Eigen::Matrix3d> rest_inv_sqrt;
+  std::vector<Eigen::Matrix3d> projected;  // T_i clamped to K0_i^-1: the coarse space's, PSD
+  std::unique_ptr<CoarseSpace> coarse;
+  int coarse_version = -1;  // the factorization its free set is from
 
   // f(i, S_i) for every cell i, S_i its covariance in the pose p; in parallel, by batches.
   template <class F>
@@ -473,7 +478,21 @@ struct Solver::Impl {
       eig.computeDirect(h * k * h);
       const Eigen::Matrix3d q = h * eig.eigenvectors();
       curvature[i] = q * eig.eigenvalues().cwiseMax(min_stiffness).cwiseInverse().asDiagonal() * q.transpose();
+      if (coarse) projected[i] = q * eig.eigenvalues().cwiseMax(1.0).cwiseInverse().asDiagonal() * q.transpose();
     });
+  }
+
+  // The two-level map's coarse space: its nodes once per mesh, its L_w part once per free set.
+  void coarse_setup() {
+    if (!coarse) {
+      coarse = std::make_unique<CoarseSpace>(rest, *cells, options.coarse_nodes, 3);
+      projected.resize(static_cast<std::size_t>(rest.vertex_count()));
+    }
+    if (coarse_version != factorizations) {
+      coarse->set_free(constrained, *cells);
+      coarse_version = factorizations;
+      coarse_age = -1;
+    }
   }
 
   // out = (L_w - B^T T B / kappa) v over the free rows (v and out zero at the constrained ones); L_w v
@@ -497,6 +516,44 @@ struct Solver::Impl {
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
       cells->hessian_rows(free_vertices.data() + begin, end - begin, v.data(), newton_n.data(), scale, out.data());
     });
+  }
+
+  // A_c at the current iterate (its rotations fitted). It is kept for coarse_refresh iterations, across
+  // solves: reassembled every iteration, armadillo took 13 / 19 iterations to 1e-2 / 1e-3; every 10, the
+  // same; every 30, 15 / 33; once, 15 / 35 with most coarse steps rejected (docs/PERFORMANCE.md).
+  static constexpr int coarse_refresh = 10;
+  int coarse_age = -1;  // iterations since the last assembly; -1: none for this free set
+  void coarse_assemble() {
+    newton_curvatures(current.data());
+    coarse->assemble(*cells, r.data(), projected.data(), cells->cells_per_term(), pool);
+    coarse_age = 0;
+  }
+
+  // The coarse half of the two-level map: from x (its rotations fitted, at `energy`) to
+  // x + P A_c^-1 P^T (b(x) - L_w x), the Galerkin Newton step in the coarse space, kept (its rotations
+  // fitted) if its energy is not higher; otherwise x and its rotations again.
+  void coarse_correct(double energy, SolveResult& result) {
+    if (coarse_age < 0 || coarse_age >= coarse_refresh) coarse_assemble();
+    ++coarse_age;
+    const std::size_t n = current.size();
+    Vec4Array &b = newton_r, &xz = newton_z, &lx = newton_ap, &x0 = newton_x;
+    for (Vec4Array* a : {&b, &xz, &lx}) a->resize(n);
+    x0 = current;
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      cells->right_hand_sides(free_vertices.data() + begin, end - begin, r.data(), coupling_start.data() + begin,
+                              coupling.data(), current.data(), b.data());
+    });
+    std::fill(xz.begin(), xz.end(), Vec4{});  // L_w over the free block: the held vertices' part is in b
+    each_free([&](std::size_t v) { xz[v] = current[v]; });
+    hessian_product(xz, lx, false);
+    each_free([&](std::size_t v) { b[v] -= lx[v]; });
+    if (!coarse->apply(b.data(), current.data(), pool)) return;
+    save_rotations();
+    if (local_step(current.data(), false) <= energy) return;
+    ++result.rejected_steps;
+    current = x0;
+    restore_rotations();
+    coarse_age = coarse_refresh;  // a stale A_c is the likely cause
   }
 
   // One Newton step from the current iterate (its rotations fitted) at `energy`: Steihaug's truncated CG in
@@ -711,6 +768,8 @@ Solver::Solver(const Mesh& rest, SolverOptions options) {
     throw Error(fmt::format("threads must be in 1..256 (got {})", options.threads));
   if (!(options.smoothness >= 0.0) || !std::isfinite(options.smoothness))
     throw Error(fmt::format("the smoothness must be a finite number >= 0 (got {})", options.smoothness));
+  if (options.coarse_nodes < 1 || options.coarse_nodes > 1024)
+    throw Error(fmt::format("the coarse space's nodes must be in 1..1024 (got {})", options.coarse_nodes));
   if (options.history < 1 || options.history > 50)
     throw Error(fmt::format("the Anderson history must be in 1..50 steps (got {})", options.history));
   impl_ = std::make_unique<Impl>(rest, options);
@@ -872,9 +931,11 @@ SolveResult Solver::solve(const Progress& progress) {
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
   const std::size_t nf = m.free_vertices.size();
   // Anderson's history lives for one solve: a new solve follows new targets or constraints.
-  // (Newton has no form for smooth rotations, whose rotations are unknowns of their own: Anderson there.)
-  const bool accelerate =
-      (o.acceleration == Acceleration::anderson || (o.acceleration == Acceleration::newton && m.smooth)) && nf > 0;
+  // (Newton and the two-level map have no form for smooth rotations, whose rotations are unknowns of their
+  // own: Anderson there.)
+  const bool accelerate = (o.acceleration == Acceleration::anderson || o.acceleration == Acceleration::two_level ||
+                           (o.acceleration == Acceleration::newton && m.smooth)) &&
+                          nf > 0;
   // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
   const bool joint = accelerate && m.smooth;
   Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
@@ -910,6 +971,13 @@ SolveResult Solver::solve(const Progress& progress) {
     return false;
   };
   const bool newton = o.acceleration == Acceleration::newton && !m.smooth && nf > 0;
+  const bool two_level = o.acceleration == Acceleration::two_level && !m.smooth && nf > 0;
+  if (two_level) {
+    t = Clock::now();
+    m.coarse_setup();
+    for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_ap}) a->assign(m.current.size(), Vec4{});
+    result.timings.accelerate_ms += ms_since(t);
+  }
   if (newton)
     for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_p, &m.newton_ap, &m.newton_delta, &m.newton_lg})
       a->assign(m.current.size(), Vec4{});
@@ -952,6 +1020,13 @@ SolveResult Solver::solve(const Progress& progress) {
       continue;
     }
     if (accelerate) m.gather_free(x);
+    // Inside the map that Anderson extrapolates: G(x) = LG(x + C(x)). (Every other iteration instead:
+    // armadillo 19 / 32 iterations to 1e-2 / 1e-3 against 13 / 19, bunny00 91 / 118 against 44 / 50.)
+    if (two_level) {
+      t = Clock::now();
+      m.coarse_correct(energy, result);
+      result.timings.accelerate_ms += ms_since(t);
+    }
     global_step();
     bool accelerated = false;
     if (accelerate) {

@@ -215,6 +215,64 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Newton,
                                            Case{"bar.obj", false, Energy::spokes},
                                            Case{"cow.off", true, Energy::spokes_and_rims}));
 
+class TwoLevel : public Accelerated {};
+
+TEST_P(TwoLevel, ReachesThePlainMinimumMonotonicallyInFewerIterationsThanAnderson) {
+  const Bent b = load();
+  const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, GetParam().energy));
+  const SolveResult two = solve(b, method(Acceleration::two_level, GetParam().energy));
+  ASSERT_TRUE(plain.converged && two.converged);
+  const double e_star = std::min({plain.energy.back(), anderson.energy.back(), two.energy.back()});
+  EXPECT_NEAR(two.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
+  ASSERT_EQ(two.energy.size(), static_cast<std::size_t>(two.iterations) + 1);
+  for (std::size_t k = 1; k < two.energy.size(); ++k) EXPECT_LE(two.energy[k], two.energy[k - 1]) << "iteration " << k;
+  EXPECT_EQ(two.linear_solves, two.iterations);  // the coarse step solves only the coarse system
+  // The coarse step corrects the slow, smooth part of the error that Anderson extrapolates slowly: a wrong
+  // coarse matrix is rejected by the safeguard and leaves Anderson's count.
+  const auto settle = [&](const SolveResult& r) {
+    for (std::size_t k = 0; k < r.energy.size(); ++k)
+      if (r.energy[k] <= e_star + 1e-3 * std::abs(e_star)) return static_cast<int>(k);
+    return -1;
+  };
+  EXPECT_LT(settle(two), settle(anderson));
+  EXPECT_GT(settle(two), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, TwoLevel,
+                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes},
+                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+
+TEST(TwoLevelMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  SolverOptions one = method(Acceleration::two_level, Energy::spokes_and_rims, 0, 25), two = one;
+  two.threads = 2;
+  const SolveResult a = solve(b, one), c = solve(b, two);
+  EXPECT_EQ(a.energy, c.energy);
+  EXPECT_EQ(a.rejected_steps, c.rejected_steps);
+  EXPECT_EQ(a.positions, c.positions);
+  Solver* solver = nullptr;
+  const SolveResult first = solve(b, method(Acceleration::two_level), &solver);
+  ASSERT_TRUE(first.converged);
+  const SolveResult again = solver->solve();
+  EXPECT_LE(again.iterations, 2);
+  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+}
+
+TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
+  const Bent b = bent(test::source_dir() / "assets/bar.obj");
+  SolverOptions o = method(Acceleration::two_level);
+  for (int nodes : {0, -3, 1025}) {
+    o.coarse_nodes = nodes;
+    EXPECT_THROW(Solver(b.mesh, o), Error) << nodes;
+  }
+  o.coarse_nodes = 1;  // one node: a single affine map, still a valid (small) coarse space
+  const SolveResult r = solve(b, o);
+  EXPECT_TRUE(r.converged);
+}
+
 TEST(NewtonMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   const Bent b = bent(test::source_dir() / "assets/cactus.obj");
   SolverOptions one = method(Acceleration::newton, Energy::spokes_and_rims, 0, 12), two = one;

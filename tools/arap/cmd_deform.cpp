@@ -25,11 +25,14 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
-                 fmt::format("none, anderson or newton (default {}): plain local-global iterations, Anderson-accelerated "
-                             "ones, or Newton steps in a trust region (the exact Hessian, CG preconditioned by the global step)",
+                 fmt::format("none, anderson, newton or two-level (default {}): plain local-global iterations, Anderson-accelerated "
+                             "ones, Newton steps in a trust region (the exact Hessian, CG preconditioned by the global step), or "
+                             "Anderson over local-global steps that each follow a coarse Newton correction (linear blend skinning)",
                              to_string(o.acceleration)))
-      ->check(CLI::IsMember({"none", "anderson", "newton"}));
+      ->check(CLI::IsMember({"none", "anderson", "newton", "two-level"}));
   cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from")->check(CLI::Range(1, 50));
+  cmd.add_option("--coarse-nodes", o.coarse_nodes, fmt::format("two-level: the coarse space's nodes (default {})", o.coarse_nodes))
+      ->check(CLI::Range(1, 1024));
 }
 
 void add_solver_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
@@ -56,6 +59,7 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"threads", o.threads},
           {"acceleration", to_string(o.acceleration)},
           {"history", o.history},
+          {"coarse_nodes", o.coarse_nodes},
           {"smoothness", o.smoothness},
           {"iterations", r.iterations},
           {"rejected_steps", r.rejected_steps},

@@ -38,8 +38,15 @@ enum class Acceleration {
   // (their first iterate is the local-global step), and the local-global step replaces a step that would
   // raise the energy. For spokes and spokes-and-rims; smooth rotations use Anderson.
   newton,
+  // Anderson acceleration of the two-level map: each iteration first moves the pose by a Galerkin Newton
+  // step in a coarse space (linear blend skinning over SolverOptions::coarse_nodes nodes, an affine map
+  // each, on the Hessian with each cell's curvature projected to keep it convex), kept if it lowers the
+  // energy, then takes the local-global step. Two local steps per iteration. For spokes and
+  // spokes-and-rims; smooth rotations use Anderson.
+  two_level,
 };
-inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton};
+inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
+                                                 Acceleration::two_level};
 const char* to_string(Acceleration a);
 bool parse_acceleration(const std::string& text, Acceleration& out);
 
@@ -57,6 +64,7 @@ struct SolverOptions {
   // history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
   Acceleration acceleration = Acceleration::anderson;
   int history = 5;
+  int coarse_nodes = 64;  // two_level: the coarse space's nodes (1..1024)
   double smoothness = 0.02;  // alpha of Energy::smooth_rotations (CGAL's example value); >= 0
 };
 
@@ -65,7 +73,9 @@ struct SolveTimings {
   double local_ms = 0;       // covariances, rotation fits and energy, summed over the iterations
   double rhs_ms = 0;         // right-hand sides
   double solve_ms = 0;       // back-substitution
-  double accelerate_ms = 0;  // Anderson's least squares and extrapolation; Newton's Hessian products and CG
+  // Anderson's least squares and extrapolation; Newton's Hessian products and CG; the two-level map's
+  // coarse space (its setup, assemblies and corrections, their local steps included)
+  double accelerate_ms = 0;
   double total_ms = 0;       // the whole solve() call
 };
 
@@ -74,7 +84,9 @@ struct SolveResult {
   int iterations = 0;
   std::vector<double> energy;  // E_0 (the initial guess), then after each iteration (one local step and one solve)
   bool converged = false;
-  int rejected_steps = 0;  // Anderson or Newton steps the safeguard replaced by the plain step (one more local step each)
+  // Anderson or Newton steps the safeguard replaced by the plain step (one more local step each), and
+  // coarse corrections it dropped (two_level)
+  int rejected_steps = 0;
   int linear_solves = 0;   // back-substitutions: one per plain or Anderson iteration, 1 + the CG steps per Newton step
   SolveTimings timings;
 };
