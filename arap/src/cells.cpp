@@ -214,6 +214,19 @@ ARAP_SIMD_CLONES void gather_hessian_rows(const int* rows, std::size_t count, co
   }
 }
 
+// out_i = sum_q w_q (v_i - v_m): L_w v over the rows.
+ARAP_SIMD_CLONES void gather_laplacian_rows(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                            const double* weight, const Vec4* v, Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    const Vec4 vi = v[i];
+    Vec4 lv = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) lv += weight[q] * (vi - v[neighbour[q]]);
+    lv[3] = 0.0;
+    out[i] = lv;
+  }
+}
+
 }  // namespace
 
 // u_im of entry q (cell i): spokes w_im (p_m - p_i), spokes and rims the stored vector.
@@ -249,6 +262,10 @@ void Cells::prepare_hessian() {
 void Cells::hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const {
   gather_hessian_rows(rows, count, start_.data(), neighbour_.data(), edge_w_.data(), reverse_u_.data(), own_u_.data(), n, v,
                       scale, out);
+}
+
+void Cells::laplacian_rows(const int* rows, std::size_t count, const Vec4* v, Vec4* out) const {
+  gather_laplacian_rows(rows, count, start_.data(), neighbour_.data(), edge_w_.data(), v, out);
 }
 
 void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {

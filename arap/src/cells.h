@@ -61,6 +61,8 @@ class Cells {
   // N_c = R_c [t_c]x for the cells' t_c: the adjoint, gathered over i's ring (no two rows conflict).
   void prepare_hessian();
   void hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const;
+  // out_i = (L_w v)_i alone, after prepare_hessian().
+  void laplacian_rows(const int* rows, std::size_t count, const Vec4* v, Vec4* out) const;
 
   // Cell i's entries q = ring_begin(i) .. ring_end(i)-1: neighbour(q) = m and its term u_im (coarse.cpp).
   int ring_begin(int i) const { return start_[static_cast<std::size_t>(i)]; }

@@ -65,8 +65,15 @@ CoarseSpace::CoarseSpace(const Mesh& rest, const Cells& cells, int nodes, int pe
   }
   nodes_ = static_cast<int>(seeds.size());
   seeds_ = seeds;
-  // The `per_vertex` nearest nodes of each vertex: Dijkstra from all nodes at once, each vertex settled
-  // once per node, at most per_vertex times.
+  double area = 0.0;
+  for (int f = 0; f < rest.triangle_count(); ++f)
+    area += 0.5 * (pos(rest.triangles(f, 1)) - pos(rest.triangles(f, 0))).cross(pos(rest.triangles(f, 2)) - pos(rest.triangles(f, 0))).norm();
+  const double spacing = std::max(std::sqrt(area / std::max(static_cast<int>(seeds.size()), 1)), 1e-300);
+  spacing_ = spacing;
+  const double band = band_spacings * spacing;
+  // The `per_vertex` nearest nodes of each vertex within the band beyond its nearest (dist, from the
+  // sampling): Dijkstra from all nodes at once, each vertex settled once per node, at most per_vertex times,
+  // and no wave carried past the band.
   const int k_max = std::max(1, per_vertex);
   std::vector<int> count(static_cast<std::size_t>(n), 0);
   std::vector<std::pair<int, double>> hits(static_cast<std::size_t>(n) * static_cast<std::size_t>(k_max));
@@ -85,15 +92,11 @@ CoarseSpace::CoarseSpace(const Mesh& rest, const Cells& cells, int nodes, int pe
     hits[static_cast<std::size_t>(v) * k_max + count[static_cast<std::size_t>(v)]++] = {s, d};
     for (int q = cells.ring_begin(v); q < cells.ring_end(v); ++q) {
       const int m = cells.neighbour(q);
-      if (count[static_cast<std::size_t>(m)] < k_max && !has(m, s)) waves.push({d + length[static_cast<std::size_t>(q)], m, s});
+      const double nd = d + length[static_cast<std::size_t>(q)];
+      if (nd < dist[static_cast<std::size_t>(m)] + band && count[static_cast<std::size_t>(m)] < k_max && !has(m, s))
+        waves.push({nd, m, s});
     }
   }
-  double area = 0.0;
-  for (int f = 0; f < rest.triangle_count(); ++f)
-    area += 0.5 * (pos(rest.triangles(f, 1)) - pos(rest.triangles(f, 0))).cross(pos(rest.triangles(f, 2)) - pos(rest.triangles(f, 0))).norm();
-  const double spacing = std::max(std::sqrt(area / std::max(nodes_, 1)), 1e-300);
-  spacing_ = spacing;
-  const double band = band_spacings * spacing;
   weight_start_.assign(static_cast<std::size_t>(n) + 1, 0);
   for (int v = 0; v < n; ++v) {
     const int c = count[static_cast<std::size_t>(v)];

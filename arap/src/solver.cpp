@@ -545,14 +545,15 @@ struct Solver::Impl {
     });
     std::fill(xz.begin(), xz.end(), Vec4{});  // L_w over the free block: the held vertices' part is in b
     each_free([&](std::size_t v) { xz[v] = current[v]; });
-    hessian_product(xz, lx, false);
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      cells->laplacian_rows(free_vertices.data() + begin, end - begin, xz.data(), lx.data());
+    });
     each_free([&](std::size_t v) { b[v] -= lx[v]; });
     if (!coarse->apply(b.data(), current.data(), pool)) return;
-    save_rotations();
     if (local_step(current.data(), false) <= energy) return;
-    ++result.rejected_steps;
+    ++result.rejected_steps;  // (rare: the rotations of x are fitted again rather than kept for it)
     current = x0;
-    restore_rotations();
+    local_step(current.data(), false);
     coarse_age = coarse_refresh;  // a stale A_c is the likely cause
   }
 
@@ -718,6 +719,8 @@ struct Solver::Impl {
         n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
     ++factorizations;
     if (!factor.compute(l, options.threads, &pool)) diagnose_failure(l);
+    // The two-level map's coarse space is precomputation too, like the factor (docs/PERFORMANCE.md).
+    if (options.acceleration == Acceleration::two_level && !smooth) coarse_setup();
     factor_ms = ms_since(t0);
   }
 
