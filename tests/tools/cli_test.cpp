@@ -345,12 +345,13 @@ TEST(Cli, BenchSettleComparesTheMethodsAgainstOneEStar) {
   const Result r = run("bench --settle cow --threads 1 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto rows = nlohmann::json::parse(r.out.substr(r.out.find('{')))["rows"];
-  ASSERT_EQ(rows.size(), 3u);
+  ASSERT_EQ(rows.size(), 4u);
   EXPECT_EQ(rows[0]["acceleration"], "none");
   EXPECT_EQ(rows[1]["acceleration"], "anderson");
   EXPECT_EQ(rows[2]["acceleration"], "newton");
-  const double e_star = std::min({rows[0]["final_energy"].get<double>(), rows[1]["final_energy"].get<double>(),
-                                  rows[2]["final_energy"].get<double>()});
+  EXPECT_EQ(rows[3]["acceleration"], "two-level");
+  double e_star = rows[0]["final_energy"].get<double>();
+  for (const auto& row : rows) e_star = std::min(e_star, row["final_energy"].get<double>());
   for (const auto& row : rows) {
     EXPECT_EQ(row["ms"].size(), row["energy"].size());
     EXPECT_EQ(row["vertices"], 2904);
