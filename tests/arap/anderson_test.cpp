@@ -261,6 +261,28 @@ TEST(TwoLevelMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
 }
 
+TEST(TwoLevelMethod, SettlesArmadilloInAFewIterationsAndStaysMonotoneWhenTheTargetSwings) {
+  // Anderson takes 41 iterations to 1e-3 of E*; with the coarse step 19 (6 steps dropped over the solve
+  // to 1e-12), and 25 when A_c is never reassembled (104 dropped). Then the target swings to the other side: the first iterations of
+  // that solve use the last solve's A_c, whose steps the safeguard must drop where they raise the energy.
+  Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
+  Solver* solver = nullptr;
+  const SolveResult first = solve(b, method(Acceleration::two_level), &solver);
+  ASSERT_TRUE(first.converged);
+  const double e_star = first.energy.back();
+  const auto settled = std::find_if(first.energy.begin(), first.energy.end(), [&](double e) { return e <= e_star * (1 + 1e-3); });
+  EXPECT_LE(settled - first.energy.begin(), 22);
+  EXPECT_LE(first.rejected_steps, 30);
+  const double diagonal = (b.mesh.positions.colwise().maxCoeff() - b.mesh.positions.colwise().minCoeff()).norm();
+  for (Eigen::Index h = 0; h < b.targets.rows(); ++h) b.targets(h, 0) -= 0.5 * diagonal;
+  solver->set_targets(b.targets);
+  const SolveResult swing = solver->solve();
+  ASSERT_TRUE(swing.converged);
+  for (std::size_t k = 1; k < swing.energy.size(); ++k) EXPECT_LE(swing.energy[k], swing.energy[k - 1]) << "iteration " << k;
+  const SolveResult plain = solve(b, method(Acceleration::anderson));
+  EXPECT_NEAR(swing.energy.back(), plain.energy.back(), 1e-8 * plain.energy.back());
+}
+
 TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
   const Bent b = bent(test::source_dir() / "assets/bar.obj");
   SolverOptions o = method(Acceleration::two_level);
