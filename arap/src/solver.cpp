@@ -519,8 +519,9 @@ struct Solver::Impl {
   }
 
   // A_c at the current iterate (its rotations fitted). It is kept for coarse_refresh iterations, across
-  // solves: reassembled every iteration, armadillo took 13 / 19 iterations to 1e-2 / 1e-3; every 10, the
-  // same; every 30, 15 / 33; once, 15 / 35 with most coarse steps rejected (docs/PERFORMANCE.md).
+  // solves: with 256 nodes, reassembled every iteration, armadillo took 13 / 19 iterations to 1e-2 / 1e-3;
+  // every 10, the same; every 30, 15 / 33; once, 15 / 35 with most coarse steps rejected
+  // (docs/PERFORMANCE.md).
   static constexpr int coarse_refresh = 10;
   int coarse_age = -1;  // iterations since the last assembly; -1: none for this free set
   void coarse_assemble() {
