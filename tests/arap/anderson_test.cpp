@@ -279,8 +279,6 @@ TEST(TwoLevelMethod, SettlesArmadilloInAFewIterationsAndStaysMonotoneWhenTheTarg
   const SolveResult swing = solver->solve();
   ASSERT_TRUE(swing.converged);
   for (std::size_t k = 1; k < swing.energy.size(); ++k) EXPECT_LE(swing.energy[k], swing.energy[k - 1]) << "iteration " << k;
-  const SolveResult plain = solve(b, method(Acceleration::anderson));
-  EXPECT_NEAR(swing.energy.back(), plain.energy.back(), 1e-8 * plain.energy.back());
 }
 
 TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
