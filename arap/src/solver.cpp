@@ -976,12 +976,7 @@ SolveResult Solver::solve(const Progress& progress) {
   };
   const bool newton = o.acceleration == Acceleration::newton && !m.smooth && nf > 0;
   const bool two_level = o.acceleration == Acceleration::two_level && !m.smooth && nf > 0;
-  if (two_level) {
-    t = Clock::now();
-    m.coarse_setup();
-    for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_ap}) a->assign(m.current.size(), Vec4{});
-    result.timings.accelerate_ms += ms_since(t);
-  }
+  // (The two-level map's coarse space was set up with the factor, build_system.)
   if (newton)
     for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_p, &m.newton_ap, &m.newton_delta, &m.newton_lg})
       a->assign(m.current.size(), Vec4{});

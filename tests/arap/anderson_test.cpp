@@ -93,6 +93,41 @@ SolverOptions method(Acceleration a, Energy e = Energy::spokes_and_rims, double 
   return o;
 }
 
+// The first iteration whose energy is within eps of e_star (relative), or -1.
+int settle_at(const SolveResult& r, double e_star, double eps = 1e-3) {
+  for (std::size_t k = 0; k < r.energy.size(); ++k)
+    if (r.energy[k] <= e_star + eps * std::abs(e_star)) return static_cast<int>(k);
+  return -1;
+}
+
+// One entry per iteration, each no higher than the one before (the safeguards' promise).
+void expect_monotone(const SolveResult& r) {
+  ASSERT_EQ(r.energy.size(), static_cast<std::size_t>(r.iterations) + 1);
+  for (std::size_t k = 1; k < r.energy.size(); ++k) EXPECT_LE(r.energy[k], r.energy[k - 1]) << "iteration " << k;
+}
+
+// The same iterates on one and two threads, for `iterations` iterations.
+void expect_same_on_two_threads(const Bent& b, Acceleration a, int iterations) {
+  SolverOptions one = method(a, Energy::spokes_and_rims, 0, iterations), two = one;
+  two.threads = 2;
+  const SolveResult x = solve(b, one), y = solve(b, two);
+  EXPECT_EQ(x.energy, y.energy);
+  EXPECT_EQ(x.rejected_steps, y.rejected_steps);
+  EXPECT_EQ(x.linear_solves, y.linear_solves);
+  EXPECT_EQ(x.positions, y.positions);
+}
+
+// A second solve from the converged pose stays there.
+void expect_warm_start_stays(const Bent& b, Acceleration a) {
+  Solver* solver = nullptr;
+  const SolveResult first = solve(b, method(a), &solver);
+  ASSERT_TRUE(first.converged);
+  const SolveResult again = solver->solve();
+  EXPECT_TRUE(again.converged);
+  EXPECT_LE(again.iterations, 2);
+  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+}
+
 struct Case {
   const char* file;
   bool external;
@@ -118,18 +153,11 @@ TEST_P(Accelerated, ReachesThePlainFixedPointMonotonicallyAndSooner) {
   ASSERT_TRUE(plain.converged && fast.converged);
   const double e_star = std::min(plain.energy.back(), fast.energy.back());
   EXPECT_NEAR(fast.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  // One entry per iteration, each no higher than the one before (the safeguard's promise).
-  ASSERT_EQ(fast.energy.size(), static_cast<std::size_t>(fast.iterations) + 1);
-  for (std::size_t k = 1; k < fast.energy.size(); ++k) EXPECT_LE(fast.energy[k], fast.energy[k - 1]) << "iteration " << k;
+  expect_monotone(fast);
   EXPECT_LE(fast.rejected_steps, fast.iterations);
   // Within 1e-3 of E* in fewer iterations than the plain method.
-  const auto settle = [&](const SolveResult& r) {
-    for (std::size_t k = 0; k < r.energy.size(); ++k)
-      if (r.energy[k] <= e_star + 1e-3 * std::abs(e_star)) return static_cast<int>(k);
-    return -1;
-  };
-  EXPECT_LT(settle(fast), settle(plain));
-  EXPECT_GT(settle(fast), 0);
+  EXPECT_LT(settle_at(fast, e_star), settle_at(plain, e_star));
+  EXPECT_GT(settle_at(fast, e_star), 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, Accelerated,
@@ -139,24 +167,11 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Accelerated,
                                            Case{"cow.off", true, Energy::spokes_and_rims}));
 
 TEST(Accelerated, ThreadsGiveTheSameIterates) {
-  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
-  SolverOptions one = method(Acceleration::anderson, Energy::spokes_and_rims, 0, 40), two = one;
-  two.threads = 2;
-  const SolveResult a = solve(b, one), c = solve(b, two);
-  EXPECT_EQ(a.energy, c.energy);
-  EXPECT_EQ(a.rejected_steps, c.rejected_steps);
-  EXPECT_EQ(a.positions, c.positions);
+  expect_same_on_two_threads(bent(test::source_dir() / "assets/cactus.obj"), Acceleration::anderson, 40);
 }
 
 TEST(Accelerated, AWarmStartAtTheSolutionStaysThere) {
-  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
-  Solver* solver = nullptr;
-  const SolveResult first = solve(b, method(Acceleration::anderson), &solver);
-  ASSERT_TRUE(first.converged);
-  const SolveResult again = solver->solve();
-  EXPECT_TRUE(again.converged);
-  EXPECT_LE(again.iterations, 2);
-  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+  expect_warm_start_stays(bent(test::source_dir() / "assets/cactus.obj"), Acceleration::anderson);
 }
 
 TEST(Accelerated, BacksOffAfterARejectionOnBunny00) {
@@ -197,8 +212,7 @@ TEST_P(Newton, ReachesThePlainMinimumMonotonicallyInFewSteps) {
   ASSERT_TRUE(plain.converged && newton.converged);
   const double e_star = std::min(plain.energy.back(), newton.energy.back());
   EXPECT_NEAR(newton.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  ASSERT_EQ(newton.energy.size(), static_cast<std::size_t>(newton.iterations) + 1);
-  for (std::size_t k = 1; k < newton.energy.size(); ++k) EXPECT_LE(newton.energy[k], newton.energy[k - 1]) << "step " << k;
+  expect_monotone(newton);
   // To a relative change of 1e-12 in a few steps: the local-global iteration converges linearly and needs
   // hundreds; a Newton step with a wrong Hessian falls back to it.
   EXPECT_LE(newton.iterations, 30);
@@ -225,18 +239,12 @@ TEST_P(TwoLevel, ReachesThePlainMinimumMonotonicallyInFewerIterationsThanAnderso
   ASSERT_TRUE(plain.converged && two.converged);
   const double e_star = std::min({plain.energy.back(), anderson.energy.back(), two.energy.back()});
   EXPECT_NEAR(two.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  ASSERT_EQ(two.energy.size(), static_cast<std::size_t>(two.iterations) + 1);
-  for (std::size_t k = 1; k < two.energy.size(); ++k) EXPECT_LE(two.energy[k], two.energy[k - 1]) << "iteration " << k;
+  expect_monotone(two);
   EXPECT_EQ(two.linear_solves, two.iterations);  // the coarse step solves only the coarse system
   // The coarse step corrects the slow, smooth part of the error that Anderson extrapolates slowly: a wrong
   // coarse matrix is rejected by the safeguard and leaves Anderson's count.
-  const auto settle = [&](const SolveResult& r) {
-    for (std::size_t k = 0; k < r.energy.size(); ++k)
-      if (r.energy[k] <= e_star + 1e-3 * std::abs(e_star)) return static_cast<int>(k);
-    return -1;
-  };
-  EXPECT_LT(settle(two), settle(anderson));
-  EXPECT_GT(settle(two), 0);
+  EXPECT_LT(settle_at(two, e_star), settle_at(anderson, e_star));
+  EXPECT_GT(settle_at(two, e_star), 0);
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, TwoLevel,
@@ -247,18 +255,8 @@ INSTANTIATE_TEST_SUITE_P(Meshes, TwoLevel,
 
 TEST(TwoLevelMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   const Bent b = bent(test::source_dir() / "assets/cactus.obj");
-  SolverOptions one = method(Acceleration::two_level, Energy::spokes_and_rims, 0, 25), two = one;
-  two.threads = 2;
-  const SolveResult a = solve(b, one), c = solve(b, two);
-  EXPECT_EQ(a.energy, c.energy);
-  EXPECT_EQ(a.rejected_steps, c.rejected_steps);
-  EXPECT_EQ(a.positions, c.positions);
-  Solver* solver = nullptr;
-  const SolveResult first = solve(b, method(Acceleration::two_level), &solver);
-  ASSERT_TRUE(first.converged);
-  const SolveResult again = solver->solve();
-  EXPECT_LE(again.iterations, 2);
-  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+  expect_same_on_two_threads(b, Acceleration::two_level, 25);
+  expect_warm_start_stays(b, Acceleration::two_level);
 }
 
 TEST(TwoLevelMethod, SettlesArmadilloInAFewIterationsAndStaysMonotoneWhenTheTargetSwings) {
@@ -270,15 +268,14 @@ TEST(TwoLevelMethod, SettlesArmadilloInAFewIterationsAndStaysMonotoneWhenTheTarg
   const SolveResult first = solve(b, method(Acceleration::two_level), &solver);
   ASSERT_TRUE(first.converged);
   const double e_star = first.energy.back();
-  const auto settled = std::find_if(first.energy.begin(), first.energy.end(), [&](double e) { return e <= e_star * (1 + 1e-3); });
-  EXPECT_LE(settled - first.energy.begin(), 22);
+  EXPECT_LE(settle_at(first, e_star), 22);
   EXPECT_LE(first.rejected_steps, 30);
   const double diagonal = (b.mesh.positions.colwise().maxCoeff() - b.mesh.positions.colwise().minCoeff()).norm();
   for (Eigen::Index h = 0; h < b.targets.rows(); ++h) b.targets(h, 0) -= 0.5 * diagonal;
   solver->set_targets(b.targets);
   const SolveResult swing = solver->solve();
   ASSERT_TRUE(swing.converged);
-  for (std::size_t k = 1; k < swing.energy.size(); ++k) EXPECT_LE(swing.energy[k], swing.energy[k - 1]) << "iteration " << k;
+  expect_monotone(swing);
 }
 
 TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
@@ -295,18 +292,8 @@ TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
 
 TEST(NewtonMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   const Bent b = bent(test::source_dir() / "assets/cactus.obj");
-  SolverOptions one = method(Acceleration::newton, Energy::spokes_and_rims, 0, 12), two = one;
-  two.threads = 2;
-  const SolveResult a = solve(b, one), c = solve(b, two);
-  EXPECT_EQ(a.energy, c.energy);
-  EXPECT_EQ(a.linear_solves, c.linear_solves);
-  EXPECT_EQ(a.positions, c.positions);
-  Solver* solver = nullptr;
-  const SolveResult first = solve(b, method(Acceleration::newton), &solver);
-  ASSERT_TRUE(first.converged);
-  const SolveResult again = solver->solve();
-  EXPECT_LE(again.iterations, 2);
-  EXPECT_NEAR(again.energy.back(), first.energy.back(), 1e-10 * first.energy.back());
+  expect_same_on_two_threads(b, Acceleration::newton, 12);
+  expect_warm_start_stays(b, Acceleration::newton);
 }
 
 TEST(NewtonMethod, SmoothRotationsUseAnderson) {
