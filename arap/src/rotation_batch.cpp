@@ -178,6 +178,31 @@ ARAP_SIMD_CLONES void store_rotations(const RotationBatch& batch, int count, flo
   }
 }
 
+ARAP_SIMD_CLONES void rotation_responses(const RotationBatch& batch, int count, const Rotation* r, const double* t, Rotation* n) {
+#pragma omp simd
+  for (int lane = 0; lane < count; ++lane) {
+    const double* q = r[lane].c;  // R(row, col) = q[3 col + row]
+    const auto ds = [&](int row, int col) { return batch.s[3 * row + col][lane]; };
+    // a = vee(R^T dS^T - dS R), the first-order turn of the best rotation's axis.
+    double ax = 0, ay = 0, az = 0;
+    for (int k = 0; k < 3; ++k) {
+      ax += q[6 + k] * ds(1, k) - q[3 + k] * ds(2, k);
+      ay += q[k] * ds(2, k) - q[6 + k] * ds(0, k);
+      az += q[3 + k] * ds(0, k) - q[k] * ds(1, k);
+    }
+    const double* c = t + 9 * lane;  // T, symmetric
+    const double tx = c[0] * ax + c[3] * ay + c[6] * az;
+    const double ty = c[1] * ax + c[4] * ay + c[7] * az;
+    const double tz = c[2] * ax + c[5] * ay + c[8] * az;
+    double* out = n[lane].c;  // N = R [t]x, column by column
+    for (int k = 0; k < 3; ++k) {
+      out[k] = q[3 + k] * tz - q[6 + k] * ty;
+      out[3 + k] = q[6 + k] * tx - q[k] * tz;
+      out[6 + k] = q[k] * ty - q[3 + k] * tx;
+    }
+  }
+}
+
 void stream_rotations(const Rotation* fitted, int count, Rotation* out) {
   if (count < RotationBatch::size) {
     std::copy_n(fitted, count, out);

@@ -38,6 +38,10 @@ void load_quaternions(const float* last, const float* before, RotationBatch& bat
 // Lanes [0, count) of a fitted batch: its quaternions over `quaternions`, its rotations to r[0 .. count-1]
 // and tr(R S) to traces. Lanes the batch did not accept are written too (the caller refits them).
 void store_rotations(const RotationBatch& batch, int count, float* quaternions, Rotation* r, double* traces);
+// Newton's Hessian product, lanes [0, count) of a batch holding the covariances dS of a direction:
+// N = R [T a]x with a = vee(R^T dS^T - dS R), from each cell's rotation r[lane] and curvature T
+// (t + 9 lane, column-major).
+void rotation_responses(const RotationBatch& batch, int count, const Rotation* r, const double* t, Rotation* n);
 // Copies a batch's rotations out past the caches when it is whole (the local step writes 72 bytes per
 // cell that the right-hand side reads only after all of them, so reading the lines in before writing
 // them is wasted traffic): `out` must start on a cache line. A thread calls stream_fence before others

@@ -436,6 +436,14 @@ struct Solver::Impl {
   // f(i, S_i) for every cell i, S_i its covariance in the pose p; in parallel, by batches.
   template <class F>
   void for_each_covariance(const Vec4* p, const F& f) {
+    for_each_covariance_batch(p, [&](std::size_t first, int count, const RotationBatch& batch) {
+      for (int lane = 0; lane < count; ++lane) f(first + static_cast<std::size_t>(lane), covariance(batch, lane));
+    });
+  }
+
+  // f(first, count, batch) for every batch of cells, its covariances in the pose p; in parallel.
+  template <class F>
+  void for_each_covariance_batch(const Vec4* p, const F& f) {
     const auto n = static_cast<std::size_t>(rest.vertex_count());
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
@@ -444,7 +452,7 @@ struct Solver::Impl {
         const std::size_t first = index * RotationBatch::size;
         const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
         cells->covariances(static_cast<int>(first), count, p, batch, sq);
-        for (int lane = 0; lane < count; ++lane) f(first + static_cast<std::size_t>(lane), covariance(batch, lane));
+        f(first, count, batch);
       }
     });
   }
@@ -503,14 +511,8 @@ struct Solver::Impl {
     if (!rotations)
       std::fill(newton_n.begin(), newton_n.end(), Rotation{});
     else
-      for_each_covariance(v.data(), [&](std::size_t i, const Eigen::Matrix3d& ds) {
-        const auto rot = rotation_of(static_cast<int>(i));
-        const Eigen::Matrix3d m = rot.transpose() * ds.transpose();                         // R^T dS^T
-        const Eigen::Vector3d a(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1));  // vee(m - m^T)
-        const Eigen::Vector3d t = curvature[i] * a;
-        Eigen::Matrix3d cross;
-        cross << 0, -t.z(), t.y(), t.z(), 0, -t.x(), -t.y(), t.x(), 0;
-        Eigen::Map<Eigen::Matrix3d>(newton_n[i].c) = rot * cross;
+      for_each_covariance_batch(v.data(), [&](std::size_t first, int count, const RotationBatch& batch) {
+        rotation_responses(batch, count, r.data() + first, curvature[first].data(), newton_n.data() + first);
       });
     const double scale = rotations ? 1.0 / cells->cells_per_term() : 0.0;
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
@@ -624,6 +626,12 @@ struct Solver::Impl {
     const double rho = predicted > 0 ? actual / predicted : -1.0;
     if (rho < 0.25) radius = 0.25 * std::sqrt(dmd);
     else if (rho > 0.75 && boundary) radius *= 2.0;
+    // A step that raised the energy is halved once before the local-global point is taken: the model is
+    // better nearer x (the editor's drag on armadillo: 17 steps to 2,498.968 rather than to 2,499.117).
+    if (!(next <= energy)) {
+      each_free([&](std::size_t v) { current[v] = x0[v] + 0.5 * delta[v]; });
+      next = local_step(current.data(), false);
+    }
     if (!(next <= energy)) {  // the safeguard: the local-global point, which cannot raise the energy
       current = lg;
       next = local_step(current.data(), false);
