@@ -58,6 +58,7 @@ const char* to_string(Acceleration a) {
     case Acceleration::anderson: return "anderson";
     case Acceleration::newton: return "newton";
     case Acceleration::two_level: return "two-level";
+    case Acceleration::hybrid: return "hybrid";
   }
   return "?";
 }
@@ -646,6 +647,19 @@ struct Solver::Impl {
     return next;
   }
 
+  // |current - previous|_L over the free rows (`previous` as gather_free gives it): the hybrid's first
+  // trust radius, the length of the last step that Anderson took.
+  double l_distance(const Eigen::VectorXd& previous) {
+    newton_setup();
+    Vec4Array &z = newton_z, &lz = newton_r;
+    std::fill(z.begin(), z.end(), Vec4{});
+    for (std::size_t k = 0; k < free_vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c)
+        z[free_vertices[k]][c] = current[free_vertices[k]][c] - previous[3 * static_cast<Eigen::Index>(k) + c];
+    hessian_product(z, lz, false);
+    return std::sqrt(std::max(0.0, dot(lz, z)));
+  }
+
   // The right-hand side replaces the free vertices' positions (the local step has used them), and the
   // solve replaces it with the new positions.
   void global_step(SolveTimings& timings, int& solves) {
@@ -946,7 +960,7 @@ SolveResult Solver::solve(const Progress& progress) {
   // (Newton and the two-level map have no form for smooth rotations, whose rotations are unknowns of their
   // own: Anderson there.)
   const bool accelerate = (o.acceleration == Acceleration::anderson || o.acceleration == Acceleration::two_level ||
-                           (o.acceleration == Acceleration::newton && m.smooth)) &&
+                           o.acceleration == Acceleration::hybrid || (o.acceleration == Acceleration::newton && m.smooth)) &&
                           nf > 0;
   // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
   const bool joint = accelerate && m.smooth;
@@ -982,14 +996,35 @@ SolveResult Solver::solve(const Progress& progress) {
     --skip;
     return false;
   };
-  const bool newton = o.acceleration == Acceleration::newton && !m.smooth && nf > 0;
   const bool two_level = o.acceleration == Acceleration::two_level && !m.smooth && nf > 0;
+  const bool hybrid = o.acceleration == Acceleration::hybrid && !m.smooth && nf > 0;
   // (The two-level map's coarse space was set up with the factor, build_system.)
-  if (newton)
+  bool newton = false;
+  const auto start_newton = [&] {
+    newton = true;
     for (Vec4Array* a : {&m.newton_x, &m.newton_z, &m.newton_r, &m.newton_p, &m.newton_ap, &m.newton_delta, &m.newton_lg})
       a->assign(m.current.size(), Vec4{});
+  };
+  if (o.acceleration == Acceleration::newton && !m.smooth && nf > 0) start_newton();
+  // The hybrid's switch: Anderson creeps when the last `window` iterations lowered the energy by more than
+  // `creep` times the `window` before them (0.98 per iteration), and the tolerance is further than ten such
+  // windows away. With 0.5 instead, camel and armadillo from rest switched too soon (60.8 and 256 ms to
+  // 1e-3 against Anderson's 36 and 150; docs/PERFORMANCE.md).
+  constexpr int window = 5;
+  constexpr double creep = 0.9;
+  const auto creeping = [&] {
+    const auto k = result.energy.size() - 1;
+    if (k < static_cast<std::size_t>(2 * window)) return false;
+    const double* e = result.energy.data();
+    const double now = e[k - window] - e[k], before = e[k - 2 * window] - e[k - window];
+    return now > creep * before && now * creep < before && now > 10.0 * window * o.tolerance * std::abs(e[k]);
+  };
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
+    if (hybrid && !newton && creeping()) {
+      start_newton();
+      radius = m.l_distance(x);
+    }
     // Newton's first step is the local-global one (below): from a new target far away the quadratic model
     // is poor, and a radius grown on that step overshot (armadillo: three rejected steps, none without).
     if (newton && result.iterations > 0) {

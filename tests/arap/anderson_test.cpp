@@ -304,6 +304,89 @@ TEST(NewtonMethod, SmoothRotationsUseAnderson) {
   EXPECT_EQ(newton.linear_solves, newton.iterations);
 }
 
+class Hybrid : public Accelerated {};
+
+// The iterations before a and b first differ.
+int common_prefix(const SolveResult& a, const SolveResult& b) {
+  const std::size_t n = std::min(a.energy.size(), b.energy.size());
+  std::size_t k = 0;
+  while (k < n && a.energy[k] == b.energy[k]) ++k;
+  return static_cast<int>(k) - 1;
+}
+
+TEST_P(Hybrid, ReachesTheMinimumMonotonicallyAlongAndersonsIterates) {
+  const Bent b = load();
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, GetParam().energy));
+  const SolveResult hybrid = solve(b, method(Acceleration::hybrid, GetParam().energy));
+  ASSERT_TRUE(anderson.converged && hybrid.converged);
+  const double e_star = std::min(anderson.energy.back(), hybrid.energy.back());
+  EXPECT_NEAR(hybrid.energy.back(), anderson.energy.back(), 1e-8 * std::abs(e_star));
+  expect_monotone(hybrid);
+  // Anderson's iterates exactly for at least the two windows of 5 that the switch compares (on the small
+  // meshes Anderson never creeps, and they are all Anderson's), and never more iterations.
+  EXPECT_GE(common_prefix(anderson, hybrid), 10);
+  EXPECT_LE(hybrid.iterations, anderson.iterations);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Hybrid,
+                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes},
+                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+
+// The cow under the bench protocol, to a relative change of 1e-12: Anderson creeps from iteration 34 (96
+// iterations in all), and the hybrid crosses the rest in Newton steps.
+const Bent& cow() {
+  static const Bent b = bent(test::source_dir() / "assets/external/cow.off");
+  return b;
+}
+
+TEST(HybridMethod, SwitchesToNewtonWhereAndersonCreeps) {
+  const SolveResult anderson = solve(cow(), method(Acceleration::anderson));
+  const SolveResult hybrid = solve(cow(), method(Acceleration::hybrid));
+  ASSERT_TRUE(anderson.converged && hybrid.converged);
+  expect_monotone(hybrid);
+  // The switch, from the energies alone: after iteration k the hybrid leaves Anderson, the first k with
+  // the decrease of its last 5 iterations within a factor 0.9 of the 5 before.
+  const int k = common_prefix(anderson, hybrid);
+  const auto steady = [&](int j) {
+    const std::vector<double>& e = anderson.energy;
+    const double now = e[j - 5] - e[j], before = e[j - 10] - e[j - 5];
+    return now > 0.9 * before && 0.9 * now < before;
+  };
+  ASSERT_GE(k, 10);
+  ASSERT_LT(k, hybrid.iterations);
+  EXPECT_TRUE(steady(k));
+  for (int j = 10; j < k; ++j) EXPECT_FALSE(steady(j)) << j;
+  EXPECT_GT(hybrid.linear_solves, hybrid.iterations);  // Newton's CG steps after the switch
+  EXPECT_LT(2 * hybrid.iterations, anderson.iterations);
+  EXPECT_NEAR(hybrid.energy.back(), anderson.energy.back(), 1e-8 * anderson.energy.back());
+}
+
+TEST(HybridMethod, StaysWithAndersonWhereTheToleranceIsNear) {
+  // A slow tail that the tolerance soon cuts is not worth Newton's steps: at 1.2e-8 Anderson runs to
+  // iteration 50, past where the hybrid switches at 1e-12, and the hybrid takes Anderson's iterates to the end.
+  const SolveResult tight = solve(cow(), method(Acceleration::hybrid));
+  const SolveResult anderson = solve(cow(), method(Acceleration::anderson, Energy::spokes_and_rims, 1.2e-8));
+  const SolveResult hybrid = solve(cow(), method(Acceleration::hybrid, Energy::spokes_and_rims, 1.2e-8));
+  ASSERT_TRUE(anderson.converged);
+  EXPECT_GT(anderson.iterations, common_prefix(tight, solve(cow(), method(Acceleration::anderson))) + 1);
+  EXPECT_EQ(hybrid.energy, anderson.energy);
+  EXPECT_EQ(hybrid.linear_solves, hybrid.iterations);
+}
+
+TEST(HybridMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
+  expect_same_on_two_threads(cow(), Acceleration::hybrid, 45);  // past the switch at 34
+  expect_warm_start_stays(cow(), Acceleration::hybrid);
+}
+
+TEST(HybridMethod, SmoothRotationsUseAnderson) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  const SolveResult hybrid = solve(b, method(Acceleration::hybrid, Energy::smooth_rotations, 1e-8, 2000));
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-8, 2000));
+  EXPECT_EQ(hybrid.energy, anderson.energy);
+}
+
 TEST(Accelerated, AHistoryOutOfRangeIsRefused) {
   const Mesh m = load_mesh(test::source_dir() / "assets/cactus.obj").mesh;
   SolverOptions o;

@@ -25,14 +25,21 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
-                 fmt::format("none, anderson, newton or two-level (default {}): plain local-global iterations, Anderson-accelerated "
-                             "ones, Newton steps in a trust region (the exact Hessian, CG preconditioned by the global step), or "
-                             "Anderson over local-global steps that each follow a coarse Newton correction (linear blend skinning)",
+                 fmt::format("none, anderson, newton, two-level or hybrid (default {}): plain local-global iterations, "
+                             "Anderson-accelerated ones, Newton steps in a trust region (the exact Hessian, CG preconditioned by "
+                             "the global step), Anderson over local-global steps that each follow a coarse Newton correction "
+                             "(linear blend skinning), or Anderson until it creeps, then Newton",
                              to_string(o.acceleration)))
-      ->check(CLI::IsMember({"none", "anderson", "newton", "two-level"}));
+      ->check(CLI::IsMember(acceleration_names()));
   cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from")->check(CLI::Range(1, 50));
   cmd.add_option("--coarse-nodes", o.coarse_nodes, fmt::format("two-level: the coarse space's nodes (default {})", o.coarse_nodes))
       ->check(CLI::Range(1, 1024));
+}
+
+std::vector<std::string> acceleration_names() {
+  std::vector<std::string> names;
+  for (Acceleration a : accelerations) names.emplace_back(to_string(a));
+  return names;
 }
 
 void add_solver_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {

@@ -33,6 +33,8 @@ struct SolverNames {
 };
 // The method: --energy, --weights, --accelerate, --history (deform, edit and bench).
 void add_method_options(CLI::App& cmd, SolverOptions& options, SolverNames& names);
+// The names of arap::accelerations, for --accelerate and --methods.
+std::vector<std::string> acceleration_names();
 // The method and the stopping rule and threads: --iterations, --tolerance, --threads too (deform and edit).
 void add_solver_options(CLI::App& cmd, SolverOptions& options, SolverNames& names);
 void apply_names(SolverOptions& options, const SolverNames& names);

@@ -514,7 +514,8 @@ void App::panel() {
       o.acceleration = arap::accelerations[method];
       changed = true;
     }
-    if (o.acceleration == arap::Acceleration::anderson) changed |= ImGui::SliderInt("history", &o.history, 1, 20);
+    if (o.acceleration == arap::Acceleration::anderson || o.acceleration == arap::Acceleration::hybrid)
+      changed |= ImGui::SliderInt("history", &o.history, 1, 20);
     if (changed) {
       o.energy = arap::energies[energy];
       o.weights = arap::weight_kinds[weights];
