@@ -170,6 +170,7 @@ struct Factor::Numeric {
 };
 
 bool Factor::compute(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadPool* pool) {
+  single_.clear();  // of the old values
   if (build(matrix, parts, pool)) return true;
   *this = Factor{};  // a failed factorization leaves nothing half built behind
   return false;
@@ -405,7 +406,8 @@ namespace {
 // The solve streams the factor's values in order (backward: in reverse), but a supernode at a time, in
 // short runs between which the hardware prefetcher loses track: each supernode asks for the lines of
 // its own values shifted by `distance` bytes (Layout::prefetch), so that the stream stays that far ahead.
-ARAP_INLINE void prefetch_values(const double* begin, const double* end, std::ptrdiff_t distance) {
+template <class T>
+ARAP_INLINE void prefetch_values(const T* begin, const T* end, std::ptrdiff_t distance) {
   const auto first = (reinterpret_cast<std::uintptr_t>(begin) + static_cast<std::uintptr_t>(distance)) & ~std::uintptr_t(63);
   const auto last = reinterpret_cast<std::uintptr_t>(end) + static_cast<std::uintptr_t>(distance);
   for (std::uintptr_t line = first; line < last; line += 64) __builtin_prefetch(reinterpret_cast<const void*>(line));
@@ -413,7 +415,8 @@ ARAP_INLINE void prefetch_values(const double* begin, const double* end, std::pt
 
 // sum over b < k of row[b] x[b], with four accumulators so that consecutive multiply-adds do not wait
 // on each other (the rows of wide supernodes are long).
-ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
+template <class T>
+ARAP_INLINE Vec4 dot(const T* row, const Vec4* x, int k) {
   Vec4 s0 = {}, s1 = {}, s2 = {}, s3 = {};
   int b = 0;
   for (; b + 3 < k; b += 4) {
@@ -430,18 +433,18 @@ ARAP_INLINE Vec4 dot(const double* row, const Vec4* x, int k) {
 // each row i below subtracts its row of the block times x from y_i, or adds it to the top buffer from
 // `end` on. K > 0 is k known at compile time: most supernodes are one to four columns wide, where
 // loops over k would be mostly overhead; K = 0 is any k. (One-column supernodes go by runs instead.)
-template <int K>
-ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int end, int m,
+template <int K, class T>
+ARAP_INLINE void forward_node(int k_any, const T* diagonal, const double* inv_diag, const int* rows, int end, int m,
                               const int* top_slot, Vec4* x, Vec4* y, Vec4* top) {
   const int k = K > 0 ? K : k_any;
   for (int a = 0; a < k; ++a) x[a] = (x[a] - dot(diagonal + triangle(static_cast<std::size_t>(a)), x, a)) * inv_diag[a];
-  const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+  const T* block = diagonal + triangle(static_cast<std::size_t>(k));
   int r = 0;
   if constexpr (K > 0) {
     Vec4 xs[K];
     for (int b = 0; b < K; ++b) xs[b] = x[b];
     const auto row_dot = [&](int i) {
-      const double* row = block + static_cast<std::size_t>(i) * K;
+      const T* row = block + static_cast<std::size_t>(i) * K;
       Vec4 sum = row[0] * xs[0];
       for (int b = 1; b < K; ++b) sum += row[b] * xs[b];
       return sum;
@@ -456,10 +459,11 @@ ARAP_INLINE void forward_node(int k_any, const double* diagonal, const double* i
 
 // A run of `length` one-column supernodes from s0 (their columns and values follow each other): for
 // each, x = y_c / L_cc, then y_r -= L_rc x for its rows r (from split[s] on into the top buffer, if any).
-ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* split, const int* top_slot, Vec4* y, Vec4* top) {
+template <class T>
+ARAP_INLINE void forward_run(int s0, int length, Factor::BasicLayout<T> f, const int* split, const int* top_slot, Vec4* y, Vec4* top) {
   const int c0 = f.first_column[s0];
   const int* row_start = f.row_start + s0;
-  const double* value = f.values + f.value_start[s0] - row_start[0];  // value[q] belongs to row q
+  const T* value = f.values + f.value_start[s0] - row_start[0];  // value[q] belongs to row q
   if (f.prefetch != 0) prefetch_values(value + row_start[0], value + row_start[length], f.prefetch);
   for (int j = 0; j < length; ++j) {
     const Vec4 x = y[c0 + j] * f.inv_diag[c0 + j];
@@ -473,8 +477,9 @@ ARAP_INLINE void forward_run(int s0, int length, Factor::Layout f, const int* sp
 
 // L y' = y over the supernodes `nodes`, in order. Rows at or past split[s] are top rows: with a buffer
 // they collect there instead.
-ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split, const int* top_slot,
-                                    Vec4* y, Vec4* top) {
+template <class T>
+ARAP_INLINE void forward_nodes_of(const int* nodes, std::size_t count, Factor::BasicLayout<T> f, const int* split, const int* top_slot,
+                                  Vec4* y, Vec4* top) {
   for (std::size_t c = 0; c < count; ++c) {
     const int s = nodes[c];
     if (const int length = f.run[s]; length > 0) {
@@ -484,7 +489,7 @@ ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor:
     }
     const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
     const int m = f.row_start[s + 1] - f.row_start[s], end = top != nullptr ? split[s] : m;
-    const double* diagonal = f.values + f.value_start[s];
+    const T* diagonal = f.values + f.value_start[s];
     const double* inv_diag = f.inv_diag + c0;
     const int* rows = f.rows + f.row_start[s];
     if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], f.prefetch);
@@ -499,14 +504,14 @@ ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor:
 
 // x[b] -= sum over the m rows r of block[r k + b] y[rows[r]], for b < W: W columns of a block at once,
 // their sums in registers, two rows at a time.
-template <int W>
-ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int m, const Vec4* y, Vec4* x) {
+template <int W, class T>
+ARAP_INLINE void gather_columns(const T* block, int k, const int* rows, int m, const Vec4* y, Vec4* x) {
   Vec4 s0[W] = {}, s1[W] = {};
   int r = 0;
   for (; r + 1 < m; r += 2) {
     const Vec4 y0 = y[rows[r]], y1 = y[rows[r + 1]];
-    const double* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
-    const double* p1 = p0 + k;
+    const T* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
+    const T* p1 = p0 + k;
     for (int b = 0; b < W; ++b) {
       s0[b] += p0[b] * y0;
       s1[b] += p1[b] * y1;
@@ -514,7 +519,7 @@ ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int
   }
   if (r < m) {
     const Vec4 y0 = y[rows[r]];
-    const double* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
+    const T* p0 = block + static_cast<std::size_t>(r) * static_cast<std::size_t>(k);
     for (int b = 0; b < W; ++b) s0[b] += p0[b] * y0;
   }
   for (int b = 0; b < W; ++b) x[b] -= s0[b] + s1[b];
@@ -522,11 +527,11 @@ ARAP_INLINE void gather_columns(const double* block, int k, const int* rows, int
 
 // One supernode of L^T x = y': its block's columns against the rows below (already solved), then its
 // diagonal block from the bottom row up. K as in forward_node.
-template <int K>
-ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* inv_diag, const int* rows, int m, Vec4* x,
+template <int K, class T>
+ARAP_INLINE void backward_node(int k_any, const T* diagonal, const double* inv_diag, const int* rows, int m, Vec4* x,
                                const Vec4* y) {
   const int k = K > 0 ? K : k_any;
-  const double* block = diagonal + triangle(static_cast<std::size_t>(k));
+  const T* block = diagonal + triangle(static_cast<std::size_t>(k));
   if constexpr (K > 0) {
     gather_columns<K>(block, K, rows, m, y, x);
   } else {
@@ -542,17 +547,18 @@ ARAP_INLINE void backward_node(int k_any, const double* diagonal, const double* 
   }
   for (int a = k - 1; a >= 0; --a) {
     x[a] *= inv_diag[a];
-    const double* row = diagonal + triangle(static_cast<std::size_t>(a));
+    const T* row = diagonal + triangle(static_cast<std::size_t>(a));
     for (int e = 0; e < a; ++e) x[e] -= row[e] * x[a];
   }
 }
 
 // The run of `length` one-column supernodes that ends at s1, from there back: x_c = (y_c - sum over its
 // rows r of L_rc x_r) / L_cc.
-ARAP_INLINE void backward_run(int s1, int length, Factor::Layout f, Vec4* y) {
+template <class T>
+ARAP_INLINE void backward_run(int s1, int length, Factor::BasicLayout<T> f, Vec4* y) {
   const int s0 = s1 - length + 1, c0 = f.first_column[s0];
   const int* row_start = f.row_start + s0;
-  const double* value = f.values + f.value_start[s0] - row_start[0];
+  const T* value = f.values + f.value_start[s0] - row_start[0];
   if (f.prefetch != 0) prefetch_values(value + row_start[0], value + row_start[length], -f.prefetch);
   for (int j = length - 1; j >= 0; --j) {
     Vec4 s0_sum = {}, s1_sum = {};
@@ -568,7 +574,8 @@ ARAP_INLINE void backward_run(int s1, int length, Factor::Layout f, Vec4* y) {
 }
 
 // L^T x = y' over the supernodes `nodes`, from the last.
-ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
+template <class T>
+ARAP_INLINE void backward_nodes_of(const int* nodes, std::size_t count, Factor::BasicLayout<T> f, Vec4* y) {
   for (std::size_t c = count; c-- > 0;) {
     const int s = nodes[c];
     if (const int length = f.run_back[s]; length > 0) {
@@ -578,7 +585,7 @@ ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor
     }
     const int c0 = f.first_column[s], k = f.first_column[s + 1] - c0;
     const int m = f.row_start[s + 1] - f.row_start[s];
-    const double* diagonal = f.values + f.value_start[s];
+    const T* diagonal = f.values + f.value_start[s];
     const double* inv_diag = f.inv_diag + c0;
     const int* rows = f.rows + f.row_start[s];
     if (f.prefetch != 0) prefetch_values(diagonal, f.values + f.value_start[s + 1], -f.prefetch);
@@ -591,10 +598,41 @@ ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor
   }
 }
 
+// The kernels for each value type, each built for several instruction sets.
+ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::Layout f, const int* split, const int* top_slot,
+                                    Vec4* y, Vec4* top) {
+  forward_nodes_of(nodes, count, f, split, top_slot, y, top);
+}
+ARAP_SIMD_CLONES void forward_nodes(const int* nodes, std::size_t count, Factor::BasicLayout<float> f, const int* split,
+                                    const int* top_slot, Vec4* y, Vec4* top) {
+  forward_nodes_of(nodes, count, f, split, top_slot, y, top);
+}
+ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::Layout f, Vec4* y) {
+  backward_nodes_of(nodes, count, f, y);
+}
+ARAP_SIMD_CLONES void backward_nodes(const int* nodes, std::size_t count, Factor::BasicLayout<float> f, Vec4* y) {
+  backward_nodes_of(nodes, count, f, y);
+}
+
 }  // namespace
 
-void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const {
-  const Layout f = layout();
+void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const { solve_with(layout(), y, pool); }
+
+void Factor::keep_single_precision() {
+  if (!single_.empty() || values_.empty()) return;
+  single_.assign(values_.begin(), values_.end());
+}
+
+void Factor::solve_single_in_place(Vec4* y, ThreadPool* pool) const {
+  if (single_.empty() || single_.size() != values_.size()) return solve_in_place(y, pool);
+  const Layout d = layout();
+  const BasicLayout<float> f{d.first_column, d.row_start, d.rows,     d.value_start, single_.data(),
+                             d.inv_diag,     d.run,       d.run_back, d.prefetch};
+  solve_with(f, y, pool);
+}
+
+template <class T>
+void Factor::solve_with(const BasicLayout<T>& f, Vec4* y, ThreadPool* pool) const {
   const auto forward = [&](const std::vector<int>& nodes, Vec4* top) {
     forward_nodes(nodes.data(), nodes.size(), f, split_.data(), top_slot_.data(), y, top);
   };

@@ -40,18 +40,26 @@ class Factor {
   long long nonzeros() const { return static_cast<long long>(values_.size() + inv_diag_.size()); }
   int supernodes() const { return static_cast<int>(first_column_.size()) - 1; }
 
+  // The same solve with the factor's values rounded to single precision (the sums stay double): half the
+  // bytes streamed, for a preconditioner (Newton's conjugate gradients), where a relative error of 1e-7 in
+  // the factor costs nothing. Needs keep_single_precision() since the last compute(); else the full solve.
+  void solve_single_in_place(Vec4* b, ThreadPool* pool = nullptr) const;
+  void keep_single_precision();
+
   // The raw arrays, for the kernels.
-  struct Layout {
+  template <class T>
+  struct BasicLayout {
     const int* first_column;
     const int* row_start;
     const int* rows;
     const std::size_t* value_start;
-    const double* values;
+    const T* values;
     const double* inv_diag;
     const int* run;           // per supernode, see run_
     const int* run_back;      // per supernode, see run_back_
     std::ptrdiff_t prefetch;  // bytes ahead of each supernode's values to prefetch, 0 for none
   };
+  using Layout = BasicLayout<double>;
 
  private:
   struct Numeric;  // the numeric factorization (factor.cpp)
@@ -62,6 +70,8 @@ class Factor {
   // Whether the plan has parts for the pool's threads (top_buffers_ exist only for more than one part).
   bool runs_parallel(const ThreadPool* pool) const;
   Layout layout() const;
+  template <class T>
+  void solve_with(const BasicLayout<T>& f, Vec4* y, ThreadPool* pool) const;
 
   // Supernode s: columns first_column_[s] .. first_column_[s+1]-1 (k of them); rows below them
   // rows_[row_start_[s] .. row_start_[s+1]-1], increasing; from values_[value_start_[s]]: the strict
@@ -70,6 +80,7 @@ class Factor {
   std::vector<int> first_column_, row_start_, rows_;
   std::vector<std::size_t> value_start_;
   std::vector<double> values_, inv_diag_;
+  std::vector<float> single_;  // values_ rounded, or empty
   // The parallel plan: per part, its subtrees' supernodes in increasing order; the top supernodes and
   // their columns; where each subtree supernode's rows cross into top rows.
   std::vector<std::vector<int>> part_nodes_;

@@ -568,6 +568,7 @@ struct Solver::Impl {
     constexpr int max_cg = 30;
     constexpr double forcing = 0.1;
     newton_curvatures(current.data());  // T at x, with the rotations fitted to x
+    factor.keep_single_precision();  // the CG's preconditioner (the local-global point below stays exact)
     Vec4Array &x0 = newton_x, &z = newton_z, &res = newton_r, &p = newton_p, &ap = newton_ap,
               &delta = newton_delta, &lg = newton_lg;
     x0 = current;
@@ -607,7 +608,7 @@ struct Solver::Impl {
       if (k + 1 == max_cg) break;
       result.timings.accelerate_ms += ms_since(t);
       t = Clock::now();
-      factor.solve_in_place(z.data(), &pool);
+      factor.solve_single_in_place(z.data(), &pool);
       ++result.linear_solves;
       result.timings.solve_ms += ms_since(t);
       t = Clock::now();

@@ -73,6 +73,65 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
 }
 
+TEST(Factor, SolvesWithItsValuesInSinglePrecisionToAboutSevenDigits) {
+  // The preconditioner's solve: the factor of a grid Laplacian rounded to floats, serial and on two
+  // threads, against the exact solve. Its error is that of a relative perturbation of 1e-7 of the factor,
+  // amplified by the condition number, and nowhere near the double solve's.
+  const int side = 60, m = side * side;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.1, 2.0);
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const int v = i * side + j;
+      t.emplace_back(v, v, 1e-2);
+      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
+        if (a < side && c < side) {
+          const int w = a * side + c;
+          const double weight = u(rng);
+          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight),
+              t.emplace_back(w, v, -weight);
+        }
+    }
+  Eigen::SparseMatrix<double> natural(m, m);
+  natural.setFromTriplets(t.begin(), t.end());
+  const std::vector<int> order = fill_reducing_order(natural);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
+  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
+  Eigen::SparseMatrix<double> grid(m, m);
+  grid = natural.twistedBy(to_new);
+  ThreadPool pool(2);
+  Factor f;
+  ASSERT_TRUE(f.compute(grid, 2, &pool));
+  Vec4Array b(static_cast<std::size_t>(m));
+  for (auto& v : b) v = Vec4{u(rng), u(rng), u(rng), 0.0};
+  Vec4Array exact = b, before = b, single = b, parallel = b;
+  f.solve_in_place(exact.data());
+  f.solve_single_in_place(before.data());  // without the rounded copy: the full solve
+  f.keep_single_precision();
+  f.solve_single_in_place(single.data());
+  f.solve_single_in_place(parallel.data(), &pool);
+  double error = 0, scale = 0, same = 0, threads = 0;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      error = std::max(error, std::abs(single[i][c] - exact[i][c]));
+      scale = std::max(scale, std::abs(exact[i][c]));
+      same = std::max(same, std::abs(before[i][c] - exact[i][c]));
+      threads = std::max(threads, std::abs(parallel[i][c] - single[i][c]));
+    }
+  EXPECT_EQ(same, 0.0);
+  EXPECT_GT(error, 1e-12 * scale);  // the values were rounded
+  EXPECT_LT(error, 1e-4 * scale);
+  EXPECT_LT(threads, 1e-9 * scale);
+  // A new factorization drops the rounded copy of the old values.
+  Eigen::SparseMatrix<double> doubled = 2.0 * grid;
+  ASSERT_TRUE(f.compute(doubled, 2, &pool));
+  Vec4Array half = b;
+  f.solve_single_in_place(half.data());
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(half[i][c], 0.5 * exact[i][c], 1e-9 * scale);
+}
+
 TEST(Factor, RejectsWhatIsNotPositiveDefiniteAndSolvesTheSmallest) {
   Eigen::SparseMatrix<double> one(1, 1);
   one.insert(0, 0) = 4.0;
