@@ -2,6 +2,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cmath>
 #include <vector>
 
 namespace arap {
@@ -73,6 +74,14 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   out = g;
   for (int j = 0; j < count_; ++j) out.array() -= theta[j] * dg_.col(j).cast<double>().array();
   return true;
+}
+
+bool CreepDetector::operator()(const std::vector<double>& e) {
+  if (e.size() < 2 * window + 1) return false;
+  const std::size_t k = e.size() - 1;
+  const double now = e[k - window] - e[k], before = e[k - 2 * window] - e[k - window];
+  steady_ = now > creep * before && now * creep < before ? steady_ + 1 : 0;
+  return steady_ >= persistence && now > 10.0 * window * tolerance_ * std::abs(e[k]);
 }
 
 }  // namespace arap

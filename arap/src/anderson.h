@@ -4,6 +4,7 @@
 //   dG_j = G(x_j+1) - G(x_j),  dF_j = F(x_j+1) - F(x_j)  with F(x) = G(x) - x,
 // the next point is G(x_k) - dG theta, theta minimising |F(x_k) - dF theta|. The caller safeguards it.
 #include <Eigen/Core>
+#include <vector>
 
 #include "thread_pool.h"
 
@@ -32,6 +33,25 @@ class Anderson {
   Eigen::VectorXd last_g_, last_f_, f_;
   bool has_last_ = false;
   int count_ = 0, next_ = 0;
+};
+
+// When Anderson creeps (Acceleration::hybrid's switch to Newton): called after each iteration with the
+// energies so far, E_0 .. E_k, it is true once, three iterations in a row, the last 5 iterations lowered
+// the energy by the same amount as the 5 before them within a factor 0.95 (a steady rate of 0.99 or more
+// per iteration), while the tolerance is further than ten such windows away. From rest the bench meshes'
+// rates wander through that band for an iteration or two and do not stay (none switches before 1e-3 of
+// E*); the editor's long drag on armadillo creeps at 1.00-1.02 from iteration 22 (docs/PERFORMANCE.md).
+class CreepDetector {
+ public:
+  explicit CreepDetector(double tolerance) : tolerance_(tolerance) {}
+  bool operator()(const std::vector<double>& energy);
+
+  static constexpr int window = 5, persistence = 3;
+  static constexpr double creep = 0.95;
+
+ private:
+  double tolerance_;
+  int steady_ = 0;  // the checks in a row that found a steady rate
 };
 
 }  // namespace arap

@@ -1007,22 +1007,10 @@ SolveResult Solver::solve(const Progress& progress) {
       a->assign(m.current.size(), Vec4{});
   };
   if (o.acceleration == Acceleration::newton && !m.smooth && nf > 0) start_newton();
-  // The hybrid's switch: Anderson creeps when the last `window` iterations lowered the energy by more than
-  // `creep` times the `window` before them (0.98 per iteration), and the tolerance is further than ten such
-  // windows away. With 0.5 instead, camel and armadillo from rest switched too soon (60.8 and 256 ms to
-  // 1e-3 against Anderson's 36 and 150; docs/PERFORMANCE.md).
-  constexpr int window = 5;
-  constexpr double creep = 0.9;
-  const auto creeping = [&] {
-    const auto k = result.energy.size() - 1;
-    if (k < static_cast<std::size_t>(2 * window)) return false;
-    const double* e = result.energy.data();
-    const double now = e[k - window] - e[k], before = e[k - 2 * window] - e[k - window];
-    return now > creep * before && now * creep < before && now > 10.0 * window * o.tolerance * std::abs(e[k]);
-  };
+  CreepDetector creeping(o.tolerance);  // the hybrid's switch
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
-    if (hybrid && !newton && creeping()) {
+    if (hybrid && !newton && creeping(result.energy)) {
       start_newton();
       radius = m.l_distance(x);
     }

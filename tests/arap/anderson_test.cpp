@@ -7,6 +7,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "anderson.h"
@@ -304,7 +305,75 @@ TEST(NewtonMethod, SmoothRotationsUseAnderson) {
   EXPECT_EQ(newton.linear_solves, newton.iterations);
 }
 
+// The energies E_0 .. E_n of the decreases d (E_0 = start), and the first k at which the detector,
+// fed E_0 .. E_k after each iteration, says Anderson creeps (-1: never).
+std::vector<double> energies(double start, const std::vector<double>& d) {
+  std::vector<double> e{start};
+  for (double x : d) e.push_back(e.back() - x);
+  return e;
+}
+int first_creep(const std::vector<double>& e, double tolerance) {
+  CreepDetector creeping(tolerance);
+  for (std::size_t k = 0; k < e.size(); ++k)
+    if (creeping(std::vector<double>(e.begin(), e.begin() + static_cast<std::ptrdiff_t>(k) + 1))) return static_cast<int>(k);
+  return -1;
+}
+
+TEST(CreepDetector, FindsASteadyRateNearOneThatHoldsForThreeChecks) {
+  const auto geometric = [](double rate, int n) {
+    std::vector<double> d;
+    for (int k = 0; k < n; ++k) d.push_back(std::pow(rate, k));
+    return d;
+  };
+  // A constant decrease: steady from the first full pair of windows (k = 10), so the third check, k = 12.
+  EXPECT_EQ(first_creep(energies(100, std::vector<double>(40, 1.0)), 1e-6), 12);
+  // Rates per iteration of 0.995 (0.975 over a window) creep; 0.98 (0.904) and 0.7 converge.
+  EXPECT_EQ(first_creep(energies(100, geometric(0.995, 40)), 1e-6), 12);
+  EXPECT_EQ(first_creep(energies(100, geometric(0.98, 40)), 1e-6), -1);
+  EXPECT_EQ(first_creep(energies(100, geometric(0.7, 40)), 1e-6), -1);
+  // A growing decrease, 1.02 per iteration (1.104 over a window), is not a steady one either.
+  EXPECT_EQ(first_creep(energies(1e6, geometric(1.02, 40)), 1e-6), -1);
+  // Two steady checks, then a jump at iteration 12: the count starts again once both windows are past it
+  // (k = 22), and reaches three at k = 24.
+  std::vector<double> jump(40, 1.0);
+  jump[11] = 10.0;
+  EXPECT_EQ(first_creep(energies(100, jump), 1e-6), 24);
+  // Near the tolerance it is not worth Newton's steps: a steady decrease of 5 tolerances per iteration
+  // stays with Anderson, one of 11 does not.
+  EXPECT_EQ(first_creep(energies(1.0, std::vector<double>(40, 5e-6)), 1e-6), -1);
+  EXPECT_EQ(first_creep(energies(1.0, std::vector<double>(40, 11e-6)), 1e-6), 12);
+}
+
 class Hybrid : public Accelerated {};
+
+TEST_P(Hybrid, FromRestIsAnderson) {
+  // Under the bench protocol Anderson never creeps, so the hybrid is Anderson to the end (1e-12).
+  const Bent b = load();
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, GetParam().energy));
+  const SolveResult hybrid = solve(b, method(Acceleration::hybrid, GetParam().energy));
+  ASSERT_TRUE(anderson.converged);
+  EXPECT_EQ(hybrid.energy, anderson.energy);
+  EXPECT_EQ(hybrid.linear_solves, hybrid.iterations);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Hybrid,
+                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes_and_rims},
+                                           Case{"bar.obj", false, Energy::spokes},
+                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+
+// The cactus pressed down by 0.9 of its height and pushed 0.3 of it aside: it buckles, and Anderson
+// creeps at a steady rate from iteration 74 to 460 iterations (to a relative change of 1e-12).
+const Bent& pressed() {
+  static const Bent b = [] {
+    Bent c = bent(test::source_dir() / "assets/cactus.obj");
+    const double height = c.mesh.positions.col(1).maxCoeff() - c.mesh.positions.col(1).minCoeff();
+    for (Eigen::Index h = 0; h < c.targets.rows(); ++h)
+      c.targets.row(h) = c.mesh.positions.row(c.handles[static_cast<std::size_t>(h)]) + Eigen::RowVector3d(0.3, -0.9, 0) * height;
+    return c;
+  }();
+  return b;
+}
 
 // The iterations before a and b first differ.
 int common_prefix(const SolveResult& a, const SolveResult& b) {
@@ -314,70 +383,36 @@ int common_prefix(const SolveResult& a, const SolveResult& b) {
   return static_cast<int>(k) - 1;
 }
 
-TEST_P(Hybrid, ReachesTheMinimumMonotonicallyAlongAndersonsIterates) {
-  const Bent b = load();
-  const SolveResult anderson = solve(b, method(Acceleration::anderson, GetParam().energy));
-  const SolveResult hybrid = solve(b, method(Acceleration::hybrid, GetParam().energy));
-  ASSERT_TRUE(anderson.converged && hybrid.converged);
-  const double e_star = std::min(anderson.energy.back(), hybrid.energy.back());
-  EXPECT_NEAR(hybrid.energy.back(), anderson.energy.back(), 1e-8 * std::abs(e_star));
-  expect_monotone(hybrid);
-  // Anderson's iterates exactly for at least the two windows of 5 that the switch compares (on the small
-  // meshes Anderson never creeps, and they are all Anderson's), and never more iterations.
-  EXPECT_GE(common_prefix(anderson, hybrid), 10);
-  EXPECT_LE(hybrid.iterations, anderson.iterations);
-}
-
-INSTANTIATE_TEST_SUITE_P(Meshes, Hybrid,
-                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes},
-                                           Case{"cow.off", true, Energy::spokes_and_rims}));
-
-// The cow under the bench protocol, to a relative change of 1e-12: Anderson creeps from iteration 34 (96
-// iterations in all), and the hybrid crosses the rest in Newton steps.
-const Bent& cow() {
-  static const Bent b = bent(test::source_dir() / "assets/external/cow.off");
-  return b;
-}
-
 TEST(HybridMethod, SwitchesToNewtonWhereAndersonCreeps) {
-  const SolveResult anderson = solve(cow(), method(Acceleration::anderson));
-  const SolveResult hybrid = solve(cow(), method(Acceleration::hybrid));
+  const SolveResult anderson = solve(pressed(), method(Acceleration::anderson));
+  const SolveResult hybrid = solve(pressed(), method(Acceleration::hybrid));
   ASSERT_TRUE(anderson.converged && hybrid.converged);
   expect_monotone(hybrid);
-  // The switch, from the energies alone: after iteration k the hybrid leaves Anderson, the first k with
-  // the decrease of its last 5 iterations within a factor 0.9 of the 5 before.
-  const int k = common_prefix(anderson, hybrid);
-  const auto steady = [&](int j) {
-    const std::vector<double>& e = anderson.energy;
-    const double now = e[j - 5] - e[j], before = e[j - 10] - e[j - 5];
-    return now > 0.9 * before && 0.9 * now < before;
-  };
-  ASSERT_GE(k, 10);
-  ASSERT_LT(k, hybrid.iterations);
-  EXPECT_TRUE(steady(k));
-  for (int j = 10; j < k; ++j) EXPECT_FALSE(steady(j)) << j;
-  EXPECT_GT(hybrid.linear_solves, hybrid.iterations);  // Newton's CG steps after the switch
-  EXPECT_LT(2 * hybrid.iterations, anderson.iterations);
   EXPECT_NEAR(hybrid.energy.back(), anderson.energy.back(), 1e-8 * anderson.energy.back());
+  // Anderson's iterates until the detector, replayed on Anderson's energies, first fires; Newton's steps
+  // (more back-substitutions than iterations) after it, to the same minimum in far fewer iterations.
+  const int k = common_prefix(anderson, hybrid);
+  EXPECT_EQ(k, first_creep(anderson.energy, 1e-12));
+  EXPECT_GE(k, 50);
+  EXPECT_GT(hybrid.linear_solves, hybrid.iterations);
+  EXPECT_LT(3 * hybrid.iterations, anderson.iterations);
 }
 
-TEST(HybridMethod, StaysWithAndersonWhereTheToleranceIsNear) {
-  // A slow tail that the tolerance soon cuts is not worth Newton's steps: at 1.2e-8 Anderson runs to
-  // iteration 50, past where the hybrid switches at 1e-12, and the hybrid takes Anderson's iterates to the end.
-  const SolveResult tight = solve(cow(), method(Acceleration::hybrid));
-  const SolveResult anderson = solve(cow(), method(Acceleration::anderson, Energy::spokes_and_rims, 1.2e-8));
-  const SolveResult hybrid = solve(cow(), method(Acceleration::hybrid, Energy::spokes_and_rims, 1.2e-8));
-  ASSERT_TRUE(anderson.converged);
-  EXPECT_GT(anderson.iterations, common_prefix(tight, solve(cow(), method(Acceleration::anderson))) + 1);
-  EXPECT_EQ(hybrid.energy, anderson.energy);
-  EXPECT_EQ(hybrid.linear_solves, hybrid.iterations);
+TEST(HybridMethod, AtTheEditorsToleranceItStopsAtTheMinimumWhereAndersonStopsShort) {
+  // The relative change of one iteration falls below 1e-6 during Anderson's creep, well above the
+  // minimum; Newton's steps do not creep.
+  const double e_star = solve(pressed(), method(Acceleration::hybrid)).energy.back();
+  const SolveResult anderson = solve(pressed(), method(Acceleration::anderson, Energy::spokes_and_rims, 1e-6));
+  const SolveResult hybrid = solve(pressed(), method(Acceleration::hybrid, Energy::spokes_and_rims, 1e-6));
+  ASSERT_TRUE(anderson.converged && hybrid.converged);
+  EXPECT_GT(anderson.energy.back(), e_star * (1 + 1e-4));
+  EXPECT_LT(hybrid.energy.back(), e_star * (1 + 1e-6));
+  EXPECT_LT(hybrid.iterations, anderson.iterations);
 }
 
 TEST(HybridMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
-  expect_same_on_two_threads(cow(), Acceleration::hybrid, 45);  // past the switch at 34
-  expect_warm_start_stays(cow(), Acceleration::hybrid);
+  expect_same_on_two_threads(pressed(), Acceleration::hybrid, 90);  // past the switch at 74
+  expect_warm_start_stays(pressed(), Acceleration::hybrid);
 }
 
 TEST(HybridMethod, SmoothRotationsUseAnderson) {

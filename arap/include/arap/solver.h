@@ -44,12 +44,11 @@ enum class Acceleration {
   // energy, then takes the local-global step. Two local steps per iteration. For spokes and
   // spokes-and-rims; smooth rotations use Anderson.
   two_level,
-  // Anderson while it converges fast, then Newton steps (as `newton`) from the iteration where it creeps:
-  // the energy's decrease over the last 5 iterations is more than 0.9 times that over the 5 before, and
-  // the tolerance is not near. The editor's default: after a long drag Anderson creeps along a flat
-  // valley for hundreds of iterations, which Newton crosses in tens of steps, while small moves settle
-  // in a few Anderson iterations, each published at once. For spokes and spokes-and-rims; smooth
-  // rotations use Anderson.
+  // Anderson while it converges, then Newton steps (as `newton`) from the iteration where it creeps
+  // (a steady rate near 1, CreepDetector in anderson.h). The editor's default: after a long drag Anderson
+  // creeps along a flat valley for hundreds of iterations, which Newton crosses in tens of steps, while
+  // small moves settle in a few Anderson iterations, each published at once. For spokes and
+  // spokes-and-rims; smooth rotations use Anderson.
   hybrid,
 };
 inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
