@@ -629,10 +629,12 @@ struct Solver::Impl {
     if (rho < 0.25) radius = 0.25 * std::sqrt(dmd);
     else if (rho > 0.75 && boundary) radius *= 2.0;
     // A step that raised the energy is halved once before the local-global point is taken: the model is
-    // better nearer x (the editor's drag on armadillo: 17 steps to 2,498.968 rather than to 2,499.117).
+    // better nearer x (the editor's drag on armadillo: 17 steps to 2,498.968 rather than to 2,499.117), and
+    // the radius follows the half that worked.
     if (!(next <= energy)) {
       each_free([&](std::size_t v) { current[v] = x0[v] + 0.5 * delta[v]; });
       next = local_step(current.data(), false);
+      if (next <= energy) radius = 0.5 * std::sqrt(dmd);
     }
     if (!(next <= energy)) {  // the safeguard: the local-global point, which cannot raise the energy
       current = lg;

@@ -204,6 +204,14 @@ TEST(Accelerated, BacksOffAfterARejectionOnBunny00) {
   EXPECT_LT(r.rejected_steps, 150);
 }
 
+// The cases whose energy is bounded below, for the second-order methods. (Spokes on the cactus and the cow
+// go below zero, where cotangent weights are negative: no method settles there, docs/ARCHITECTURE.md; the
+// bar's spokes energy is bounded.)
+const Case bounded[] = {{"cactus.obj", false, Energy::spokes_and_rims},
+                        {"bar.obj", false, Energy::spokes_and_rims},
+                        {"bar.obj", false, Energy::spokes},
+                        {"cow.off", true, Energy::spokes_and_rims}};
+
 class Newton : public Accelerated {};
 
 TEST_P(Newton, ReachesThePlainMinimumMonotonicallyInFewSteps) {
@@ -222,13 +230,7 @@ TEST_P(Newton, ReachesThePlainMinimumMonotonicallyInFewSteps) {
   EXPECT_EQ(plain.linear_solves, plain.iterations);
 }
 
-// (Spokes on the cactus and the cow go below zero, where cotangent weights are negative: neither method
-// settles there, docs/ARCHITECTURE.md; the bar's spokes energy is bounded.)
-INSTANTIATE_TEST_SUITE_P(Meshes, Newton,
-                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes},
-                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+INSTANTIATE_TEST_SUITE_P(Meshes, Newton, ::testing::ValuesIn(bounded));
 
 class TwoLevel : public Accelerated {};
 
@@ -248,11 +250,7 @@ TEST_P(TwoLevel, ReachesThePlainMinimumMonotonicallyInFewerIterationsThanAnderso
   EXPECT_GT(settle_at(two, e_star), 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(Meshes, TwoLevel,
-                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes},
-                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+INSTANTIATE_TEST_SUITE_P(Meshes, TwoLevel, ::testing::ValuesIn(bounded));
 
 TEST(TwoLevelMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   const Bent b = bent(test::source_dir() / "assets/cactus.obj");
@@ -356,11 +354,7 @@ TEST_P(Hybrid, FromRestIsAnderson) {
   EXPECT_EQ(hybrid.linear_solves, hybrid.iterations);
 }
 
-INSTANTIATE_TEST_SUITE_P(Meshes, Hybrid,
-                         ::testing::Values(Case{"cactus.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes_and_rims},
-                                           Case{"bar.obj", false, Energy::spokes},
-                                           Case{"cow.off", true, Energy::spokes_and_rims}));
+INSTANTIATE_TEST_SUITE_P(Meshes, Hybrid, ::testing::ValuesIn(bounded));
 
 // The cactus pressed down by 0.9 of its height and pushed 0.3 of it aside: it buckles, and Anderson
 // creeps at a steady rate from iteration 74 to 460 iterations (to a relative change of 1e-12).

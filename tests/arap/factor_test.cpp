@@ -13,6 +13,34 @@
 namespace arap {
 namespace {
 
+// A side x side grid's Laplacian with random edge weights, plus `shift` on the diagonal, in the solver's
+// fill-reducing order (whose elimination tree splits into subtrees for the threads).
+Eigen::SparseMatrix<double> ordered_grid(int side, double shift, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.1, 2.0);
+  const int m = side * side;
+  std::vector<Eigen::Triplet<double>> t;
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const int v = i * side + j;
+      t.emplace_back(v, v, shift);
+      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
+        if (a < side && c < side) {
+          const int w = a * side + c;
+          const double weight = u(rng);
+          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight),
+              t.emplace_back(w, v, -weight);
+        }
+    }
+  Eigen::SparseMatrix<double> natural(m, m);
+  natural.setFromTriplets(t.begin(), t.end());
+  const std::vector<int> order = fill_reducing_order(natural);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
+  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
+  Eigen::SparseMatrix<double> grid(m, m);
+  grid = natural.twistedBy(to_new);
+  return grid;
+}
+
 TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   // A random sparse SPD matrix: a weighted graph Laplacian plus a positive diagonal.
   std::mt19937 rng(3);
@@ -35,27 +63,7 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   EXPECT_LT((Eigen::MatrixXd(b) - expected).cwiseAbs().maxCoeff(), 1e-10);
   // The parallel plan needs a larger system: a grid Laplacian, solved on two threads.
   const int side = 90, m = side * side;
-  std::vector<Eigen::Triplet<double>> t;
-  for (int i = 0; i < side; ++i)
-    for (int j = 0; j < side; ++j) {
-      const int v = i * side + j;
-      t.emplace_back(v, v, 1e-3);
-      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
-        if (a < side && c < side) {
-          const int w = a * side + c;
-          const double weight = u(rng);
-          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight),
-              t.emplace_back(w, v, -weight);
-        }
-    }
-  Eigen::SparseMatrix<double> natural(m, m);
-  natural.setFromTriplets(t.begin(), t.end());
-  // In the solver's fill-reducing order, whose elimination tree splits into subtrees for the threads.
-  const std::vector<int> order = fill_reducing_order(natural);
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
-  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
-  Eigen::SparseMatrix<double> grid(m, m);
-  grid = natural.twistedBy(to_new);
+  const Eigen::SparseMatrix<double> grid = ordered_grid(side, 1e-3, rng);
   Factor serial, parallel;
   ThreadPool pool(2);
   ASSERT_TRUE(serial.compute(grid, 1));
@@ -80,26 +88,7 @@ TEST(Factor, SolvesWithItsValuesInSinglePrecisionToAboutSevenDigits) {
   const int side = 60, m = side * side;
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(0.1, 2.0);
-  std::vector<Eigen::Triplet<double>> t;
-  for (int i = 0; i < side; ++i)
-    for (int j = 0; j < side; ++j) {
-      const int v = i * side + j;
-      t.emplace_back(v, v, 1e-2);
-      for (const auto& [a, c] : {std::pair{i + 1, j}, std::pair{i, j + 1}})
-        if (a < side && c < side) {
-          const int w = a * side + c;
-          const double weight = u(rng);
-          t.emplace_back(v, v, weight), t.emplace_back(w, w, weight), t.emplace_back(v, w, -weight),
-              t.emplace_back(w, v, -weight);
-        }
-    }
-  Eigen::SparseMatrix<double> natural(m, m);
-  natural.setFromTriplets(t.begin(), t.end());
-  const std::vector<int> order = fill_reducing_order(natural);
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(m);
-  for (int k = 0; k < m; ++k) to_new.indices()[order[static_cast<std::size_t>(k)]] = k;
-  Eigen::SparseMatrix<double> grid(m, m);
-  grid = natural.twistedBy(to_new);
+  const Eigen::SparseMatrix<double> grid = ordered_grid(side, 1e-2, rng);
   ThreadPool pool(2);
   Factor f;
   ASSERT_TRUE(f.compute(grid, 2, &pool));
