@@ -234,6 +234,9 @@ void add_bench(CLI::App& app) {
   auto opts = std::make_shared<Options>();
   opts->solver.max_iterations = 100;
   opts->solver.tolerance = 0;
+  // The protocol times iterations of the local-global map (the README's comparison with libigl and CGAL):
+  // Anderson's, which the hybrid would turn into Newton steps once they creep.
+  opts->solver.acceleration = Acceleration::anderson;
   CLI::App* cmd = app.add_subcommand("bench", "Time the solver on the benchmark protocol (medians of --repeat runs)");
   cmd->add_option("meshes", opts->meshes,
                   "Mesh paths, or names in assets/external/ with an optional .subK (midpoint-subdivided K times); "

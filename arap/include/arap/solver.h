@@ -45,7 +45,7 @@ enum class Acceleration {
   // spokes-and-rims; smooth rotations use Anderson.
   two_level,
   // Anderson while it converges, then Newton steps (as `newton`) from the iteration where it creeps
-  // (a steady rate near 1, CreepDetector in anderson.h). The editor's default: after a long drag Anderson
+  // (a steady rate near 1, CreepDetector in anderson.h). The default: after a long drag Anderson
   // creeps along a flat valley for hundreds of iterations, which Newton crosses in tens of steps, while
   // small moves settle in a few Anderson iterations, each published at once. For spokes and
   // spokes-and-rims; smooth rotations use Anderson.
@@ -65,10 +65,10 @@ struct SolverOptions {
   int max_iterations = 100;
   double tolerance = 1e-6;  // stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration
   int threads = 1;
-  // Anderson: each step extrapolates from the last `history` steps of the local-global map; a step whose
-  // energy (its rotations fitted) exceeds the last accepted one is replaced by the plain step, and the
-  // history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
-  Acceleration acceleration = Acceleration::anderson;
+  // Anderson (and the hybrid's first phase): each step extrapolates from the last `history` steps of the
+  // local-global map; a step whose energy (its rotations fitted) exceeds the last accepted one is replaced
+  // by the plain step, and the history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
+  Acceleration acceleration = Acceleration::hybrid;
   int history = 5;
   int coarse_nodes = 64;  // two_level: the coarse space's nodes (1..1024)
   double smoothness = 0.02;  // alpha of Energy::smooth_rotations (CGAL's example value); >= 0

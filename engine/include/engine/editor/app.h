@@ -41,13 +41,12 @@ struct EditOptions {
   std::string recovery;
   bool restore = false;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, by the
-  // hybrid method (Acceleration::hybrid), on up to four cores, leaving one to the frame loop (and to
+  // default method (the hybrid), on up to four cores, leaving one to the frame loop (and to
   // lavapipe, which renders on the CPU): on two cores a second solver thread made the frames and the
   // settling slower (`arap profile armadillo --threads 1` and 2, docs/PERFORMANCE.md).
   arap::SolverOptions solver = [] {
     arap::SolverOptions o;
     o.max_iterations = interactive_safety_cap;
-    o.acceleration = arap::Acceleration::hybrid;
     o.threads = std::clamp(static_cast<int>(std::thread::hardware_concurrency()) - 1, 1, 4);
     return o;
   }();
