@@ -624,7 +624,7 @@ void Factor::keep_single_precision() {
 }
 
 void Factor::solve_single_in_place(Vec4* y, ThreadPool* pool) const {
-  if (single_.empty() || single_.size() != values_.size()) return solve_in_place(y, pool);
+  if (single_.empty()) return solve_in_place(y, pool);  // (compute() empties it with the old values)
   const Layout d = layout();
   const BasicLayout<float> f{d.first_column, d.row_start, d.rows,     d.value_start, single_.data(),
                              d.inv_diag,     d.run,       d.run_back, d.prefetch};

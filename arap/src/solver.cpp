@@ -504,20 +504,22 @@ struct Solver::Impl {
     }
   }
 
-  // out = (L_w - B^T T B / kappa) v over the free rows (v and out zero at the constrained ones); L_w v
-  // alone without `rotations`.
-  void hessian_product(const Vec4Array& v, Vec4Array& out, bool rotations = true) {
-    const auto n = static_cast<std::size_t>(rest.vertex_count());
-    newton_n.resize(n + 1);  // + 1: Rotation::column
-    if (!rotations)
-      std::fill(newton_n.begin(), newton_n.end(), Rotation{});
-    else
-      for_each_covariance_batch(v.data(), [&](std::size_t first, int count, const RotationBatch& batch) {
-        rotation_responses(batch, count, r.data() + first, curvature[first].data(), newton_n.data() + first);
-      });
-    const double scale = rotations ? 1.0 / cells->cells_per_term() : 0.0;
+  // out = (L_w - B^T T B / kappa) v over the free rows (v and out zero at the constrained ones).
+  void hessian_product(const Vec4Array& v, Vec4Array& out) {
+    newton_n.resize(static_cast<std::size_t>(rest.vertex_count()) + 1);  // + 1: Rotation::column
+    for_each_covariance_batch(v.data(), [&](std::size_t first, int count, const RotationBatch& batch) {
+      rotation_responses(batch, count, r.data() + first, curvature[first].data(), newton_n.data() + first);
+    });
+    const double scale = 1.0 / cells->cells_per_term();
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
       cells->hessian_rows(free_vertices.data() + begin, end - begin, v.data(), newton_n.data(), scale, out.data());
+    });
+  }
+
+  // out = L_w v over the free rows (after newton_setup, which prepares the weights it reads).
+  void laplacian_product(const Vec4Array& v, Vec4Array& out) {
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      cells->laplacian_rows(free_vertices.data() + begin, end - begin, v.data(), out.data());
     });
   }
 
@@ -549,9 +551,7 @@ struct Solver::Impl {
     });
     std::fill(xz.begin(), xz.end(), Vec4{});  // L_w over the free block: the held vertices' part is in b
     each_free([&](std::size_t v) { xz[v] = current[v]; });
-    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
-      cells->laplacian_rows(free_vertices.data() + begin, end - begin, xz.data(), lx.data());
-    });
+    laplacian_product(xz, lx);
     each_free([&](std::size_t v) { b[v] -= lx[v]; });
     if (!coarse->apply(b.data(), current.data(), pool)) return;
     if (local_step(current.data(), false) <= energy) return;
@@ -577,7 +577,7 @@ struct Solver::Impl {
     t = Clock::now();
     lg = current;
     each_free([&](std::size_t v) { z[v] = lg[v] - x0[v]; p[v] = z[v]; delta[v] = Vec4{}; });
-    hessian_product(z, res, false);  // r0 = b - L x = L z0
+    laplacian_product(z, res);  // r0 = b - L x = L z0
     double rz = dot(res, z);
     const double rz0 = rz;
     // Steihaug's truncated CG on the Newton system, preconditioned by L (so its first iterate is the
@@ -659,7 +659,7 @@ struct Solver::Impl {
     for (std::size_t k = 0; k < free_vertices.size(); ++k)
       for (int c = 0; c < 3; ++c)
         z[free_vertices[k]][c] = current[free_vertices[k]][c] - previous[3 * static_cast<Eigen::Index>(k) + c];
-    hessian_product(z, lz, false);
+    laplacian_product(z, lz);
     return std::sqrt(std::max(0.0, dot(lz, z)));
   }
 
