@@ -3,11 +3,16 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 #include <memory>
 #include <thread>
 
+#include "arap/constraints.h"
 #include "arap/generate.h"
+#include "arap/mesh_io.h"
 #include "arap/solver.h"
 #include "engine/editor/solver_worker.h"
 #include "thread_pool.h"
@@ -149,6 +154,58 @@ TEST(SolverWorker, EveryPoseSaysWhyItsSolveStopped) {
   worker.post(held);
   ASSERT_TRUE(worker.wait_idle(60.0));
   EXPECT_EQ(newest(worker).stop, SolveStop::held);
+}
+
+TEST(SolverWorker, RecordsWhatASettledSolveStartedFromAndTheReplayRetracesIt) {
+  // record_settled, for replaying the editor's solves: a settled solve writes its start pose (the pose the
+  // last solve reached, not the rest pose) and its constraints; a solver started from the files takes the
+  // same iterations to the same energy. A solve that stops short of the tolerance writes nothing.
+  const arap::Mesh m = test_mesh();
+  const auto dir = std::filesystem::temp_directory_path() / ("arap_record_test_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path prefix = dir / "last", off = dir / "last.off", json = dir / "last.json";
+  SolverWorker worker(m);
+  worker.post(bend(m, 0.5, 1));
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const arap::Positions first = newest(worker).exact;
+  EXPECT_FALSE(std::filesystem::exists(off)) << "written before it was asked for";
+
+  worker.record_settled(prefix);
+  SolveRequest capped = bend(m, 0.7, 2);
+  capped.options.tolerance = 1e-14;
+  capped.options.max_iterations = 2;
+  worker.post(capped);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  ASSERT_EQ(newest(worker).stop, SolveStop::cap);
+  EXPECT_FALSE(std::filesystem::exists(off)) << "a solve that did not settle was recorded";
+  const arap::Positions start = newest(worker).exact;
+
+  const SolveRequest second = bend(m, 1.0, 3);
+  worker.post(second);
+  ASSERT_TRUE(worker.wait_idle(60.0));
+  const PublishedPose& settled = newest(worker);
+  ASSERT_EQ(settled.stop, SolveStop::converged);
+  ASSERT_TRUE(std::filesystem::exists(off) && std::filesystem::exists(json));
+  const arap::Mesh pose = arap::load_mesh(off).mesh;
+  ASSERT_EQ(pose.vertex_count(), m.vertex_count());
+  EXPECT_EQ(pose.triangles, m.triangles);
+  EXPECT_GT((start - first).cwiseAbs().maxCoeff(), 1e-3) << "the capped solve should have moved the pose on";
+  EXPECT_EQ(pose.positions, start) << "the start pose, exactly (round-trip digits)";
+  const arap::Constraints c = arap::load_constraints(json, m.vertex_count());
+  EXPECT_EQ(c.fixed, second.fixed);
+  EXPECT_EQ(c.handle_vertices(), second.handles);
+  EXPECT_EQ(c.handle_positions(), second.targets);
+
+  arap::Solver replay(m, second.options);
+  replay.set_constraints(c.fixed, c.handle_vertices());
+  replay.set_targets(c.handle_positions());
+  replay.set_pose(pose.positions);
+  const arap::SolveResult r = replay.solve();
+  EXPECT_EQ(r.iterations, settled.iterations);
+  EXPECT_NEAR(r.energy.front(), settled.energy.front(), 1e-12 * settled.energy.front());
+  EXPECT_NEAR(r.energy.back(), settled.energy.back(), 1e-9 * settled.energy.back());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SolverWorker, RecordsASpanForEachRequestAndIteration) {

@@ -41,6 +41,10 @@ void add_edit(CLI::App& app) {
   cmd->add_flag("--restore", opts->restore,
                 "Restore the session a crash left in the recovery file (its mesh, constraints, pose and solver "
                 "settings) without asking");
+  cmd->add_option("--record-solve", opts->record_solve,
+                  "After each solve that settles, write its start pose to PREFIX.off and its constraints to "
+                  "PREFIX.json (replay: arap deform MESH --constraints PREFIX.json --initial PREFIX.off)")
+      ->type_name("PREFIX");
   add_solver_options(*cmd, opts->solver, all->names);
   cmd->callback([all] {
     apply_names(all->edit.solver, all->names);

@@ -255,6 +255,7 @@ void App::install(const arap::Mesh& mesh, const std::string& name, const std::st
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
     next.editor->record_solver_spans(true);  // the profiler's solver track
+    if (!options_.record_solve.empty()) next.editor->record_settled_solves(options_.record_solve);
     session_ = std::move(next);
 #if defined(__GLIBC__)
     // The old mesh's solver, factor and buffers are gone (hundreds of MB at 416k vertices): give the freed

@@ -1,7 +1,11 @@
 #include "engine/editor/solver_worker.h"
 
 #include <chrono>
+#include <cstdio>
 #include <utility>
+
+#include "arap/constraints.h"
+#include "arap/mesh_io.h"
 
 namespace engine {
 
@@ -93,10 +97,37 @@ std::vector<SolverSpan> SolverWorker::take_spans() {
   return std::exchange(spans_, {});
 }
 
+void SolverWorker::record_settled(std::filesystem::path prefix) {
+  std::lock_guard lock(mutex_);
+  record_ = std::move(prefix);
+}
+
+namespace {
+
+// record_settled's files: the start pose and the constraints of a settled solve.
+void write_record(const std::filesystem::path& prefix, const arap::Mesh& rest, const arap::Positions& start,
+                  const SolveRequest& request) {
+  try {
+    arap::Mesh pose{start, rest.triangles};
+    arap::save_mesh(std::filesystem::path(prefix).concat(".off"), pose);
+    arap::Constraints c;
+    c.fixed = request.fixed;
+    for (std::size_t h = 0; h < request.handles.size(); ++h)
+      c.handles.push_back({request.handles[h], request.targets.row(static_cast<Eigen::Index>(h)).transpose()});
+    arap::save_constraints(std::filesystem::path(prefix).concat(".json"), c);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "arap edit: could not record the settled solve: %s\n", e.what());
+  }
+}
+
+}  // namespace
+
 void SolverWorker::run() {
   std::optional<arap::Solver> solver;
   arap::SolverOptions options;
   arap::Positions current = rest_.positions;
+  std::filesystem::path record;
+  arap::Positions start;  // the solve's start pose, while record_settled is on
   while (true) {
     SolveRequest request;
     {
@@ -109,6 +140,7 @@ void SolverWorker::run() {
       request = std::move(*pending_);
       pending_.reset();
       solving_ = true;
+      record = record_;
     }
     PublishedPose info;
     info.request_id = request.id;
@@ -139,6 +171,7 @@ void SolverWorker::run() {
         continue;
       }
       phase_ = 3;
+      if (!record.empty()) start = solver->current_positions();
       // Publish the iterate at most every 8 ms while solving; stop as soon as a newer request waits.
       auto last = Clock::now();
       auto iteration_start = last;
@@ -190,6 +223,7 @@ void SolverWorker::run() {
       info.solve_ms = elapsed_ms();
       publish(current, info, &*solver);
       span(SolverSpan::request, request.id, r.iterations, t0, Clock::now());
+      if (!record.empty() && r.converged) write_record(record, rest_, start, request);
     } catch (const std::exception& e) {
       info.error = e.what();
       info.final = true;

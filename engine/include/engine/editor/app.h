@@ -39,6 +39,9 @@ struct EditOptions {
   // which a normal exit removes; empty: no autosave. A window started without a script offers to restore
   // one that a crash left behind; `restore` restores it without asking (its mesh, unless `mesh` is set).
   std::string recovery;
+  // Optional: each settled solve's start pose and constraints go to PREFIX.off and PREFIX.json, which
+  // `arap deform` replays (SolverWorker::record_settled).
+  std::string record_solve;
   bool restore = false;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, by the
   // default method (the hybrid), on up to four cores, leaving one to the frame loop (and to

@@ -85,6 +85,8 @@ class Editor {
   std::uint64_t request_id() const { return request_id_; }
   // The profiler's view of the worker thread (SolverWorker::record_spans, take_spans).
   void record_solver_spans(bool on) { worker_.record_spans(on); }
+  // Each settled solve's start pose and constraints to PREFIX.off / PREFIX.json (SolverWorker::record_settled).
+  void record_settled_solves(const std::string& prefix) { worker_.record_settled(prefix); }
   std::vector<SolverSpan> take_solver_spans() { return worker_.take_spans(); }
   const std::vector<uint32_t>& flags() const { return flags_; }
   Camera camera() const { return camera_.camera(); }

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <filesystem>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -92,6 +93,12 @@ class SolverWorker {
   // While on, the worker records SolverSpans; take_spans() hands over those recorded so far.
   void record_spans(bool on) { spans_on_ = on; }
   std::vector<SolverSpan> take_spans();
+  // With a prefix, each solve that settles writes what it started from: PREFIX.off, its start pose (the
+  // rest mesh's triangles), and PREFIX.json, its constraints, so that `arap deform MESH --constraints
+  // PREFIX.json --initial PREFIX.off` replays it (the solve after a drag, in docs/PERFORMANCE.md). Written
+  // after the settled pose is published, so the editor's settle time does not include it; an empty prefix
+  // stops it. A write that fails is reported on stderr and the solve stands.
+  void record_settled(std::filesystem::path prefix);
 
  private:
   void run();
@@ -101,6 +108,7 @@ class SolverWorker {
   mutable std::mutex mutex_;
   mutable std::condition_variable wake_, idle_;
   std::optional<SolveRequest> pending_;
+  std::filesystem::path record_;  // record_settled's prefix (under mutex_)
   bool solving_ = false, stop_ = false;
   TripleBuffer<PublishedPose> slots_;
   static constexpr const char* phase_names[4] = {"idle", "building the solver", "factoring", "iterating"};
