@@ -22,6 +22,7 @@ add_library(arap_core
   src/ordering.cpp
   src/solver.cpp
   src/anderson.cpp
+  src/lbfgs.cpp
   src/subdivide.cpp
   src/thread_pool.cpp
   src/weights.cpp

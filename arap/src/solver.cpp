@@ -11,6 +11,7 @@
 #include <numeric>
 
 #include "anderson.h"
+#include "lbfgs.h"
 #include "arap/rotation.h"
 #include "cells.h"
 #include "coarse.h"
@@ -57,6 +58,7 @@ const char* to_string(Acceleration a) {
     case Acceleration::none: return "none";
     case Acceleration::anderson: return "anderson";
     case Acceleration::newton: return "newton";
+    case Acceleration::lbfgs: return "lbfgs";
     case Acceleration::two_level: return "two-level";
     case Acceleration::hybrid: return "hybrid";
   }
@@ -650,6 +652,102 @@ struct Solver::Impl {
     return next;
   }
 
+  // L-BFGS. The gradient of E(p') = min_R E(p', R) over the free coordinates is 2 kappa (L_w p' - b(R)) with R
+  // fitted to p' (R minimises, so its own change does not count); this is that over 2 kappa, in
+  // gather_free's order.
+  void reduced_gradient(Eigen::VectorXd& out) {
+    cells->prepare_hessian();
+    const std::size_t n = current.size();
+    Vec4Array &b = newton_r, &xz = newton_z, &lx = newton_ap;
+    for (Vec4Array* a : {&b, &lx}) a->resize(n);
+    xz.assign(n, Vec4{});  // L_w over the free block: the held vertices' part is in b
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      cells->right_hand_sides(free_vertices.data() + begin, end - begin, r.data(), coupling_start.data() + begin,
+                              coupling.data(), current.data(), b.data());
+    });
+    each_free([&](std::size_t v) { xz[v] = current[v]; });
+    laplacian_product(xz, lx);
+    out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const auto v = static_cast<std::size_t>(free_vertices[k]);
+        for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = lx[v][c] - b[v][c];
+      }
+    });
+  }
+
+  Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_d;  // the accepted point, its reduced gradient, H g
+
+  // v = L_w^-1 v over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
+  void lbfgs_h0(Eigen::VectorXd& v, SolveResult& result) {
+    const auto t = Clock::now();
+    Vec4Array& z = newton_z;
+    z.assign(current.size(), Vec4{});
+    for (std::size_t k = 0; k < free_vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c) z[free_vertices[k]][c] = v[3 * static_cast<Eigen::Index>(k) + c];
+    factor.solve_single_in_place(z.data(), &pool);
+    for (std::size_t k = 0; k < free_vertices.size(); ++k)
+      for (int c = 0; c < 3; ++c) v[3 * static_cast<Eigen::Index>(k) + c] = z[free_vertices[k]][c];
+    ++result.linear_solves;
+    result.timings.solve_ms += ms_since(t);
+  }
+
+  // At the solve's start, the current iterate's rotations fitted.
+  void lbfgs_start(Lbfgs& history) {
+    factor.keep_single_precision();
+    gather_free(lbfgs_x);
+    reduced_gradient(lbfgs_g);
+    history.record(lbfgs_x, lbfgs_g);
+  }
+
+  // One L-BFGS iteration from the current iterate (its rotations fitted) at `energy`: the direction -H g,
+  // a backtracking line search from the full step (Armijo's test; each shortening is a rejected step and
+  // one more local step), and after three shortenings the local-global step with a new history. Returns
+  // the new energy.
+  double lbfgs_step(Lbfgs& history, double energy, SolveResult& result) {
+    auto t = Clock::now();
+    history.apply(lbfgs_g, [&](Eigen::VectorXd& v) { lbfgs_h0(v, result); }, lbfgs_d);
+    const double slope = -2.0 * cells->cells_per_term() * lbfgs_d.dot(lbfgs_g);  // dE/dt along -t H g at t = 0
+    result.timings.accelerate_ms += ms_since(t);
+    double next = energy;
+    bool accepted = false;
+    constexpr int shortenings = 3;
+    constexpr double armijo = 1e-4;
+    double step = 1.0;
+    for (int k = 0; k <= shortenings && slope < 0; ++k, step *= 0.5) {
+      t = Clock::now();
+      for (std::size_t f = 0; f < free_vertices.size(); ++f)
+        for (int c = 0; c < 3; ++c) {
+          const Eigen::Index i = 3 * static_cast<Eigen::Index>(f) + c;
+          current[free_vertices[f]][c] = lbfgs_x[i] - step * lbfgs_d[i];
+        }
+      next = local_step(current.data(), false);
+      result.timings.local_ms += ms_since(t);
+      if (next <= energy + armijo * step * slope) {
+        accepted = true;
+        break;
+      }
+      ++result.rejected_steps;
+    }
+    if (!accepted) {  // the local-global step from x (its rotations fitted again), which cannot raise the energy
+      t = Clock::now();
+      scatter_free(lbfgs_x);
+      local_step(current.data(), false);
+      result.timings.local_ms += ms_since(t);
+      global_step(result.timings, result.linear_solves);
+      t = Clock::now();
+      next = local_step(current.data(), false);
+      result.timings.local_ms += ms_since(t);
+      history.restart();
+    }
+    t = Clock::now();
+    gather_free(lbfgs_x);
+    reduced_gradient(lbfgs_g);
+    history.record(lbfgs_x, lbfgs_g);
+    result.timings.accelerate_ms += ms_since(t);
+    return next;
+  }
+
   // |current - previous|_L over the free rows (`previous` as gather_free gives it): the hybrid's first
   // trust radius, the length of the last step that Anderson took.
   double l_distance(const Eigen::VectorXd& previous) {
@@ -963,7 +1061,8 @@ SolveResult Solver::solve(const Progress& progress) {
   // (Newton and the two-level map have no form for smooth rotations, whose rotations are unknowns of their
   // own: Anderson there.)
   const bool accelerate = (o.acceleration == Acceleration::anderson || o.acceleration == Acceleration::two_level ||
-                           o.acceleration == Acceleration::hybrid || (o.acceleration == Acceleration::newton && m.smooth)) &&
+                           o.acceleration == Acceleration::hybrid ||
+                           ((o.acceleration == Acceleration::newton || o.acceleration == Acceleration::lbfgs) && m.smooth)) &&
                           nf > 0;
   // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
   const bool joint = accelerate && m.smooth;
@@ -1010,6 +1109,13 @@ SolveResult Solver::solve(const Progress& progress) {
   };
   if (o.acceleration == Acceleration::newton && !m.smooth && nf > 0) start_newton();
   CreepDetector creeping(o.tolerance);  // the hybrid's switch
+  const bool lbfgs = o.acceleration == Acceleration::lbfgs && !m.smooth && nf > 0;
+  Lbfgs history(lbfgs ? 3 * static_cast<Eigen::Index>(nf) : 0, o.history);
+  if (lbfgs && !result.converged) {
+    t = Clock::now();
+    m.lbfgs_start(history);
+    result.timings.accelerate_ms += ms_since(t);
+  }
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
   while (!result.converged && result.iterations < o.max_iterations) {
     if (hybrid && !newton && creeping(result.energy)) {
@@ -1020,6 +1126,10 @@ SolveResult Solver::solve(const Progress& progress) {
     // is poor, and a radius grown on that step overshot (armadillo: three rejected steps, none without).
     if (newton && result.iterations > 0) {
       if (!finish(m.newton_step(energy, radius, result))) break;
+      continue;
+    }
+    if (lbfgs) {
+      if (!finish(m.lbfgs_step(history, energy, result))) break;
       continue;
     }
     if (joint) {

@@ -35,7 +35,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     arap::SolverOptions o;
     o.max_iterations = 4;
-    o.acceleration = arap::accelerations[size % std::size(arap::accelerations)];  // none, anderson, newton, two-level, hybrid
+    o.acceleration = arap::accelerations[size % std::size(arap::accelerations)];  // none, anderson, newton, two-level, hybrid, lbfgs
     arap::Solver solver(m, o);
     const int last = m.vertex_count() - 1;
     solver.set_constraints({0}, {last});

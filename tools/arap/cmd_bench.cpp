@@ -115,7 +115,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"peak_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0}};
 }
 
-// The settle benchmark of one mesh: each method (none, anderson, newton, two-level, hybrid) runs to tolerance 1e-12 (or 5,000 iterations); E* is the
+// The settle benchmark of one mesh: each method (none, anderson, newton, two-level, hybrid, lbfgs) runs to tolerance 1e-12 (or 5,000 iterations); E* is the
 // lower final energy; per method, the iterations and milliseconds (from the solve's start, the
 // factorisation excluded) until E <= E* (1 + 1e-2) and E* (1 + 1e-3). One row per method.
 nlohmann::json settle_rows(const std::string& spec, const SolverOptions& base, const std::vector<std::string>& methods) {
@@ -229,7 +229,7 @@ void add_bench(CLI::App& app) {
     std::string raster = "both";
     SolverNames names;
     SolverOptions solver;
-    std::vector<std::string> methods{"none", "anderson", "newton", "two-level", "hybrid"};
+    std::vector<std::string> methods{"none", "anderson", "newton", "two-level", "hybrid", "lbfgs"};
   };
   auto opts = std::make_shared<Options>();
   opts->solver.max_iterations = 100;
@@ -246,8 +246,8 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--repeat", opts->repeat, "Runs per row; the times are medians")->check(CLI::Range(1, 1000));
   add_method_options(*cmd, opts->solver, opts->names);
   cmd->add_flag("--settle", opts->settle,
-                "Iterations and ms until the energy is within 1e-2 and 1e-3 of E* (each method run to 1e-12: by default none, anderson, newton, two-level, hybrid), per method");
-  cmd->add_option("--methods", opts->methods, "--settle: the methods to run (default none anderson newton two-level hybrid); E* is the lowest they reach")
+                "Iterations and ms until the energy is within 1e-2 and 1e-3 of E* (each method run to 1e-12: by default none, anderson, newton, two-level, hybrid, lbfgs), per method");
+  cmd->add_option("--methods", opts->methods, "--settle: the methods to run (default none anderson newton two-level hybrid lbfgs); E* is the lowest they reach")
       ->check(CLI::IsMember(acceleration_names()));
   cmd->add_flag("--json", opts->json, "Print one JSON object {\"rows\": [...]} instead of a table");
   cmd->add_flag("--render", opts->render, "Time the renderer instead (default mesh armadillo at 1280x720): frame median and p95");

@@ -25,13 +25,14 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
-                 fmt::format("none, anderson, newton, two-level or hybrid (default {}): plain local-global iterations, "
+                 fmt::format("none, anderson, newton, two-level, hybrid or lbfgs (default {}): plain local-global iterations, "
                              "Anderson-accelerated ones, Newton steps in a trust region (the exact Hessian, CG preconditioned by "
                              "the global step), Anderson over local-global steps that each follow a coarse Newton correction "
-                             "(linear blend skinning), or Anderson until it creeps, then Newton",
+                             "(linear blend skinning), Anderson until it creeps, then Newton, or L-BFGS with the global step as its initial "
+                             "inverse Hessian and a line search",
                              to_string(o.acceleration)))
       ->check(CLI::IsMember(acceleration_names()));
-  cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from")->check(CLI::Range(1, 50));
+  cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from; L-BFGS: the secant pairs it keeps")->check(CLI::Range(1, 50));
   cmd.add_option("--coarse-nodes", o.coarse_nodes, fmt::format("two-level: the coarse space's nodes (default {})", o.coarse_nodes))
       ->check(CLI::Range(1, 1024));
 }

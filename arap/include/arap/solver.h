@@ -50,9 +50,14 @@ enum class Acceleration {
   // small moves settle in a few Anderson iterations, each published at once. For spokes and
   // spokes-and-rims; smooth rotations use Anderson.
   hybrid,
+  // L-BFGS on E(p') = min_R E(p', R) with the global step's factor as the initial inverse Hessian (Liu,
+  // Bouaziz and Kavan 2017): each iteration's direction comes from the last `history` secant pairs around
+  // one back-substitution (without pairs it is the local-global step), and a backtracking line search
+  // keeps the energy decreasing. For spokes and spokes-and-rims; smooth rotations use Anderson.
+  lbfgs,
 };
 inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
-                                                 Acceleration::two_level, Acceleration::hybrid};
+                                                 Acceleration::two_level, Acceleration::hybrid, Acceleration::lbfgs};
 const char* to_string(Acceleration a);
 bool parse_acceleration(const std::string& text, Acceleration& out);
 

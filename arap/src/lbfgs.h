@@ -1,0 +1,36 @@
+#pragma once
+// L-BFGS with a sparse initial inverse Hessian (Liu, Bouaziz and Kavan 2017, "Quasi-Newton Methods for
+// Real-Time Simulation of Hyperelastic Materials", ACM TOG 36(3)): the direction is -H g, H the inverse
+// Hessian that the last m secant pairs s_j = x_j+1 - x_j, y_j = g_j+1 - g_j build on H0 by the two-loop
+// recursion (Nocedal 1980). With H0 the global step's solve, the direction without pairs is the
+// local-global step. The caller line-searches it.
+#include <Eigen/Core>
+#include <functional>
+
+namespace arap {
+
+class Lbfgs {
+ public:
+  // `size` unknowns, at most `history` pairs kept.
+  Lbfgs(Eigen::Index size, int history);
+
+  // Takes the accepted point x and its gradient g; with the previous call's, records the pair, unless its
+  // curvature s^T y is not positive (a non-convex stretch, where it would make H indefinite).
+  void record(const Eigen::VectorXd& x, const Eigen::VectorXd& g);
+  // out = H g, with h0(v) replacing v by H0 v. The direction is -out.
+  void apply(const Eigen::VectorXd& g, const std::function<void(Eigen::VectorXd&)>& h0, Eigen::VectorXd& out);
+  // Forgets the pairs and the last point.
+  void restart() { count_ = 0, next_ = 0, has_last_ = false; }
+  int pairs() const { return count_; }
+
+ private:
+  Eigen::Index size_;
+  int history_;
+  Eigen::MatrixXd s_, y_;  // the pairs, column next_ the oldest once count_ == history_
+  Eigen::VectorXd rho_;    // 1 / s_j^T y_j
+  Eigen::VectorXd last_x_, last_g_, alpha_;
+  bool has_last_ = false;
+  int count_ = 0, next_ = 0;
+};
+
+}  // namespace arap
