@@ -169,6 +169,56 @@ ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const
   }
 }
 
+// L-BFGS's gradient over 2 kappa: sum_m w_im (p_i - p_m) over every neighbour, less b_i without the held
+// neighbours' coupling (which the first sum holds: L_w over the free block times p' is it less that
+// coupling). Spokes: b_i as in gather_spoke_rhs.
+ARAP_SIMD_CLONES void gather_spoke_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                            const double* weight, const Vec4* rest, const Rotation* r, const Vec4* p, Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    const Vec4 ri = rest[i], pi = p[i];
+    Vec4 a0 = {}, a1 = {}, a2 = {}, g = {}, l = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const int m = neighbour[q];
+      const Vec4 we = weight[q] * (rest[m] - ri);
+      const Rotation& rm = r[m];
+      l += weight[q] * (pi - p[m]);
+      g += we;
+      a0 += rm.column(0) * we[0];
+      a1 += rm.column(1) * we[1];
+      a2 += rm.column(2) * we[2];
+    }
+    a0 += r[i].column(0) * g[0];
+    a1 += r[i].column(1) * g[1];
+    a2 += r[i].column(2) * g[2];
+    Vec4 b = l + 0.5 * (a0 + a1 + a2);
+    b[3] = 0.0;
+    out[i] = b;
+  }
+}
+
+// Spokes and rims: the weight w_im is the fourth lane of the covariance term.
+ARAP_SIMD_CLONES void gather_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                      const Vec4* covariance, const Vec3* terms, const Vec3* self, const Rotation* r,
+                                      const Vec4* p, Vec4* out) {
+  for (std::size_t k = 0; k < count; ++k) {
+    const int i = rows[k];
+    const Vec4 pi = p[i];
+    Vec4 a0 = r[i].column(0) * self[i].x, a1 = r[i].column(1) * self[i].y, a2 = r[i].column(2) * self[i].z, l = {};
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const int m = neighbour[q];
+      const Rotation& rm = r[m];
+      l += covariance[q][3] * (pi - p[m]);
+      a0 += rm.column(0) * terms[q].x;
+      a1 += rm.column(1) * terms[q].y;
+      a2 += rm.column(2) * terms[q].z;
+    }
+    Vec4 b = l - (a0 + a1 + a2);
+    b[3] = 0.0;
+    out[i] = b;
+  }
+}
+
 ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec3* terms,
                                  const Vec3* self, const Rotation* r, const int* coupling_start, const Coupling* coupling,
                                  const Vec4* p, Vec4* out) {
@@ -281,6 +331,11 @@ void Cells::right_hand_sides(const int* rows, std::size_t count, const Rotation*
     return gather_spoke_rhs(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r, coupling_start,
                             coupling, p, out);
   gather_rhs(rows, count, start_.data(), neighbour_.data(), rhs_.data(), self_v_.data(), r, coupling_start, coupling, p, out);
+}
+
+void Cells::gradient_rows(const int* rows, std::size_t count, const Rotation* r, const Vec4* p, Vec4* out) const {
+  if (spokes_) return gather_spoke_gradient(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r, p, out);
+  gather_gradient(rows, count, start_.data(), neighbour_.data(), covariance_.data(), rhs_.data(), self_v_.data(), r, p, out);
 }
 
 }  // namespace arap

@@ -40,6 +40,11 @@ class Cells {
   void right_hand_sides(const int* rows, std::size_t count, const Rotation* r, const int* coupling_start,
                         const Coupling* coupling, const Vec4* p, Vec4* out) const;
 
+  // (L_w p' - b)_i for the free vertices rows[0 .. count-1] with the rotations r: the gradient of
+  // E(p') = min_R E(p', R) over 2 kappa when r is fitted to p' (L-BFGS). One pass, the held neighbours' part
+  // of b cancelling theirs in L_w p'.
+  void gradient_rows(const int* rows, std::size_t count, const Rotation* r, const Vec4* p, Vec4* out) const;
+
   // f(i, m, w_im) for every vertex i and neighbour m, by increasing i and then m.
   template <class F>
   void for_each_neighbour(const F& f) const {

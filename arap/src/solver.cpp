@@ -656,38 +656,36 @@ struct Solver::Impl {
   // fitted to p' (R minimises, so its own change does not count); this is that over 2 kappa, in
   // gather_free's order.
   void reduced_gradient(Eigen::VectorXd& out) {
-    cells->prepare_hessian();
-    const std::size_t n = current.size();
-    Vec4Array &b = newton_r, &xz = newton_z, &lx = newton_ap;
-    for (Vec4Array* a : {&b, &lx}) a->resize(n);
-    xz.assign(n, Vec4{});  // L_w over the free block: the held vertices' part is in b
-    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
-      cells->right_hand_sides(free_vertices.data() + begin, end - begin, r.data(), coupling_start.data() + begin,
-                              coupling.data(), current.data(), b.data());
-    });
-    each_free([&](std::size_t v) { xz[v] = current[v]; });
-    laplacian_product(xz, lx);
+    Vec4Array& g = lbfgs_z;
     out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
-      for (std::size_t k = begin; k < end; ++k) {
-        const auto v = static_cast<std::size_t>(free_vertices[k]);
-        for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = lx[v][c] - b[v][c];
-      }
+      cells->gradient_rows(free_vertices.data() + begin, end - begin, r.data(), current.data(), g.data());
+      for (std::size_t k = begin; k < end; ++k)
+        for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = g[free_vertices[k]][c];
     });
   }
 
   Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_d;  // the accepted point, its reduced gradient, H g
+  Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
   // v = L_w^-1 v over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
   void lbfgs_h0(Eigen::VectorXd& v, SolveResult& result) {
     const auto t = Clock::now();
-    Vec4Array& z = newton_z;
-    z.assign(current.size(), Vec4{});
-    for (std::size_t k = 0; k < free_vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) z[free_vertices[k]][c] = v[3 * static_cast<Eigen::Index>(k) + c];
+    Vec4Array& z = lbfgs_z;
+    const auto copy = [&](bool in) {
+      pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t k = begin; k < end; ++k)
+          for (int c = 0; c < 3; ++c) {
+            double& a = z[free_vertices[k]][c];
+            double& b = v[3 * static_cast<Eigen::Index>(k) + c];
+            if (in) a = b;
+            else b = a;
+          }
+      });
+    };
+    copy(true);
     factor.solve_single_in_place(z.data(), &pool);
-    for (std::size_t k = 0; k < free_vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) v[3 * static_cast<Eigen::Index>(k) + c] = z[free_vertices[k]][c];
+    copy(false);
     ++result.linear_solves;
     result.timings.solve_ms += ms_since(t);
   }
@@ -695,6 +693,7 @@ struct Solver::Impl {
   // At the solve's start, the current iterate's rotations fitted.
   void lbfgs_start(Lbfgs& history) {
     factor.keep_single_precision();
+    lbfgs_z.assign(current.size(), Vec4{});
     gather_free(lbfgs_x);
     reduced_gradient(lbfgs_g);
     history.record(lbfgs_x, lbfgs_g);
@@ -706,9 +705,10 @@ struct Solver::Impl {
   // the new energy.
   double lbfgs_step(Lbfgs& history, double energy, SolveResult& result) {
     auto t = Clock::now();
+    const double solving = result.timings.solve_ms;
     history.apply(lbfgs_g, [&](Eigen::VectorXd& v) { lbfgs_h0(v, result); }, lbfgs_d);
     const double slope = -2.0 * cells->cells_per_term() * lbfgs_d.dot(lbfgs_g);  // dE/dt along -t H g at t = 0
-    result.timings.accelerate_ms += ms_since(t);
+    result.timings.accelerate_ms += ms_since(t) - (result.timings.solve_ms - solving);  // H0's solve counted there
     double next = energy;
     bool accepted = false;
     constexpr int shortenings = 3;

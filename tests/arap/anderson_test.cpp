@@ -2,7 +2,7 @@
 // as many steps as unknowns), and the accelerated solver against the plain one: the same fixed point, a
 // monotone energy, fewer iterations, the same result on any thread count, warm starts. Newton's method
 // against the same: the same minimum, monotone, and the few steps of a second-order method (which a wrong
-// Hessian loses).
+// Hessian loses). L-BFGS's recursion against the dense BFGS update, and its solver against the plain one.
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -11,6 +11,7 @@
 #include <random>
 
 #include "anderson.h"
+#include "lbfgs.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
 #include "test_support.h"
@@ -51,6 +52,69 @@ TEST(Anderson, KeepsOnlyTheLastPairsAndRestartsEmpty) {
   anderson.restart();
   EXPECT_EQ(anderson.pairs(), 0);
   EXPECT_TRUE(anderson.step(x, Eigen::VectorXd::Constant(3, 2.0), next));  // a pair with the last point
+}
+
+// The dense BFGS update of an inverse Hessian by one pair (Nocedal & Wright, eq. 6.17):
+// H+ = (I - rho s y^T) H (I - rho y s^T) + rho s s^T, rho = 1 / y^T s.
+Eigen::MatrixXd bfgs_update(const Eigen::MatrixXd& h, const Eigen::VectorXd& s, const Eigen::VectorXd& y) {
+  const double rho = 1.0 / y.dot(s);
+  const Eigen::MatrixXd v = Eigen::MatrixXd::Identity(h.rows(), h.cols()) - rho * y * s.transpose();
+  return v.transpose() * h * v + rho * s * s.transpose();
+}
+
+TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairs) {
+  // Secant pairs of a convex quadratic (gradient A x - b) from five points; with a history of 3 the
+  // two-loop recursion must apply exactly the updates by the last three pairs to H0, a diagonal that is
+  // not a multiple of I (as L_w^-1 is not).
+  constexpr int n = 7;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::MatrixXd c(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) c(i, j) = u(rng);
+  const Eigen::MatrixXd a = c.transpose() * c + Eigen::MatrixXd::Identity(n, n);
+  Eigen::VectorXd b(n), d0(n), v(n);
+  for (int i = 0; i < n; ++i) b[i] = u(rng), d0[i] = 1.5 + u(rng), v[i] = u(rng);
+  const auto h0 = [&](Eigen::VectorXd& x) { x = d0.asDiagonal() * x; };
+  Lbfgs lbfgs(n, 3);
+  std::vector<Eigen::VectorXd> xs, gs;
+  for (int k = 0; k < 5; ++k) {
+    Eigen::VectorXd x(n);
+    for (int i = 0; i < n; ++i) x[i] = u(rng);
+    xs.push_back(x);
+    gs.push_back(a * x - b);
+    lbfgs.record(xs.back(), gs.back());
+  }
+  EXPECT_EQ(lbfgs.pairs(), 3);
+  Eigen::MatrixXd h = d0.asDiagonal();
+  for (int k = 2; k < 5; ++k) h = bfgs_update(h, xs[k] - xs[k - 1], gs[k] - gs[k - 1]);
+  Eigen::VectorXd out;
+  lbfgs.apply(v, h0, out);
+  EXPECT_LT((out - h * v).norm(), 1e-12 * (h * v).norm());
+  // The secant equation of the newest pair: H y = s.
+  lbfgs.apply(gs[4] - gs[3], h0, out);
+  EXPECT_LT((out - (xs[4] - xs[3])).norm(), 1e-12 * (xs[4] - xs[3]).norm());
+}
+
+TEST(Lbfgs, SkipsAPairOfNegativeCurvatureAndRestartsEmpty) {
+  Lbfgs lbfgs(3, 4);
+  const auto identity = [](Eigen::VectorXd&) {};
+  const Eigen::Vector3d x0(0, 0, 0), x1(1, 0, 0), x2(1, 1, 0), v(0.3, -0.2, 0.5);
+  lbfgs.record(x0, Eigen::Vector3d(1, 1, 1));
+  lbfgs.record(x1, Eigen::Vector3d(0, 1, 1) + Eigen::Vector3d(2, 0, 0));  // y = (1, 0, 0): s^T y = 1
+  EXPECT_EQ(lbfgs.pairs(), 1);
+  lbfgs.record(x2, Eigen::Vector3d(2, 0, 1));  // s = (0, 1, 0), y = (0, -1, 0): s^T y = -1, dropped
+  EXPECT_EQ(lbfgs.pairs(), 1);
+  Eigen::VectorXd out;
+  lbfgs.apply(v, identity, out);
+  const Eigen::MatrixXd h = bfgs_update(Eigen::MatrixXd::Identity(3, 3), x1 - x0, Eigen::Vector3d(1, 0, 0));
+  EXPECT_LT((out - h * v).norm(), 1e-14);
+  lbfgs.restart();
+  EXPECT_EQ(lbfgs.pairs(), 0);
+  lbfgs.record(x0, Eigen::Vector3d(5, 5, 5));  // the first point again: no pair with the forgotten one
+  EXPECT_EQ(lbfgs.pairs(), 0);
+  lbfgs.apply(v, identity, out);
+  EXPECT_EQ(out, Eigen::VectorXd(v));
 }
 
 struct Bent {
@@ -414,6 +478,64 @@ TEST(HybridMethod, SmoothRotationsUseAnderson) {
   const SolveResult hybrid = solve(b, method(Acceleration::hybrid, Energy::smooth_rotations, 1e-8, 2000));
   const SolveResult anderson = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-8, 2000));
   EXPECT_EQ(hybrid.energy, anderson.energy);
+}
+
+class Quasi : public Accelerated {};
+
+TEST_P(Quasi, LbfgsReachesThePlainMinimumMonotonicallyAndSooner) {
+  const Bent b = load();
+  const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
+  const SolveResult lbfgs = solve(b, method(Acceleration::lbfgs, GetParam().energy));
+  ASSERT_TRUE(plain.converged && lbfgs.converged);
+  const double e_star = std::min(plain.energy.back(), lbfgs.energy.back());
+  EXPECT_NEAR(lbfgs.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
+  expect_monotone(lbfgs);
+  // Without pairs the direction is the local-global step (H0 is the global step's solve, in single
+  // precision here) and the full step is taken.
+  EXPECT_NEAR(lbfgs.energy[1], plain.energy[1], 1e-6 * std::abs(plain.energy[1]));
+  EXPECT_LT(settle_at(lbfgs, e_star), settle_at(plain, e_star));
+  EXPECT_GT(settle_at(lbfgs, e_star), 0);
+  // One back-substitution per iteration, one more for each local-global step after a failed line search.
+  EXPECT_GE(lbfgs.linear_solves, lbfgs.iterations);
+  EXPECT_LE(lbfgs.linear_solves, lbfgs.iterations + lbfgs.rejected_steps);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Quasi, ::testing::ValuesIn(bounded));
+
+TEST(LbfgsMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
+  expect_same_on_two_threads(pressed(), Acceleration::lbfgs, 60);
+  expect_warm_start_stays(pressed(), Acceleration::lbfgs);
+}
+
+TEST(LbfgsMethod, SmoothRotationsUseAnderson) {
+  const Bent b = bent(test::source_dir() / "assets/cactus.obj");
+  const SolveResult lbfgs = solve(b, method(Acceleration::lbfgs, Energy::smooth_rotations, 1e-8, 2000));
+  const SolveResult anderson = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-8, 2000));
+  EXPECT_EQ(lbfgs.energy, anderson.energy);
+}
+
+TEST(LbfgsMethod, WhereAndersonCreepsItStopsAtALocalMinimumAtTheEditorsTolerance) {
+  // The pressed cactus buckles and has more than one minimum: Anderson and the hybrid settle at 0.838,
+  // L-BFGS at 0.615. Whichever it is, its pose must be a fixed point of the plain local-global map (a
+  // stationary point that the plain method, started there, does not leave), and the editor's tolerance
+  // must stop near it rather than on a creep.
+  const SolveResult anderson = solve(pressed(), method(Acceleration::anderson, Energy::spokes_and_rims, 1e-6));
+  const SolveResult lbfgs = solve(pressed(), method(Acceleration::lbfgs, Energy::spokes_and_rims, 1e-6));
+  Solver* solver = nullptr;
+  const SolveResult exact = solve(pressed(), method(Acceleration::lbfgs), &solver);
+  ASSERT_TRUE(anderson.converged && lbfgs.converged && exact.converged);
+  expect_monotone(lbfgs);
+  expect_monotone(exact);
+  const double e_star = exact.energy.back();
+  EXPECT_LT(lbfgs.energy.back(), e_star * (1 + 1e-5));
+  EXPECT_LT(lbfgs.iterations, anderson.iterations);
+  Solver plain(pressed().mesh, method(Acceleration::none));
+  plain.set_constraints(pressed().fixed, pressed().handles);
+  plain.set_targets(pressed().targets);
+  plain.set_pose(exact.positions);
+  const SolveResult stay = plain.solve();
+  EXPECT_GT(stay.energy.back(), e_star * (1 - 1e-8));
+  EXPECT_LT((stay.positions - exact.positions).cwiseAbs().maxCoeff(), 1e-6);  // (the cactus is about 3 high)
 }
 
 TEST(Accelerated, AHistoryOutOfRangeIsRefused) {
