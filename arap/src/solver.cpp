@@ -741,8 +741,10 @@ struct Solver::Impl {
       history.restart();
     }
     t = Clock::now();
-    gather_free(lbfgs_x);
     reduced_gradient(lbfgs_g);
+    result.timings.rhs_ms += ms_since(t);  // the right-hand side's pass, L_w p' in it
+    t = Clock::now();
+    gather_free(lbfgs_x);
     history.record(lbfgs_x, lbfgs_g);
     result.timings.accelerate_ms += ms_since(t);
     return next;

@@ -255,6 +255,7 @@ TEST(Accelerated, BacksOffAfterARejectionOnBunny00) {
   for (std::size_t h = 0; h < handles.size(); ++h)
     targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.25 * diagonal, 0, 0);
   SolverOptions o;
+  o.acceleration = Acceleration::anderson;
   o.tolerance = 1e-12;
   o.max_iterations = 3000;
   Solver solver(m, o);

@@ -168,6 +168,7 @@ TEST(MatchesSparseReference, TenThousandVerticesOnTwoThreads) {
   o.threads = 2;
   o.max_iterations = 1;
   o.tolerance = 0;
+  o.acceleration = Acceleration::none;  // the plain local-global step, which the reference takes
   Solver solver = make_solver(m, s, o);
   test::DenseArap reference(m, o.energy, o.weights);
   Positions p = constrain(reference, s, m.positions);
@@ -217,6 +218,7 @@ TEST_F(SolverState, SetPoseIsTheNextStart) {
   for (int v = 0; v < mesh.vertex_count(); ++v)
     for (int k = 0; k < 3; ++k) start(v, k) += noise(rng);
   options.max_iterations = 1;
+  options.acceleration = Acceleration::none;  // the plain step, which the reference takes
   Solver solver = make_solver(mesh, pinning, options);
   solver.set_pose(start);
   EXPECT_TRUE((solver.current_positions().array() == start.array()).all());

@@ -345,12 +345,13 @@ TEST(Cli, BenchSettleComparesTheMethodsAgainstOneEStar) {
   const Result r = run("bench --settle cow --threads 1 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto rows = nlohmann::json::parse(r.out.substr(r.out.find('{')))["rows"];
-  ASSERT_EQ(rows.size(), 5u);
+  ASSERT_EQ(rows.size(), 6u);
   EXPECT_EQ(rows[0]["acceleration"], "none");
   EXPECT_EQ(rows[1]["acceleration"], "anderson");
   EXPECT_EQ(rows[2]["acceleration"], "newton");
   EXPECT_EQ(rows[3]["acceleration"], "two-level");
   EXPECT_EQ(rows[4]["acceleration"], "hybrid");
+  EXPECT_EQ(rows[5]["acceleration"], "lbfgs");
   double e_star = rows[0]["final_energy"].get<double>();
   for (const auto& row : rows) e_star = std::min(e_star, row["final_energy"].get<double>());
   for (const auto& row : rows) {

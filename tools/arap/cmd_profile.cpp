@@ -127,7 +127,7 @@ bool soak_verdict(const engine::Profiler& profiler, const std::vector<std::strin
 
 void add_profile(CLI::App& app) {
   struct Options {
-    std::string mesh, script, constraints, out, trace, csv, plot, raster = "auto";
+    std::string mesh, script, constraints, out, trace, csv, plot, record_solve, raster = "auto";
     int frames = 600, width = 1280, height = 720;
     std::vector<std::string> soak;
     int open_every = 5000, constraints_every = 500;
@@ -152,6 +152,9 @@ void add_profile(CLI::App& app) {
   cmd->add_option("--trace", o->trace, "Write a Chrome trace (JSON: ui.perfetto.dev, chrome://tracing)");
   cmd->add_option("--csv", o->csv, "Write a row per frame");
   cmd->add_option("--plot", o->plot, "Write a plot of the frame times and solver latencies (.png)");
+  cmd->add_option("--record-solve", o->record_solve,
+                  "As arap edit --record-solve: each settled solve's start pose and constraints in PREFIX.off and PREFIX.json")
+      ->type_name("PREFIX");
   cmd->add_flag("--window", o->window, "In a window (needs a display) instead of the offscreen image");
   cmd->add_flag("--validation", o->validation, "Vulkan validation layers on; any message fails the run");
   cmd->add_option("--soak", o->soak,
@@ -170,6 +173,7 @@ void add_profile(CLI::App& app) {
     e.width = o->width, e.height = o->height;
     e.raster = o->raster;
     e.solver = o->solver;
+    e.record_solve = o->record_solve;
     e.headless = !o->window;
     e.validation = o->validation || std::getenv("ARAP_VALIDATION") != nullptr;
     if (!o->constraints.empty()) {

@@ -45,15 +45,18 @@ enum class Acceleration {
   // spokes-and-rims; smooth rotations use Anderson.
   two_level,
   // Anderson while it converges, then Newton steps (as `newton`) from the iteration where it creeps
-  // (a steady rate near 1, CreepDetector in anderson.h). The default: after a long drag Anderson
-  // creeps along a flat valley for hundreds of iterations, which Newton crosses in tens of steps, while
-  // small moves settle in a few Anderson iterations, each published at once. For spokes and
+  // (a steady rate near 1, CreepDetector in anderson.h): after a long drag Anderson creeps along a flat
+  // valley for hundreds of iterations, which Newton crosses in tens of steps. For spokes and
   // spokes-and-rims; smooth rotations use Anderson.
   hybrid,
   // L-BFGS on E(p') = min_R E(p', R) with the global step's factor as the initial inverse Hessian (Liu,
   // Bouaziz and Kavan 2017): each iteration's direction comes from the last `history` secant pairs around
   // one back-substitution (without pairs it is the local-global step), and a backtracking line search
-  // keeps the energy decreasing. For spokes and spokes-and-rims; smooth rotations use Anderson.
+  // keeps the energy decreasing. The default: it does not creep where Anderson does, so the tolerance
+  // stops it near the minimum (Anderson's "settled" poses after the editor's small moves were 5% of the
+  // diagonal away from it), and it crosses the flat valley after a long drag in less time than the
+  // hybrid's Newton steps (docs/PERFORMANCE.md, session 15). For spokes and spokes-and-rims; smooth
+  // rotations use Anderson.
   lbfgs,
 };
 inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
@@ -72,8 +75,9 @@ struct SolverOptions {
   int threads = 1;
   // Anderson (and the hybrid's first phase): each step extrapolates from the last `history` steps of the
   // local-global map; a step whose energy (its rotations fitted) exceeds the last accepted one is replaced
-  // by the plain step, and the history restarts. Measured on the bench meshes: docs/PERFORMANCE.md.
-  Acceleration acceleration = Acceleration::hybrid;
+  // by the plain step, and the history restarts. L-BFGS: the secant pairs it keeps. Measured on the bench
+  // meshes: docs/PERFORMANCE.md.
+  Acceleration acceleration = Acceleration::lbfgs;
   int history = 5;
   int coarse_nodes = 64;  // two_level: the coarse space's nodes (1..1024)
   double smoothness = 0.02;  // alpha of Energy::smooth_rotations (CGAL's example value); >= 0
@@ -82,10 +86,10 @@ struct SolverOptions {
 struct SolveTimings {
   double precompute_ms = 0;  // weights, assembly and factorization (the last set_constraints, plus setup)
   double local_ms = 0;       // covariances, rotation fits and energy, summed over the iterations
-  double rhs_ms = 0;         // right-hand sides
+  double rhs_ms = 0;         // right-hand sides (L-BFGS: its gradients, the same pass with L_w p' in it)
   double solve_ms = 0;       // back-substitution
   // Anderson's least squares and extrapolation; Newton's Hessian products and CG; the two-level map's
-  // coarse space (its setup, assemblies and corrections, their local steps included)
+  // coarse space (its setup, assemblies and corrections, their local steps included); L-BFGS's recursion
   double accelerate_ms = 0;
   double total_ms = 0;       // the whole solve() call
 };

@@ -515,7 +515,8 @@ void App::panel() {
       o.acceleration = arap::accelerations[method];
       changed = true;
     }
-    if (o.acceleration == arap::Acceleration::anderson || o.acceleration == arap::Acceleration::hybrid)
+    if (o.acceleration == arap::Acceleration::anderson || o.acceleration == arap::Acceleration::hybrid ||
+        o.acceleration == arap::Acceleration::lbfgs)
       changed |= ImGui::SliderInt("history", &o.history, 1, 20);
     if (changed) {
       o.energy = arap::energies[energy];
