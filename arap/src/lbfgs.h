@@ -12,7 +12,9 @@ namespace arap {
 class Lbfgs {
  public:
   // `size` unknowns, at most `history` pairs kept.
-  Lbfgs(Eigen::Index size, int history);
+  Lbfgs(Eigen::Index size = 0, int history = 1);
+  // The same, forgetting the pairs; keeps the buffers (and their pages) when the sizes are unchanged.
+  void reshape(Eigen::Index size, int history);
 
   // Takes the accepted point x and its gradient g; with the previous call's, records the pair, unless its
   // curvature s^T y is not positive (a non-convex stretch, where it would make H indefinite).
@@ -24,10 +26,14 @@ class Lbfgs {
   int pairs() const { return count_; }
 
  private:
-  Eigen::Index size_;
-  int history_;
-  Eigen::MatrixXd s_, y_;  // the pairs, column next_ the oldest once count_ == history_
-  Eigen::VectorXd rho_;    // 1 / s_j^T y_j
+  Eigen::Index size_ = -1;
+  int history_ = 0;
+  // The pairs, column next_ the oldest once count_ == history_. Single precision, as Anderson's: the
+  // recursion is a preconditioner that the line search checks, rho is formed from the stored values (so
+  // each stored pair is an exact pair of a nearby function), and half the bytes is half the recursion's
+  // time, which streams every pair twice per iteration (at 416k vertices 10 MB a column).
+  Eigen::MatrixXf s_, y_;
+  Eigen::VectorXd rho_;  // 1 / s_j^T y_j
   Eigen::VectorXd last_x_, last_g_, alpha_;
   bool has_last_ = false;
   int count_ = 0, next_ = 0;

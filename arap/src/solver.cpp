@@ -665,6 +665,9 @@ struct Solver::Impl {
     });
   }
 
+  // Kept across solves, so that the editor's solves (one per drag step) reuse the pages: on this project's
+  // virtual machine a fresh page costs microseconds, and the buffers of a solve are megabytes.
+  Lbfgs lbfgs;
   Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_d;  // the accepted point, its reduced gradient, H g
   Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
@@ -1112,7 +1115,8 @@ SolveResult Solver::solve(const Progress& progress) {
   if (o.acceleration == Acceleration::newton && !m.smooth && nf > 0) start_newton();
   CreepDetector creeping(o.tolerance);  // the hybrid's switch
   const bool lbfgs = o.acceleration == Acceleration::lbfgs && !m.smooth && nf > 0;
-  Lbfgs history(lbfgs ? 3 * static_cast<Eigen::Index>(nf) : 0, o.history);
+  Lbfgs& history = m.lbfgs;
+  if (lbfgs) history.reshape(3 * static_cast<Eigen::Index>(nf), o.history);  // a new solve, new pairs
   if (lbfgs && !result.converged) {
     t = Clock::now();
     m.lbfgs_start(history);

@@ -86,14 +86,16 @@ TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairs) {
     lbfgs.record(xs.back(), gs.back());
   }
   EXPECT_EQ(lbfgs.pairs(), 3);
+  // (The pairs are stored in single precision: the reference takes them rounded the same way.)
+  const auto rounded = [](const Eigen::VectorXd& v) -> Eigen::VectorXd { return v.cast<float>().cast<double>(); };
   Eigen::MatrixXd h = d0.asDiagonal();
-  for (int k = 2; k < 5; ++k) h = bfgs_update(h, xs[k] - xs[k - 1], gs[k] - gs[k - 1]);
+  for (int k = 2; k < 5; ++k) h = bfgs_update(h, rounded(xs[k] - xs[k - 1]), rounded(gs[k] - gs[k - 1]));
   Eigen::VectorXd out;
   lbfgs.apply(v, h0, out);
   EXPECT_LT((out - h * v).norm(), 1e-12 * (h * v).norm());
   // The secant equation of the newest pair: H y = s.
-  lbfgs.apply(gs[4] - gs[3], h0, out);
-  EXPECT_LT((out - (xs[4] - xs[3])).norm(), 1e-12 * (xs[4] - xs[3]).norm());
+  lbfgs.apply(rounded(gs[4] - gs[3]), h0, out);
+  EXPECT_LT((out - rounded(xs[4] - xs[3])).norm(), 1e-12 * (xs[4] - xs[3]).norm());
 }
 
 TEST(Lbfgs, SkipsAPairOfNegativeCurvatureAndRestartsEmpty) {
