@@ -52,11 +52,10 @@ enum class Acceleration {
   // L-BFGS on E(p') = min_R E(p', R) with the global step's factor as the initial inverse Hessian (Liu,
   // Bouaziz and Kavan 2017): each iteration's direction comes from the last `history` secant pairs around
   // one back-substitution (without pairs it is the local-global step), and a backtracking line search
-  // keeps the energy decreasing. The default: it does not creep where Anderson does, so the tolerance
-  // stops it near the minimum (Anderson's "settled" poses after the editor's small moves were 5% of the
-  // diagonal away from it), and it crosses the flat valley after a long drag in less time than the
-  // hybrid's Newton steps (docs/PERFORMANCE.md, session 15). For spokes and spokes-and-rims; smooth
-  // rotations use Anderson.
+  // keeps the energy decreasing. The default: it creeps less than Anderson, so the tolerance stops it
+  // nearer the minimum (after the editor's small moves, a median 1.5% of the diagonal from it against the
+  // hybrid's 4.2%), and it crosses the flat valley after a long drag in less time than the hybrid's Newton
+  // steps (docs/PERFORMANCE.md, session 15). For spokes and spokes-and-rims; smooth rotations use Anderson.
   lbfgs,
 };
 inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
