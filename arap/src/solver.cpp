@@ -679,10 +679,9 @@ struct Solver::Impl {
       pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k)
           for (int c = 0; c < 3; ++c) {
-            double& a = z[free_vertices[k]][c];
-            double& b = v[3 * static_cast<Eigen::Index>(k) + c];
-            if (in) a = b;
-            else b = a;
+            const auto i = 3 * static_cast<Eigen::Index>(k) + c;
+            if (in) z[free_vertices[k]][c] = v[i];
+            else v[i] = z[free_vertices[k]][c];
           }
       });
     };
