@@ -141,19 +141,23 @@ ARAP_SIMD_CLONES void gather_spoke_covariances(int first, int count, const int* 
 }
 
 // Spokes: b_i = sum 1/2 w_im (R_i + R_m)(p_i - p_m) = -1/2 (R_i g + sum R_m (w e)), g = sum w e, with the
-// rest edges e = p_m - p_i.
-ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                       const double* weight, const Vec4* rest, const Rotation* r, const int* coupling_start,
-                                       const Coupling* coupling, const Vec4* p, Vec4* out) {
+// rest edges e = p_m - p_i. With `gradient`, L-BFGS's gradient over 2 kappa instead: sum_m w_im (p_i - p_m)
+// over every neighbour, less b_i without the held neighbours' coupling (which the first sum holds: L_w over
+// the free block times p' is it less that coupling). The same gather, so one body for both.
+template <bool gradient>
+ARAP_INLINE void spoke_rows(const int* rows, std::size_t count, const int* start, const int* neighbour, const double* weight,
+                            const Vec4* rest, const Rotation* r, const int* coupling_start, const Coupling* coupling,
+                            const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
-    const Vec4 ri = rest[i];
+    const Vec4 ri = rest[i], pi = p[i];
     // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
-    Vec4 a0 = {}, a1 = {}, a2 = {}, g = {}, c = {};
+    Vec4 a0 = {}, a1 = {}, a2 = {}, g = {}, c = {}, l = {};
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const int m = neighbour[q];
       const Vec4 we = weight[q] * (rest[m] - ri);
       const Rotation& rm = r[m];
+      if constexpr (gradient) l += weight[q] * (pi - p[m]);
       g += we;
       a0 += rm.column(0) * we[0];
       a1 += rm.column(1) * we[1];
@@ -162,81 +166,67 @@ ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const
     a0 += r[i].column(0) * g[0];
     a1 += r[i].column(1) * g[1];
     a2 += r[i].column(2) * g[2];
-    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) c += coupling[q].w * p[coupling[q].vertex];
-    Vec4 b = c - 0.5 * (a0 + a1 + a2);
+    Vec4 b;
+    if constexpr (gradient) {
+      b = l + 0.5 * (a0 + a1 + a2);
+    } else {
+      for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) c += coupling[q].w * p[coupling[q].vertex];
+      b = c - 0.5 * (a0 + a1 + a2);
+    }
     b[3] = 0.0;  // the rotations' loads carried other values there
     out[i] = b;
   }
 }
 
-// L-BFGS's gradient over 2 kappa: sum_m w_im (p_i - p_m) over every neighbour, less b_i without the held
-// neighbours' coupling (which the first sum holds: L_w over the free block times p' is it less that
-// coupling). Spokes: b_i as in gather_spoke_rhs.
-ARAP_SIMD_CLONES void gather_spoke_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                            const double* weight, const Vec4* rest, const Rotation* r, const Vec4* p, Vec4* out) {
-  for (std::size_t k = 0; k < count; ++k) {
-    const int i = rows[k];
-    const Vec4 ri = rest[i], pi = p[i];
-    Vec4 a0 = {}, a1 = {}, a2 = {}, g = {}, l = {};
-    for (int q = start[i]; q < start[i + 1]; ++q) {
-      const int m = neighbour[q];
-      const Vec4 we = weight[q] * (rest[m] - ri);
-      const Rotation& rm = r[m];
-      l += weight[q] * (pi - p[m]);
-      g += we;
-      a0 += rm.column(0) * we[0];
-      a1 += rm.column(1) * we[1];
-      a2 += rm.column(2) * we[2];
-    }
-    a0 += r[i].column(0) * g[0];
-    a1 += r[i].column(1) * g[1];
-    a2 += r[i].column(2) * g[2];
-    Vec4 b = l + 0.5 * (a0 + a1 + a2);
-    b[3] = 0.0;
-    out[i] = b;
-  }
+ARAP_SIMD_CLONES void gather_spoke_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                       const double* weight, const Vec4* rest, const Rotation* r, const int* coupling_start,
+                                       const Coupling* coupling, const Vec4* p, Vec4* out) {
+  spoke_rows<false>(rows, count, start, neighbour, weight, rest, r, coupling_start, coupling, p, out);
 }
 
-// Spokes and rims: the weight w_im is the fourth lane of the covariance term.
-ARAP_SIMD_CLONES void gather_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                      const Vec4* covariance, const Vec3* terms, const Vec3* self, const Rotation* r,
-                                      const Vec4* p, Vec4* out) {
+ARAP_SIMD_CLONES void gather_spoke_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                            const double* weight, const Vec4* rest, const Rotation* r, const Vec4* p, Vec4* out) {
+  spoke_rows<true>(rows, count, start, neighbour, weight, rest, r, nullptr, nullptr, p, out);
+}
+
+// Spokes and rims, b_i or (with `gradient`) the gradient as above; the weight w_im is the fourth lane of the
+// covariance term.
+template <bool gradient>
+ARAP_INLINE void rows_of_b(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec4* covariance,
+                           const Vec3* terms, const Vec3* self, const Rotation* r, const int* coupling_start,
+                           const Coupling* coupling, const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
     const int i = rows[k];
     const Vec4 pi = p[i];
+    // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
     Vec4 a0 = r[i].column(0) * self[i].x, a1 = r[i].column(1) * self[i].y, a2 = r[i].column(2) * self[i].z, l = {};
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const int m = neighbour[q];
       const Rotation& rm = r[m];
-      l += covariance[q][3] * (pi - p[m]);
+      if constexpr (gradient) l += covariance[q][3] * (pi - p[m]);
       a0 += rm.column(0) * terms[q].x;
       a1 += rm.column(1) * terms[q].y;
       a2 += rm.column(2) * terms[q].z;
     }
-    Vec4 b = l - (a0 + a1 + a2);
-    b[3] = 0.0;
+    if constexpr (!gradient)
+      for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) a0 += coupling[q].w * p[coupling[q].vertex];
+    Vec4 b = a0 + a1 + a2;
+    if constexpr (gradient) b = l - b;
+    b[3] = 0.0;  // the rotations' loads carried other values there
     out[i] = b;
   }
+}
+
+ARAP_SIMD_CLONES void gather_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
+                                      const Vec4* covariance, const Vec3* terms, const Vec3* self, const Rotation* r,
+                                      const Vec4* p, Vec4* out) {
+  rows_of_b<true>(rows, count, start, neighbour, covariance, terms, self, r, nullptr, nullptr, p, out);
 }
 
 ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec3* terms,
                                  const Vec3* self, const Rotation* r, const int* coupling_start, const Coupling* coupling,
                                  const Vec4* p, Vec4* out) {
-  for (std::size_t k = 0; k < count; ++k) {
-    const int i = rows[k];
-    // One accumulator per column of R, so that consecutive multiply-adds do not wait on each other.
-    Vec4 a0 = r[i].column(0) * self[i].x, a1 = r[i].column(1) * self[i].y, a2 = r[i].column(2) * self[i].z;
-    for (int q = start[i]; q < start[i + 1]; ++q) {
-      const Rotation& rm = r[neighbour[q]];
-      a0 += rm.column(0) * terms[q].x;
-      a1 += rm.column(1) * terms[q].y;
-      a2 += rm.column(2) * terms[q].z;
-    }
-    for (int q = coupling_start[k]; q < coupling_start[k + 1]; ++q) a0 += coupling[q].w * p[coupling[q].vertex];
-    Vec4 b = a0 + a1 + a2;
-    b[3] = 0.0;  // the rotations' loads carried other values there
-    out[i] = b;
-  }
+  rows_of_b<false>(rows, count, start, neighbour, nullptr, terms, self, r, coupling_start, coupling, p, out);
 }
 
 // Newton: out_i = sum_q w_q (v_i - v_m) - scale (sum_q N_m u_mi - N_i sum_q u_im).

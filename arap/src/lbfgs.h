@@ -31,7 +31,7 @@ class Lbfgs {
   // The pairs, column next_ the oldest once count_ == history_. Single precision, as Anderson's: the
   // recursion is a preconditioner that the line search checks, rho is formed from the stored values (so
   // each stored pair is an exact pair of a nearby function), and half the bytes is half the recursion's
-  // time, which streams every pair twice per iteration (at 416k vertices 10 MB a column).
+  // time, which streams every pair twice per iteration (at 416k vertices 5 MB a column).
   Eigen::MatrixXf s_, y_;
   Eigen::VectorXd rho_;  // 1 / s_j^T y_j
   Eigen::VectorXd last_x_, last_g_, alpha_;

@@ -693,22 +693,22 @@ struct Solver::Impl {
   }
 
   // At the solve's start, the current iterate's rotations fitted.
-  void lbfgs_start(Lbfgs& history) {
+  void lbfgs_start() {
     factor.keep_single_precision();
     lbfgs_z.assign(current.size(), Vec4{});
     gather_free(lbfgs_x);
     reduced_gradient(lbfgs_g);
-    history.record(lbfgs_x, lbfgs_g);
+    lbfgs.record(lbfgs_x, lbfgs_g);
   }
 
   // One L-BFGS iteration from the current iterate (its rotations fitted) at `energy`: the direction -H g,
   // a backtracking line search from the full step (Armijo's test; each shortening is a rejected step and
   // one more local step), and after three shortenings the local-global step with a new history. Returns
   // the new energy.
-  double lbfgs_step(Lbfgs& history, double energy, SolveResult& result) {
+  double lbfgs_step(double energy, SolveResult& result) {
     auto t = Clock::now();
     const double solving = result.timings.solve_ms;
-    history.apply(lbfgs_g, [&](Eigen::VectorXd& v) { lbfgs_h0(v, result); }, lbfgs_d);
+    lbfgs.apply(lbfgs_g, [&](Eigen::VectorXd& v) { lbfgs_h0(v, result); }, lbfgs_d);
     const double slope = -2.0 * cells->cells_per_term() * lbfgs_d.dot(lbfgs_g);  // dE/dt along -t H g at t = 0
     result.timings.accelerate_ms += ms_since(t) - (result.timings.solve_ms - solving);  // H0's solve counted there
     double next = energy;
@@ -740,14 +740,14 @@ struct Solver::Impl {
       t = Clock::now();
       next = local_step(current.data(), false);
       result.timings.local_ms += ms_since(t);
-      history.restart();
+      lbfgs.restart();
     }
     t = Clock::now();
     reduced_gradient(lbfgs_g);
     result.timings.rhs_ms += ms_since(t);  // the right-hand side's pass, L_w p' in it
     t = Clock::now();
     gather_free(lbfgs_x);
-    history.record(lbfgs_x, lbfgs_g);
+    lbfgs.record(lbfgs_x, lbfgs_g);
     result.timings.accelerate_ms += ms_since(t);
     return next;
   }
@@ -1114,11 +1114,10 @@ SolveResult Solver::solve(const Progress& progress) {
   if (o.acceleration == Acceleration::newton && !m.smooth && nf > 0) start_newton();
   CreepDetector creeping(o.tolerance);  // the hybrid's switch
   const bool lbfgs = o.acceleration == Acceleration::lbfgs && !m.smooth && nf > 0;
-  Lbfgs& history = m.lbfgs;
-  if (lbfgs) history.reshape(3 * static_cast<Eigen::Index>(nf), o.history);  // a new solve, new pairs
+  if (lbfgs) m.lbfgs.reshape(3 * static_cast<Eigen::Index>(nf), o.history);  // a new solve, new pairs
   if (lbfgs && !result.converged) {
     t = Clock::now();
-    m.lbfgs_start(history);
+    m.lbfgs_start();
     result.timings.accelerate_ms += ms_since(t);
   }
   double radius = -1;  // Newton's trust region (in the L norm), set from the first local-global step
@@ -1134,7 +1133,7 @@ SolveResult Solver::solve(const Progress& progress) {
       continue;
     }
     if (lbfgs) {
-      if (!finish(m.lbfgs_step(history, energy, result))) break;
+      if (!finish(m.lbfgs_step(energy, result))) break;
       continue;
     }
     if (joint) {

@@ -173,6 +173,15 @@ void expect_monotone(const SolveResult& r) {
   for (std::size_t k = 1; k < r.energy.size(); ++k) EXPECT_LE(r.energy[k], r.energy[k - 1]) << "iteration " << k;
 }
 
+// The accelerated solve reached the plain one's energy (to 1e-8 of E*, the lower of the two) monotonically;
+// returns E*.
+double expect_plain_minimum(const SolveResult& plain, const SolveResult& fast) {
+  const double e_star = std::min(plain.energy.back(), fast.energy.back());
+  EXPECT_NEAR(fast.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
+  expect_monotone(fast);
+  return e_star;
+}
+
 // The same iterates on one and two threads, for `iterations` iterations.
 void expect_same_on_two_threads(const Bent& b, Acceleration a, int iterations) {
   SolverOptions one = method(a, Energy::spokes_and_rims, 0, iterations), two = one;
@@ -218,9 +227,7 @@ TEST_P(Accelerated, ReachesThePlainFixedPointMonotonicallyAndSooner) {
   const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
   const SolveResult fast = solve(b, method(Acceleration::anderson, GetParam().energy));
   ASSERT_TRUE(plain.converged && fast.converged);
-  const double e_star = std::min(plain.energy.back(), fast.energy.back());
-  EXPECT_NEAR(fast.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  expect_monotone(fast);
+  const double e_star = expect_plain_minimum(plain, fast);
   EXPECT_LE(fast.rejected_steps, fast.iterations);
   // Within 1e-3 of E* in fewer iterations than the plain method.
   EXPECT_LT(settle_at(fast, e_star), settle_at(plain, e_star));
@@ -286,9 +293,7 @@ TEST_P(Newton, ReachesThePlainMinimumMonotonicallyInFewSteps) {
   const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
   const SolveResult newton = solve(b, method(Acceleration::newton, GetParam().energy));
   ASSERT_TRUE(plain.converged && newton.converged);
-  const double e_star = std::min(plain.energy.back(), newton.energy.back());
-  EXPECT_NEAR(newton.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  expect_monotone(newton);
+  expect_plain_minimum(plain, newton);
   // To a relative change of 1e-12 in a few steps: the local-global iteration converges linearly and needs
   // hundreds; a Newton step with a wrong Hessian falls back to it.
   EXPECT_LE(newton.iterations, 30);
@@ -490,9 +495,7 @@ TEST_P(Quasi, LbfgsReachesThePlainMinimumMonotonicallyAndSooner) {
   const SolveResult plain = solve(b, method(Acceleration::none, GetParam().energy));
   const SolveResult lbfgs = solve(b, method(Acceleration::lbfgs, GetParam().energy));
   ASSERT_TRUE(plain.converged && lbfgs.converged);
-  const double e_star = std::min(plain.energy.back(), lbfgs.energy.back());
-  EXPECT_NEAR(lbfgs.energy.back(), plain.energy.back(), 1e-8 * std::abs(e_star));
-  expect_monotone(lbfgs);
+  const double e_star = expect_plain_minimum(plain, lbfgs);
   // Without pairs the direction is the local-global step (H0 is the global step's solve, in single
   // precision here) and the full step is taken.
   EXPECT_NEAR(lbfgs.energy[1], plain.energy[1], 1e-6 * std::abs(plain.energy[1]));
