@@ -668,7 +668,7 @@ struct Solver::Impl {
   // Kept across solves, so that the editor's solves (one per drag step) reuse the pages: on this project's
   // virtual machine a fresh page costs microseconds, and the buffers of a solve are megabytes.
   Lbfgs lbfgs;
-  Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_d;  // the accepted point, its reduced gradient, H g
+  Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_h0g, lbfgs_d;  // the accepted point, its reduced gradient, H0 g, H g
   Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
   // v = L_w^-1 v over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
@@ -698,7 +698,6 @@ struct Solver::Impl {
     lbfgs_z.assign(current.size(), Vec4{});
     gather_free(lbfgs_x);
     reduced_gradient(lbfgs_g);
-    lbfgs.record(lbfgs_x, lbfgs_g);
   }
 
   // One L-BFGS iteration from the current iterate (its rotations fitted) at `energy`: the direction -H g,
@@ -708,7 +707,11 @@ struct Solver::Impl {
   double lbfgs_step(double energy, SolveResult& result) {
     auto t = Clock::now();
     const double solving = result.timings.solve_ms;
-    lbfgs.apply(lbfgs_g, [&](Eigen::VectorXd& v) { lbfgs_h0(v, result); }, lbfgs_d);
+    lbfgs_h0g.resize(lbfgs_g.size());
+    lbfgs_h0g = lbfgs_g;
+    lbfgs_h0(lbfgs_h0g, result);
+    lbfgs.record(lbfgs_x, lbfgs_g, lbfgs_h0g);
+    lbfgs.apply(lbfgs_g, lbfgs_h0g, lbfgs_d);
     const double slope = -2.0 * cells->cells_per_term() * lbfgs_d.dot(lbfgs_g);  // dE/dt along -t H g at t = 0
     result.timings.accelerate_ms += ms_since(t) - (result.timings.solve_ms - solving);  // H0's solve counted there
     double next = energy;
@@ -746,8 +749,7 @@ struct Solver::Impl {
     reduced_gradient(lbfgs_g);
     result.timings.rhs_ms += ms_since(t);  // the right-hand side's pass, L_w p' in it
     t = Clock::now();
-    gather_free(lbfgs_x);
-    lbfgs.record(lbfgs_x, lbfgs_g);
+    gather_free(lbfgs_x);  // recorded with its H0 g at the next iteration's start
     result.timings.accelerate_ms += ms_since(t);
     return next;
   }

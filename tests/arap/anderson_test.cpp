@@ -62,20 +62,21 @@ Eigen::MatrixXd bfgs_update(const Eigen::MatrixXd& h, const Eigen::VectorXd& s, 
   return v.transpose() * h * v + rho * s * s.transpose();
 }
 
-TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairs) {
+TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairsOnAScaledH0) {
   // Secant pairs of a convex quadratic (gradient A x - b) from five points; with a history of 3 the
-  // two-loop recursion must apply exactly the updates by the last three pairs to H0, a diagonal that is
-  // not a multiple of I (as L_w^-1 is not).
+  // two-loop recursion must apply exactly the updates by the last three pairs to gamma H0, H0 a diagonal
+  // that is not a multiple of I (as L_w^-1 is not) and gamma = s^T y / y^T H0 y of the newest pair.
   constexpr int n = 7;
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::MatrixXd c(n, n);
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) c(i, j) = u(rng);
-  const Eigen::MatrixXd a = c.transpose() * c + Eigen::MatrixXd::Identity(n, n);
+  // Softer than H0^-1 along some directions, as the reduced Hessian is softer than L_w: gamma is in (1, 2).
+  const Eigen::MatrixXd a = 0.1 * c.transpose() * c + 0.5 * Eigen::MatrixXd::Identity(n, n);
   Eigen::VectorXd b(n), d0(n), v(n);
-  for (int i = 0; i < n; ++i) b[i] = u(rng), d0[i] = 1.5 + u(rng), v[i] = u(rng);
-  const auto h0 = [&](Eigen::VectorXd& x) { x = d0.asDiagonal() * x; };
+  for (int i = 0; i < n; ++i) b[i] = u(rng), d0[i] = 1.0 + 0.2 * u(rng), v[i] = u(rng);
+  const Eigen::MatrixXd h0 = d0.asDiagonal();
   Lbfgs lbfgs(n, 3);
   std::vector<Eigen::VectorXd> xs, gs;
   for (int k = 0; k < 5; ++k) {
@@ -83,39 +84,83 @@ TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairs) {
     for (int i = 0; i < n; ++i) x[i] = u(rng);
     xs.push_back(x);
     gs.push_back(a * x - b);
-    lbfgs.record(xs.back(), gs.back());
+    lbfgs.record(xs.back(), gs.back(), h0 * gs.back());
   }
   EXPECT_EQ(lbfgs.pairs(), 3);
   // (The pairs are stored in single precision: the reference takes them rounded the same way.)
   const auto rounded = [](const Eigen::VectorXd& v) -> Eigen::VectorXd { return v.cast<float>().cast<double>(); };
-  Eigen::MatrixXd h = d0.asDiagonal();
+  const Eigen::VectorXd s4 = rounded(xs[4] - xs[3]), y4 = rounded(gs[4] - gs[3]);
+  const double gamma = s4.dot(y4) / y4.dot(h0 * y4);
+  ASSERT_GT(gamma, 1.0);
+  ASSERT_LT(gamma, 2.0);
+  EXPECT_NEAR(lbfgs.scale(), gamma, 1e-6 * gamma);
+  Eigen::MatrixXd h = gamma * h0;
   for (int k = 2; k < 5; ++k) h = bfgs_update(h, rounded(xs[k] - xs[k - 1]), rounded(gs[k] - gs[k - 1]));
   Eigen::VectorXd out;
-  lbfgs.apply(v, h0, out);
-  EXPECT_LT((out - h * v).norm(), 1e-12 * (h * v).norm());
+  lbfgs.apply(v, h0 * v, out);
+  // (H0 y_j is stored in single precision too, as differences of H0 g: about 1e-7 of it.)
+  EXPECT_LT((out - h * v).norm(), 1e-6 * (h * v).norm());
   // The secant equation of the newest pair: H y = s.
-  lbfgs.apply(rounded(gs[4] - gs[3]), h0, out);
-  EXPECT_LT((out - rounded(xs[4] - xs[3])).norm(), 1e-12 * (xs[4] - xs[3]).norm());
+  lbfgs.apply(y4, h0 * y4, out);
+  EXPECT_LT((out - s4).norm(), 1e-6 * s4.norm());
+  // Without pairs the result is H0 v itself, unscaled: the local-global step.
+  lbfgs.restart();
+  lbfgs.record(xs[0], gs[0], h0 * gs[0]);
+  lbfgs.apply(v, h0 * v, out);
+  EXPECT_EQ(out, Eigen::VectorXd(h0 * v));
+}
+
+TEST(Lbfgs, ClampsTheScaleOfH0) {
+  // gamma = s^T y / y^T H0 y outside [1, 2] is clamped: H = L_w^-1 is exact on the reduced Hessian's
+  // stiff modes, so a step under it or past twice it would not converge there.
+  for (const double curvature : {0.1, 0.8, 3.0}) {  // H0 = I, the Hessian c I: gamma = 1 / c
+    Lbfgs lbfgs(2, 2);
+    const Eigen::Vector2d x0(0, 0), x1(1, 0.5);
+    lbfgs.record(x0, Eigen::Vector2d(0, 0), Eigen::Vector2d(0, 0));
+    lbfgs.record(x1, curvature * x1, curvature * x1);
+    ASSERT_EQ(lbfgs.pairs(), 1);
+    EXPECT_NEAR(lbfgs.scale(), std::clamp(1.0 / curvature, 1.0, 2.0), 1e-6) << curvature;
+  }
+}
+
+TEST(Lbfgs, ARejectedPairInAFullHistoryCostsItsOldestPair) {
+  // The new pair is written into the oldest pair's slot before its curvature is known: when it is
+  // rejected, the recursion must go on with the newer pairs only, not with the rejected s and y under the
+  // oldest pair's rho.
+  Lbfgs lbfgs(3, 2);
+  const auto record = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& g) { lbfgs.record(x, g, g); };  // H0 = I
+  const Eigen::Matrix3d a = Eigen::Vector3d(0.7, 0.9, 0.6).asDiagonal();  // gradient a x
+  const Eigen::Vector3d x0(0, 0, 0), x1(1, 0.2, 0), x2(1.3, 1, -0.5), x3(0.5, 1.5, 0), v(0.3, -0.2, 0.5);
+  record(x0, a * x0), record(x1, a * x1), record(x2, a * x2);
+  ASSERT_EQ(lbfgs.pairs(), 2);
+  record(x3, a * x2 - (x3 - x2));  // y = -s: rejected
+  EXPECT_EQ(lbfgs.pairs(), 1);
+  const Eigen::Vector3d s = x2 - x1, y = a * s;
+  const double gamma = std::clamp(s.dot(y) / y.dot(y), 1.0, 2.0);  // the newest accepted pair's
+  const Eigen::MatrixXd h = bfgs_update(gamma * Eigen::MatrixXd::Identity(3, 3), s, y);
+  Eigen::VectorXd out;
+  lbfgs.apply(v, v, out);
+  EXPECT_LT((out - h * v).norm(), 1e-6 * (h * v).norm());
 }
 
 TEST(Lbfgs, SkipsAPairOfNegativeCurvatureAndRestartsEmpty) {
   Lbfgs lbfgs(3, 4);
-  const auto identity = [](Eigen::VectorXd&) {};
   const Eigen::Vector3d x0(0, 0, 0), x1(1, 0, 0), x2(1, 1, 0), v(0.3, -0.2, 0.5);
-  lbfgs.record(x0, Eigen::Vector3d(1, 1, 1));
-  lbfgs.record(x1, Eigen::Vector3d(0, 1, 1) + Eigen::Vector3d(2, 0, 0));  // y = (1, 0, 0): s^T y = 1
+  const auto record = [&](const Eigen::Vector3d& x, const Eigen::Vector3d& g) { lbfgs.record(x, g, g); };  // H0 = I
+  record(x0, Eigen::Vector3d(1, 1, 1));
+  record(x1, Eigen::Vector3d(0, 1, 1) + Eigen::Vector3d(2, 0, 0));  // y = (1, 0, 0): s^T y = 1, gamma 1
   EXPECT_EQ(lbfgs.pairs(), 1);
-  lbfgs.record(x2, Eigen::Vector3d(2, 0, 1));  // s = (0, 1, 0), y = (0, -1, 0): s^T y = -1, dropped
+  record(x2, Eigen::Vector3d(2, 0, 1));  // s = (0, 1, 0), y = (0, -1, 0): s^T y = -1, dropped
   EXPECT_EQ(lbfgs.pairs(), 1);
   Eigen::VectorXd out;
-  lbfgs.apply(v, identity, out);
+  lbfgs.apply(v, v, out);
   const Eigen::MatrixXd h = bfgs_update(Eigen::MatrixXd::Identity(3, 3), x1 - x0, Eigen::Vector3d(1, 0, 0));
   EXPECT_LT((out - h * v).norm(), 1e-14);
   lbfgs.restart();
   EXPECT_EQ(lbfgs.pairs(), 0);
-  lbfgs.record(x0, Eigen::Vector3d(5, 5, 5));  // the first point again: no pair with the forgotten one
+  record(x0, Eigen::Vector3d(5, 5, 5));  // the first point again: no pair with the forgotten one
   EXPECT_EQ(lbfgs.pairs(), 0);
-  lbfgs.apply(v, identity, out);
+  lbfgs.apply(v, v, out);
   EXPECT_EQ(out, Eigen::VectorXd(v));
 }
 
