@@ -11,32 +11,57 @@ void Lbfgs::reshape(Eigen::Index size, int history) {
   restart();
   if (size == size_ && history == history_ && s_.rows() == size) return;
   size_ = size, history_ = history;
-  s_.resize(size, history), y_.resize(size, history), z_.resize(size, history);
+  // Zero-filled, so that the pages are touched here and not in the first iterations.
+  for (Eigen::MatrixXf* m : {&s_, &y_, &z_}) m->setZero(size, history);
+  for (Eigen::VectorXd* v : {&last_x_, &last_g_, &last_h0g_, &q_}) v->setZero(size);
   rho_.resize(history), alpha_.resize(history);
 }
 
-void Lbfgs::record(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& h0g) {
-  if (!has_last_) {
-    for (auto [to, from] : {std::pair{&last_x_, &x}, {&last_g_, &g}, {&last_h0g_, &h0g}}) {
-      to->resize(size_);
-      *to = *from;
+// f(begin, end, sums) over fixed blocks of the unknowns, on the pool; returns the K sums added block by
+// block in order, so that they are the same for any thread count.
+template <int K, class F>
+std::array<double, K> Lbfgs::blocks(ThreadPool* pool, const F& f) {
+  constexpr Eigen::Index block = 4096;
+  const auto count = static_cast<std::size_t>((size_ + block - 1) / block);
+  partial_.assign(count * K, 0.0);
+  const auto run = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b) {
+      const Eigen::Index first = static_cast<Eigen::Index>(b) * block;
+      f(first, std::min(size_, first + block), &partial_[b * K]);
     }
+  };
+  if (pool) pool->parallel_for(count, run, 8);
+  else run(0, count);
+  std::array<double, K> sums{};
+  for (std::size_t b = 0; b < count; ++b)
+    for (int k = 0; k < K; ++k) sums[k] += partial_[b * K + k];
+  return sums;
+}
+
+void Lbfgs::record(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& h0g, ThreadPool* pool) {
+  double *lx = last_x_.data(), *lg = last_g_.data(), *lh = last_h0g_.data();
+  if (!has_last_) {
+    blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double*) {
+      for (Eigen::Index i = begin; i < end; ++i) lx[i] = x[i], lg[i] = g[i], lh[i] = h0g[i];
+    });
     has_last_ = true;
     return;
   }
   // One pass: the pair into the next slot, its products, and the point kept for the next pair.
   const int c = next_;
   float *s = s_.col(c).data(), *y = y_.col(c).data(), *z = z_.col(c).data();
-  double *lx = last_x_.data(), *lg = last_g_.data(), *lh = last_h0g_.data();
-  double sy = 0, ss = 0, yy = 0, yz = 0;
-#pragma omp simd reduction(+ : sy, ss, yy, yz)
-  for (Eigen::Index i = 0; i < size_; ++i) {
-    s[i] = static_cast<float>(x[i] - lx[i]), y[i] = static_cast<float>(g[i] - lg[i]);
-    z[i] = static_cast<float>(h0g[i] - lh[i]);
-    const double si = s[i], yi = y[i];
-    sy += si * yi, ss += si * si, yy += yi * yi, yz += yi * z[i];
-    lx[i] = x[i], lg[i] = g[i], lh[i] = h0g[i];
-  }
+  const auto [sy, ss, yy, yz] = blocks<4>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+    double a = 0, b = 0, d = 0, e = 0;
+#pragma omp simd reduction(+ : a, b, d, e)
+    for (Eigen::Index i = begin; i < end; ++i) {
+      s[i] = static_cast<float>(x[i] - lx[i]), y[i] = static_cast<float>(g[i] - lg[i]);
+      z[i] = static_cast<float>(h0g[i] - lh[i]);
+      const double si = s[i], yi = y[i];
+      a += si * yi, b += si * si, d += yi * yi, e += yi * z[i];
+      lx[i] = x[i], lg[i] = g[i], lh[i] = h0g[i];
+    }
+    sum[0] = a, sum[1] = b, sum[2] = d, sum[3] = e;
+  });
   // Relative to |s| |y|: rounding alone gives a curvature of about 1e-7 of that.
   if (sy > 1e-5 * std::sqrt(ss * yy)) {
     gamma_ = yz > 0 ? std::clamp(sy / yz, 1.0, 2.0) : 1.0;
@@ -48,81 +73,78 @@ void Lbfgs::record(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eig
   }
 }
 
-namespace {
-
-// out += a u, then the dot of v with the updated out (0 without v): one pass over out instead of two, since
-// the recursion streams the pairs from memory once the mesh is large.
-double update_then_dot(Eigen::VectorXd& out, double a, const float* u, const float* v) {
-  double* o = out.data();
-  const Eigen::Index n = out.size();
-  double sum = 0.0;
-  if (!v) {
-#pragma omp simd
-    for (Eigen::Index i = 0; i < n; ++i) o[i] += a * u[i];
-    return sum;
-  }
-#pragma omp simd reduction(+ : sum)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    o[i] += a * u[i];
-    sum += v[i] * o[i];
-  }
-  return sum;
-}
-
-double dot(const float* v, const Eigen::VectorXd& x) {
-  double sum = 0.0;
-#pragma omp simd reduction(+ : sum)
-  for (Eigen::Index i = 0; i < x.size(); ++i) sum += v[i] * x[i];
-  return sum;
-}
-
-}  // namespace
-
-void Lbfgs::apply(const Eigen::VectorXd& v, const Eigen::VectorXd& h0v, Eigen::VectorXd& out) {
+double Lbfgs::apply(const Eigen::VectorXd& v, const Eigen::VectorXd& h0v, Eigen::VectorXd& out, ThreadPool* pool) {
   out.resize(size_);
-  out = h0v;
-  if (count_ == 0) return;  // the local-global step, unscaled
-  // Pair k = 0 is the newest. Newest to oldest: alpha_k = rho_k s_k . q, q -= alpha_k y_k; then r = gamma H0 q
-  // = gamma (H0 v - sum alpha_k z_k); then oldest to newest: beta = rho_k y_k . r, r += (alpha_k - beta) s_k.
-  // Each update is fused with the next dot.
+  double* r = out.data();
+  if (count_ == 0) {  // the local-global step, unscaled
+    return blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+      double a = 0;
+#pragma omp simd reduction(+ : a)
+      for (Eigen::Index i = begin; i < end; ++i) r[i] = h0v[i], a += v[i] * r[i];
+      sum[0] = a;
+    })[0];
+  }
+  // Pair k = 0 is the newest. Newest to oldest: alpha_k = rho_k s_k . q, q -= alpha_k y_k (q starting at v);
+  // then r = gamma H0 q = gamma (H0 v - sum alpha_k z_k); then oldest to newest: beta = rho_k y_k . r,
+  // r += (alpha_k - beta) s_k. Each pass is one of the updates with the next dot fused into it.
   const auto pair = [&](int k) { return (next_ - 1 - k + 2 * history_) % history_; };
-  q_.resize(size_);
-  q_ = v;
-  alpha_[pair(0)] = rho_[pair(0)] * dot(s_.col(pair(0)).data(), q_);
+  const auto col = [](const Eigen::MatrixXf& m, int j) { return m.col(j).data(); };
+  double* q = q_.data();
+  alpha_[pair(0)] = rho_[pair(0)] * blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+    const float* s0 = col(s_, pair(0));
+    double a = 0;
+#pragma omp simd reduction(+ : a)
+    for (Eigen::Index i = begin; i < end; ++i) a += s0[i] * v[i];
+    sum[0] = a;
+  })[0];
   for (int k = 0; k + 1 < count_; ++k) {  // (the last q is not needed)
-    const double d = update_then_dot(q_, -alpha_[pair(k)], y_.col(pair(k)).data(), s_.col(pair(k + 1)).data());
-    alpha_[pair(k + 1)] = rho_[pair(k + 1)] * d;
+    const double* from = k == 0 ? v.data() : q;
+    const float *y = col(y_, pair(k)), *s = col(s_, pair(k + 1));
+    const double a = alpha_[pair(k)];
+    alpha_[pair(k + 1)] = rho_[pair(k + 1)] * blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+      double d = 0;
+#pragma omp simd reduction(+ : d)
+      for (Eigen::Index i = begin; i < end; ++i) q[i] = from[i] - a * y[i], d += s[i] * q[i];
+      sum[0] = d;
+    })[0];
   }
-  // r = gamma (H0 v - sum alpha_k z_k), in blocks so that r is streamed once for all the pairs.
-  double beta = 0.0;
-  {
-    constexpr Eigen::Index block = 512;
-    const float* oldest_y = y_.col(pair(count_ - 1)).data();
-    for (Eigen::Index begin = 0; begin < size_; begin += block) {
-      const Eigen::Index n = std::min(block, size_ - begin);
-      double* r = out.data() + begin;
-      for (int k = 0; k < count_; ++k) {
-        const float* z = z_.col(pair(k)).data() + begin;
-        const double a = alpha_[pair(k)];
+  // r, its block streamed once for all the pairs' z.
+  double beta = rho_[pair(count_ - 1)] * blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+    const Eigen::Index n = end - begin;
+    double* rb = r + begin;
+    for (Eigen::Index i = 0; i < n; ++i) rb[i] = h0v[begin + i];
+    for (int k = 0; k < count_; ++k) {
+      const float* z = col(z_, pair(k)) + begin;
+      const double a = alpha_[pair(k)];
 #pragma omp simd
-        for (Eigen::Index i = 0; i < n; ++i) r[i] -= a * z[i];
-      }
-      double sum = 0.0;
-#pragma omp simd reduction(+ : sum)
-      for (Eigen::Index i = 0; i < n; ++i) {
-        r[i] *= gamma_;
-        sum += oldest_y[begin + i] * r[i];
-      }
-      beta += sum;
+      for (Eigen::Index i = 0; i < n; ++i) rb[i] -= a * z[i];
     }
-    beta *= rho_[pair(count_ - 1)];
-  }
+    const float* y = col(y_, pair(count_ - 1)) + begin;
+    double d = 0;
+#pragma omp simd reduction(+ : d)
+    for (Eigen::Index i = 0; i < n; ++i) rb[i] *= gamma_, d += y[i] * rb[i];
+    sum[0] = d;
+  })[0];
+  double vr = 0.0;
   for (int k = count_ - 1; k >= 0; --k) {
-    const int j = pair(k);
-    const bool more = k > 0;
-    const double d = update_then_dot(out, alpha_[j] - beta, s_.col(j).data(), more ? y_.col(pair(k - 1)).data() : nullptr);
-    if (more) beta = rho_[pair(k - 1)] * d;
+    const float* s = col(s_, pair(k));
+    const float* next = k > 0 ? col(y_, pair(k - 1)) : nullptr;
+    const double a = alpha_[pair(k)] - beta;
+    const double d = blocks<1>(pool, [&](Eigen::Index begin, Eigen::Index end, double* sum) {
+      double e = 0;
+      if (next) {
+#pragma omp simd reduction(+ : e)
+        for (Eigen::Index i = begin; i < end; ++i) r[i] += a * s[i], e += next[i] * r[i];
+      } else {  // the last pass: v . H v
+#pragma omp simd reduction(+ : e)
+        for (Eigen::Index i = begin; i < end; ++i) r[i] += a * s[i], e += v[i] * r[i];
+      }
+      sum[0] = e;
+    })[0];
+    if (k > 0) beta = rho_[pair(k - 1)] * d;
+    else vr = d;
   }
+  return vr;
 }
 
 }  // namespace arap

@@ -11,6 +11,10 @@
 // overshoot the stiff ones, where the Hessian is L_w. It saves a quarter of the iterations (docs/PERFORMANCE.md).
 // The caller passes H0 g with each g, so the pairs' H0 y come as differences and H0 is applied once per point.
 #include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "thread_pool.h"
 
 namespace arap {
 
@@ -18,15 +22,17 @@ class Lbfgs {
  public:
   // `size` unknowns, at most `history` pairs kept.
   Lbfgs(Eigen::Index size = 0, int history = 1);
-  // The same, forgetting the pairs; keeps the buffers (and their pages) when the sizes are unchanged.
+  // The same, forgetting the pairs; keeps the buffers (and their pages) when the sizes are unchanged, and
+  // touches new ones.
   void reshape(Eigen::Index size, int history);
 
   // Takes the accepted point x, its gradient g and h0g = H0 g; with the previous call's, records the pair,
   // unless its curvature s^T y is not positive (a non-convex stretch, where it would make H indefinite).
-  void record(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& h0g);
-  // out = H v, given h0v = H0 v (H0 itself is not needed: H0 q = H0 v - sum alpha_j H0 y_j). The direction is
-  // -H g.
-  void apply(const Eigen::VectorXd& v, const Eigen::VectorXd& h0v, Eigen::VectorXd& out);
+  // The passes over the unknowns run on `pool` when given; the results do not depend on its threads.
+  void record(const Eigen::VectorXd& x, const Eigen::VectorXd& g, const Eigen::VectorXd& h0g, ThreadPool* pool = nullptr);
+  // out = H v, given h0v = H0 v (H0 itself is not needed: H0 q = H0 v - sum alpha_j H0 y_j); returns v . H v.
+  // The direction is -H g.
+  double apply(const Eigen::VectorXd& v, const Eigen::VectorXd& h0v, Eigen::VectorXd& out, ThreadPool* pool = nullptr);
   // Forgets the pairs and the last point.
   void restart() { count_ = 0, next_ = 0, has_last_ = false; }
   int pairs() const { return count_; }
@@ -43,6 +49,9 @@ class Lbfgs {
   Eigen::VectorXd rho_;  // 1 / s_j^T y_j
   Eigen::VectorXd last_x_, last_g_, last_h0g_, alpha_, q_;
   double gamma_ = 1.0;
+  std::vector<double> partial_;  // blocks' sums
+  template <int K, class F>
+  std::array<double, K> blocks(ThreadPool* pool, const F& f);
   bool has_last_ = false;
   int count_ = 0, next_ = 0;
 };

@@ -175,19 +175,24 @@ struct Solver::Impl {
   }
 
   // The free vertices' coordinates as one vector (Anderson's unknowns), and back.
-  void gather_free(Eigen::VectorXd& out) const {
+  // (On the pool: at 416k vertices each is a few milliseconds.)
+  void gather_free(Eigen::VectorXd& out) {
     out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
-    for (std::size_t k = 0; k < free_vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = current[free_vertices[k]][c];
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k)
+        for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = current[free_vertices[k]][c];
+    });
   }
   void scatter_free(const Eigen::VectorXd& in) {
-    for (std::size_t k = 0; k < free_vertices.size(); ++k)
-      for (int c = 0; c < 3; ++c) current[free_vertices[k]][c] = in[3 * static_cast<Eigen::Index>(k) + c];
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k)
+        for (int c = 0; c < 3; ++c) current[free_vertices[k]][c] = in[3 * static_cast<Eigen::Index>(k) + c];
+    });
   }
   // Smooth rotations: the rotations are state of their own, so Anderson extrapolates them with the
   // positions: after the free coordinates, every rotation's 9 entries times a typical edge length (so
   // that a rotation's change weighs like the change of an edge it turns).
-  void gather_state(Eigen::VectorXd& out) const {
+  void gather_state(Eigen::VectorXd& out) {
     gather_free(out);
     const Eigen::Index base = out.size();
     out.conservativeResize(base + 9 * static_cast<Eigen::Index>(r.size() - 1));
@@ -671,17 +676,18 @@ struct Solver::Impl {
   Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_h0g, lbfgs_d;  // the accepted point, its reduced gradient, H0 g, H g
   Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
-  // v = L_w^-1 v over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
-  void lbfgs_h0(Eigen::VectorXd& v, SolveResult& result) {
+  // out = L_w^-1 in over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
+  void lbfgs_h0(const Eigen::VectorXd& in, Eigen::VectorXd& out, SolveResult& result) {
     const auto t = Clock::now();
     Vec4Array& z = lbfgs_z;
-    const auto copy = [&](bool in) {
+    out.resize(in.size());
+    const auto copy = [&](bool into_z) {
       pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
         for (std::size_t k = begin; k < end; ++k)
           for (int c = 0; c < 3; ++c) {
             const auto i = 3 * static_cast<Eigen::Index>(k) + c;
-            if (in) z[free_vertices[k]][c] = v[i];
-            else v[i] = z[free_vertices[k]][c];
+            if (into_z) z[free_vertices[k]][c] = in[i];
+            else out[i] = z[free_vertices[k]][c];
           }
       });
     };
@@ -707,12 +713,10 @@ struct Solver::Impl {
   double lbfgs_step(double energy, SolveResult& result) {
     auto t = Clock::now();
     const double solving = result.timings.solve_ms;
-    lbfgs_h0g.resize(lbfgs_g.size());
-    lbfgs_h0g = lbfgs_g;
-    lbfgs_h0(lbfgs_h0g, result);
-    lbfgs.record(lbfgs_x, lbfgs_g, lbfgs_h0g);
-    lbfgs.apply(lbfgs_g, lbfgs_h0g, lbfgs_d);
-    const double slope = -2.0 * cells->cells_per_term() * lbfgs_d.dot(lbfgs_g);  // dE/dt along -t H g at t = 0
+    lbfgs_h0(lbfgs_g, lbfgs_h0g, result);
+    lbfgs.record(lbfgs_x, lbfgs_g, lbfgs_h0g, &pool);
+    // dE/dt along -t H g at t = 0
+    const double slope = -2.0 * cells->cells_per_term() * lbfgs.apply(lbfgs_g, lbfgs_h0g, lbfgs_d, &pool);
     result.timings.accelerate_ms += ms_since(t) - (result.timings.solve_ms - solving);  // H0's solve counted there
     double next = energy;
     bool accepted = false;
@@ -721,11 +725,13 @@ struct Solver::Impl {
     double step = 1.0;
     for (int k = 0; k <= shortenings && slope < 0; ++k, step *= 0.5) {
       t = Clock::now();
-      for (std::size_t f = 0; f < free_vertices.size(); ++f)
-        for (int c = 0; c < 3; ++c) {
-          const Eigen::Index i = 3 * static_cast<Eigen::Index>(f) + c;
-          current[free_vertices[f]][c] = lbfgs_x[i] - step * lbfgs_d[i];
-        }
+      pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t f = begin; f < end; ++f)
+          for (int c = 0; c < 3; ++c) {
+            const Eigen::Index i = 3 * static_cast<Eigen::Index>(f) + c;
+            current[free_vertices[f]][c] = lbfgs_x[i] - step * lbfgs_d[i];
+          }
+      });
       next = local_step(current.data(), false);
       result.timings.local_ms += ms_since(t);
       if (next <= energy + armijo * step * slope) {
@@ -849,6 +855,19 @@ struct Solver::Impl {
         n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
     ++factorizations;
     if (!factor.compute(l, options.threads, &pool)) diagnose_failure(l);
+    // The single-precision copy that L-BFGS's H0 and Newton's preconditioner solve with is part of the
+    // factorisation (4 ms on armadillo), not of the first solve.
+    const Acceleration a = options.acceleration;
+    if ((a == Acceleration::lbfgs || a == Acceleration::newton || a == Acceleration::hybrid) && !smooth)
+      factor.keep_single_precision();
+    // So are L-BFGS's buffers, sized by the free set: touched here, each fresh page costs the first
+    // solve microseconds on this project's virtual machines (9 MB at armadillo, 150 MB at 416k).
+    if (a == Acceleration::lbfgs && !smooth) {
+      const auto unknowns = 3 * static_cast<Eigen::Index>(free_vertices.size());
+      lbfgs.reshape(unknowns, options.history);
+      for (Eigen::VectorXd* v : {&lbfgs_x, &lbfgs_g, &lbfgs_h0g, &lbfgs_d}) v->setZero(unknowns);
+      lbfgs_z.assign(current.size(), Vec4{});
+    }
     // The two-level map's coarse space is precomputation too, like the factor (docs/PERFORMANCE.md).
     if (options.acceleration == Acceleration::two_level && !smooth) coarse_setup();
     factor_ms = ms_since(t0);
