@@ -110,6 +110,46 @@ TEST(Lbfgs, IsTheDenseBfgsUpdateOfTheLastPairsOnAScaledH0) {
   EXPECT_EQ(out, Eigen::VectorXd(h0 * v));
 }
 
+TEST(Lbfgs, GivesTheSameResultsOnAnyPool) {
+  // Enough unknowns for many blocks, so that the pool splits the passes: the sums go block by block in
+  // order, whatever the threads, and each pass covers every unknown once.
+  constexpr Eigen::Index n = 150001;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const auto random = [&] {
+    Eigen::VectorXd v(n);
+    for (Eigen::Index i = 0; i < n; ++i) v[i] = u(rng);
+    return v;
+  };
+  Eigen::VectorXd d0 = random(), center = random(), v = random();
+  d0 = d0.array() * 0.2 + 1.0;  // H0: a diagonal
+  std::vector<Eigen::VectorXd> xs;
+  for (int k = 0; k < 7; ++k) xs.push_back(random());
+  const auto gradient = [&](const Eigen::VectorXd& x) -> Eigen::VectorXd { return 0.7 * (x - center); };
+  ThreadPool one(1), three(3);
+  std::vector<Eigen::VectorXd> results;
+  std::vector<double> products;
+  for (ThreadPool* pool : {static_cast<ThreadPool*>(nullptr), &one, &three}) {
+    Lbfgs lbfgs(n, 4);
+    for (const Eigen::VectorXd& x : xs) lbfgs.record(x, gradient(x), d0.asDiagonal() * gradient(x), pool);
+    ASSERT_EQ(lbfgs.pairs(), 4);
+    Eigen::VectorXd out;
+    products.push_back(lbfgs.apply(v, d0.asDiagonal() * v, out, pool));
+    results.push_back(out);
+  }
+  EXPECT_EQ(results[0], results[1]);
+  EXPECT_EQ(results[0], results[2]);
+  EXPECT_EQ(products[0], products[2]);
+  EXPECT_NEAR(products[0], v.dot(results[0]), 1e-10 * std::abs(products[0]));
+  // On a quadratic with Hessian 0.7 I the pairs make H exact along them: H y = s for the newest pair.
+  Lbfgs lbfgs(n, 4);
+  for (const Eigen::VectorXd& x : xs) lbfgs.record(x, gradient(x), d0.asDiagonal() * gradient(x), &three);
+  const Eigen::VectorXd s = (xs[6] - xs[5]).cast<float>().cast<double>(), y = (gradient(xs[6]) - gradient(xs[5])).cast<float>().cast<double>();
+  Eigen::VectorXd out;
+  lbfgs.apply(y, d0.asDiagonal() * y, out, &three);
+  EXPECT_LT((out - s).norm(), 1e-5 * s.norm());
+}
+
 TEST(Lbfgs, ClampsTheScaleOfH0) {
   // gamma = s^T y / y^T H0 y outside [1, 2] is clamped: H = L_w^-1 is exact on the reduced Hessian's
   // stiff modes, so a step under it or past twice it would not converge there.
