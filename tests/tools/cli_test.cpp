@@ -137,6 +137,12 @@ TEST(Cli, DeformWritesThePoseAndTheReport) {
   EXPECT_EQ(j["weights"], "uniform");
   EXPECT_EQ(j["vertices"], 650);
   EXPECT_EQ(j["energy"].size(), j["iterations"].get<std::size_t>() + 1);
+  // An iteration's time is all of its parts, the acceleration's (L-BFGS's recursion, the default) included.
+  EXPECT_GT(j["accelerate_ms"].get<double>(), 0.0);
+  EXPECT_NEAR(j["ms_per_iteration"].get<double>() * j["iterations"].get<double>(),
+              j["local_ms"].get<double>() + j["rhs_ms"].get<double>() + j["backsubstitution_ms"].get<double>() +
+                  j["accelerate_ms"].get<double>(),
+              1e-9);
   const Result info = run("info --json " + quoted(out));
   ASSERT_EQ(info.code, 0) << info.out;
   EXPECT_EQ(nlohmann::json::parse(info.out)["vertices"], 650);
@@ -198,14 +204,27 @@ TEST(Cli, BenchJsonRowsCarryTheDocumentedKeys) {
   ASSERT_EQ(j["rows"].size(), 2u);
   for (const auto& row : j["rows"]) {
     for (const char* key : {"mesh", "vertices", "threads", "iterations", "precompute_ms", "ms_per_iteration", "local_ms",
-                            "rhs_ms", "backsubstitution_ms", "final_energy", "peak_rss_mb"})
+                            "rhs_ms", "backsubstitution_ms", "accelerate_ms", "final_energy", "peak_rss_mb"})
       EXPECT_TRUE(row.contains(key)) << key;
+    EXPECT_EQ(row["acceleration"], "none");  // the local-global map itself, by default
+    EXPECT_EQ(row["accelerate_ms"].get<double>(), 0.0);
     EXPECT_EQ(row["vertices"], 650);
     EXPECT_EQ(row["iterations"], 3);
     EXPECT_GT(row["peak_rss_mb"].get<double>(), 0.0);
   }
   EXPECT_EQ(j["rows"][1]["threads"], 2);
   EXPECT_EQ(j["rows"][0]["final_energy"], j["rows"][1]["final_energy"]);  // threads do not change the result
+  // With an acceleration, an iteration's time includes its own work (one run: the medians are of one value).
+  const Result lbfgs = run("bench " + quoted(arap::test::source_dir() / "assets/bar.obj") +
+                           " --iterations 20 --repeat 1 --threads 1 --accelerate lbfgs --json");
+  ASSERT_EQ(lbfgs.code, 0) << lbfgs.out;
+  const auto parsed = nlohmann::json::parse(lbfgs.out);
+  const auto& row = parsed["rows"][0];
+  EXPECT_GT(row["accelerate_ms"].get<double>(), 0.0);
+  EXPECT_NEAR(row["ms_per_iteration"].get<double>(),
+              row["local_ms"].get<double>() + row["rhs_ms"].get<double>() + row["backsubstitution_ms"].get<double>() +
+                  row["accelerate_ms"].get<double>(),
+              1e-9);
   const Result missing = run("bench no-such-mesh --repeat 1");
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.out.find("no-such-mesh: no such file"), std::string::npos) << missing.out;

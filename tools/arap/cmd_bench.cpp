@@ -78,7 +78,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
   const int n = mesh.vertex_count();
   const auto [fixed, handles, targets] = protocol(mesh);
 
-  std::vector<double> precompute, per_iteration, local, rhs, solve;
+  std::vector<double> precompute, per_iteration, local, rhs, solve, accelerate;
   double final_energy = 0;
   int iterations = 0;
   for (int r = 0; r < repeat; ++r) {
@@ -91,7 +91,9 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
     local.push_back(result.timings.local_ms / its);
     rhs.push_back(result.timings.rhs_ms / its);
     solve.push_back(result.timings.solve_ms / its);
-    per_iteration.push_back((result.timings.local_ms + result.timings.rhs_ms + result.timings.solve_ms) / its);
+    accelerate.push_back(result.timings.accelerate_ms / its);
+    per_iteration.push_back(
+        (result.timings.local_ms + result.timings.rhs_ms + result.timings.solve_ms + result.timings.accelerate_ms) / its);
     final_energy = result.energy.back();
     iterations = result.iterations;
   }
@@ -111,6 +113,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"local_ms", median(local)},
           {"rhs_ms", median(rhs)},
           {"backsubstitution_ms", median(solve)},
+          {"accelerate_ms", median(accelerate)},
           {"final_energy", final_energy},
           {"peak_rss_mb", static_cast<double>(usage.ru_maxrss) / 1024.0}};
 }
@@ -234,9 +237,9 @@ void add_bench(CLI::App& app) {
   auto opts = std::make_shared<Options>();
   opts->solver.max_iterations = 100;
   opts->solver.tolerance = 0;
-  // The protocol times iterations of the local-global map (the README's comparison with libigl and CGAL):
-  // Anderson's, which the hybrid would turn into Newton steps once they creep.
-  opts->solver.acceleration = Acceleration::anderson;
+  // The protocol times iterations of the local-global map itself (the README's comparison with libigl and
+  // CGAL); --accelerate times another method's, its own work included.
+  opts->solver.acceleration = Acceleration::none;
   CLI::App* cmd = app.add_subcommand("bench", "Time the solver on the benchmark protocol (medians of --repeat runs)");
   cmd->add_option("meshes", opts->meshes,
                   "Mesh paths, or names in assets/external/ with an optional .subK (midpoint-subdivided K times); "
@@ -309,8 +312,8 @@ void add_bench(CLI::App& app) {
       return;
     }
     if (!opts->json)
-      std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>10} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh", "vertices", "thr",
-                               "precompute", "ms/iter", "local", "rhs", "solve", "final energy", "peak MB");
+      std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh", "vertices",
+                               "thr", "precompute", "ms/iter", "local", "rhs", "solve", "accel", "final energy", "peak MB");
     for (const std::string& mesh : meshes)
       for (int threads : opts->threads) {
         SolverOptions o = opts->solver;
@@ -318,11 +321,12 @@ void add_bench(CLI::App& app) {
         const nlohmann::json row = run_isolated(mesh, o, opts->repeat);
         rows.push_back(row);
         if (!opts->json)
-          std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9.1f} ms {:>10.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>14.6g} {:>8.0f}\n",
+          std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9.1f} ms {:>10.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>14.6g} {:>8.0f}\n",
                                    mesh, row["vertices"].get<int>(), threads, row["precompute_ms"].get<double>(),
                                    row["ms_per_iteration"].get<double>(), row["local_ms"].get<double>(),
                                    row["rhs_ms"].get<double>(), row["backsubstitution_ms"].get<double>(),
-                                   row["final_energy"].get<double>(), row["peak_rss_mb"].get<double>())
+                                   row["accelerate_ms"].get<double>(), row["final_energy"].get<double>(),
+                                   row["peak_rss_mb"].get<double>())
                     << std::flush;
       }
     if (opts->json)
