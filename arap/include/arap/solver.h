@@ -53,9 +53,10 @@ enum class Acceleration {
   // Bouaziz and Kavan 2017): each iteration's direction comes from the last `history` secant pairs around
   // one back-substitution (without pairs it is the local-global step), and a backtracking line search
   // keeps the energy decreasing. The default: it creeps less than Anderson, so the tolerance stops it
-  // nearer the minimum (after the editor's small moves, a median 1.5% of the diagonal from it against the
-  // hybrid's 4.2%), and it crosses the flat valley after a long drag in less time than the hybrid's Newton
-  // steps (docs/PERFORMANCE.md, session 15). For spokes and spokes-and-rims; smooth rotations use Anderson.
+  // nearer the minimum (after the editor's small moves, a median 0.9% of the diagonal from it at 1e-6
+  // against the hybrid's 4.2%), and it crosses the flat valley after a long drag in less time than the
+  // hybrid's Newton steps (docs/PERFORMANCE.md, sessions 15 and 16). For spokes and spokes-and-rims;
+  // smooth rotations use Anderson.
   lbfgs,
 };
 inline constexpr Acceleration accelerations[] = {Acceleration::none, Acceleration::anderson, Acceleration::newton,
@@ -70,7 +71,9 @@ struct SolverOptions {
   Energy energy = Energy::spokes_and_rims;
   Weights weights = Weights::cotangent;
   int max_iterations = 100;
-  double tolerance = 1e-6;  // stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration
+  // Stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration. 1e-7 rather than 1e-6: after small
+  // moves L-BFGS then stops 0.3% of the diagonal from the minimum instead of 0.9% (docs/PERFORMANCE.md).
+  double tolerance = 1e-7;
   int threads = 1;
   // Anderson (and the hybrid's first phase): each step extrapolates from the last `history` steps of the
   // local-global map; a step whose energy (its rotations fitted) exceeds the last accepted one is replaced
