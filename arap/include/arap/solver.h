@@ -70,7 +70,7 @@ struct SolverOptions {
   // Spokes alone with cotangent weights can go negative on obtuse meshes (see docs/ARCHITECTURE.md).
   Energy energy = Energy::spokes_and_rims;
   Weights weights = Weights::cotangent;
-  int max_iterations = 100;
+  int max_iterations = 1000;  // a safety cap: solves stop on the tolerance (bunny00 takes 100-150 iterations at 1e-7)
   // Stop when |E_{k-1} - E_k| / E_k < tolerance; 0 runs every iteration. 1e-7 rather than 1e-6: after small
   // moves L-BFGS then stops 0.3% of the diagonal from the minimum instead of 0.9% (docs/PERFORMANCE.md).
   double tolerance = 1e-7;
