@@ -34,9 +34,9 @@ class Lbfgs {
   // The direction is -H g.
   double apply(const Eigen::VectorXd& v, const Eigen::VectorXd& h0v, Eigen::VectorXd& out, ThreadPool* pool = nullptr);
   // Forgets the pairs and the last point.
-  void restart() { count_ = 0, next_ = 0, has_last_ = false; }
+  void restart() { count_ = 0, next_ = 0, has_last_ = false, gamma_ = 1.0; }
   int pairs() const { return count_; }
-  double scale() const { return gamma_; }  // H0's, gamma
+  double scale() const { return gamma_; }  // H0's gamma (1 without pairs)
 
  private:
   Eigen::Index size_ = -1;
@@ -45,7 +45,7 @@ class Lbfgs {
   // recursion is a preconditioner that the line search checks, rho is formed from the stored values (so
   // each stored pair is an exact pair of a nearby function), and half the bytes is half the recursion's
   // time, which streams every pair twice per iteration (at 416k vertices 5 MB a column).
-  Eigen::MatrixXf s_, y_, z_;  // z_j = H0 y_j
+  Eigen::MatrixXf s_, y_, z_;  // z_j = H0 y_j, with H0 before its scaling
   Eigen::VectorXd rho_;  // 1 / s_j^T y_j
   Eigen::VectorXd last_x_, last_g_, last_h0g_, alpha_, q_;
   double gamma_ = 1.0;
