@@ -20,6 +20,9 @@ if(ARAP_WERROR)
 endif()
 if(ARAP_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  # Under the sanitizers' instrumentation clang cannot vectorize the kernels' `omp simd` loops and says so
+  # for each; this build is for finding bugs, not for speed.
+  add_compile_options(-Wno-pass-failed)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(ARAP_SANITIZE)
