@@ -10,29 +10,22 @@ namespace arap {
 namespace {
 
 // a's first `columns` columns dotted with b and with c, in one pass over a (the pairs do not fit in the
-// caches at the bench meshes' sizes), summed in double, in parallel chunks summed in a fixed order (the
+// caches at the bench meshes' sizes), summed in double, in parallel blocks summed in a fixed order (the
 // same result for any thread count). Returns columns x 2.
 Eigen::MatrixXd dots(const Eigen::MatrixXf& a, int columns, const Eigen::VectorXd& b, const Eigen::VectorXd& c,
                      ThreadPool* pool) {
-  constexpr Eigen::Index chunk = 1 << 12;
-  const Eigen::Index chunks = std::max<Eigen::Index>((b.size() + chunk - 1) / chunk, 1);
-  Eigen::MatrixXd partial = Eigen::MatrixXd::Zero(2 * columns, chunks);
-  auto work = [&](std::size_t begin, std::size_t end) {
-    for (auto k = static_cast<Eigen::Index>(begin); k < static_cast<Eigen::Index>(end); ++k) {
-      const Eigen::Index first = k * chunk, n = std::min(chunk, b.size() - first);
-      for (int j = 0; j < columns; ++j) {
-        const auto column = a.col(j).segment(first, n).cast<double>().array();
-        partial(j, k) = (column * b.segment(first, n).array()).sum();
-        partial(columns + j, k) = (column * c.segment(first, n).array()).sum();
-      }
-    }
-  };
-  if (pool) pool->parallel_for(static_cast<std::size_t>(chunks), work, 2);
-  else work(0, static_cast<std::size_t>(chunks));
-  const Eigen::VectorXd sum = partial.rowwise().sum();
+  std::vector<double> partial, sums(2 * static_cast<std::size_t>(columns));
+  block_sums(static_cast<std::size_t>(b.size()), std::size_t{1} << 12, 2 * columns, pool, partial, sums.data(),
+             [&](std::size_t begin, std::size_t end, double* sum) {
+               const auto first = static_cast<Eigen::Index>(begin), n = static_cast<Eigen::Index>(end - begin);
+               for (int j = 0; j < columns; ++j) {
+                 const auto column = a.col(j).segment(first, n).cast<double>().array();
+                 sum[j] = (column * b.segment(first, n).array()).sum();
+                 sum[columns + j] = (column * c.segment(first, n).array()).sum();
+               }
+             }, 2);
   Eigen::MatrixXd out(columns, 2);
-  out.col(0) = sum.head(columns);
-  out.col(1) = sum.tail(columns);
+  for (int j = 0; j < columns; ++j) out(j, 0) = sums[j], out(j, 1) = sums[columns + j];
   return out;
 }
 

@@ -17,24 +17,14 @@ void Lbfgs::reshape(Eigen::Index size, int history) {
   rho_.resize(history), alpha_.resize(history);
 }
 
-// f(begin, end, sums) over fixed blocks of the unknowns, on the pool; returns the K sums added block by
-// block in order, so that they are the same for any thread count.
+// f(begin, end, sums) over fixed blocks of the unknowns (block_sums: the same sums for any thread count).
 template <int K, class F>
 std::array<double, K> Lbfgs::blocks(ThreadPool* pool, const F& f) {
-  constexpr Eigen::Index block = 4096;
-  const auto count = static_cast<std::size_t>((size_ + block - 1) / block);
-  partial_.assign(count * K, 0.0);
-  const auto run = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t b = begin; b < end; ++b) {
-      const Eigen::Index first = static_cast<Eigen::Index>(b) * block;
-      f(first, std::min(size_, first + block), &partial_[b * K]);
-    }
-  };
-  if (pool) pool->parallel_for(count, run, 8);
-  else run(0, count);
   std::array<double, K> sums{};
-  for (std::size_t b = 0; b < count; ++b)
-    for (int k = 0; k < K; ++k) sums[k] += partial_[b * K + k];
+  block_sums(static_cast<std::size_t>(size_), 4096, K, pool, partial_, sums.data(),
+             [&](std::size_t begin, std::size_t end, double* sum) {
+               f(static_cast<Eigen::Index>(begin), static_cast<Eigen::Index>(end), sum);
+             });
   return sums;
 }
 

@@ -798,20 +798,16 @@ struct Solver::Impl {
 
   // sum over the free rows of a . b, in fixed blocks (the same sum for any thread count).
   double dot(const Vec4Array& a, const Vec4Array& b) {
-    constexpr std::size_t block = 1024;
-    const std::size_t nf = free_vertices.size(), blocks = (nf + block - 1) / block;
-    partial.assign(blocks, 0.0);
-    pool.parallel_for(blocks, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t k = begin; k < end; ++k) {
-        Vec4 s = {};
-        for (std::size_t q = k * block; q < std::min(nf, (k + 1) * block); ++q) {
-          const auto v = static_cast<std::size_t>(free_vertices[q]);
-          s += a[v] * b[v];
-        }
-        partial[k] = sum3(s);
+    double sum = 0.0;
+    block_sums(free_vertices.size(), 1024, 1, &pool, partial, &sum, [&](std::size_t begin, std::size_t end, double* out) {
+      Vec4 s = {};
+      for (std::size_t q = begin; q < end; ++q) {
+        const auto v = static_cast<std::size_t>(free_vertices[q]);
+        s += a[v] * b[v];
       }
+      *out = sum3(s);
     }, 4);
-    return std::accumulate(partial.begin(), partial.end(), 0.0);
+    return sum;
   }
 
   void build_system() {

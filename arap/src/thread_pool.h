@@ -8,6 +8,7 @@
 // it four times within a few milliseconds, so both sides spin briefly before sleeping (a futex wake-up
 // costs tens of microseconds, as much as a whole loop on a small mesh); workers sleep between solves.
 // Spinning is off when there are more threads than cores.
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
@@ -49,5 +50,24 @@ class ThreadPool {
   std::atomic<std::size_t> pending_{0};
   std::atomic<bool> stop_{false};
 };
+
+// Sums over fixed blocks of [0, n): f(first, last, sums) writes block [first, last)'s `k` sums into sums[0, k).
+// The blocks run on the pool when one is given (the caller alone below `serial_below` blocks), and out[0, k)
+// gets their sums added in block order, so the totals are the same for any thread count. `partial` is the
+// caller's scratch, kept so that a call allocates nothing.
+template <class F>
+void block_sums(std::size_t n, std::size_t block, int k, ThreadPool* pool, std::vector<double>& partial, double* out,
+                const F& f, std::size_t serial_below = 8) {
+  const std::size_t blocks = (n + block - 1) / block, width = static_cast<std::size_t>(k);
+  partial.assign(blocks * width, 0.0);
+  const auto run = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; ++b) f(b * block, std::min(n, (b + 1) * block), &partial[b * width]);
+  };
+  if (pool) pool->parallel_for(blocks, run, serial_below);
+  else run(0, blocks);
+  std::fill(out, out + k, 0.0);
+  for (std::size_t b = 0; b < blocks; ++b)
+    for (std::size_t j = 0; j < width; ++j) out[j] += partial[b * width + j];
+}
 
 }  // namespace arap

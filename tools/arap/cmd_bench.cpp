@@ -92,8 +92,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
     rhs.push_back(result.timings.rhs_ms / its);
     solve.push_back(result.timings.solve_ms / its);
     accelerate.push_back(result.timings.accelerate_ms / its);
-    per_iteration.push_back(
-        (result.timings.local_ms + result.timings.rhs_ms + result.timings.solve_ms + result.timings.accelerate_ms) / its);
+    per_iteration.push_back(result.timings.iterations_ms() / its);
     final_energy = result.energy.back();
     iterations = result.iterations;
   }

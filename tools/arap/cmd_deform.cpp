@@ -59,9 +59,7 @@ void apply_names(SolverOptions& o, const SolverNames& names) {
 
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const SolveResult& r) {
   // The whole iteration, the acceleration's own work included.
-  const double per_iteration =
-      r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms + r.timings.accelerate_ms) / r.iterations
-                       : 0.0;
+  const double per_iteration = r.iterations > 0 ? r.timings.iterations_ms() / r.iterations : 0.0;
   return {{"vertices", mesh.vertex_count()},
           {"faces", mesh.triangle_count()},
           {"energy_type", to_string(o.energy)},

@@ -94,6 +94,8 @@ struct SolveTimings {
   // coarse space (its setup, assemblies and corrections, their local steps included); L-BFGS's recursion
   double accelerate_ms = 0;
   double total_ms = 0;       // the whole solve() call
+  // The iterations' own time: every part above but the precomputation.
+  double iterations_ms() const { return local_ms + rhs_ms + solve_ms + accelerate_ms; }
 };
 
 struct SolveResult {
