@@ -203,9 +203,10 @@ TEST(Cli, BenchJsonRowsCarryTheDocumentedKeys) {
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["rows"].size(), 2u);
   for (const auto& row : j["rows"]) {
-    for (const char* key : {"mesh", "vertices", "threads", "iterations", "precompute_ms", "ms_per_iteration", "local_ms",
-                            "rhs_ms", "backsubstitution_ms", "accelerate_ms", "final_energy", "peak_rss_mb"})
+    for (const char* key : {"mesh", "vertices", "threads", "iterations", "precompute_ms", "refactor_ms", "ms_per_iteration",
+                            "local_ms", "rhs_ms", "backsubstitution_ms", "accelerate_ms", "final_energy", "peak_rss_mb"})
       EXPECT_TRUE(row.contains(key)) << key;
+    EXPECT_GT(row["refactor_ms"].get<double>(), 0.0);
     EXPECT_EQ(row["acceleration"], "none");  // the local-global map itself, by default
     EXPECT_EQ(row["accelerate_ms"].get<double>(), 0.0);
     EXPECT_EQ(row["vertices"], 650);

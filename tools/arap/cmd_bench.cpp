@@ -78,9 +78,10 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
   const int n = mesh.vertex_count();
   const auto [fixed, handles, targets] = protocol(mesh);
 
-  std::vector<double> precompute, per_iteration, local, rhs, solve, accelerate;
+  std::vector<double> precompute, per_iteration, local, rhs, solve, accelerate, refactor;
   double final_energy = 0;
   int iterations = 0;
+  rusage usage{};
   for (int r = 0; r < repeat; ++r) {
     Solver solver(mesh, base);
     solver.set_constraints(fixed, handles);
@@ -95,9 +96,16 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
     per_iteration.push_back(result.timings.iterations_ms() / its);
     final_energy = result.energy.back();
     iterations = result.iterations;
+    if (r + 1 < repeat) continue;
+    getrusage(RUSAGE_SELF, &usage);  // the solve's peak, before the larger factors below
+    // What the editor pays when constraints are erased: each set frees more vertices, so the factor grows.
+    for (const int fixed_percent : {4, 3, 2}) {
+      const Protocol fewer = protocol(mesh, fixed_percent);
+      const auto start = std::chrono::steady_clock::now();
+      solver.set_constraints(fewer.fixed, fewer.handles);
+      refactor.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    }
   }
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
   return {{"mesh", spec},
           {"vertices", n},
           {"faces", mesh.triangle_count()},
@@ -108,6 +116,7 @@ nlohmann::json run_row(const std::string& spec, const SolverOptions& base, int r
           {"iterations", iterations},
           {"repeat", repeat},
           {"precompute_ms", median(precompute)},
+          {"refactor_ms", median(refactor)},
           {"ms_per_iteration", median(per_iteration)},
           {"local_ms", median(local)},
           {"rhs_ms", median(rhs)},
@@ -311,8 +320,9 @@ void add_bench(CLI::App& app) {
       return;
     }
     if (!opts->json)
-      std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh", "vertices",
-                               "thr", "precompute", "ms/iter", "local", "rhs", "solve", "accel", "final energy", "peak MB");
+      std::cout << fmt::format("{:<18} {:>8} {:>3} {:>12} {:>11} {:>10} {:>8} {:>8} {:>8} {:>8} {:>14} {:>8}\n", "mesh",
+                               "vertices", "thr", "precompute", "refactor", "ms/iter", "local", "rhs", "solve", "accel",
+                               "final energy", "peak MB");
     for (const std::string& mesh : meshes)
       for (int threads : opts->threads) {
         SolverOptions o = opts->solver;
@@ -320,9 +330,9 @@ void add_bench(CLI::App& app) {
         const nlohmann::json row = run_isolated(mesh, o, opts->repeat);
         rows.push_back(row);
         if (!opts->json)
-          std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9.1f} ms {:>10.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>14.6g} {:>8.0f}\n",
+          std::cout << fmt::format("{:<18} {:>8} {:>3} {:>9.1f} ms {:>8.1f} ms {:>10.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>8.3f} {:>14.6g} {:>8.0f}\n",
                                    mesh, row["vertices"].get<int>(), threads, row["precompute_ms"].get<double>(),
-                                   row["ms_per_iteration"].get<double>(), row["local_ms"].get<double>(),
+                                   row["refactor_ms"].get<double>(), row["ms_per_iteration"].get<double>(), row["local_ms"].get<double>(),
                                    row["rhs_ms"].get<double>(), row["backsubstitution_ms"].get<double>(),
                                    row["accelerate_ms"].get<double>(), row["final_energy"].get<double>(),
                                    row["peak_rss_mb"].get<double>())
