@@ -9,7 +9,6 @@
 #include <nlohmann/json.hpp>
 #include <fstream>
 #include <map>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -553,7 +552,9 @@ TEST(Cli, FailedWritesKeepTheOldFileAndLeaveNothingBehind) {
     const std::string script = mount + " && { [ -f " + mnt + "/keep.obj ] || cp " + old_mesh + " " + mnt + "/keep.obj; } && " +
                                ARAP_EXECUTABLE + " convert " + cactus + " " + mnt + "/keep.obj; echo \"rc=$?\"; cmp -s " +
                                old_mesh + " " + mnt + "/keep.obj && echo same; ls -a " + mnt;
-    const std::string command = "unshare -rm sh -c '" + std::regex_replace(script, std::regex("'"), "'\\''") + "' 2>&1";
+    std::string escaped;  // each ' closes the quoted script, adds a literal ' and reopens it
+    for (const char c : script) escaped += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    const std::string command = "unshare -rm sh -c '" + escaped + "' 2>&1";
     FILE* pipe = ::popen(command.c_str(), "r");
     ASSERT_NE(pipe, nullptr);
     std::string out;
