@@ -74,7 +74,7 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   const Eigen::MatrixXd rhs = x;
   serial.solve_in_place(x);
   parallel.solve_in_place(y, &pool);
-  EXPECT_LT((Eigen::MatrixXd(grid) * Eigen::MatrixXd(x) - rhs).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((grid * Eigen::MatrixXd(x) - rhs).cwiseAbs().maxCoeff(), 1e-9);
   EXPECT_LT((x - y).cwiseAbs().maxCoeff(), 1e-12);
   Eigen::MatrixXd indefinite = dense;
   indefinite(0, 0) = -1;
@@ -119,6 +119,35 @@ TEST(Factor, SolvesWithItsValuesInSinglePrecisionToAboutSevenDigits) {
   f.solve_single_in_place(half.data());
   for (std::size_t i = 0; i < b.size(); ++i)
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(half[i][c], 0.5 * exact[i][c], 1e-9 * scale);
+}
+
+TEST(Factor, RefactorsSystemsThatGrowAndShrinkAndSolvesEach) {
+  // The editor refactors one Factor whenever the constraints change: a system larger than any before
+  // (constraints erased) gets new room for its values, a smaller one reuses the old. Each solve, exact and
+  // in single precision, must be the new system's, with nothing of the last one's values left in it.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  ThreadPool pool(2);
+  Factor f;
+  for (const int side : {30, 70, 50, 71}) {
+    const Eigen::SparseMatrix<double> grid = ordered_grid(side, 1e-2, rng);
+    const int m = side * side;
+    ASSERT_TRUE(f.compute(grid, 2, &pool)) << side;
+    ASSERT_EQ(f.rows(), m);
+    f.keep_single_precision();
+    Positions x = Positions::NullaryExpr(m, 3, [&] { return u(rng); });
+    const Eigen::MatrixXd rhs = x;
+    Vec4Array single(static_cast<std::size_t>(m));
+    for (int i = 0; i < m; ++i) single[static_cast<std::size_t>(i)] = Vec4{rhs(i, 0), rhs(i, 1), rhs(i, 2), 0.0};
+    f.solve_in_place(x, &pool);
+    f.solve_single_in_place(single.data(), &pool);
+    const Eigen::MatrixXd exact = x;
+    EXPECT_LT((grid * exact - rhs).cwiseAbs().maxCoeff(), 1e-9 * rhs.cwiseAbs().maxCoeff()) << side;
+    double error = 0.0;
+    for (int i = 0; i < m; ++i)
+      for (int c = 0; c < 3; ++c) error = std::max(error, std::abs(single[static_cast<std::size_t>(i)][c] - exact(i, c)));
+    EXPECT_LT(error, 1e-4 * exact.cwiseAbs().maxCoeff()) << side;
+  }
 }
 
 TEST(Factor, RejectsWhatIsNotPositiveDefiniteAndSolvesTheSmallest) {
