@@ -1,7 +1,8 @@
 // `arap bench [MESH ...]`: the solver benchmark protocol (the one the libigl and CGAL anchors used).
 // Fixed: the 5% of vertices with the lowest y; handle: the 2% with the highest y, moved by 0.25 x the
-// bounding-box diagonal in +x; 100 iterations, tolerance 0. Each (mesh, threads) row runs in a child
-// process so that its peak memory is its own; times are medians over --repeat runs.
+// bounding-box diagonal in +x; 100 iterations, tolerance 0; then three refactorisations with 4, 3 and 2%
+// fixed (`refactor_ms`, what erasing constraints costs in the editor). Each (mesh, threads) row runs in a
+// child process so that its peak memory is its own; times are medians over --repeat runs.
 #include <fmt/format.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
