@@ -170,16 +170,14 @@ struct Factor::Numeric {
 };
 
 namespace {
-// Sizes v for n entries, keeping its pages where they suffice and reserving a quarter more where they do
-// not: each constraint set changes the factor's size a little, and on these virtual machines every fresh
-// page costs microseconds (at 416k vertices, reallocating the values was 40,000 faults, half a refactor).
+// Room for n entries: v keeps its pages where they suffice and reserves a quarter more where they do not
+// (each constraint set changes the factor's size a little, and on these virtual machines every fresh page
+// costs microseconds: at 416k vertices, reallocating the values was 40,000 faults, half a refactor).
 template <class T>
-void assign_with_room(std::vector<T>& v, std::size_t n, const T& value) {
-  if (n > v.capacity()) {
-    v.clear();
-    v.reserve(n + n / 4);
-  }
-  v.assign(n, value);
+void reserve_with_room(std::vector<T>& v, std::size_t n) {
+  if (n <= v.capacity()) return;
+  v.clear();  // nothing to copy into the new block
+  v.reserve(n + n / 4);
 }
 }  // namespace
 
@@ -272,7 +270,8 @@ bool Factor::build(const Eigen::SparseMatrix<double>& matrix, int parts, ThreadP
     }
   }
 
-  assign_with_room(values_, value_start_.back(), 0.0);
+  reserve_with_room(values_, value_start_.back());
+  values_.assign(value_start_.back(), 0.0);
   inv_diag_.assign(n, 0.0);
   plan(parts, node_of);
   find_runs();
@@ -634,8 +633,8 @@ void Factor::solve_in_place(Vec4* y, ThreadPool* pool) const { solve_with(layout
 
 void Factor::keep_single_precision() {
   if (!single_.empty() || values_.empty()) return;
-  assign_with_room(single_, values_.size(), 0.0f);
-  std::copy(values_.begin(), values_.end(), single_.begin());
+  reserve_with_room(single_, values_.size());
+  single_.assign(values_.begin(), values_.end());
 }
 
 void Factor::solve_single_in_place(Vec4* y, ThreadPool* pool) const {
