@@ -415,23 +415,34 @@ TEST(TwoLevelMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   expect_warm_start_stays(b, Acceleration::two_level);
 }
 
-TEST(TwoLevelMethod, SettlesArmadilloInAFewIterationsAndStaysMonotoneWhenTheTargetSwings) {
+TEST(TwoLevelMethod, SettlesArmadilloInAFewIterations) {
   // Anderson takes 41 iterations to 1e-3 of E*; with the coarse step 19 (6 steps dropped over the solve
-  // to 1e-12), and 25 when A_c is never reassembled (104 dropped). Then the target swings to the other side: the first iterations of
-  // that solve use the last solve's A_c, whose steps the safeguard must drop where they raise the energy.
-  Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
-  Solver* solver = nullptr;
-  const SolveResult first = solve(b, method(Acceleration::two_level), &solver);
+  // to 1e-12), and 25 when A_c is never reassembled (104 dropped).
+  const Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
+  const SolveResult first = solve(b, method(Acceleration::two_level));
   ASSERT_TRUE(first.converged);
-  const double e_star = first.energy.back();
-  EXPECT_LE(settle_at(first, e_star), 22);
+  EXPECT_LE(settle_at(first, first.energy.back()), 22);
   EXPECT_LE(first.rejected_steps, 30);
-  const double diagonal = (b.mesh.positions.colwise().maxCoeff() - b.mesh.positions.colwise().minCoeff()).norm();
-  for (Eigen::Index h = 0; h < b.targets.rows(); ++h) b.targets(h, 0) -= 0.5 * diagonal;
-  solver->set_targets(b.targets);
-  const SolveResult swing = solver->solve();
-  ASSERT_TRUE(swing.converged);
-  expect_monotone(swing);
+}
+
+TEST(TwoLevelMethod, StaysMonotoneWhenTheTargetSwingsAndTheCoarseMatrixIsStale) {
+  // After a swing the first coarse steps use the last solve's A_c, and some raise the energy: the safeguard
+  // drops them. Kept, they raise it past what the local-global step recovers (the cactus: by 0.3-0.6 of the
+  // final energy at swings of 0.5 and 1 diagonal, the cow by 3% at 1; armadillo's swing showed no rise).
+  for (const char* name : {"assets/cactus.obj", "assets/external/cow.off"}) {
+    for (double swing : {0.5, 1.0}) {
+      SCOPED_TRACE(std::string(name) + ", swing " + std::to_string(swing));
+      Bent b = bent(test::source_dir() / name);
+      Solver* solver = nullptr;
+      ASSERT_TRUE(solve(b, method(Acceleration::two_level), &solver).converged);
+      const double diagonal = (b.mesh.positions.colwise().maxCoeff() - b.mesh.positions.colwise().minCoeff()).norm();
+      for (Eigen::Index h = 0; h < b.targets.rows(); ++h) b.targets(h, 0) -= swing * diagonal;
+      solver->set_targets(b.targets);
+      const SolveResult swung = solver->solve();
+      ASSERT_TRUE(swung.converged);
+      expect_monotone(swung);
+    }
+  }
 }
 
 TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
