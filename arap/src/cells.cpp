@@ -77,10 +77,8 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
     std::sort(ring.begin(), ring.end(), [](const Neighbour& x, const Neighbour& y) { return x.m < y.m; });
     for (const Neighbour& nb : ring) {
       neighbour_.push_back(nb.m);
-      if (spokes) {
-        weight_.push_back(nb.w);
-        continue;
-      }
+      weight_.push_back(nb.w);
+      if (spokes) continue;
       covariance_.push_back(Vec4{nb.u.x(), nb.u.y(), nb.u.z(), nb.w});
       rhs_.push_back({nb.v.x(), nb.v.y(), nb.v.z()});
     }
@@ -189,10 +187,9 @@ ARAP_SIMD_CLONES void gather_spoke_gradient(const int* rows, std::size_t count, 
   spoke_rows<true>(rows, count, start, neighbour, weight, rest, r, nullptr, nullptr, p, out);
 }
 
-// Spokes and rims, b_i or (with `gradient`) the gradient as above; the weight w_im is the fourth lane of the
-// covariance term.
+// Spokes and rims, b_i or (with `gradient`) the gradient as above, which streams w_im from its own array.
 template <bool gradient>
-ARAP_INLINE void rows_of_b(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec4* covariance,
+ARAP_INLINE void rows_of_b(const int* rows, std::size_t count, const int* start, const int* neighbour, const double* weight,
                            const Vec3* terms, const Vec3* self, const Rotation* r, const int* coupling_start,
                            const Coupling* coupling, const Vec4* p, Vec4* out) {
   for (std::size_t k = 0; k < count; ++k) {
@@ -203,7 +200,7 @@ ARAP_INLINE void rows_of_b(const int* rows, std::size_t count, const int* start,
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const int m = neighbour[q];
       const Rotation& rm = r[m];
-      if constexpr (gradient) l += covariance[q][3] * (pi - p[m]);
+      if constexpr (gradient) l += weight[q] * (pi - p[m]);
       a0 += rm.column(0) * terms[q].x;
       a1 += rm.column(1) * terms[q].y;
       a2 += rm.column(2) * terms[q].z;
@@ -218,9 +215,9 @@ ARAP_INLINE void rows_of_b(const int* rows, std::size_t count, const int* start,
 }
 
 ARAP_SIMD_CLONES void gather_gradient(const int* rows, std::size_t count, const int* start, const int* neighbour,
-                                      const Vec4* covariance, const Vec3* terms, const Vec3* self, const Rotation* r,
+                                      const double* weight, const Vec3* terms, const Vec3* self, const Rotation* r,
                                       const Vec4* p, Vec4* out) {
-  rows_of_b<true>(rows, count, start, neighbour, covariance, terms, self, r, nullptr, nullptr, p, out);
+  rows_of_b<true>(rows, count, start, neighbour, weight, terms, self, r, nullptr, nullptr, p, out);
 }
 
 ARAP_SIMD_CLONES void gather_rhs(const int* rows, std::size_t count, const int* start, const int* neighbour, const Vec3* terms,
@@ -279,16 +276,14 @@ Vec4 Cells::term(int i, int q) const {
 }
 
 void Cells::prepare_hessian() {
-  if (!edge_w_.empty() || neighbour_.empty()) return;
+  if (!reverse_u_.empty() || neighbour_.empty()) return;
   const std::size_t n = start_.size() - 1, entries = neighbour_.size();
-  edge_w_.resize(entries);
   reverse_u_.resize(entries);
   own_u_.assign(n, Vec3{0, 0, 0});
   for (std::size_t i = 0; i < n; ++i)
     for (int q = start_[i]; q < start_[i + 1]; ++q) {
       const auto k = static_cast<std::size_t>(q);
       const auto m = static_cast<std::size_t>(neighbour_[k]);
-      edge_w_[k] = spokes_ ? weight_[k] : covariance_[k][3];
       const Vec4 u = term(static_cast<int>(i), q);
       own_u_[i].x += u[0], own_u_[i].y += u[1], own_u_[i].z += u[2];
       // The rings are symmetric (the vertices of the triangles around a vertex) and sorted.
@@ -300,12 +295,12 @@ void Cells::prepare_hessian() {
 }
 
 void Cells::hessian_rows(const int* rows, std::size_t count, const Vec4* v, const Rotation* n, double scale, Vec4* out) const {
-  gather_hessian_rows(rows, count, start_.data(), neighbour_.data(), edge_w_.data(), reverse_u_.data(), own_u_.data(), n, v,
+  gather_hessian_rows(rows, count, start_.data(), neighbour_.data(), weight_.data(), reverse_u_.data(), own_u_.data(), n, v,
                       scale, out);
 }
 
 void Cells::laplacian_rows(const int* rows, std::size_t count, const Vec4* v, Vec4* out) const {
-  gather_laplacian_rows(rows, count, start_.data(), neighbour_.data(), edge_w_.data(), v, out);
+  gather_laplacian_rows(rows, count, start_.data(), neighbour_.data(), weight_.data(), v, out);
 }
 
 void Cells::covariances(int first, int count, const Vec4* p, RotationBatch& batch, double* deformed_sq) const {
@@ -325,7 +320,7 @@ void Cells::right_hand_sides(const int* rows, std::size_t count, const Rotation*
 
 void Cells::gradient_rows(const int* rows, std::size_t count, const Rotation* r, const Vec4* p, Vec4* out) const {
   if (spokes_) return gather_spoke_gradient(rows, count, start_.data(), neighbour_.data(), weight_.data(), rest_.data(), r, p, out);
-  gather_gradient(rows, count, start_.data(), neighbour_.data(), covariance_.data(), rhs_.data(), self_v_.data(), r, p, out);
+  gather_gradient(rows, count, start_.data(), neighbour_.data(), weight_.data(), rhs_.data(), self_v_.data(), r, p, out);
 }
 
 }  // namespace arap

@@ -51,7 +51,7 @@ class Cells {
     for (std::size_t i = 0; i + 1 < start_.size(); ++i)
       for (int q = start_[i]; q < start_[i + 1]; ++q)
         f(static_cast<int>(i), neighbour_[static_cast<std::size_t>(q)],
-          spokes_ ? weight_[static_cast<std::size_t>(q)] : covariance_[static_cast<std::size_t>(q)][3]);
+          weight_[static_cast<std::size_t>(q)]);
   }
 
   // sum over all terms of c |e|^2: E = rest_sq + sum_i (deformed_sq_i - 2 tr(R_i S_i)).
@@ -86,14 +86,14 @@ class Cells {
   // are w_im times the rest edge, which the passes form from the rest positions (gathered next to the
   // deformed ones, mostly from cache), so they stream only m and w_im: 12 bytes per neighbour instead of
   // 36 and 28. Spokes and rims: the covariance pass streams (u, w) as one vector and m, the right-hand
-  // side v and m.
+  // side v and m, and L-BFGS's gradient v, w and m (w from weight_: 8 bytes, not (u, w)'s 32; at 416k
+  // vertices that is 70 MB less a pass).
   bool spokes_ = true;
   std::vector<int> start_;      // vertex i's neighbours are entries start_[i] .. start_[i+1] of each array
   std::vector<int> neighbour_;  // m
-  std::vector<double> edge_w_;  // Newton: w_im per entry
   std::vector<Vec3> reverse_u_; // Newton: u_mi of entry q (i, m): m's term for its neighbour i
   std::vector<Vec3> own_u_;     // Newton: sum_m u_im per vertex
-  std::vector<double> weight_;  // spokes: w_im
+  std::vector<double> weight_;  // w_im (spokes and rims: lane 3 of covariance_ too)
   Vec4Array rest_;              // spokes: the rest positions
   Vec4Array covariance_;        // spokes and rims: (u, w)
   std::vector<Vec3> rhs_;       // spokes and rims: v
