@@ -165,6 +165,40 @@ INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
                                            DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "hardware"}),
                          [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + "_" + info.param.raster; });
 
+// The frames drawn, from the exit summary ("arap edit: N frames on ...").
+int frames_drawn(const std::string& output) {
+  const std::string key = "arap edit: ";
+  const auto at = output.find(key);
+  return at == std::string::npos ? -1 : std::atoi(output.c_str() + at + key.size());
+}
+
+TEST(Editor, WaitSettledDrawsOnUntilTheSolverSettles) {
+  // The same paint and drag twice: wait_solver blocks the frame loop until the solver is idle, wait_settled
+  // holds only the script. Both exports are the settled pose; only the second run draws frames meanwhile
+  // (each of its two waits starts with a request in flight, so at least one frame each).
+  const auto mesh_path = arap::test::source_dir() / "assets/cactus.obj";
+  const arap::Mesh m = arap::load_mesh(mesh_path).mesh;
+  std::vector<int> frames;
+  std::vector<double> energies;
+  for (const char* wait : {"wait_solver", "wait_settled"}) {
+    SCOPED_TRACE(wait);
+    const std::string dir = (arap::test::scratch_dir() / wait).string();
+    std::filesystem::create_directories(dir);
+    std::vector<Events> events = paint_and_drag(m, dir);
+    for (Events& e : events)
+      if (e["type"] == "wait_solver") e["type"] = wait;
+    events.push_back({{"type", "quit"}});
+    ASSERT_EQ(run_editor(events, std::string("waits-") + wait), 0);
+    frames.push_back(frames_drawn(editor_output(std::string("waits-") + wait)));
+    arap::Solver solver(m);
+    energies.push_back(solver.energy_of(arap::load_mesh(dir + "/after.obj").mesh.positions));
+  }
+  EXPECT_GT(frames[0], 0);
+  EXPECT_GE(frames[1], frames[0] + 2);
+  EXPECT_GT(energies[0], 0.0);
+  EXPECT_NEAR(energies[1], energies[0], 1e-4 * energies[0]);
+}
+
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
   const std::string dir = (arap::test::scratch_dir() / "undo").string();

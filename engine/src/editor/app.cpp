@@ -15,6 +15,7 @@
 #include <future>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "arap/constraints.h"
@@ -198,6 +199,7 @@ class App {
   char path_[512] = "";
   std::vector<ScriptEvent> script_;
   std::size_t next_event_ = 0;
+  std::optional<std::chrono::steady_clock::time_point> settle_wait_since_;  // a wait_settled in progress
   long long frame_ = 0;
   double frame_ms_ = 0;
   std::vector<double> frame_times_;  // for the summary printed at exit
@@ -587,6 +589,21 @@ bool App::run_script() {
       case EventType::wait_solver:
         if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
         break;
+      case EventType::wait_settled: {
+        // Held here frame after frame (the frame loop draws on) until the solver is idle and its last pose taken.
+        const auto now = std::chrono::steady_clock::now();
+        if (!settle_wait_since_) settle_wait_since_ = now;
+        ed.update();
+        if (ed.solver_busy()) {
+          if (now - *settle_wait_since_ > std::chrono::seconds(600))
+            throw std::runtime_error("script: the solver did not settle within 600 s");
+          --next_event_;
+          return true;
+        }
+        ed.update();
+        settle_wait_since_.reset();
+        break;
+      }
       case EventType::screenshot: screenshot_now(e.path); return true;
       case EventType::export_pose: ed.export_pose(e.path); break;
       case EventType::save_constraints: arap::save_constraints(e.path, ed.constraints()); break;

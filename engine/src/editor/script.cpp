@@ -38,6 +38,7 @@ const char* to_string(EventType t) {
     case EventType::key: return "key";
     case EventType::scroll: return "scroll";
     case EventType::wait_solver: return "wait_solver";
+    case EventType::wait_settled: return "wait_settled";
     case EventType::screenshot: return "screenshot";
     case EventType::export_pose: return "export";
     case EventType::save_constraints: return "save_constraints";

@@ -2,11 +2,13 @@
 // Input scripts for exact, repeatable sessions (tests and demos):
 //   {"events": [{"frame": N, "type": "mouse_move", "x": X, "y": Y},
 //               {"type": "mouse_down" | "mouse_up", "button": "left" | "right" | "middle", "mods": ["shift", "ctrl", "alt"]},
-//               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D}, {"type": "wait_solver"},
+//               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D}, {"type": "wait_solver"}, {"type": "wait_settled"},
 //               {"type": "screenshot", "path": P}, {"type": "export", "path": P},
 //               {"type": "save_constraints", "path": P}, {"type": "quit"},
 //               {"type": "open", "path": P}, {"type": "load_constraints", "path": P}]}
 // An event with "frame" waits for that frame; one without follows the previous event in the same frame.
+// wait_solver blocks the frame loop until the solver is idle (exact, for tests); wait_settled holds the
+// script while the frames go on being drawn, as a user's would be (up to 600 s either way).
 #include <string>
 #include <vector>
 
@@ -21,6 +23,7 @@ enum class EventType {
   key,
   scroll,
   wait_solver,
+  wait_settled,
   screenshot,
   export_pose,
   save_constraints,
@@ -29,9 +32,10 @@ enum class EventType {
   quit,
 };
 inline constexpr EventType event_types[] = {
-    EventType::mouse_move,       EventType::mouse_down,       EventType::mouse_up,   EventType::key,
-    EventType::scroll,           EventType::wait_solver,      EventType::screenshot, EventType::export_pose,
-    EventType::save_constraints, EventType::load_constraints, EventType::open,       EventType::quit};
+    EventType::mouse_move,  EventType::mouse_down,       EventType::mouse_up,         EventType::key,
+    EventType::scroll,      EventType::wait_solver,      EventType::wait_settled,     EventType::screenshot,
+    EventType::export_pose, EventType::save_constraints, EventType::load_constraints, EventType::open,
+    EventType::quit};
 // The name a script uses ("export" for export_pose).
 const char* to_string(EventType t);
 // Events that carry a "path".
