@@ -593,14 +593,12 @@ bool App::run_script() {
         // Held here frame after frame (the frame loop draws on) until the solver is idle and its last pose taken.
         const auto now = std::chrono::steady_clock::now();
         if (!settle_wait_since_) settle_wait_since_ = now;
-        ed.update();
-        if (ed.solver_busy()) {
+        if (!ed.poll_settled()) {
           if (now - *settle_wait_since_ > std::chrono::seconds(600))
             throw std::runtime_error("script: the solver did not settle within 600 s");
           --next_event_;
           return true;
         }
-        ed.update();
         settle_wait_since_.reset();
         break;
       }

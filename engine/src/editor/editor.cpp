@@ -454,14 +454,17 @@ double Editor::seconds_since_input() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - input_time_).count();
 }
 
+bool Editor::poll_settled() {
+  update();
+  if (dirty_ || worker_.busy()) return false;
+  update();  // the pose published as the worker went idle
+  return true;
+}
+
 bool Editor::wait_solver(double timeout_seconds) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_seconds);
   while (std::chrono::steady_clock::now() < until) {
-    update();
-    if (!dirty_ && !worker_.busy()) {
-      update();
-      return true;
-    }
+    if (poll_settled()) return true;
     worker_.wait_idle(0.05);
   }
   return false;

@@ -100,7 +100,9 @@ class Editor {
   // Every settle time so far (seconds), for the exit summary.
   const std::vector<double>& settle_history() const { return settle_history_; }
   bool solver_busy() const { return worker_.busy() || dirty_; }
-  bool wait_solver(double timeout_seconds);
+  // Takes the solver's news; true once it is idle with nothing left to post, its last pose taken.
+  bool poll_settled();
+  bool wait_solver(double timeout_seconds);  // poll_settled() until true, or false after the timeout
   const std::string& solver_error() const { return error_; }
   double solver_iterations_per_second() const { return iterations_per_second_; }
   int handle_groups() const { return state_.groups; }
