@@ -82,7 +82,7 @@ class Cells {
     Eigen::Vector3d u;  // covariance vector
     Eigen::Vector3d v;  // right-hand-side vector
   };
-  // Both passes are bound by memory traffic, so each streams only what it reads. Spokes: u_im and v_im
+  // Both passes stream arrays larger than the caches, so each streams only what it reads. Spokes: u_im and v_im
   // are w_im times the rest edge, which the passes form from the rest positions (gathered next to the
   // deformed ones, mostly from cache), so they stream only m and w_im: 12 bytes per neighbour instead of
   // 36 and 28. Spokes and rims: the covariance pass streams (u, w) as one vector and m, the right-hand

@@ -43,7 +43,8 @@ using Vec4Array = std::vector<Vec4, CacheAligned<Vec4>>;
 ARAP_INLINE double sum3(Vec4 v) { return v[0] + v[1] + v[2]; }
 
 // Arrays larger than this are taken to leave the caches between the passes that write and read them
-// (this machine: about 26 GB/s up to 32 MB, 10 GB/s beyond), and get the streaming treatment: prefetches
+// (this machine when it was measured: about 26 GB/s up to 32 MB, 10 GB/s beyond; the host has
+// varied since, docs/PERFORMANCE.md session 19), and get the streaming treatment: prefetches
 // ahead of the factor's values, non-temporal stores of the rotations. Smaller ones are left to stay
 // cached, where those cost time (10% of the solve at 44k vertices; the right-hand side 0.5 -> 0.8 ms on
 // armadillo).
