@@ -2,7 +2,8 @@
 // Input scripts for exact, repeatable sessions (tests and demos):
 //   {"events": [{"frame": N, "type": "mouse_move", "x": X, "y": Y},
 //               {"type": "mouse_down" | "mouse_up", "button": "left" | "right" | "middle", "mods": ["shift", "ctrl", "alt"]},
-//               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D}, {"type": "wait_solver"}, {"type": "wait_settled"},
+//               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D},
+//               {"type": "wait_solver"}, {"type": "wait_settled"},
 //               {"type": "screenshot", "path": P}, {"type": "export", "path": P},
 //               {"type": "save_constraints", "path": P}, {"type": "quit"},
 //               {"type": "open", "path": P}, {"type": "load_constraints", "path": P}]}
