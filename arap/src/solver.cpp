@@ -659,7 +659,7 @@ struct Solver::Impl {
 
   // L-BFGS. The gradient of E(p') = min_R E(p', R) over the free coordinates is 2 kappa (L_w p' - b(R)) with R
   // fitted to p' (R minimises, so its own change does not count); this is that over 2 kappa, in
-  // gather_free's order.
+  // gather_free's order, and left in lbfgs_z's rows too (lane 3 zero, the held rows untouched) for H0.
   void reduced_gradient(Eigen::VectorXd& out) {
     Vec4Array& g = lbfgs_z;
     out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
@@ -676,24 +676,18 @@ struct Solver::Impl {
   Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_h0g, lbfgs_d;  // the accepted point, its reduced gradient, H0 g, H g
   Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
-  // out = L_w^-1 in over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner).
-  void lbfgs_h0(const Eigen::VectorXd& in, Eigen::VectorXd& out, SolveResult& result) {
+  // out = L_w^-1 g over the free coordinates (L-BFGS's H0, in single precision like Newton's preconditioner),
+  // for the g that reduced_gradient() left in lbfgs_z as well (nothing writes lbfgs_z in between), so the
+  // solve starts there without a copy.
+  void lbfgs_h0_of_gradient(Eigen::VectorXd& out, SolveResult& result) {
     const auto t = Clock::now();
     Vec4Array& z = lbfgs_z;
-    out.resize(in.size());
-    const auto copy = [&](bool into_z) {
-      pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
-        for (std::size_t k = begin; k < end; ++k)
-          for (int c = 0; c < 3; ++c) {
-            const auto i = 3 * static_cast<Eigen::Index>(k) + c;
-            if (into_z) z[free_vertices[k]][c] = in[i];
-            else out[i] = z[free_vertices[k]][c];
-          }
-      });
-    };
-    copy(true);
+    out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
     factor.solve_single_in_place(z.data(), &pool);
-    copy(false);
+    pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k)
+        for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = z[free_vertices[k]][c];
+    });
     ++result.linear_solves;
     result.timings.solve_ms += ms_since(t);
   }
@@ -713,7 +707,7 @@ struct Solver::Impl {
   double lbfgs_step(double energy, SolveResult& result) {
     auto t = Clock::now();
     const double solving = result.timings.solve_ms;
-    lbfgs_h0(lbfgs_g, lbfgs_h0g, result);
+    lbfgs_h0_of_gradient(lbfgs_h0g, result);
     lbfgs.record(lbfgs_x, lbfgs_g, lbfgs_h0g, &pool);
     // dE/dt along -t H g at t = 0
     const double slope = -2.0 * cells->cells_per_term() * lbfgs.apply(lbfgs_g, lbfgs_h0g, lbfgs_d, &pool);
