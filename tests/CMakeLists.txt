@@ -55,8 +55,9 @@ target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_ma
 add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:arap_window_tests>)
 set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
 
-# The editor's gestures, with a CPU pick and no window.
-arap_test(arap_editor_state_tests engine/editor_state_test.cpp engine/heat_map_test.cpp engine/profiler_test.cpp)
+# The editor's gestures, with a CPU pick and no window; its frame pacing.
+arap_test(arap_editor_state_tests engine/editor_state_test.cpp engine/frame_pacing_test.cpp engine/heat_map_test.cpp
+          engine/profiler_test.cpp)
 target_link_libraries(arap_editor_state_tests PRIVATE arap_engine)
 
 arap_test(arap_worker_tests engine/worker_test.cpp)

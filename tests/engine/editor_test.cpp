@@ -6,6 +6,7 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <thread>
 
@@ -17,6 +18,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
+#include "engine/editor/frame_pacing.h"
 #include "engine/editor/recovery.h"
 #include "pinhole.h"
 #include "test_support.h"
@@ -197,6 +199,33 @@ TEST(Editor, WaitSettledDrawsOnUntilTheSolverSettles) {
   EXPECT_GE(frames[1], frames[0] + 2);
   EXPECT_GT(energies[0], 0.0);
   EXPECT_NEAR(energies[1], energies[0], 1e-4 * energies[0]);
+}
+
+TEST(Editor, AWindowPacesItsFramesWhileTheSolverSettles) {
+  // The same paint and drag, the second wait a wait_settled over a solve held to its cap of iterations (a
+  // second or two): once the drag's input is over, the window draws paced frames (frame_pacing.h), which
+  // the exit summary counts, and the settled pose is still the one exported.
+  const auto mesh_path = arap::test::source_dir() / "assets/cactus.obj";
+  const arap::Mesh m = arap::load_mesh(mesh_path).mesh;
+  const std::string dir = (arap::test::scratch_dir() / "paced").string();
+  std::filesystem::create_directories(dir);
+  std::vector<Events> events = paint_and_drag(m, dir);
+  events[std::find(events.rbegin(), events.rend(), Events{{"type", "wait_solver"}}).base() - events.begin() - 1] = {
+      {"type", "wait_settled"}};
+  events.push_back({{"type", "quit"}});
+  const auto start = std::chrono::steady_clock::now();
+  ASSERT_EQ(run_editor(events, "paced", "cactus.obj", "--tolerance 0 --iterations 6000"), 0);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string out = editor_output("paced");
+  const auto at = out.find(" paced while settling");
+  ASSERT_NE(at, std::string::npos) << out;
+  const auto open = out.rfind("(and ", at);
+  const int paced = std::stoi(out.substr(open + 5, at - open - 5));
+  EXPECT_GE(paced, 3);
+  EXPECT_LE(paced, seconds / settle_frame_min_s + 1);
+  const arap::Mesh after = arap::load_mesh(dir + "/after.obj").mesh;
+  arap::Solver solver(m);
+  EXPECT_GT(solver.energy_of(after.positions), 0.0);
 }
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {

@@ -22,6 +22,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "engine/editor/editor.h"
+#include "engine/editor/frame_pacing.h"
 #include "engine/editor/profiler.h"
 #include "engine/editor/recovery.h"
 #include "engine/editor/script.h"
@@ -202,7 +203,14 @@ class App {
   std::optional<std::chrono::steady_clock::time_point> settle_wait_since_;  // a wait_settled in progress
   long long frame_ = 0;
   double frame_ms_ = 0;
-  std::vector<double> frame_times_;  // for the summary printed at exit
+  std::vector<double> frame_times_;  // for the summary printed at exit: the frames drawn without pacing
+  long long paced_frames_ = 0;       // the others (frame_pacing.h)
+  // The frame pacing's inputs (frame_pacing.h), kept by the callbacks, the script and the frame loop.
+  bool input_seen_ = true, pointer_down_ = false, solver_was_busy_ = false;
+  std::chrono::steady_clock::time_point last_input_ = std::chrono::steady_clock::now(), last_frame_start_ = last_input_;
+  double frame_cost_s_ = 0;
+  void note_input() { input_seen_ = true, last_input_ = std::chrono::steady_clock::now(); }
+  bool pace();
   Profiler live_{10.0};              // the profiler panel's last 10 s (and "record trace")
   bool clock_calibrated_ = false;    // the device's timestamps against steady_clock (Context::device_clock_offset)
   double clock_offset_ns_ = 0;
@@ -577,13 +585,17 @@ bool App::run_script() {
     if (!screenshot_path_.empty()) return true;  // a screenshot in flight holds the script
     Editor& ed = *session_.editor;
     ++next_event_;
+    if (e.type != EventType::wait_settled) note_input();
     switch (e.type) {
       case EventType::mouse_move:
         if (window_) glfwSetCursorPos(window_->handle(), e.x, e.y);  // ImGui polls the real cursor
         ed.mouse_move(e.x, e.y);
         break;
       case EventType::mouse_down:
-      case EventType::mouse_up: ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods); break;
+      case EventType::mouse_up:
+        pointer_down_ = e.type == EventType::mouse_down;
+        ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods);
+        break;
       case EventType::key: key(e.key, e.mods); break;
       case EventType::scroll: ed.scroll(e.dy); break;
       case EventType::wait_solver:
@@ -705,23 +717,70 @@ void App::install_callbacks() {
   // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
   glfwSetWindowUserPointer(window_->handle(), this);
   glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
-    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_move(x, y);
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();
+    app->session_.editor->mouse_move(x, y);
   });
   glfwSetMouseButtonCallback(window_->handle(), [](GLFWwindow* w, int button, int action, int mods) {
     const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT    ? MouseButton::right
                           : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle
                                                                : MouseButton::left;
-    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();
+    app->pointer_down_ = action == GLFW_PRESS;
+    app->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
   });
   glfwSetScrollCallback(window_->handle(), [](GLFWwindow* w, double, double dy) {
-    static_cast<App*>(glfwGetWindowUserPointer(w))->session_.editor->scroll(dy);
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();
+    app->session_.editor->scroll(dy);
   });
   glfwSetKeyCallback(window_->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
-    if (action == GLFW_PRESS) static_cast<App*>(glfwGetWindowUserPointer(w))->key(key, mods_of(mods));
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();  // releases too: ImGui's text fields follow them
+    if (action == GLFW_PRESS) app->key(key, mods_of(mods));
   });
   glfwSetDropCallback(window_->handle(), [](GLFWwindow* w, int count, const char** paths) {
-    if (count > 0) static_cast<App*>(glfwGetWindowUserPointer(w))->pending_open_ = paths[0];
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();
+    if (count > 0) app->pending_open_ = paths[0];
   });
+  // A resize or an uncovered window needs a frame too.
+  glfwSetFramebufferSizeCallback(window_->handle(),
+                                 [](GLFWwindow* w, int, int) { static_cast<App*>(glfwGetWindowUserPointer(w))->note_input(); });
+  glfwSetWindowRefreshCallback(window_->handle(), [](GLFWwindow* w) { static_cast<App*>(glfwGetWindowUserPointer(w))->note_input(); });
+}
+
+// Waits, if frame_pacing.h says so, for the time to draw the next frame (input ends the wait at once; the
+// solver's state is looked at every 10 ms). Only a window's loop is paced: headless runs and `arap profile`
+// draw frame after frame. Returns whether it waited.
+bool App::pace() {
+  if (!window_ || options_.profiler) return false;
+  bool waited = false;
+  for (;;) {
+    const auto now = std::chrono::steady_clock::now();
+    const auto seconds = [&](std::chrono::steady_clock::time_point t) { return std::chrono::duration<double>(now - t).count(); };
+    PacingState s;
+    s.input = input_seen_;
+    s.pointer_down = pointer_down_;
+    s.since_input_s = seconds(last_input_);
+    s.solver_busy = session_.editor->solver_busy();
+    s.solver_was_busy = solver_was_busy_;
+    // A script's events other than wait_settled go frame by frame, as they always have.
+    const bool script_due = next_event_ < script_.size() && script_[next_event_].type != EventType::wait_settled;
+    s.other_work = script_due || loading_.valid() || !pending_open_.empty() || !screenshot_path_.empty() ||
+                   !options_.screenshot.empty();
+    s.since_frame_s = seconds(last_frame_start_);
+    s.frame_cost_s = frame_cost_s_;
+    const double wait = frame_wait(s);
+    if (wait <= 0.0 || window_->should_close() || quit_) break;
+    waited = true;
+    glfwWaitEventsTimeout(std::min(wait, 0.01));
+  }
+  input_seen_ = false;
+  solver_was_busy_ = session_.editor->solver_busy();
+  last_frame_start_ = std::chrono::steady_clock::now();
+  return waited;
 }
 
 void App::loop() {
@@ -744,8 +803,10 @@ void App::loop() {
     live_.add_spans(std::move(spans));
   };
   while (!(window_ && window_->should_close()) && !quit_) {
+    const auto loop_start = Clock::now();
+    const bool paced = pace();
     const auto frame_start = Clock::now();
-    record(frame_start);
+    record(paced ? loop_start : frame_start);  // the last frame's own time, not the wait for this one
     sample = FrameSample{};
     sample.frame = frame_;
     sample.start = frame_start;
@@ -847,6 +908,7 @@ void App::loop() {
     };
     t = Clock::now();
     const bool drawn = target_->draw_frame(recorder, {0.16f, 0.17f, 0.20f});
+    frame_cost_s_ = since(frame_start) / 1000.0;
     sample.cpu_ms[3] = record_ms;
     sample.cpu_ms[4] = std::max(0.0, since(t) - record_ms);
     if (drawn) {
@@ -876,8 +938,13 @@ void App::loop() {
     }
     const auto now = Clock::now();
     const double ms = std::chrono::duration<double, std::milli>(now - last).count();
-    frame_ms_ = 0.9 * frame_ms_ + 0.1 * ms;
-    if (frame_times_.size() < 100000) frame_times_.push_back(ms);
+    if (paced) {  // its time includes the wait: the panel shows the frame's cost instead
+      frame_ms_ = 0.9 * frame_ms_ + 100.0 * frame_cost_s_;
+      ++paced_frames_;
+    } else {
+      frame_ms_ = 0.9 * frame_ms_ + 0.1 * ms;
+      if (frame_times_.size() < 100000) frame_times_.push_back(ms);
+    }
     last = now;
   }
   record(Clock::now());  // the last frame, up to now
@@ -896,8 +963,9 @@ int App::teardown() {
   const char* who = options_.profiler ? "arap profile" : "arap edit";  // the exit summary's prefix
   if (!frame_times_.empty()) {
     const Percentiles t = percentiles(frame_times_);
-    std::cerr << fmt::format("{}: {} frames on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
-                             who, t.count, ctx_->properties().deviceName, t.p50, t.p95,
+    const std::string paced = paced_frames_ > 0 ? fmt::format(" (and {} paced while settling or idle)", paced_frames_) : "";
+    std::cerr << fmt::format("{}: {} frames{} on {}, frame time median {:.1f} ms, p95 {:.1f} ms; solver {:.0f} iterations/s\n",
+                             who, t.count, paced, ctx_->properties().deviceName, t.p50, t.p95,
                              session_.editor->solver_iterations_per_second());
     if (!session_.editor->solver_error().empty()) std::cerr << who << ": solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
