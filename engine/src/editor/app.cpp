@@ -206,10 +206,15 @@ class App {
   std::vector<double> frame_times_;  // for the summary printed at exit: the frames drawn without pacing
   long long paced_frames_ = 0;       // the others (frame_pacing.h)
   // The frame pacing's inputs (frame_pacing.h), kept by the callbacks, the script and the frame loop.
-  bool input_seen_ = true, pointer_down_ = false, solver_was_busy_ = false;
+  bool input_seen_ = true, solver_was_busy_ = false;
+  unsigned buttons_down_ = 0;  // a bit per MouseButton held
   std::chrono::steady_clock::time_point last_input_ = std::chrono::steady_clock::now(), last_frame_start_ = last_input_;
   double frame_cost_s_ = 0;
   void note_input() { input_seen_ = true, last_input_ = std::chrono::steady_clock::now(); }
+  void note_button(MouseButton b, bool pressed) {
+    const unsigned bit = 1u << static_cast<unsigned>(b);
+    buttons_down_ = pressed ? buttons_down_ | bit : buttons_down_ & ~bit;
+  }
   bool pace();
   Profiler live_{10.0};              // the profiler panel's last 10 s (and "record trace")
   bool clock_calibrated_ = false;    // the device's timestamps against steady_clock (Context::device_clock_offset)
@@ -593,7 +598,7 @@ bool App::run_script() {
         break;
       case EventType::mouse_down:
       case EventType::mouse_up:
-        pointer_down_ = e.type == EventType::mouse_down;
+        note_button(e.button, e.type == EventType::mouse_down);
         ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods);
         break;
       case EventType::key: key(e.key, e.mods); break;
@@ -727,7 +732,7 @@ void App::install_callbacks() {
                                                                : MouseButton::left;
     App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
     app->note_input();
-    app->pointer_down_ = action == GLFW_PRESS;
+    app->note_button(b, action == GLFW_PRESS);
     app->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
   });
   glfwSetScrollCallback(window_->handle(), [](GLFWwindow* w, double, double dy) {
@@ -762,7 +767,7 @@ bool App::pace() {
     const auto seconds = [&](std::chrono::steady_clock::time_point t) { return std::chrono::duration<double>(now - t).count(); };
     PacingState s;
     s.input = input_seen_;
-    s.pointer_down = pointer_down_;
+    s.pointer_down = buttons_down_ != 0;
     s.since_input_s = seconds(last_input_);
     s.solver_busy = session_.editor->solver_busy();
     s.solver_was_busy = solver_was_busy_;
