@@ -1219,6 +1219,8 @@ SolveResult Solver::solve(const Progress& progress) {
   return result;
 }
 
+void Solver::set_thread_limit(int threads) { impl_->pool.set_active(threads); }
+
 void Solver::reset() {
   impl_->set_rest();
   for (auto& q : impl_->rotations) q = identity_quaternions(impl_->batch_energy.size());

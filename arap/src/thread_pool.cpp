@@ -17,8 +17,9 @@ void cpu_relax() {
 
 ThreadPool::ThreadPool(int threads) {
   parts_ = static_cast<std::size_t>(std::max(threads, 1));
+  active_ = parts_;
   spin_ = threads <= static_cast<int>(std::thread::hardware_concurrency());
-  for (int i = 1; i < threads; ++i) workers_.emplace_back([this] { work(); });
+  for (int i = 1; i < threads; ++i) workers_.emplace_back([this, i] { work(static_cast<std::size_t>(i)); });
 }
 
 ThreadPool::~ThreadPool() {
@@ -43,17 +44,18 @@ bool ThreadPool::spin_until(const Done& done) const {
 }
 
 void ThreadPool::parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn, std::size_t serial_below) {
-  if (parts_ == 1 || n < serial_below) {
+  const std::size_t parts = active_;
+  if (parts == 1 || n < serial_below) {
     fn(0, n);
     return;
   }
-  const std::size_t parts = parts_;
   {
     // The job is published before the generation, under the lock that sleeping workers wait on.
     std::lock_guard lock(mutex_);
     job_ = &fn;
     n_ = n;
     chunks_ = std::min(n, parts * chunks_per_thread);
+    job_parts_ = parts;
     next_chunk_.store(0, std::memory_order_relaxed);
     pending_.store(parts - 1, std::memory_order_relaxed);
     generation_.fetch_add(1, std::memory_order_release);
@@ -72,13 +74,14 @@ void ThreadPool::run_chunks(const std::function<void(std::size_t, std::size_t)>&
     fn(n * c / chunks, n * (c + 1) / chunks);
 }
 
-void ThreadPool::work() {
+void ThreadPool::work(std::size_t index) {
   std::size_t seen = 0;
+  bool spin = true;  // not after a job it had no part in: it would only keep a core from the others
   while (true) {
     const auto woken = [&] {
       return stop_.load(std::memory_order_acquire) || generation_.load(std::memory_order_acquire) != seen;
     };
-    if (!spin_until(woken)) {
+    if (!(spin && spin_until(woken))) {
       std::unique_lock lock(mutex_);
       wake_.wait(lock, woken);
     }
@@ -91,6 +94,8 @@ void ThreadPool::work() {
       job = job_;
       n = n_;
       chunks = chunks_;
+      spin = index < job_parts_;
+      if (!spin) continue;  // not in this job (set_active): back to waiting
     }
     run_chunks(*job, n, chunks);
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) {

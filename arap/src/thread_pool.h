@@ -27,24 +27,30 @@ class ThreadPool {
   ThreadPool& operator=(const ThreadPool&) = delete;
 
   int threads() const { return static_cast<int>(parts_); }
+  // From the next parallel_for on, only `k` of the threads take part (1: the caller alone; at least 1, at
+  // most threads()); the others sleep. Results do not depend on it (nor on the thread count). Call it
+  // between parallel_fors, from the thread that calls them (the editor's worker while the user drags).
+  void set_active(int k) { active_ = std::clamp<std::size_t>(static_cast<std::size_t>(std::max(k, 1)), 1, parts_); }
+  int active() const { return static_cast<int>(active_); }
   // fn(begin, end) over chunks of [0, n); below `serial_below` items it runs on the caller alone.
   void parallel_for(std::size_t n, const std::function<void(std::size_t, std::size_t)>& fn, std::size_t serial_below = 2048);
 
  private:
   static constexpr std::size_t chunks_per_thread = 16;
-  void work();
+  void work(std::size_t index);  // worker `index` (1 ..): the caller is 0
   void run_chunks(const std::function<void(std::size_t, std::size_t)>& fn, std::size_t n, std::size_t chunks);
   // Spins until `done` holds or the spin budget is spent; true if it holds.
   template <class Done>
   bool spin_until(const Done& done) const;
 
   std::size_t parts_ = 1;  // the caller and the workers (set before any worker starts)
+  std::size_t active_ = 1;  // of them, those that take part (the caller's; set_active)
   std::vector<std::thread> workers_;
   bool spin_ = false;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
   const std::function<void(std::size_t, std::size_t)>* job_ = nullptr;
-  std::size_t n_ = 0, chunks_ = 0;
+  std::size_t n_ = 0, chunks_ = 0, job_parts_ = 0;  // job_parts_: the threads of the job (under mutex_)
   std::atomic<std::size_t> next_chunk_{0};
   std::atomic<std::size_t> generation_{0};
   std::atomic<std::size_t> pending_{0};

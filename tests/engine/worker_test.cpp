@@ -359,17 +359,27 @@ TEST(SolverWorker, ABadRequestReportsAnErrorAndKeepsThePose) {
   EXPECT_EQ(worker.pose().request_id, 3u);
 }
 
+// An icosphere of 10,242 vertices (large enough for the parallel solve plan), its bottom fixed and its
+// top dragged sideways.
+struct SphereDrag {
+  arap::Mesh m = arap::make_icosphere(5);
+  std::vector<int> fixed, handles;
+  arap::Positions targets;
+  SphereDrag() {
+    for (int v = 0; v < m.vertex_count(); ++v) {
+      if (m.positions(v, 1) < -0.8) fixed.push_back(v);
+      else if (m.positions(v, 1) > 0.9) handles.push_back(v);
+    }
+    targets.resize(static_cast<Eigen::Index>(handles.size()), 3);
+    for (std::size_t h = 0; h < handles.size(); ++h)
+      targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.4, 0.1, 0.0);
+  }
+};
+
 // The parallel loops and the parallel triangular solves give the serial result up to rounding.
 TEST(Solver, ThreadCountsAgree) {
-  const arap::Mesh m = arap::make_icosphere(5);  // 10242 vertices: large enough for the parallel solve plan
-  std::vector<int> fixed, handles;
-  for (int v = 0; v < m.vertex_count(); ++v) {
-    if (m.positions(v, 1) < -0.8) fixed.push_back(v);
-    else if (m.positions(v, 1) > 0.9) handles.push_back(v);
-  }
-  arap::Positions targets(static_cast<Eigen::Index>(handles.size()), 3);
-  for (std::size_t h = 0; h < handles.size(); ++h)
-    targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(handles[h]) + Eigen::RowVector3d(0.4, 0.1, 0.0);
+  const SphereDrag d;
+  const auto& [m, fixed, handles, targets] = d;
   // The parallel back-substitution merges in another order, so threads agree to rounding. Anderson keeps its
   // pairs in single precision, where a rounding difference can round an entry the other way: a part in
   // 1e8 of a step, not of the pose.
@@ -389,6 +399,30 @@ TEST(Solver, ThreadCountsAgree) {
       else EXPECT_LT((p - reference).cwiseAbs().maxCoeff(), bound) << threads << " threads, " << arap::to_string(method);
     }
   }
+}
+
+// The editor lowers a solver's threads while the user interacts (Solver::set_thread_limit, from the progress
+// callback): the iterates are those of the same solver at its full count, to the last bit.
+TEST(Solver, AThreadLimitChangesNoIterate) {
+  const SphereDrag d;
+  const auto& [m, fixed, handles, targets] = d;
+  arap::SolverOptions o;
+  o.threads = 2;
+  o.max_iterations = 12;
+  o.tolerance = 0;
+  std::vector<arap::SolveResult> results;
+  for (bool toggle : {false, true}) {
+    arap::Solver solver(m, o);
+    if (toggle) solver.set_thread_limit(1);  // the factorisation too
+    solver.set_constraints(fixed, handles);
+    solver.set_targets(targets);
+    results.push_back(solver.solve([&](int iteration, double) {
+      if (toggle) solver.set_thread_limit(iteration % 2 == 0 ? 1 : 2);
+      return true;
+    }));
+  }
+  EXPECT_EQ(results[0].energy, results[1].energy);
+  EXPECT_TRUE((results[0].positions.array() == results[1].positions.array()).all());
 }
 
 }  // namespace

@@ -137,6 +137,11 @@ class Solver {
   // non-finite position.
   SolveResult solve(const Progress& progress = {});
 
+  // Uses at most `threads` of options().threads from the next iteration on (at least one), and may be called
+  // from a Progress callback: the editor gives the solver a core fewer while frames are drawn at full rate.
+  // The iterates do not depend on it.
+  void set_thread_limit(int threads);
+
   // Discards the warm start: the next solve begins from the rest pose.
   void reset();
   // The next solve begins from `pose` (#V by 3, finite), e.g. the pose a previous solver reached.

@@ -271,6 +271,7 @@ void App::install(const arap::Mesh& mesh, const std::string& name, const std::st
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
     next.editor->record_solver_spans(true);  // the profiler's solver track
     if (!options_.record_solve.empty()) next.editor->record_settled_solves(options_.record_solve);
+    if (window_ && !options_.profiler) next.editor->set_settle_threads(1);  // a paced window (pace())
     session_ = std::move(next);
 #if defined(__GLIBC__)
     // The old mesh's solver, factor and buffers are gone (hundreds of MB at 416k vertices): give the freed
@@ -778,7 +779,10 @@ bool App::pace() {
     s.since_frame_s = seconds(last_frame_start_);
     s.frame_cost_s = frame_cost_s_;
     const double wait = frame_wait(s);
-    if (wait <= 0.0 || window_->should_close() || quit_) break;
+    if (wait <= 0.0 || window_->should_close() || quit_) {
+      session_.editor->set_interacting(full_rate(s));
+      break;
+    }
     waited = true;
     glfwWaitEventsTimeout(std::min(wait, 0.01));
   }

@@ -1,5 +1,7 @@
 #include "engine/editor/solver_worker.h"
 
+#include <algorithm>
+
 #include <chrono>
 #include <cstdio>
 #include <utility>
@@ -124,7 +126,8 @@ void write_record(const std::filesystem::path& prefix, const arap::Mesh& rest, c
 
 void SolverWorker::run() {
   std::optional<arap::Solver> solver;
-  arap::SolverOptions options;
+  arap::SolverOptions options;  // the request's (the solver has `spare` threads more)
+  int spare = 0;
   arap::Positions current = rest_.positions;
   std::filesystem::path record;
   arap::Positions start;  // the solve's start pose, while record_settled is on
@@ -149,7 +152,11 @@ void SolverWorker::run() {
     try {
       if (!solver || !same_options(options, request.options)) {
         phase_ = 1;
-        solver.emplace(rest_, request.options);  // new weights: keep the pose reached so far
+        arap::SolverOptions built = request.options;
+        // The spare threads, up to the cores the request leaves free, run only while nobody interacts.
+        spare = std::clamp(static_cast<int>(std::thread::hardware_concurrency()) - built.threads, 0, settle_threads_.load());
+        built.threads += spare;
+        solver.emplace(rest_, built);  // new weights: keep the pose reached so far
         options = request.options;
         solver->set_pose(current);
       }
@@ -176,7 +183,11 @@ void SolverWorker::run() {
       auto last = Clock::now();
       auto iteration_start = last;
       arap::SolveTimings before;
+      // The threads to use now: the request's while the user interacts, the spare ones too otherwise.
+      const auto limit_threads = [&] { solver->set_thread_limit(options.threads + (interacting_ ? 0 : spare)); };
+      limit_threads();
       const arap::SolveResult r = solver->solve([&](int iteration, double energy) {
+        limit_threads();
         info.energy.push_back(energy);
         info.iterations = iteration;
         if (spans_on_) {  // the iteration, and its parts in the order they run, from the running totals

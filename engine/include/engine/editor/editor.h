@@ -87,6 +87,9 @@ class Editor {
   void record_solver_spans(bool on) { worker_.record_spans(on); }
   // Each settled solve's start pose and constraints to PREFIX.off / PREFIX.json (SolverWorker::record_settled).
   void record_settled_solves(const std::string& prefix) { worker_.record_settled(prefix); }
+  // SolverWorker::set_settle_threads and set_interacting (the window's frame loop, frame_pacing.h).
+  void set_settle_threads(int extra) { worker_.set_settle_threads(extra); }
+  void set_interacting(bool on) { worker_.set_interacting(on); }
   std::vector<SolverSpan> take_solver_spans() { return worker_.take_spans(); }
   const std::vector<uint32_t>& flags() const { return flags_; }
   Camera camera() const { return camera_.camera(); }

@@ -27,9 +27,15 @@ inline constexpr double settle_frame_min_s = 1.0 / 30.0, settle_frame_max_s = 0.
 // Idle: the panel's clocks (time since input, the autosave) tick at this rate.
 inline constexpr double idle_frame_s = 0.5;
 
+// Frames at full rate: the user interacts (or a load, a screenshot, a script needs them). The solver then
+// keeps to its own threads (SolverWorker::set_settle_threads).
+inline bool full_rate(const PacingState& s) {
+  return s.input || s.pointer_down || s.since_input_s < interaction_linger_s || s.other_work;
+}
+
 // The seconds to wait before the next frame; 0: draw it now.
 inline double frame_wait(const PacingState& s) {
-  if (s.input || s.pointer_down || s.since_input_s < interaction_linger_s || s.other_work) return 0.0;
+  if (full_rate(s)) return 0.0;
   if (s.solver_was_busy && !s.solver_busy) return 0.0;  // the settled pose, as soon as it is there
   double interval = idle_frame_s;
   if (s.solver_busy) {

@@ -88,6 +88,11 @@ class SolverWorker {
   const char* phase() const { return phase_names[phase_.load()]; }
   // Whether published poses carry each vertex's rigidity (the heat map; it costs a pass over the triangles).
   void set_rigidity(bool on) { rigidity_ = on; }
+  // Solvers built from now on get up to `extra` threads more than their requests ask for (as many as the
+  // cores leave), which they use only while set_interacting(false): a window's frames, paced while nobody
+  // interacts (frame_pacing.h), then leave the cores to the solver; at full rate they would contend with it.
+  void set_settle_threads(int extra) { settle_threads_ = std::max(extra, 0); }
+  void set_interacting(bool on) { interacting_ = on; }
   // For tests and scripts: blocks until the worker is idle with nothing pending (or the timeout passes).
   bool wait_idle(double timeout_seconds) const;
   // While on, the worker records SolverSpans; take_spans() hands over those recorded so far.
@@ -114,6 +119,8 @@ class SolverWorker {
   static constexpr const char* phase_names[4] = {"idle", "building the solver", "factoring", "iterating"};
   std::atomic<int> phase_{0};
   std::atomic<bool> rigidity_{false};
+  std::atomic<int> settle_threads_{0};
+  std::atomic<bool> interacting_{true};
   std::atomic<bool> spans_on_{false};
   std::mutex span_mutex_;
   std::vector<SolverSpan> spans_;
