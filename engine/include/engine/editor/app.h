@@ -44,9 +44,10 @@ struct EditOptions {
   std::string record_solve;
   bool restore = false;
   // The panel's starting solver settings: solves run to the tolerance, under a large safety cap, by the
-  // default method (the hybrid), on up to four cores, leaving one to the frame loop (and to
-  // lavapipe, which renders on the CPU): on two cores a second solver thread made the frames and the
-  // settling slower (`arap profile armadillo --threads 1` and 2, docs/PERFORMANCE.md).
+  // default method, on up to four cores, leaving one to the frame loop (and to lavapipe, which renders on
+  // the CPU): on two cores a second solver thread made the frames and the settling slower (`arap profile
+  // armadillo --threads 1` and 2, docs/PERFORMANCE.md). A window's solver takes the spare core while
+  // nobody interacts (SolverWorker::set_settle_threads).
   arap::SolverOptions solver = [] {
     arap::SolverOptions o;
     o.max_iterations = interactive_safety_cap;
