@@ -1,7 +1,6 @@
 #include "engine/editor/solver_worker.h"
 
 #include <algorithm>
-
 #include <chrono>
 #include <cstdio>
 #include <utility>
