@@ -211,6 +211,12 @@ class App {
   std::chrono::steady_clock::time_point last_input_ = std::chrono::steady_clock::now(), last_frame_start_ = last_input_;
   double frame_cost_s_ = 0;
   void note_input() { input_seen_ = true, last_input_ = std::chrono::steady_clock::now(); }
+  // A GLFW callback's App, its input noted.
+  static App* input_to(GLFWwindow* w) {
+    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
+    app->note_input();
+    return app;
+  }
   void note_button(MouseButton b, bool pressed) {
     const unsigned bit = 1u << static_cast<unsigned>(b);
     buttons_down_ = pressed ? buttons_down_ | bit : buttons_down_ & ~bit;
@@ -720,41 +726,36 @@ void App::setup() {
 }
 
 void App::install_callbacks() {
-  // Input: our GLFW callbacks first, then ImGui's backend, which chains to them.
+  // Input: our GLFW callbacks first, then ImGui's backend, which chains to them. Each one counts as input
+  // for the frame pacing.
   glfwSetWindowUserPointer(window_->handle(), this);
   glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
-    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
-    app->note_input();
+    App* app = input_to(w);
     app->session_.editor->mouse_move(x, y);
   });
   glfwSetMouseButtonCallback(window_->handle(), [](GLFWwindow* w, int button, int action, int mods) {
     const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT    ? MouseButton::right
                           : button == GLFW_MOUSE_BUTTON_MIDDLE ? MouseButton::middle
                                                                : MouseButton::left;
-    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
-    app->note_input();
+    App* app = input_to(w);
     app->note_button(b, action == GLFW_PRESS);
     app->session_.editor->mouse_button(b, action == GLFW_PRESS, mods_of(mods));
   });
   glfwSetScrollCallback(window_->handle(), [](GLFWwindow* w, double, double dy) {
-    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
-    app->note_input();
+    App* app = input_to(w);
     app->session_.editor->scroll(dy);
   });
   glfwSetKeyCallback(window_->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
-    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
-    app->note_input();  // releases too: ImGui's text fields follow them
+    App* app = input_to(w);  // releases too: ImGui's text fields follow them
     if (action == GLFW_PRESS) app->key(key, mods_of(mods));
   });
   glfwSetDropCallback(window_->handle(), [](GLFWwindow* w, int count, const char** paths) {
-    App* app = static_cast<App*>(glfwGetWindowUserPointer(w));
-    app->note_input();
+    App* app = input_to(w);
     if (count > 0) app->pending_open_ = paths[0];
   });
   // A resize or an uncovered window needs a frame too.
-  glfwSetFramebufferSizeCallback(window_->handle(),
-                                 [](GLFWwindow* w, int, int) { static_cast<App*>(glfwGetWindowUserPointer(w))->note_input(); });
-  glfwSetWindowRefreshCallback(window_->handle(), [](GLFWwindow* w) { static_cast<App*>(glfwGetWindowUserPointer(w))->note_input(); });
+  glfwSetFramebufferSizeCallback(window_->handle(), [](GLFWwindow* w, int, int) { input_to(w); });
+  glfwSetWindowRefreshCallback(window_->handle(), [](GLFWwindow* w) { input_to(w); });
 }
 
 // Waits, if frame_pacing.h says so, for the time to draw the next frame (input ends the wait at once; the
@@ -947,13 +948,9 @@ void App::loop() {
     }
     const auto now = Clock::now();
     const double ms = std::chrono::duration<double, std::milli>(now - last).count();
-    if (paced) {  // its time includes the wait: the panel shows the frame's cost instead
-      frame_ms_ = 0.9 * frame_ms_ + 100.0 * frame_cost_s_;
-      ++paced_frames_;
-    } else {
-      frame_ms_ = 0.9 * frame_ms_ + 0.1 * ms;
-      if (frame_times_.size() < 100000) frame_times_.push_back(ms);
-    }
+    frame_ms_ = 0.9 * frame_ms_ + 0.1 * (paced ? 1000.0 * frame_cost_s_ : ms);  // a paced frame's time includes its wait
+    if (paced) ++paced_frames_;
+    else if (frame_times_.size() < 100000) frame_times_.push_back(ms);
     last = now;
   }
   record(Clock::now());  // the last frame, up to now
