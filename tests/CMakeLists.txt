@@ -93,3 +93,7 @@ add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -n
 set_tests_properties(engine.editor PROPERTIES ENVIRONMENT
                      "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;ARAP_RECOVERY=${CMAKE_CURRENT_BINARY_DIR}/editor-tests-recovery.json"
                      TIMEOUT 300)
+
+# tools/mutations.txt names code by its text: an edit that changes a mutated line must update the mutation.
+add_test(NAME tools.mutations_apply COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
+set_tests_properties(tools.mutations_apply PROPERTIES TIMEOUT 120)
