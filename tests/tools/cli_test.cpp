@@ -423,6 +423,22 @@ TEST(Cli, DeformWithSmoothRotations) {
   EXPECT_NE(bad.out.find("--smoothness"), std::string::npos) << bad.out;
 }
 
+TEST(Cli, ANumberOutOfItsRangeIsRefusedInOneLine) {
+  // A usage error (exit 2) that names the flag and the value, not a range with DBL_MAX written out in full.
+  const auto constraints = arap::test::write_file("bar-range.json", R"({"fixed": [0], "handles": [{"vertex": 649, "position": [1, 4, 0.5]}]})");
+  const std::string base = "deform " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --constraints " + quoted(constraints);
+  for (const std::string flag : {"--tolerance -1", "--tolerance nan", "--tolerance inf", "--tolerance 1e", "--smoothness -0.5"}) {
+    const Result r = run(base + " " + flag);
+    EXPECT_EQ(r.code, 2) << flag << ": " << r.out;
+    EXPECT_NE(r.out.find(flag.substr(0, flag.find(' ')) + ": must be"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("(got " + flag.substr(flag.find(' ') + 1) + ")"), std::string::npos) << r.out;
+    EXPECT_LT(r.out.size(), 200u) << r.out;
+  }
+  const Result zero = run("render " + quoted(arap::test::source_dir() / "assets/bar.obj") + " --colour rigidity --colour-max 0");
+  EXPECT_EQ(zero.code, 2) << zero.out;
+  EXPECT_NE(zero.out.find("--colour-max: must be > 0 (got 0)"), std::string::npos) << zero.out;
+}
+
 TEST(Cli, DeformStartsFromAnInitialPose) {
   // From its own solution a solve has nothing left to do; a pose of another mesh is refused.
   const auto bar = arap::test::source_dir() / "assets/bar.obj";

@@ -21,7 +21,7 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
                  fmt::format("smooth-rotations: alpha, the weight of the sum over edges ij of w_ij |R_i - R_j|^2, per unit of rest area "
                              "(default {})",
                              o.smoothness))
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite_number(false));
   cmd.add_option("--weights", names.weights, "cotangent, cotangent-clamped or uniform")
       ->check(CLI::IsMember({"cotangent", "cotangent-clamped", "uniform"}));
   cmd.add_option("--accelerate", names.acceleration,
@@ -46,7 +46,7 @@ std::vector<std::string> acceleration_names() {
 void add_solver_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
   cmd.add_option("--iterations", o.max_iterations, "Maximum local-global iterations")->check(CLI::Range(0, 1000000));
   cmd.add_option("--tolerance", o.tolerance, "Stop when |E_{k-1} - E_k| / E_k falls below this (0: run every iteration)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(finite_number(false));
   add_method_options(cmd, o, names);
   cmd.add_option("--threads", o.threads, "Threads for the local step and right-hand side")->check(CLI::Range(1, 256));
 }

@@ -58,7 +58,7 @@ void add_render(CLI::App& app) {
                   "pose per rest area, in viridis from 0 (rigid), with a legend")
       ->check(CLI::IsMember({"state", "rigidity"}));
   cmd->add_option("--colour-max", opts->colour_max, "The rigidity at the top of the colour scale (default: the 99th percentile)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_number(true));
   add_raster_option(*cmd, opts->raster);
   cmd->add_option("--background", opts->background, "R,G,B in 0..255 for every pixel no triangle covers");
   cmd->add_option("--out", opts->out, "Write the image (.png)");

@@ -2,6 +2,7 @@
 // The subcommands of `arap`. Each add_* registers one on the app with its options and its action.
 // Errors a user can cause are thrown as arap::Error and reported by main() with exit code 1.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <string>
 
 #include <nlohmann/json_fwd.hpp>
@@ -40,6 +41,19 @@ void add_solver_options(CLI::App& cmd, SolverOptions& options, SolverNames& name
 void apply_names(SolverOptions& options, const SolverNames& names);
 // The report of one solve: the keys `arap deform --report` documents.
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& options, const SolveResult& result);
+
+// A finite number >= 0 (positive: > 0). CLI11's NonNegativeNumber lets NaN through and prints its range with
+// DBL_MAX written out in full, 300 digits.
+inline CLI::Validator finite_number(bool positive) {
+  return CLI::Validator(
+      [positive](std::string& text) -> std::string {
+        double x = 0;
+        if (!CLI::detail::lexical_cast(text, x) || !std::isfinite(x)) return "must be a finite number (got " + text + ")";
+        if (positive ? x <= 0 : x < 0) return std::string(positive ? "must be > 0" : "must be >= 0") + " (got " + text + ")";
+        return {};
+      },
+      positive ? "NUMBER > 0" : "NUMBER >= 0");
+}
 
 // --raster compute|hardware|auto (engine::choose_raster says what auto picks).
 void add_raster_option(CLI::App& cmd, std::string& raster);
