@@ -1,7 +1,12 @@
 #include "arap/diagnostics.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+
+#include "arap/error.h"
 
 #include "union_find.h"
 
@@ -113,6 +118,49 @@ double signed_volume(const Mesh& mesh) {
     six_v += a.dot(b.cross(c));
   }
   return six_v / 6.0;
+}
+
+BendStats bend_stats(const Mesh& rest, const Positions& pose, const std::vector<double>& degrees) {
+  if (pose.rows() != rest.vertex_count() || pose.cols() != 3)
+    throw Error(fmt::format("pose: has {} vertices but the mesh has {}", pose.rows(), rest.vertex_count()));
+  if (!pose.allFinite()) throw Error("pose: a coordinate is not finite");
+  BendStats s;
+  for (double d : degrees) s.bent.push_back({d, 0, 0.0});
+  // The angle between the faces' normals, signed about the edge lo -> hi, for faces f and g in that order.
+  const auto dihedral = [&](const Positions& p, int f, int g, int lo, int hi, bool& degenerate) {
+    const auto normal = [&](int t) -> Eigen::Vector3d {
+      const Eigen::Vector3d a = p.row(rest.triangles(t, 0)), b = p.row(rest.triangles(t, 1)), c = p.row(rest.triangles(t, 2));
+      return (b - a).cross(c - a);
+    };
+    const Eigen::Vector3d n = normal(f), m = normal(g), e = p.row(hi) - p.row(lo);
+    if (n.squaredNorm() == 0.0 || m.squaredNorm() == 0.0 || e.squaredNorm() == 0.0) degenerate = true;
+    return std::atan2(e.normalized().dot(n.normalized().cross(m.normalized())), n.normalized().dot(m.normalized()));
+  };
+  const std::vector<HalfEdge> h = sorted_half_edges(rest);
+  for (std::size_t i = 0; i < h.size();) {
+    std::size_t j = i;
+    while (j < h.size() && h[j].lo == h[i].lo && h[j].hi == h[i].hi) ++j;
+    if (j - i == 2) {
+      bool degenerate = false;
+      const double before = dihedral(rest.positions, h[i].face, h[i + 1].face, h[i].lo, h[i].hi, degenerate);
+      const double after = dihedral(pose, h[i].face, h[i + 1].face, h[i].lo, h[i].hi, degenerate);
+      if (degenerate) {
+        ++s.degenerate_edges;
+      } else {
+        ++s.interior_edges;
+        double change = std::abs(after - before);  // in [0, 2 pi): the shorter way round
+        change = std::min(change, 2.0 * M_PI - change) * 180.0 / M_PI;
+        const double length = (pose.row(h[i].lo) - pose.row(h[i].hi)).norm();
+        for (BentEdges& b : s.bent)
+          if (change > b.degrees) {
+            ++b.edges;
+            b.length += length;
+          }
+      }
+    }
+    i = j;
+  }
+  return s;
 }
 
 }  // namespace arap

@@ -1,6 +1,9 @@
 // Topology counts on meshes whose answers are known by construction.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
+
 #include "arap/diagnostics.h"
 #include "arap/generate.h"
 
@@ -73,6 +76,61 @@ TEST(Diagnostics, InconsistentOrientation) {
   EXPECT_EQ(s.inconsistent_edges, 1u);
   const MeshStats ok = compute_stats(from_lists({0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, {0, 1, 2, 0, 2, 3}));
   EXPECT_EQ(ok.inconsistent_edges, 0u);
+}
+
+// The grid of 4 x 4 unit cells over [-2, 2]^2, its half x > 0 turned by `degrees` about the y axis: a fold
+// along the four edges at x = 0, each side flat.
+Positions folded_grid(const Mesh& grid, double degrees) {
+  const double a = degrees * M_PI / 180.0;
+  Positions p = grid.positions;
+  for (Eigen::Index v = 0; v < p.rows(); ++v)
+    if (p(v, 0) > 0) p.row(v) = Eigen::RowVector3d(p(v, 0) * std::cos(a), p(v, 1), p(v, 0) * std::sin(a));
+  return p;
+}
+
+TEST(Diagnostics, AFoldBendsExactlyTheEdgesOnItsLine) {
+  const Mesh grid = make_grid(4, 4.0);
+  const BendStats b = bend_stats(grid, folded_grid(grid, 30.0));
+  EXPECT_EQ(b.interior_edges, 56u - 16u);
+  EXPECT_EQ(b.degenerate_edges, 0u);
+  ASSERT_EQ(b.bent.size(), 4u);
+  for (const BentEdges& e : b.bent) {
+    const std::size_t expected = e.degrees < 30.0 ? 4 : 0;  // thresholds 5, 10, 20 and 40 degrees
+    EXPECT_EQ(e.edges, expected) << e.degrees;
+    EXPECT_NEAR(e.length, static_cast<double>(expected), 1e-12) << e.degrees;
+  }
+}
+
+TEST(Diagnostics, ABendIsMeasuredFromTheRestAnglesWithItsSign) {
+  // Folded 15 degrees one way at rest and 15 the other in the pose: 30 degrees, though the faces meet at
+  // the same unsigned angle in both.
+  Mesh rest = make_grid(4, 4.0);
+  rest.positions = folded_grid(rest, 15.0);
+  const BendStats b = bend_stats(rest, folded_grid(make_grid(4, 4.0), -15.0), {29.0, 31.0});
+  EXPECT_EQ(b.bent[0].edges, 4u);
+  EXPECT_EQ(b.bent[1].edges, 0u);
+  // From 170 degrees one way to 170 the other is 20 degrees the short way round, through the folded-flat pose.
+  rest.positions = folded_grid(make_grid(4, 4.0), 170.0);
+  const BendStats flat = bend_stats(rest, folded_grid(make_grid(4, 4.0), -170.0), {19.0, 21.0});
+  EXPECT_EQ(flat.bent[0].edges, 4u);
+  EXPECT_EQ(flat.bent[1].edges, 0u);
+}
+
+TEST(Diagnostics, ARigidMotionBendsNothing) {
+  const Mesh sphere = make_icosphere(2);
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const Positions moved = (sphere.positions * r.transpose()).rowwise() + Eigen::RowVector3d(5, -7, 11);
+  const BendStats b = bend_stats(sphere, moved, {1e-6});
+  EXPECT_EQ(b.interior_edges, 480u);
+  EXPECT_EQ(b.bent[0].edges, 0u);
+}
+
+TEST(Diagnostics, ABendNeedsAPoseOfTheSameMesh) {
+  const Mesh grid = make_grid(4, 4.0);
+  EXPECT_THROW(bend_stats(grid, make_grid(3, 4.0).positions), Error);
+  Positions bad = grid.positions;
+  bad(3, 1) = std::nan("");
+  EXPECT_THROW(bend_stats(grid, bad), Error);
 }
 
 }  // namespace

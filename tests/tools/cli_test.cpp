@@ -88,6 +88,30 @@ TEST(Cli, InfoJsonHasTheDocumentedKeys) {
   EXPECT_EQ(j["bbox_min"][0], -1.0);
 }
 
+TEST(Cli, InfoMeasuresHowAPoseBendsTheMesh) {
+  // assets/grid.obj (20 x 20 cells over [-1, 1]^2) folded 90 degrees along x = 0: the 20 edges of that line,
+  // of length 0.1 each, are bent by every threshold.
+  const auto grid = arap::test::source_dir() / "assets/grid.obj";
+  arap::Mesh posed = arap::load_mesh(grid).mesh;
+  for (Eigen::Index v = 0; v < posed.positions.rows(); ++v)
+    if (posed.positions(v, 0) > 1e-9) posed.positions.row(v) = Eigen::RowVector3d(0, posed.positions(v, 1), posed.positions(v, 0));
+  const auto pose = arap::test::scratch_dir() / "grid-folded.obj";
+  arap::save_mesh(pose, posed);
+  const Result r = run("info --json " + quoted(grid) + " --pose " + quoted(pose));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto bend = nlohmann::json::parse(r.out)["bend"];
+  ASSERT_EQ(bend["bent_edges"].size(), 4u) << r.out;
+  for (const auto& e : bend["bent_edges"]) {
+    EXPECT_EQ(e["edges"], 20) << e;
+    EXPECT_NEAR(e["length"].get<double>(), 2.0, 1e-9) << e;
+  }
+  const Result text = run("info " + quoted(grid) + " --pose " + quoted(pose));
+  EXPECT_NE(text.out.find("bent > 40  degrees   20 edges"), std::string::npos) << text.out;
+  const Result other = run("info " + quoted(grid) + " --pose " + quoted(arap::test::source_dir() / "assets/bar.obj"));
+  EXPECT_EQ(other.code, 1);
+  EXPECT_NE(other.out.find("bar.obj: has "), std::string::npos) << other.out;
+}
+
 TEST(Cli, InfoWarnsAboutDroppedFaces) {
   const auto path = arap::test::write_file("warn.off", "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n2 0 0\n3 0 1 2\n3 0 1 3\n");
   const Result r = run("info " + quoted(path));

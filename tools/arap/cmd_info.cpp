@@ -1,7 +1,8 @@
-// `arap info MESH [--json]`: counts, topology and geometry of a mesh file.
+// `arap info MESH [--pose POSED] [--json]`: counts, topology and geometry of a mesh file; how a pose bends it.
 #include <fmt/format.h>
 
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "arap/diagnostics.h"
@@ -13,6 +14,7 @@ namespace {
 
 struct InfoOptions {
   std::string mesh;
+  std::string pose;
   bool json = false;
 };
 
@@ -59,18 +61,50 @@ void print_text(const std::string& path, const LoadReport& report, const MeshSta
   if (report.welded_vertices > 0) std::cout << fmt::format("welded corners      {}\n", report.welded_vertices);
 }
 
+nlohmann::json to_json(const BendStats& b) {
+  nlohmann::json bent = nlohmann::json::array();
+  for (const BentEdges& e : b.bent) bent.push_back({{"degrees", e.degrees}, {"edges", e.edges}, {"length", e.length}});
+  return {{"interior_edges", b.interior_edges}, {"degenerate_edges", b.degenerate_edges}, {"bent_edges", bent}};
+}
+
+void print_text(const BendStats& b) {
+  for (const BentEdges& e : b.bent)
+    std::cout << fmt::format("bent > {:<3g} degrees   {} edges ({:.3f}% of {}), length {:.6g}\n", e.degrees, e.edges,
+                             b.interior_edges > 0 ? 100.0 * static_cast<double>(e.edges) / static_cast<double>(b.interior_edges) : 0.0,
+                             b.interior_edges, e.length);
+  if (b.degenerate_edges > 0) std::cout << fmt::format("bend not measured   {} edges (a triangle of zero area)\n", b.degenerate_edges);
+}
+
 }  // namespace
 
 void add_info(CLI::App& app) {
   auto opts = std::make_shared<InfoOptions>();
   CLI::App* cmd = app.add_subcommand("info", "Print counts, topology and geometry of a mesh");
   cmd->add_option("mesh", opts->mesh, "Mesh file (.obj, .off, .ply, .stl)")->required();
+  cmd->add_option("--pose", opts->pose,
+                  "A posed copy of the mesh (the same vertices, e.g. arap deform's --out): count the edges whose dihedral angle "
+                  "it changed by more than 5, 10, 20 and 40 degrees, and their length (a fold keeps its angle on a finer mesh, a "
+                  "smooth bend does not)");
   cmd->add_flag("--json", opts->json, "Print one JSON object instead of a table");
   cmd->callback([opts] {
     const LoadedMesh loaded = load_reporting(opts->mesh);
     const MeshStats stats = compute_stats(loaded.mesh);
-    if (opts->json) std::cout << to_json(opts->mesh, loaded.report, stats).dump(2) << '\n';
-    else print_text(opts->mesh, loaded.report, stats);
+    std::optional<BendStats> bend;
+    if (!opts->pose.empty()) {
+      const LoadedMesh posed = load_reporting(opts->pose);
+      if (posed.mesh.vertex_count() != loaded.mesh.vertex_count())
+        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->pose, posed.mesh.vertex_count(), opts->mesh,
+                                loaded.mesh.vertex_count()));
+      bend = bend_stats(loaded.mesh, posed.mesh.positions);
+    }
+    if (opts->json) {
+      nlohmann::json j = to_json(opts->mesh, loaded.report, stats);
+      if (bend) j["bend"] = to_json(*bend);
+      std::cout << j.dump(2) << '\n';
+    } else {
+      print_text(opts->mesh, loaded.report, stats);
+      if (bend) print_text(*bend);
+    }
   });
 }
 

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstddef>
+#include <vector>
 
 #include "arap/mesh.h"
 
@@ -32,5 +33,21 @@ MeshStats compute_stats(const Mesh& mesh);
 
 // Signed volume enclosed by the triangles (positive for a closed mesh oriented outwards).
 double signed_volume(const Mesh& mesh);
+
+// How a pose bends the surface: the interior edges (two triangles) whose signed dihedral angle changed from
+// the rest mesh to `pose` (#V by 3) by more than each threshold. A smooth bend resolved by a finer mesh
+// changes each edge's angle less (in proportion to its length); a fold keeps it, whatever the resolution.
+struct BentEdges {
+  double degrees = 0.0;  // the threshold
+  std::size_t edges = 0;
+  double length = 0.0;   // their total length in the pose
+};
+struct BendStats {
+  std::size_t interior_edges = 0;    // the edges compared
+  std::size_t degenerate_edges = 0;  // left out: a triangle of zero area at rest or in the pose
+  std::vector<BentEdges> bent;       // one per threshold, in the order given
+};
+// Throws arap::Error when pose's row count is not the mesh's or a coordinate is not finite.
+BendStats bend_stats(const Mesh& rest, const Positions& pose, const std::vector<double>& degrees = {5, 10, 20, 40});
 
 }  // namespace arap
