@@ -1,8 +1,11 @@
 // Smooth-rotation ARAP (Levi & Gotsman 2014) against the plain reference in dense_arap.h: its energy with
 // the solver's own rotations, the local step as the exact minimum over each rotation with its neighbours
 // held (at convergence every rotation is that minimum), the global step, monotone energy with and
-// without Anderson, one fixed point for both, the spokes energy at alpha = 0, and threads.
+// without Anderson, one fixed point for both, the rotation field's step, the spokes energy at alpha = 0, and
+// threads.
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
@@ -92,7 +95,22 @@ TEST(SmoothRotations, EnergyNeverRisesAndBothMethodsMeet) {
     iterations[a == Acceleration::anderson] = r.iterations;
   }
   EXPECT_NEAR(final_energy[1], final_energy[0], 1e-6 * final_energy[0]);
-  EXPECT_LT(iterations[1], iterations[0] / 3) << "Anderson of positions and rotations together settles far sooner";
+  // (Anderson settled three times sooner until the rotation field's step; now both take tens of iterations.)
+  EXPECT_LE(std::max(iterations[0], iterations[1]), 60) << iterations[0] << " " << iterations[1];
+}
+
+TEST(SmoothRotations, TheRotationFieldStepCarriesTheSmoothnessAcrossTheMesh) {
+  // At a large alpha the sweeps carry the coupling one ring each: without the rotation field's step the
+  // cactus needed 98 iterations to within 1e-3 of its minimum (4 with it). The end is the reference's
+  // stationary point (above), so the step changes the path, not the minimum.
+  const Mesh m = cactus();
+  const SolveResult r = solve(m, smooth(0.2, Acceleration::anderson));
+  ASSERT_TRUE(r.converged) << r.iterations;
+  const double minimum = *std::min_element(r.energy.begin(), r.energy.end());
+  int to_1e3 = 0;
+  while (r.energy[static_cast<std::size_t>(to_1e3)] > minimum * (1 + 1e-3)) ++to_1e3;
+  EXPECT_LE(to_1e3, 15);
+  for (std::size_t k = 1; k < r.energy.size(); ++k) ASSERT_LE(r.energy[k], r.energy[k - 1] * (1 + 1e-13)) << k;
 }
 
 TEST(SmoothRotations, ZeroSmoothnessIsTheSpokesEnergy) {
