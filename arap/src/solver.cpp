@@ -303,8 +303,6 @@ struct Solver::Impl {
     return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
   }
 
-  // k + bend L with the bending term's own weights; where a negative cotangent makes it indefinite, with
-  // those weights clamped to 0, else no field step.
   // The field's step (above) from the covariances of the last local step, kept if it lowers E.
   void field_step() {
     if (!field_ready) return;
@@ -344,6 +342,8 @@ struct Solver::Impl {
     });
   }
 
+  // k + bend L with the bending term's own weights; where a negative cotangent makes it indefinite, with
+  // those weights clamped to 0, else no field step. (One more factor of the global step's size.)
   void setup_field() {
     const int n = rest.vertex_count();
     for (bool clamp : {false, true}) {
