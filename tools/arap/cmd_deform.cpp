@@ -108,11 +108,7 @@ void add_deform(CLI::App& app) {
     const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());
     Solver solver(loaded.mesh, opts->solver);
     if (!opts->initial.empty()) {
-      const LoadedMesh start = load_reporting(opts->initial);
-      if (start.mesh.vertex_count() != loaded.mesh.vertex_count())
-        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->initial, start.mesh.vertex_count(), opts->mesh,
-                                loaded.mesh.vertex_count()));
-      solver.set_pose(start.mesh.positions);
+      solver.set_pose(load_pose_reporting(opts->initial, loaded.mesh, opts->mesh));
     }
     try {
       solver.set_constraints(c.fixed, c.handle_vertices());

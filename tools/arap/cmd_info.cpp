@@ -90,13 +90,7 @@ void add_info(CLI::App& app) {
     const LoadedMesh loaded = load_reporting(opts->mesh);
     const MeshStats stats = compute_stats(loaded.mesh);
     std::optional<BendStats> bend;
-    if (!opts->pose.empty()) {
-      const LoadedMesh posed = load_reporting(opts->pose);
-      if (posed.mesh.vertex_count() != loaded.mesh.vertex_count())
-        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->pose, posed.mesh.vertex_count(), opts->mesh,
-                                loaded.mesh.vertex_count()));
-      bend = bend_stats(loaded.mesh, posed.mesh.positions);
-    }
+    if (!opts->pose.empty()) bend = bend_stats(loaded.mesh, load_pose_reporting(opts->pose, loaded.mesh, opts->mesh));
     if (opts->json) {
       nlohmann::json j = to_json(opts->mesh, loaded.report, stats);
       if (bend) j["bend"] = to_json(*bend);

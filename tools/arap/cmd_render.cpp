@@ -80,13 +80,7 @@ void add_render(CLI::App& app) {
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
     Mesh mesh = loaded.mesh;
-    if (!opts->positions.empty()) {
-      const LoadedMesh posed = load_reporting(opts->positions);
-      if (posed.mesh.vertex_count() != mesh.vertex_count())
-        throw Error(fmt::format("{}: has {} vertices but {} has {}", opts->positions, posed.mesh.vertex_count(), opts->mesh,
-                                mesh.vertex_count()));
-      mesh.positions = posed.mesh.positions;
-    }
+    if (!opts->positions.empty()) mesh.positions = load_pose_reporting(opts->positions, mesh, opts->mesh);
     Constraints constraints;
     if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.vertex_count());
 

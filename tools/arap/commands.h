@@ -60,5 +60,8 @@ void add_raster_option(CLI::App& cmd, std::string& raster);
 
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);
+// The positions of `pose_path`, a posed copy of `mesh` (read from `mesh_path`): an error names both files when
+// the vertex counts differ (deform --initial, render --positions, info --pose).
+Positions load_pose_reporting(const std::string& pose_path, const Mesh& mesh, const std::string& mesh_path);
 
 }  // namespace arap::cli

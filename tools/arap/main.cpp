@@ -1,5 +1,7 @@
 // `arap`: one executable, one subcommand per use. Exit codes: 0 success, 1 an error in the input (a bad
 // file, a bad constraint), 2 a usage error (an unknown flag, a bad value).
+#include <fmt/format.h>
+
 #include <iostream>
 
 #include "arap/error.h"
@@ -11,6 +13,13 @@ LoadedMesh load_reporting(const std::string& path) {
   LoadedMesh loaded = load_mesh(path);
   for (const std::string& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
   return loaded;
+}
+
+Positions load_pose_reporting(const std::string& pose_path, const Mesh& mesh, const std::string& mesh_path) {
+  const LoadedMesh posed = load_reporting(pose_path);
+  if (posed.mesh.vertex_count() != mesh.vertex_count())
+    throw Error(fmt::format("{}: has {} vertices but {} has {}", pose_path, posed.mesh.vertex_count(), mesh_path, mesh.vertex_count()));
+  return posed.mesh.positions;
 }
 
 }  // namespace arap::cli
