@@ -160,7 +160,8 @@ struct Solver::Impl {
   // lowers E (armadillo: 7 iterations to 1e-3; sub1: 7).
   Factor field;
   bool field_ready = false;
-  std::vector<Rotation, CacheAligned<Rotation>> field_r;
+  std::vector<Rotation, CacheAligned<Rotation>> field_r;  // the turned rotations, swapped in if kept
+  Vec4Array field_w;  // the turns, kept across steps like the solver's other buffers of this size
 
   Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
@@ -308,7 +309,8 @@ struct Solver::Impl {
     if (!field_ready) return;
     const auto n = static_cast<std::size_t>(rest.vertex_count());
     const double before = smooth_energy();
-    Vec4Array w(n);
+    Vec4Array& w = field_w;
+    w.resize(n);
     pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v) {
         Eigen::Matrix3d t = cov[v];
