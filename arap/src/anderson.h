@@ -13,7 +13,10 @@ namespace arap {
 class Anderson {
  public:
   // `size` unknowns, at most `history` secant pairs kept.
-  Anderson(Eigen::Index size, int history);
+  Anderson(Eigen::Index size = 0, int history = 1);
+  // For a new solve: no pairs and no last point. The buffers are kept when the sizes do not change (the
+  // solver keeps one across solves, so that the editor's solves do not fault in fresh pages).
+  void reshape(Eigen::Index size, int history);
 
   // Takes x_k and g = G(x_k), records the secant pair with the previous call's, and writes the
   // extrapolated point into `out`. False (and out left alone) while there is no pair yet.
@@ -23,14 +26,16 @@ class Anderson {
   int pairs() const { return count_; }
 
  private:
-  Eigen::Index size_;
-  int history_;
+  Eigen::Index size_ = -1;
+  int history_ = 0;
   // The pairs, column next_ the oldest once count_ == history_. Single precision: theta only needs to be
   // roughly right (the safeguard keeps the energy monotone, and at the fixed point dG = 0), and half the
   // memory traffic is also half the factor that the pairs push out of the cache before each solve.
   Eigen::MatrixXf dg_, df_;
   Eigen::MatrixXd gram_;     // dF^T dF, kept up to date a column at a time
-  Eigen::VectorXd last_g_, last_f_, f_;
+  Eigen::VectorXd rhs_;      // dF^T F
+  Eigen::VectorXd last_g_, last_f_;
+  std::vector<double> partial_;  // block_sums' scratch
   bool has_last_ = false;
   int count_ = 0, next_ = 0;
 };

@@ -162,6 +162,7 @@ struct Solver::Impl {
   bool field_ready = false;
   std::vector<Rotation, CacheAligned<Rotation>> field_r;  // the turned rotations, swapped in if kept
   Vec4Array field_w;  // the turns, kept across steps like the solver's other buffers of this size
+  bool extrapolated_rotations = false;  // r holds Anderson's combination of rotations, until the next local step
 
   Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
@@ -192,6 +193,9 @@ struct Solver::Impl {
   // (On the pool: at 416k vertices each is a few milliseconds.)
   void gather_free(Eigen::VectorXd& out) {
     out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
+    copy_free(out);
+  }
+  void copy_free(Eigen::VectorXd& out) {
     pool.parallel_for(free_vertices.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t k = begin; k < end; ++k)
         for (int c = 0; c < 3; ++c) out[3 * static_cast<Eigen::Index>(k) + c] = current[free_vertices[k]][c];
@@ -205,19 +209,25 @@ struct Solver::Impl {
   }
   // Smooth rotations: the rotations are state of their own, so Anderson extrapolates them with the
   // positions: after the free coordinates, every rotation's 9 entries times a typical edge length (so
-  // that a rotation's change weighs like the change of an edge it turns).
+  // that a rotation's change weighs like the change of an edge it turns). (Sized once: a resize is a
+  // fresh mapping of pages, tens of milliseconds at 416k vertices.)
   void gather_state(Eigen::VectorXd& out) {
-    gather_free(out);
-    const Eigen::Index base = out.size();
-    out.conservativeResize(base + 9 * static_cast<Eigen::Index>(r.size() - 1));
-    for (std::size_t v = 0; v + 1 < r.size(); ++v)
-      for (int e = 0; e < 9; ++e) out[base + 9 * static_cast<Eigen::Index>(v) + e] = edge_length * r[v].c[e];
+    const Eigen::Index base = 3 * static_cast<Eigen::Index>(free_vertices.size());
+    out.resize(base + 9 * static_cast<Eigen::Index>(r.size() - 1));
+    copy_free(out);
+    pool.parallel_for(r.size() - 1, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v)
+        for (int e = 0; e < 9; ++e) out[base + 9 * static_cast<Eigen::Index>(v) + e] = edge_length * r[v].c[e];
+    });
   }
   void scatter_state(const Eigen::VectorXd& in) {
     scatter_free(in);
+    extrapolated_rotations = true;
     const Eigen::Index base = 3 * static_cast<Eigen::Index>(free_vertices.size());
-    for (std::size_t v = 0; v + 1 < r.size(); ++v)
-      for (int e = 0; e < 9; ++e) r[v].c[e] = in[base + 9 * static_cast<Eigen::Index>(v) + e] / edge_length;
+    pool.parallel_for(r.size() - 1, [&](std::size_t begin, std::size_t end) {
+      for (std::size_t v = begin; v < end; ++v)
+        for (int e = 0; e < 9; ++e) r[v].c[e] = in[base + 9 * static_cast<Eigen::Index>(v) + e] / edge_length;
+    });
   }
 
   void place_constraints() {
@@ -238,7 +248,9 @@ struct Solver::Impl {
   }
 
   // The rotation field's step, then one Gauss-Seidel sweep over the colours: returns E(p, R) with the new
-  // rotations.
+  // rotations. The step is kept if the sweep after it ends lower than E(p, R) before it, else the sweep
+  // runs again from the rotations before it: one energy pass fewer than checking the step on its own,
+  // and no step was ever dropped in the cases measured (docs/PERFORMANCE.md, session 21).
   double smooth_local_step(const Vec4* p) {
     const auto n = static_cast<std::size_t>(rest.vertex_count());
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
@@ -250,7 +262,24 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
       }
     });
-    field_step();
+    const double before = field_step();
+    sweep();
+    double e = smooth_energy();
+    // (before is infinite when no step was taken, and no bound after an extrapolation, whose matrices
+    // are not rotations.)
+    const bool guarded = !extrapolated_rotations;
+    extrapolated_rotations = false;
+    if (guarded && !(e <= before)) {
+      r.swap(field_r);
+      rewarm();
+      sweep();
+      e = smooth_energy();
+    }
+    return e;
+  }
+
+  // One Gauss-Seidel sweep of the rotation fits, colour by colour, from the current rotations.
+  void sweep() {
     // A colour's cells in batches of RotationBatch::size fixed by the colour's order (not by the threads'
     // split), so every thread count fits the same batches.
     constexpr std::size_t lanes = RotationBatch::size;
@@ -286,7 +315,12 @@ struct Solver::Impl {
         }
       });
     }
-    return smooth_energy();
+  }
+
+  // Vertex v's share of E with the current covariances and rotations (each edge counted at its lower end).
+  double vertex_energy(std::size_t v) const {
+    return deformed_sq[v] - 2.0 * (rotation_of(static_cast<int>(v)).cwiseProduct(cov[v].transpose())).sum() +
+           bending_share(static_cast<int>(v), true);
   }
 
   // E with the current covariances and rotations, summed per batch in a fixed order.
@@ -296,31 +330,37 @@ struct Solver::Impl {
       for (std::size_t index = begin; index < end; ++index) {
         double sum = 0.0;
         for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v)
-          sum += deformed_sq[v] - 2.0 * (rotation_of(static_cast<int>(v)).cwiseProduct(cov[v].transpose())).sum() +
-                 bending_share(static_cast<int>(v), true);
+          sum += vertex_energy(v);
         batch_energy[index] = sum;
       }
     });
     return cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
   }
 
-  // The field's step (above) from the covariances of the last local step, kept if it lowers E.
-  void field_step() {
-    if (!field_ready) return;
+  // The field's step (above) from the covariances of the last local step; the rotations before it are
+  // left in field_r. Returns E before the step (summed as smooth_energy does, in the pass that gathers the
+  // step's right-hand side, where the neighbours' rotations are at hand), or infinity with no step.
+  double field_step() {
+    if (!field_ready) return std::numeric_limits<double>::infinity();
     const auto n = static_cast<std::size_t>(rest.vertex_count());
-    const double before = smooth_energy();
     Vec4Array& w = field_w;
     w.resize(n);
-    pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t v = begin; v < end; ++v) {
-        Eigen::Matrix3d t = cov[v];
-        for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
-          t += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
-        const Eigen::Matrix3d x = rotation_of(static_cast<int>(v)) * t;
-        // -g / 4 = axial(x) / 2, the right-hand side for k + bend L
-        w[v] = Vec4{0.5 * (x(1, 2) - x(2, 1)), 0.5 * (x(2, 0) - x(0, 2)), 0.5 * (x(0, 1) - x(1, 0)), 0.0};
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      for (std::size_t index = begin; index < end; ++index) {
+        double sum = 0.0;
+        for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v) {
+          Eigen::Matrix3d t = cov[v];
+          for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
+            t += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
+          const Eigen::Matrix3d x = rotation_of(static_cast<int>(v)) * t;
+          // -g / 4 = axial(x) / 2, the right-hand side for k + bend L
+          w[v] = Vec4{0.5 * (x(1, 2) - x(2, 1)), 0.5 * (x(2, 0) - x(0, 2)), 0.5 * (x(0, 1) - x(1, 0)), 0.0};
+          sum += vertex_energy(v);
+        }
+        batch_energy[index] = sum;
       }
     });
+    const double before = cells->rest_sq() + std::accumulate(batch_energy.begin(), batch_energy.end(), 0.0);
     field.solve_in_place(w.data(), &pool);
     field_r.resize(r.size());
     std::copy(r.begin() + static_cast<std::ptrdiff_t>(n), r.end(), field_r.begin() + static_cast<std::ptrdiff_t>(n));  // the padding
@@ -335,11 +375,13 @@ struct Solver::Impl {
       }
     });
     r.swap(field_r);
-    if (!(smooth_energy() < before)) {
-      r.swap(field_r);
-      return;
-    }
-    pool.parallel_for(n, [&](std::size_t begin, std::size_t end) {  // the fits' warm starts follow
+    rewarm();
+    return before;
+  }
+
+  // The fits' warm starts from the current rotations.
+  void rewarm() {
+    pool.parallel_for(static_cast<std::size_t>(rest.vertex_count()), [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v) warm[v] = Eigen::Quaterniond(Eigen::Matrix3d(rotation_of(static_cast<int>(v))));
     });
   }
@@ -754,6 +796,8 @@ struct Solver::Impl {
   // Kept across solves, so that the editor's solves (one per drag step) reuse the pages: on this project's
   // virtual machine a fresh page costs microseconds, and the buffers of a solve are megabytes.
   Lbfgs lbfgs;
+  Anderson anderson;  // (its buffers, not its pairs)
+  Eigen::VectorXd anderson_x, anderson_g, anderson_out;  // its point, G there, and its extrapolation
   Eigen::VectorXd lbfgs_x, lbfgs_g, lbfgs_h0g, lbfgs_d;  // the accepted point, its reduced gradient, H0 g, H g
   Vec4Array lbfgs_z;  // scratch over all rows, zero at the held ones
 
@@ -1162,9 +1206,10 @@ SolveResult Solver::solve(const Progress& progress) {
                           nf > 0;
   // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
   const bool joint = accelerate && m.smooth;
-  Anderson anderson(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
-                    o.history);
-  Eigen::VectorXd x, g, extrapolated;
+  Anderson& anderson = m.anderson;
+  anderson.reshape(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
+                   o.history);
+  Eigen::VectorXd &x = m.anderson_x, &g = m.anderson_g, &extrapolated = m.anderson_out;
   const auto global_step = [&] { m.global_step(result.timings, result.linear_solves); };
   // Records an iteration ending at energy `next`; false when the caller's progress stops the solve.
   const auto finish = [&](double next) {

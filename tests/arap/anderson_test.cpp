@@ -616,6 +616,19 @@ TEST(LbfgsMethod, SmoothRotationsUseAnderson) {
   EXPECT_EQ(lbfgs.energy, anderson.energy);
 }
 
+TEST(AndersonMethod, SmoothRotationsSettleArmadilloFromTheExtrapolatedRotations) {
+  // The extrapolated point's matrices are not rotations, so E there bounds nothing: its local step keeps the
+  // rotation field's step whatever the sweep after it ends at, and the safeguard judges the result. Held
+  // to that bound, the step is undone and 4 extrapolations are rejected on the way (8 iterations to 1e-3);
+  // without it none is, and 7 iterations reach 1e-3 (14 on camel, against 19 and 10 rejections).
+  const Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
+  const SolveResult r = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-10, 500));
+  ASSERT_TRUE(r.converged);
+  EXPECT_LE(settle_at(r, r.energy.back()), 7);
+  EXPECT_LE(r.rejected_steps, 1);
+  expect_monotone(r);
+}
+
 TEST(LbfgsMethod, WhereAndersonCreepsItStopsAtALocalMinimumAtTheEditorsTolerance) {
   // The pressed cactus buckles and has more than one minimum: Anderson and the hybrid settle at 0.838,
   // L-BFGS at 0.615. Whichever it is, its pose must be a fixed point of the plain local-global map (a
