@@ -75,28 +75,25 @@ struct Factor::Numeric {
     next.assign(nodes, -1);
     position.assign(nodes, 0);
     const std::size_t parts = f.part_nodes_.size();
-    const bool parallel = f.runs_parallel(pool);
-    std::vector<Workspace> spaces(parallel ? parts : 1);
+    const bool partitioned = f.partitioned();
+    std::vector<Workspace> spaces(partitioned ? parts : 1);
     for (Workspace& w : spaces) w.relative.resize(static_cast<std::size_t>(f.rows()));
-    if (!parallel) {
-      for (const auto& part : f.part_nodes_)
-        for (int s : part)
-          if (!factor_node(s, spaces[0])) return false;
-    } else {
+    if (partitioned) {
+      // The same work in the same order for any pool, on one thread or many: each part in its workspace,
+      // then the links into the top in the parts' order.
       is_top.assign(nodes, 0);
       for (int s : f.top_nodes_) is_top[s] = 1;
       std::vector<char> ok(parts, 1);
-      pool->parallel_for(
-          parts,
-          [&](std::size_t begin, std::size_t end) {
-            for (std::size_t p = begin; p < end; ++p)
-              for (int s : f.part_nodes_[p])
-                if (!factor_node(s, spaces[p])) {
-                  ok[p] = 0;
-                  break;
-                }
-          },
-          0);
+      const auto run_parts = [&](std::size_t begin, std::size_t end) {
+        for (std::size_t p = begin; p < end; ++p)
+          for (int s : f.part_nodes_[p])
+            if (!factor_node(s, spaces[p])) {
+              ok[p] = 0;
+              break;
+            }
+      };
+      if (pool) pool->parallel_for(parts, run_parts, 0);
+      else run_parts(0, parts);
       if (std::find(ok.begin(), ok.end(), 0) != ok.end()) return false;
       is_top.clear();
       for (const Workspace& w : spaces)
@@ -303,9 +300,7 @@ Factor::Layout Factor::layout() const {
           run_.data(),          run_back_.data(),  prefetch};
 }
 
-bool Factor::runs_parallel(const ThreadPool* pool) const {
-  return pool != nullptr && !top_buffers_.empty() && pool->threads() >= static_cast<int>(part_nodes_.size());
-}
+bool Factor::partitioned() const { return !top_buffers_.empty(); }
 
 void Factor::plan(int parts, const std::vector<int>& node_of) {
   const int nodes = supernodes();
@@ -652,32 +647,29 @@ void Factor::solve_with(const BasicLayout<T>& f, Vec4* y, ThreadPool* pool) cons
   };
   const auto backward = [&](const std::vector<int>& nodes) { backward_nodes(nodes.data(), nodes.size(), f, y); };
   const std::size_t parts = part_nodes_.size();
-  if (runs_parallel(pool)) {
-    pool->parallel_for(
-        parts,
-        [&](std::size_t begin, std::size_t end) {
-          for (std::size_t p = begin; p < end; ++p) {
-            std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
-            forward(part_nodes_[p], top_buffers_[p].data());
-          }
-        },
-        0);
-    for (std::size_t t = 0; t < top_columns_.size(); ++t)
-      for (const auto& buffer : top_buffers_) y[top_columns_[t]] -= buffer[t];
+  if (!partitioned()) {  // everything is top
     forward(top_nodes_, nullptr);
     backward(top_nodes_);
-    pool->parallel_for(
-        parts,
-        [&](std::size_t begin, std::size_t end) {
-          for (std::size_t p = begin; p < end; ++p) backward(part_nodes_[p]);
-        },
-        0);
-  } else {
-    for (const auto& nodes : part_nodes_) forward(nodes, nullptr);
-    forward(top_nodes_, nullptr);
-    backward(top_nodes_);
-    for (const auto& nodes : part_nodes_) backward(nodes);
+    return;
   }
+  // The parts on the pool's threads or on the caller's, the same sums in the same order either way.
+  const auto for_parts = [&](const std::function<void(std::size_t, std::size_t)>& fn) {
+    if (pool) pool->parallel_for(parts, fn, 0);
+    else fn(0, parts);
+  };
+  for_parts([&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) {
+      std::fill(top_buffers_[p].begin(), top_buffers_[p].end(), Vec4{});
+      forward(part_nodes_[p], top_buffers_[p].data());
+    }
+  });
+  for (std::size_t t = 0; t < top_columns_.size(); ++t)
+    for (const auto& buffer : top_buffers_) y[top_columns_[t]] -= buffer[t];
+  forward(top_nodes_, nullptr);
+  backward(top_nodes_);
+  for_parts([&](std::size_t begin, std::size_t end) {
+    for (std::size_t p = begin; p < end; ++p) backward(part_nodes_[p]);
+  });
 }
 
 void Factor::solve_in_place(Positions& b, ThreadPool* pool) const {

@@ -11,11 +11,11 @@
 // nested-dissection order the separators form wide supernodes, and the solve streams about a quarter
 // fewer bytes than Eigen's column-by-column layout.
 //
-// With a thread pool, the two triangular solves run in parallel over disjoint subtrees of the
-// supernodal elimination tree: a supernode's rows lie on its path to the root, so subtrees are
-// independent except for the "top" supernodes above them, which go serially (after the subtrees going
-// forward, before them going back). Forward updates from a subtree into top rows collect in a
-// buffer per subtree part and are merged in the parts' order, whichever thread ran them.
+// With a plan of several parts, the two triangular solves run over disjoint subtrees of the supernodal
+// elimination tree, on a pool's threads or on the caller's: a supernode's rows lie on its path to the
+// root, so subtrees are independent except for the "top" supernodes above them, which go serially
+// (after the subtrees going forward, before them going back). Forward updates from a subtree into top
+// rows collect in a buffer per part and are merged in the parts' order, whichever thread ran them.
 #include <Eigen/SparseCore>
 #include <vector>
 
@@ -27,9 +27,13 @@ namespace arap {
 
 class Factor {
  public:
+  // The parts the solver's factors are planned for, whatever its thread count: the plan fixes the order of
+  // the sums, so a fixed one gives the same iterates on any number of threads (one thread pays 3-4% an
+  // iteration for it at 26k-44k vertices, two threads 2% at 416k; docs/PERFORMANCE.md, session 22).
+  static constexpr int plan_parts = 8;
   // Factors the symmetric positive definite `matrix` (lower triangle used) in its own order and plans
-  // the parallel solve for `parts` threads (factoring in parallel too with a pool of as many); false
-  // when it is not positive definite.
+  // the solve in `parts` parts (from 4,096 rows), which a pool's threads share, factoring too; the
+  // result depends on `parts`, not on the pool. False when the matrix is not positive definite.
   bool compute(const Eigen::SparseMatrix<double>& matrix, int parts = 1, ThreadPool* pool = nullptr);
   // Solves A X = B in place for B given as rows() padded rows (the fourth lane is carried along).
   void solve_in_place(Vec4* b, ThreadPool* pool = nullptr) const;
@@ -67,8 +71,8 @@ class Factor {
   // node_of: the supernode of each column.
   void plan(int parts, const std::vector<int>& node_of);
   void find_runs();  // run_ and run_back_, for the lists of the plan
-  // Whether the plan has parts for the pool's threads (top_buffers_ exist only for more than one part).
-  bool runs_parallel(const ThreadPool* pool) const;
+  // Whether the plan has parts (top_buffers_ exist only for more than one part).
+  bool partitioned() const;
   Layout layout() const;
   template <class T>
   void solve_with(const BasicLayout<T>& f, Vec4* y, ThreadPool* pool) const;

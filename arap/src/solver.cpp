@@ -405,7 +405,7 @@ struct Solver::Impl {
       }
       Eigen::SparseMatrix<double> a(n, n);
       a.setFromTriplets(t.begin(), t.end());
-      field_ready = bend > 0.0 && field.compute(a, options.threads, &pool);
+      field_ready = bend > 0.0 && field.compute(a, Factor::plan_parts, &pool);
       if (field_ready || bend <= 0.0) break;
     }
   }
@@ -969,7 +969,7 @@ struct Solver::Impl {
     const Eigen::SparseMatrix<double> l = Eigen::Map<const Eigen::SparseMatrix<double>>(
         n, n, static_cast<Eigen::Index>(inner.size()), outer.data(), inner.data(), values.data());
     ++factorizations;
-    if (!factor.compute(l, options.threads, &pool)) diagnose_failure(l);
+    if (!factor.compute(l, Factor::plan_parts, &pool)) diagnose_failure(l);
     // The single-precision copy that L-BFGS's H0 and Newton's preconditioner solve with is part of the
     // factorisation (4 ms on armadillo), not of the first solve.
     const Acceleration a = options.acceleration;

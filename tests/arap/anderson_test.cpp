@@ -616,6 +616,23 @@ TEST(LbfgsMethod, SmoothRotationsUseAnderson) {
   EXPECT_EQ(lbfgs.energy, anderson.energy);
 }
 
+TEST(Threads, ALargeMeshGivesTheSameIteratesOnAnyThreadCount) {
+  // From 4,096 rows the factors are solved in parts. Planned for Factor::plan_parts whatever the threads,
+  // the sums come in one order on one thread or three (when the plan followed the threads, armadillo's
+  // energies differed in the 14th digit), for the global step's factor and the rotation field's.
+  const Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
+  for (Energy e : {Energy::spokes_and_rims, Energy::smooth_rotations}) {
+    SolverOptions o = method(e == Energy::smooth_rotations ? Acceleration::anderson : Acceleration::lbfgs, e, 0, 10);
+    const SolveResult one = solve(b, o);
+    for (int threads : {2, 3}) {
+      o.threads = threads;
+      const SolveResult r = solve(b, o);
+      EXPECT_EQ(r.energy, one.energy) << to_string(e) << ", " << threads << " threads";
+      EXPECT_EQ(r.positions, one.positions) << to_string(e) << ", " << threads << " threads";
+    }
+  }
+}
+
 TEST(AndersonMethod, SmoothRotationsSettleArmadilloFromTheExtrapolatedRotations) {
   // The extrapolated point's matrices are not rotations, so E there bounds nothing: its local step keeps the
   // rotation field's step whatever the sweep after it ends at, and the safeguard judges the result. Held

@@ -81,6 +81,46 @@ TEST(Factor, ThreeColumnSolveMatchesADenseSolve) {
   EXPECT_FALSE(f.compute(Eigen::SparseMatrix<double>(indefinite.sparseView())));
 }
 
+TEST(Factor, APlanOfPartsGivesTheSameBitsOnAnyPool) {
+  // The plan, not the pool, fixes the order of the sums: factored and solved without a pool, on one thread
+  // and on three, a plan of Factor::plan_parts parts gives the same factor and the same solution, to the
+  // bit, in double and in single precision; and it solves the system.
+  std::mt19937 rng(13);
+  const int side = 90, m = side * side;
+  const Eigen::SparseMatrix<double> grid = ordered_grid(side, 1e-3, rng);
+  Vec4Array b(static_cast<std::size_t>(m));
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (auto& v : b) v = Vec4{u(rng), u(rng), u(rng), 0.0};
+  ThreadPool one(1), three(3);
+  std::vector<Vec4Array> exact, single;
+  for (ThreadPool* pool : {static_cast<ThreadPool*>(nullptr), &one, &three}) {
+    Factor f;
+    ASSERT_TRUE(f.compute(grid, Factor::plan_parts, pool));
+    exact.push_back(b);
+    f.solve_in_place(exact.back().data(), pool);
+    f.keep_single_precision();
+    single.push_back(b);
+    f.solve_single_in_place(single.back().data(), pool);
+  }
+  const auto same = [](const Vec4Array& x, const Vec4Array& y) {
+    for (std::size_t i = 0; i < x.size(); ++i)
+      for (int c = 0; c < 4; ++c)
+        if (x[i][c] != y[i][c]) return false;
+    return true;
+  };
+  for (std::size_t k = 1; k < exact.size(); ++k) {
+    EXPECT_TRUE(same(exact[k], exact[0])) << k;
+    EXPECT_TRUE(same(single[k], single[0])) << k;
+  }
+  Positions x(m, 3);
+  for (int i = 0; i < m; ++i)
+    for (int c = 0; c < 3; ++c) x(i, c) = exact[0][static_cast<std::size_t>(i)][c];
+  Eigen::MatrixXd rhs(m, 3);
+  for (int i = 0; i < m; ++i)
+    for (int c = 0; c < 3; ++c) rhs(i, c) = b[static_cast<std::size_t>(i)][c];
+  EXPECT_LT((grid * Eigen::MatrixXd(x) - rhs).cwiseAbs().maxCoeff(), 1e-9);
+}
+
 TEST(Factor, SolvesWithItsValuesInSinglePrecisionToAboutSevenDigits) {
   // The preconditioner's solve: the factor of a grid Laplacian rounded to floats, serial and on two
   // threads, against the exact solve. Its error is that of a relative perturbation of 1e-7 of the factor,
