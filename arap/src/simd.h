@@ -50,6 +50,16 @@ ARAP_INLINE double sum3(Vec4 v) { return v[0] + v[1] + v[2]; }
 // armadillo).
 inline constexpr std::size_t cache_resident_bytes = std::size_t{16} << 20;
 
+// A prefetch of p's cache line that the optimiser keeps: GCC 12 deletes __builtin_prefetch in some loops
+// whose only effect it is (the rotation sweep's, measured: none of its prefetches was in the binary).
+inline void prefetch(const void* p) {
+#if defined(__x86_64__)
+  asm volatile("prefetcht0 %0" : : "m"(*static_cast<const char*>(p)));
+#else
+  __builtin_prefetch(p);
+#endif
+}
+
 // Three doubles where the fourth lane would only cost memory traffic (streamed, read-only terms).
 struct Vec3 {
   double x, y, z;

@@ -163,6 +163,7 @@ struct Solver::Impl {
   std::vector<Rotation, CacheAligned<Rotation>> field_r;  // the turned rotations, swapped in if kept
   Vec4Array field_w;  // the turns, kept across steps like the solver's other buffers of this size
   bool extrapolated_rotations = false;  // r holds Anderson's combination of rotations, until the next local step
+  bool prefetch_rings = false;  // the rotations leave the caches between passes: prefetch the neighbours' (setup_smooth)
 
   Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
     rest = permute_vertices(m, order);
@@ -278,6 +279,26 @@ struct Solver::Impl {
     return e;
   }
 
+  // A colour's cells lie across the whole mesh, so each fit waits on its neighbours' rotations from
+  // memory: the loads of the cells some places ahead in the colour are started early.
+  void prefetch_cell(std::size_t at, std::size_t end) const {
+    constexpr std::size_t near = 16, far = 32;
+    if (at + far < end) {
+      const int u = by_colour[at + far];
+      prefetch(ring.data() + ring_start[u]);
+      prefetch(&cov[static_cast<std::size_t>(u)]);
+      prefetch(&warm[static_cast<std::size_t>(u)]);
+    }
+    if (prefetch_rings && at + near < end) prefetch_neighbours(by_colour[at + near]);
+  }
+  void prefetch_neighbours(int u) const {
+    for (int q = ring_start[u]; q < ring_start[u + 1]; ++q) {
+      const char* x = reinterpret_cast<const char*>(&r[static_cast<std::size_t>(ring[static_cast<std::size_t>(q)].vertex)]);
+      prefetch(x);
+      prefetch(x + sizeof(Rotation) - 1);  // (72 bytes: often two lines)
+    }
+  }
+
   // One Gauss-Seidel sweep of the rotation fits, colour by colour, from the current rotations.
   void sweep() {
     // A colour's cells in batches of RotationBatch::size fixed by the colour's order (not by the threads'
@@ -292,6 +313,7 @@ struct Solver::Impl {
           const int count = static_cast<int>(std::min(lanes, end - first));
           for (int lane = 0; lane < count; ++lane) {
             const int v = by_colour[first + static_cast<std::size_t>(lane)];
+            prefetch_cell(first + static_cast<std::size_t>(lane), end);
             Eigen::Matrix3d s = cov[static_cast<std::size_t>(v)];
             for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
               s += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
@@ -329,8 +351,10 @@ struct Solver::Impl {
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       for (std::size_t index = begin; index < end; ++index) {
         double sum = 0.0;
-        for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v)
+        for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v) {
+          if (prefetch_rings && v + 16 < n) prefetch_neighbours(static_cast<int>(v + 16));
           sum += vertex_energy(v);
+        }
         batch_energy[index] = sum;
       }
     });
@@ -349,6 +373,7 @@ struct Solver::Impl {
       for (std::size_t index = begin; index < end; ++index) {
         double sum = 0.0;
         for (std::size_t v = index * RotationBatch::size; v < std::min(n, (index + 1) * RotationBatch::size); ++v) {
+          if (prefetch_rings && v + 16 < n) prefetch_neighbours(static_cast<int>(v + 16));
           Eigen::Matrix3d t = cov[v];
           for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
             t += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
@@ -502,6 +527,9 @@ struct Solver::Impl {
   // The one-rings with their weights, a greedy colouring of the vertex graph, and the rest area.
   void setup_smooth() {
     const int n = rest.vertex_count();
+    // (sub2, 30 MB of rotations: the local step 12% faster with the sweep's prefetches, 5-8% more with the
+    // other passes'; armadillo, 2 MB: 12% slower with the latter.)
+    prefetch_rings = static_cast<std::size_t>(n) * sizeof(Rotation) > cache_resident_bytes;
     ring_start.assign(static_cast<std::size_t>(n) + 1, 0);
     for (const Edge& e : edges) ++ring_start[e.i + 1], ++ring_start[e.j + 1];
     for (int v = 0; v < n; ++v) ring_start[v + 1] += ring_start[v];
