@@ -36,6 +36,6 @@ target_link_libraries(arap_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_jso
 # The kernels (simd.h): loops over lanes for the vectoriser, fused multiply-adds allowed. Targets that
 # compile these sources again (the ThreadSanitizer tests) take ARAP_KERNEL_OPTIONS.
 set(arap_kernel_options -fopenmp-simd -fno-math-errno -ffp-contract=fast)
-set_source_files_properties(src/cells.cpp src/coarse.cpp src/factor.cpp src/lbfgs.cpp src/rotation_batch.cpp
+set_source_files_properties(src/anderson.cpp src/cells.cpp src/coarse.cpp src/factor.cpp src/lbfgs.cpp src/rotation_batch.cpp
   PROPERTIES COMPILE_OPTIONS "${arap_kernel_options}")
 set(ARAP_KERNEL_OPTIONS ${arap_kernel_options} -Wno-psabi PARENT_SCOPE)

@@ -32,21 +32,32 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   }
   const int columns = pair ? count_ : 0;
   std::vector<double> sums(2 * static_cast<std::size_t>(columns));
+  const double *xs = x.data(), *gs = g.data();
+  double *lg = last_g_.data(), *lf = last_f_.data();
+  float *dgc = dg_.col(c).data(), *dfc = df_.col(c).data();
   block_sums(static_cast<std::size_t>(size_), std::size_t{1} << 12, 2 * columns, pool, partial_, sums.data(),
              [&](std::size_t begin, std::size_t end, double* sum) {
-               const auto first = static_cast<Eigen::Index>(begin), n = static_cast<Eigen::Index>(end - begin);
                if (pair) {
-                 dg_.col(c).segment(first, n) = (g.segment(first, n) - last_g_.segment(first, n)).cast<float>();
-                 df_.col(c).segment(first, n) =
-                     ((g.segment(first, n) - x.segment(first, n)) - last_f_.segment(first, n)).cast<float>();
+#pragma omp simd
+                 for (std::size_t i = begin; i < end; ++i) {
+                   const double f = gs[i] - xs[i];
+                   dgc[i] = static_cast<float>(gs[i] - lg[i]);
+                   dfc[i] = static_cast<float>(f - lf[i]);
+                   lg[i] = gs[i], lf[i] = f;
+                 }
+               } else {
+#pragma omp simd
+                 for (std::size_t i = begin; i < end; ++i) lg[i] = gs[i], lf[i] = gs[i] - xs[i];
                }
-               last_g_.segment(first, n) = g.segment(first, n);
-               last_f_.segment(first, n) = g.segment(first, n) - x.segment(first, n);
-               const auto newest = df_.col(c).segment(first, n).cast<double>().array();
                for (int j = 0; j < columns; ++j) {
-                 const auto column = df_.col(j).segment(first, n).cast<double>().array();
-                 sum[j] = (column * newest).sum();
-                 sum[columns + j] = (column * last_f_.segment(first, n).array()).sum();
+                 const float* dj = df_.col(j).data();
+                 double a = 0, b = 0;
+#pragma omp simd reduction(+ : a, b)
+                 for (std::size_t i = begin; i < end; ++i) {
+                   const double d = dj[i];
+                   a += d * dfc[i], b += d * lf[i];
+                 }
+                 sum[j] = a, sum[columns + j] = b;
                }
              }, 2);
   has_last_ = true;
@@ -63,13 +74,21 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   if (!theta.allFinite()) return false;
   out.resize(size_);
   const auto combine = [&](std::size_t begin, std::size_t end) {
-    const auto first = static_cast<Eigen::Index>(begin), n = static_cast<Eigen::Index>(end - begin);
-    auto o = out.segment(first, n).array();
-    o = g.segment(first, n).array();
-    for (int j = 0; j < count_; ++j) o -= theta[j] * dg_.col(j).segment(first, n).cast<double>().array();
+    double* o = out.data();
+    for (std::size_t i = begin; i < end; ++i) o[i] = gs[i];
+    for (int j = 0; j < count_; ++j) {
+      const float* d = dg_.col(j).data();
+      const double t = theta[j];
+#pragma omp simd
+      for (std::size_t i = begin; i < end; ++i) o[i] -= t * d[i];
+    }
   };
-  if (pool) pool->parallel_for(static_cast<std::size_t>(size_), combine, std::size_t{1} << 14);
-  else combine(0, static_cast<std::size_t>(size_));
+  // (In chunks that stay in the caches while every column passes over them.)
+  const auto chunks = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t b = begin; b < end; b += std::size_t{1} << 12) combine(b, std::min(end, b + (std::size_t{1} << 12)));
+  };
+  if (pool) pool->parallel_for(static_cast<std::size_t>(size_), chunks, std::size_t{1} << 14);
+  else chunks(0, static_cast<std::size_t>(size_));
   return true;
 }
 

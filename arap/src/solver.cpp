@@ -141,7 +141,6 @@ struct Solver::Impl {
   };
   bool smooth = false;
   double bend = 0.0;                          // alpha times the rest area
-  double edge_length = 1.0;                   // root mean square rest edge length
   std::vector<int> ring_start;                // vertex i's neighbours are ring[ring_start[i] .. ring_start[i+1]]
   std::vector<Neighbour> ring;
   std::vector<int> colour_start, by_colour;   // the vertices of colour c: by_colour[colour_start[c] .. colour_start[c+1]]
@@ -162,7 +161,6 @@ struct Solver::Impl {
   bool field_ready = false;
   std::vector<Rotation, CacheAligned<Rotation>> field_r;  // the turned rotations, swapped in if kept
   Vec4Array field_w;  // the turns, kept across steps like the solver's other buffers of this size
-  bool extrapolated_rotations = false;  // r holds Anderson's combination of rotations, until the next local step
   bool prefetch_rings = false;  // the rotations leave the caches between passes: prefetch the neighbours' (setup_smooth)
 
   Impl(const Mesh& m, SolverOptions o) : order(fill_reducing_order(m)), options(o), pool(std::max(1, o.threads)) {
@@ -208,27 +206,57 @@ struct Solver::Impl {
         for (int c = 0; c < 3; ++c) current[free_vertices[k]][c] = in[3 * static_cast<Eigen::Index>(k) + c];
     });
   }
-  // Smooth rotations: the rotations are state of their own, so Anderson extrapolates them with the
-  // positions: after the free coordinates, every rotation's 9 entries times a typical edge length (so
-  // that a rotation's change weighs like the change of an edge it turns). (Sized once: a resize is a
-  // fresh mapping of pages, tens of milliseconds at 416k vertices.)
-  void gather_state(Eigen::VectorXd& out) {
-    const Eigen::Index base = 3 * static_cast<Eigen::Index>(free_vertices.size());
-    out.resize(base + 9 * static_cast<Eigen::Index>(r.size() - 1));
-    copy_free(out);
+  void gather_rotations(Eigen::VectorXd& out) {
+    out.resize(9 * static_cast<Eigen::Index>(r.size() - 1));
     pool.parallel_for(r.size() - 1, [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v)
-        for (int e = 0; e < 9; ++e) out[base + 9 * static_cast<Eigen::Index>(v) + e] = edge_length * r[v].c[e];
+        for (int e = 0; e < 9; ++e) out[9 * static_cast<Eigen::Index>(v) + e] = r[v].c[e];
     });
   }
-  void scatter_state(const Eigen::VectorXd& in) {
-    scatter_free(in);
-    extrapolated_rotations = true;
-    const Eigen::Index base = 3 * static_cast<Eigen::Index>(free_vertices.size());
-    pool.parallel_for(r.size() - 1, [&](std::size_t begin, std::size_t end) {
-      for (std::size_t v = begin; v < end; ++v)
-        for (int e = 0; e < 9; ++e) r[v].c[e] = in[base + 9 * static_cast<Eigen::Index>(v) + e] / edge_length;
+  // The matrices in `in`, each projected onto the nearest rotation (the fit to its transpose), into r and
+  // the warm starts.
+  void scatter_projected(const Eigen::VectorXd& in) {
+    const std::size_t n = r.size() - 1;
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      RotationBatch batch;
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        for (int lane = 0; lane < count; ++lane) {
+          const std::size_t v = first + static_cast<std::size_t>(lane);
+          for (int e = 0; e < 9; ++e) batch.s[e][lane] = in[9 * static_cast<Eigen::Index>(v) + e];
+          const Eigen::Quaterniond& w = warm[v];
+          const double start[4] = {w.w(), w.x(), w.y(), w.z()};
+          for (int e = 0; e < 4; ++e) batch.q[e][lane] = batch.p[e][lane] = start[e];
+        }
+        fit_rotations(batch, count);
+        for (int lane = 0; lane < count; ++lane) {
+          const std::size_t v = first + static_cast<std::size_t>(lane);
+          Eigen::Matrix3d fitted;
+          if (batch.accepted[lane] != 0.0) {
+            for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
+            warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+          } else {
+            fitted = fit_rotation(covariance(batch, lane), warm[v]);
+          }
+          for (int e = 0; e < 9; ++e) r[v].c[e] = fitted(e % 3, e / 3);
+        }
+      }
     });
+  }
+  // E at p with the current rotations, none fitted.
+  double smooth_energy_at(const Vec4* p) {
+    const auto n = static_cast<std::size_t>(rest.vertex_count());
+    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
+      RotationBatch batch;
+      for (std::size_t index = begin; index < end; ++index) {
+        const std::size_t first = index * RotationBatch::size;
+        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
+        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq.data() + first);
+        for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
+      }
+    });
+    return smooth_energy();
   }
 
   void place_constraints() {
@@ -266,11 +294,7 @@ struct Solver::Impl {
     const double before = field_step();
     sweep();
     double e = smooth_energy();
-    // (before is infinite when no step was taken, and no bound after an extrapolation, whose matrices
-    // are not rotations.)
-    const bool guarded = !extrapolated_rotations;
-    extrapolated_rotations = false;
-    if (guarded && !(e <= before)) {
+    if (!(e <= before)) {  // (before is infinite when no step was taken)
       r.swap(field_r);
       rewarm();
       sweep();
@@ -566,9 +590,6 @@ struct Solver::Impl {
       area += 0.5 * (b - a).cross(c - a).norm();
     }
     bend = options.smoothness * area;
-    double sq = 0.0;
-    for (const Edge& e : edges) sq += (rest.positions.row(e.i) - rest.positions.row(e.j)).squaredNorm();
-    edge_length = edges.empty() ? 1.0 : std::max(std::sqrt(sq / static_cast<double>(edges.size())), 1e-300);
     cov.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Zero());
     deformed_sq.assign(static_cast<std::size_t>(n), 0.0);
     warm.assign(static_cast<std::size_t>(n), Eigen::Quaterniond::Identity());
@@ -1232,10 +1253,10 @@ SolveResult Solver::solve(const Progress& progress) {
                            o.acceleration == Acceleration::hybrid ||
                            ((o.acceleration == Acceleration::newton || o.acceleration == Acceleration::lbfgs) && m.smooth)) &&
                           nf > 0;
-  // Smooth rotations: the map is (x, R) -> (x' = global(R), R' = sweep(x', R)), and Anderson extrapolates both.
+  // Smooth rotations: Anderson extrapolates the rotations (below).
   const bool joint = accelerate && m.smooth;
   Anderson& anderson = m.anderson;
-  anderson.reshape(accelerate ? 3 * static_cast<Eigen::Index>(nf) + (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 0) : 0,
+  anderson.reshape(accelerate ? (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 3 * static_cast<Eigen::Index>(nf)) : 0,
                    o.history);
   Eigen::VectorXd &x = m.anderson_x, &g = m.anderson_g, &extrapolated = m.anderson_out;
   const auto global_step = [&] { m.global_step(result.timings, result.linear_solves); };
@@ -1302,31 +1323,49 @@ SolveResult Solver::solve(const Progress& progress) {
       continue;
     }
     if (joint) {
-      m.gather_state(x);
-      global_step();
+      // Anderson over the rotations alone: G(R) = local(global(R), R), each state's positions global(R), so
+      // that the local step needed to judge an extrapolation is the next G's. An iteration is one local step,
+      // one global step and one energy pass (the first has no local step: the solve began with one).
+      if (result.iterations == 0) {
+        global_step();
+        t = Clock::now();
+        const double e0 = m.smooth_energy_at(m.current.data());
+        result.timings.local_ms += ms_since(t);
+        if (!finish(e0)) break;
+        continue;
+      }
       t = Clock::now();
-      double next = m.local_step(m.current.data(), false);  // G's rotations, and E(G(x))
+      m.gather_rotations(x);
+      m.local_step(m.current.data(), false);  // G(R_k) at x_k = global(R_k)
       result.timings.local_ms += ms_since(t);
       t = Clock::now();
-      m.gather_state(g);
-      // (No back-off here: it doubled the iterations of smooth rotations on the cow and on armadillo.)
+      m.gather_rotations(g);
       const bool accelerated = anderson.step(x, g, extrapolated, &m.pool);
       result.timings.accelerate_ms += ms_since(t);
+      double next;
       if (accelerated) {
         m.save_rotations();
         t = Clock::now();
-        m.scatter_state(extrapolated);
-        const double candidate = m.local_step(m.current.data(), false);  // proper rotations at the new point
+        m.scatter_projected(extrapolated);
         result.timings.local_ms += ms_since(t);
-        if (candidate <= energy) {
-          next = candidate;
-        } else {  // the safeguard: back to G(x) and its rotations, and a new history
+        global_step();  // (from the rotations and the held vertices alone: the free positions are overwritten)
+        t = Clock::now();
+        next = m.smooth_energy_at(m.current.data());
+        result.timings.local_ms += ms_since(t);
+        if (!(next <= energy)) {
           ++result.rejected_steps;
           m.restore_rotations();
-          m.scatter_free(g);
-          next = m.local_step(m.current.data(), false);
+          global_step();
+          t = Clock::now();
+          next = m.smooth_energy_at(m.current.data());
+          result.timings.local_ms += ms_since(t);
           anderson.restart();
         }
+      } else {
+        global_step();
+        t = Clock::now();
+        next = m.smooth_energy_at(m.current.data());
+        result.timings.local_ms += ms_since(t);
       }
       if (!finish(next)) break;
       continue;

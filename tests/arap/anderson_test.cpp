@@ -633,17 +633,29 @@ TEST(Threads, ALargeMeshGivesTheSameIteratesOnAnyThreadCount) {
   }
 }
 
-TEST(AndersonMethod, SmoothRotationsSettleArmadilloFromTheExtrapolatedRotations) {
-  // The extrapolated point's matrices are not rotations, so E there bounds nothing: its local step keeps the
-  // rotation field's step whatever the sweep after it ends at, and the safeguard judges the result. Held
-  // to that bound, the step is undone and 4 extrapolations are rejected on the way (8 iterations to 1e-3);
-  // without it none is, and 7 iterations reach 1e-3 (14 on camel, against 19 and 10 rejections).
+TEST(AndersonMethod, SmoothRotationsExtrapolateTheRotationsWithOneGlobalSolveAnIteration) {
+  // Anderson over the rotations alone: G(R) = local(global(R), R), and a state's positions are global(R),
+  // so an extrapolation is judged by one global solve and an energy pass, and the local step of the next
+  // iteration is G's. So an iteration takes one solve (two when the safeguard drops its extrapolation).
   const Bent b = bent(test::source_dir() / "assets/external/armadillo.off");
   const SolveResult r = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-10, 500));
   ASSERT_TRUE(r.converged);
-  EXPECT_LE(settle_at(r, r.energy.back()), 7);
+  EXPECT_LE(settle_at(r, r.energy.back()), 8);  // (the plain iteration, with the field's step: 23)
   EXPECT_LE(r.rejected_steps, 1);
+  EXPECT_EQ(r.linear_solves, r.iterations + r.rejected_steps);
   expect_monotone(r);
+}
+
+TEST(AndersonMethod, SmoothRotationsDropTheExtrapolationsThatRaiseTheEnergy) {
+  // On the camel some extrapolated rotations raise E: the safeguard drops them for G(R), whose rotations
+  // must be restored, and the energy stays monotone on the way to the plain method's minimum.
+  const Bent b = bent(test::source_dir() / "assets/external/camel.off");
+  const SolveResult fast = solve(b, method(Acceleration::anderson, Energy::smooth_rotations, 1e-10, 2000));
+  const SolveResult plain = solve(b, method(Acceleration::none, Energy::smooth_rotations, 1e-10, 2000));
+  ASSERT_TRUE(fast.converged && plain.converged);
+  EXPECT_GE(fast.rejected_steps, 1);
+  expect_monotone(fast);
+  EXPECT_NEAR(fast.energy.back(), plain.energy.back(), 1e-6 * plain.energy.back());
 }
 
 TEST(LbfgsMethod, WhereAndersonCreepsItStopsAtALocalMinimumAtTheEditorsTolerance) {
