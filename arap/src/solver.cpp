@@ -244,8 +244,8 @@ struct Solver::Impl {
       }
     });
   }
-  // E at p with the current rotations, none fitted.
-  double smooth_energy_at(const Vec4* p) {
+  // Every cell's covariance and deformed |e|^2 at p, for the smooth energy's passes.
+  void smooth_covariances(const Vec4* p) {
     const auto n = static_cast<std::size_t>(rest.vertex_count());
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
@@ -256,6 +256,10 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
       }
     });
+  }
+  // E at p with the current rotations, none fitted.
+  double smooth_energy_at(const Vec4* p) {
+    smooth_covariances(p);
     return smooth_energy();
   }
 
@@ -281,16 +285,7 @@ struct Solver::Impl {
   // runs again from the rotations before it: one energy pass fewer than checking the step on its own,
   // and no step was ever dropped in the cases measured (docs/PERFORMANCE.md, session 21).
   double smooth_local_step(const Vec4* p) {
-    const auto n = static_cast<std::size_t>(rest.vertex_count());
-    pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
-      RotationBatch batch;
-      for (std::size_t index = begin; index < end; ++index) {
-        const std::size_t first = index * RotationBatch::size;
-        const int count = static_cast<int>(std::min<std::size_t>(RotationBatch::size, n - first));
-        cells->covariances(static_cast<int>(first), count, p, batch, deformed_sq.data() + first);
-        for (int lane = 0; lane < count; ++lane) cov[first + static_cast<std::size_t>(lane)] = covariance(batch, lane);
-      }
-    });
+    smooth_covariances(p);
     const double before = field_step();
     sweep();
     double e = smooth_energy();
