@@ -1321,12 +1321,15 @@ SolveResult Solver::solve(const Progress& progress) {
       // Anderson over the rotations alone: G(R) = local(global(R), R), each state's positions global(R), so
       // that the local step needed to judge an extrapolation is the next G's. An iteration is one local step,
       // one global step and one energy pass (the first has no local step: the solve began with one).
-      if (result.iterations == 0) {
+      const auto positions_and_energy = [&] {  // (the free positions come from the rotations alone)
         global_step();
-        t = Clock::now();
-        const double e0 = m.smooth_energy_at(m.current.data());
-        result.timings.local_ms += ms_since(t);
-        if (!finish(e0)) break;
+        const auto t0 = Clock::now();
+        const double e = m.smooth_energy_at(m.current.data());
+        result.timings.local_ms += ms_since(t0);
+        return e;
+      };
+      if (result.iterations == 0) {
+        if (!finish(positions_and_energy())) break;
         continue;
       }
       t = Clock::now();
@@ -1337,30 +1340,18 @@ SolveResult Solver::solve(const Progress& progress) {
       m.gather_rotations(g);
       const bool accelerated = anderson.step(x, g, extrapolated, &m.pool);
       result.timings.accelerate_ms += ms_since(t);
-      double next;
       if (accelerated) {
         m.save_rotations();
         t = Clock::now();
         m.scatter_projected(extrapolated);
         result.timings.local_ms += ms_since(t);
-        global_step();  // (from the rotations and the held vertices alone: the free positions are overwritten)
-        t = Clock::now();
-        next = m.smooth_energy_at(m.current.data());
-        result.timings.local_ms += ms_since(t);
-        if (!(next <= energy)) {
-          ++result.rejected_steps;
-          m.restore_rotations();
-          global_step();
-          t = Clock::now();
-          next = m.smooth_energy_at(m.current.data());
-          result.timings.local_ms += ms_since(t);
-          anderson.restart();
-        }
-      } else {
-        global_step();
-        t = Clock::now();
-        next = m.smooth_energy_at(m.current.data());
-        result.timings.local_ms += ms_since(t);
+      }
+      double next = positions_and_energy();
+      if (accelerated && !(next <= energy)) {  // the safeguard: back to G(R_k), and a new history
+        ++result.rejected_steps;
+        m.restore_rotations();
+        next = positions_and_energy();
+        anderson.restart();
       }
       if (!finish(next)) break;
       continue;
