@@ -67,7 +67,8 @@ void block_sums(std::size_t n, std::size_t block, int k, ThreadPool* pool, std::
   const std::size_t blocks = (n + block - 1) / block, width = static_cast<std::size_t>(k);
   partial.assign(blocks * width, 0.0);
   const auto run = [&](std::size_t begin, std::size_t end) {
-    for (std::size_t b = begin; b < end; ++b) f(b * block, std::min(n, (b + 1) * block), &partial[b * width]);
+    // (data() + offset: with k = 0 the scratch is empty, and indexing it would bind a null reference.)
+    for (std::size_t b = begin; b < end; ++b) f(b * block, std::min(n, (b + 1) * block), partial.data() + b * width);
   };
   if (pool) pool->parallel_for(blocks, run, serial_below);
   else run(0, blocks);
