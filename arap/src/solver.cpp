@@ -213,10 +213,12 @@ struct Solver::Impl {
         for (int e = 0; e < 9; ++e) out[9 * static_cast<Eigen::Index>(v) + e] = r[v].c[e];
     });
   }
-  // The matrices in `in`, each projected onto the nearest rotation (the fit to its transpose), into r and
-  // the warm starts.
-  void scatter_projected(const Eigen::VectorXd& in) {
+  // The matrices in `in`, each projected onto the nearest rotation (the fit to its transpose), become the
+  // rotations and warm starts; the ones before are left in saved_r and saved_warm, swapped rather than
+  // copied (43 MB at 416k vertices), for swap_saved_rotations() to bring back.
+  void take_projected(const Eigen::VectorXd& in) {
     const std::size_t n = r.size() - 1;
+    if (saved_r.size() != r.size() || saved_warm.size() != warm.size()) save_rotations();  // (r's padding too)
     pool.parallel_for(batch_energy.size(), [&](std::size_t begin, std::size_t end) {
       RotationBatch batch;
       for (std::size_t index = begin; index < end; ++index) {
@@ -233,16 +235,22 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) {
           const std::size_t v = first + static_cast<std::size_t>(lane);
           Eigen::Matrix3d fitted;
+          saved_warm[v] = warm[v];
           if (batch.accepted[lane] != 0.0) {
             for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
-            warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+            saved_warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
           } else {
-            fitted = fit_rotation(covariance(batch, lane), warm[v]);
+            fitted = fit_rotation(covariance(batch, lane), saved_warm[v]);
           }
-          for (int e = 0; e < 9; ++e) r[v].c[e] = fitted(e % 3, e / 3);
+          for (int e = 0; e < 9; ++e) saved_r[v].c[e] = fitted(e % 3, e / 3);
         }
       }
     });
+    swap_saved_rotations();
+  }
+  void swap_saved_rotations() {
+    r.swap(saved_r);
+    warm.swap(saved_warm);
   }
   // Every cell's covariance and deformed |e|^2 at p, for the smooth energy's passes.
   void smooth_covariances(const Vec4* p) {
@@ -1249,9 +1257,9 @@ SolveResult Solver::solve(const Progress& progress) {
                            ((o.acceleration == Acceleration::newton || o.acceleration == Acceleration::lbfgs) && m.smooth)) &&
                           nf > 0;
   // Smooth rotations: Anderson extrapolates the rotations (below).
-  const bool joint = accelerate && m.smooth;
+  const bool rotation_anderson = accelerate && m.smooth;
   Anderson& anderson = m.anderson;
-  anderson.reshape(accelerate ? (joint ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 3 * static_cast<Eigen::Index>(nf)) : 0,
+  anderson.reshape(accelerate ? (rotation_anderson ? 9 * static_cast<Eigen::Index>(m.r.size() - 1) : 3 * static_cast<Eigen::Index>(nf)) : 0,
                    o.history);
   Eigen::VectorXd &x = m.anderson_x, &g = m.anderson_g, &extrapolated = m.anderson_out;
   const auto global_step = [&] { m.global_step(result.timings, result.linear_solves); };
@@ -1317,7 +1325,7 @@ SolveResult Solver::solve(const Progress& progress) {
       if (!finish(m.lbfgs_step(energy, result))) break;
       continue;
     }
-    if (joint) {
+    if (rotation_anderson) {
       // Anderson over the rotations alone: G(R) = local(global(R), R), each state's positions global(R), so
       // that the local step needed to judge an extrapolation is the next G's. An iteration is one local step,
       // one global step and one energy pass (the first has no local step: the solve began with one).
@@ -1341,15 +1349,14 @@ SolveResult Solver::solve(const Progress& progress) {
       const bool accelerated = anderson.step(x, g, extrapolated, &m.pool);
       result.timings.accelerate_ms += ms_since(t);
       if (accelerated) {
-        m.save_rotations();
         t = Clock::now();
-        m.scatter_projected(extrapolated);
+        m.take_projected(extrapolated);
         result.timings.local_ms += ms_since(t);
       }
       double next = positions_and_energy();
       if (accelerated && !(next <= energy)) {  // the safeguard: back to G(R_k), and a new history
         ++result.rejected_steps;
-        m.restore_rotations();
+        m.swap_saved_rotations();
         next = positions_and_energy();
         anderson.restart();
       }
