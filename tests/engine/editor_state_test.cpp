@@ -594,5 +594,17 @@ TEST_F(EditorState, ResetAndClearKeys) {
   EXPECT_FALSE(handles().empty());
 }
 
+TEST(DenseMeshHint, OffersSmoothRotationsFromTheDenseSizeOnUnlessTheyAreOn) {
+  arap::SolverOptions o;
+  for (arap::Energy e : {arap::Energy::spokes, arap::Energy::spokes_and_rims}) {
+    o.energy = e;
+    EXPECT_TRUE(suggests_smooth_rotations(dense_mesh_vertices, o)) << arap::to_string(e);
+    EXPECT_TRUE(suggests_smooth_rotations(416'002, o)) << arap::to_string(e);
+    EXPECT_FALSE(suggests_smooth_rotations(dense_mesh_vertices - 1, o)) << arap::to_string(e);
+  }
+  o.energy = arap::Energy::smooth_rotations;
+  EXPECT_FALSE(suggests_smooth_rotations(416'002, o)) << "already on";
+}
+
 }  // namespace
 }  // namespace engine

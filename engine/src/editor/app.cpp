@@ -472,6 +472,16 @@ void App::panel() {
   ImGui::Text("solver: %s", ed.solver_busy() ? ed.solver_phase() : "idle");
   if (loading_.valid()) ImGui::Text("loading %s ... %c", loading_name_.c_str(), "|/-\\"[(frame_ / 8) % 4]);
   if (!ed.solver_error().empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "solver: %s", ed.solver_error().c_str());
+  if (suggests_smooth_rotations(ed.mesh().vertex_count(), ed.solver_options())) {
+    ImGui::TextColored(ImVec4(1, 0.8f, 0.4f, 1), "a dense mesh: plain ARAP folds at its triangles' scale and settles slowly");
+    if (ImGui::Button("use smooth rotations")) {
+      arap::SolverOptions o = ed.solver_options();
+      o.energy = arap::Energy::smooth_rotations;
+      ed.set_solver_options(o);
+    }
+    ImGui::SameLine();
+    ImGui::TextDisabled("(a few iterations; Solver > energy)");
+  }
 
   if (ImGui::CollapsingHeader("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
     int tool = static_cast<int>(ed.tool());

@@ -41,6 +41,14 @@ struct EditSession {
   arap::SolverOptions options;
 };
 
+// Plain ARAP's minimum on a dense mesh folds at the triangles' scale, and reaching it takes hundreds of
+// iterations (a drag on the 416k armadillo settles in 20 s); smooth rotations do not fold and settle in a
+// few (2.7 s there; docs/PERFORMANCE.md, sessions 21 and 23). The panel offers them from this size on.
+inline constexpr int dense_mesh_vertices = 100'000;
+inline bool suggests_smooth_rotations(int vertex_count, const arap::SolverOptions& o) {
+  return vertex_count >= dense_mesh_vertices && o.energy != arap::Energy::smooth_rotations;
+}
+
 class Editor {
  public:
   Editor(arap::Mesh mesh, PickFunction pick);
