@@ -1,7 +1,7 @@
 // libFuzzer target for one mesh reader (ARAP_FUZZ_FORMAT: obj, off, ply or stl). Any input either parses
 // into a mesh whose indices are in range and whose coordinates are finite, or throws arap::Error; then the
 // statistics of `arap info` run on it, and for a small mesh the solver builds and solves a few iterations
-// (which may refuse it with arap::Error, never crash). Anything else is a bug the fuzzer reports.
+// with one of the methods and energies (which may refuse it with arap::Error, never crash). Anything else is a bug the fuzzer reports.
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -36,6 +36,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     arap::SolverOptions o;
     o.max_iterations = 4;
     o.acceleration = arap::accelerations[size % std::size(arap::accelerations)];  // none, anderson, newton, two-level, hybrid, lbfgs
+    // Each method with each energy (six methods, three energies): smooth rotations add the rotation field's
+    // factor and its step, which degenerate cells reach as much as the global step does.
+    o.energy = arap::energies[size / std::size(arap::accelerations) % std::size(arap::energies)];
     arap::Solver solver(m, o);
     const int last = m.vertex_count() - 1;
     solver.set_constraints({0}, {last});
