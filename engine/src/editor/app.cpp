@@ -50,6 +50,7 @@ struct Session {
   std::unique_ptr<MeshRenderer> renderer;
   std::unique_ptr<Editor> editor;
   std::array<std::uint64_t, frames_in_flight> positions_version{};  // per frame slot: what it holds, + 1
+  bool plain_arap_kept = false;  // the dense-mesh hint answered "keep plain ARAP" for this mesh
 };
 
 // A small file browser: the current folder, its subfolders, and the files with a mesh extension.
@@ -472,7 +473,7 @@ void App::panel() {
   ImGui::Text("solver: %s", ed.solver_busy() ? ed.solver_phase() : "idle");
   if (loading_.valid()) ImGui::Text("loading %s ... %c", loading_name_.c_str(), "|/-\\"[(frame_ / 8) % 4]);
   if (!ed.solver_error().empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "solver: %s", ed.solver_error().c_str());
-  if (suggests_smooth_rotations(ed.mesh().vertex_count(), ed.solver_options())) {
+  if (!session_.plain_arap_kept && suggests_smooth_rotations(ed.mesh().vertex_count(), ed.solver_options())) {
     ImGui::TextColored(ImVec4(1, 0.8f, 0.4f, 1), "a dense mesh: plain ARAP folds at its triangles' scale and settles slowly");
     if (ImGui::Button("use smooth rotations")) {
       arap::SolverOptions o = ed.solver_options();
@@ -480,7 +481,9 @@ void App::panel() {
       ed.set_solver_options(o);
     }
     ImGui::SameLine();
-    ImGui::TextDisabled("(a few iterations; Solver > energy)");
+    if (ImGui::Button("keep plain ARAP")) session_.plain_arap_kept = true;
+    ImGui::SameLine();
+    ImGui::TextDisabled("(Solver > energy)");
   }
 
   if (ImGui::CollapsingHeader("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
