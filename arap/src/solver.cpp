@@ -289,11 +289,12 @@ struct Solver::Impl {
   }
 
   // The rotation field's step, then one Gauss-Seidel sweep over the colours: returns E(p, R) with the new
-  // rotations. The step is kept if the sweep after it ends lower than E(p, R) before it, else the sweep
-  // runs again from the rotations before it: one energy pass fewer than checking the step on its own,
-  // and no step was ever dropped in the cases measured (docs/PERFORMANCE.md, session 21).
-  double smooth_local_step(const Vec4* p) {
-    smooth_covariances(p);
+  // rotations (from the covariances as they are, where the caller says they are p's already). The step
+  // is kept if the sweep after it ends lower than E(p, R) before it, else the sweep runs again from the
+  // rotations before it: one energy pass fewer than checking the step on its own, and no step was ever
+  // dropped in the cases measured (docs/PERFORMANCE.md, session 21).
+  double smooth_local_step(const Vec4* p, bool covariances_at_p = false) {
+    if (!covariances_at_p) smooth_covariances(p);
     const double before = field_step();
     sweep();
     double e = smooth_energy();
@@ -1342,7 +1343,8 @@ SolveResult Solver::solve(const Progress& progress) {
       }
       t = Clock::now();
       m.gather_rotations(x);
-      m.local_step(m.current.data(), false);  // G(R_k) at x_k = global(R_k)
+      // G(R_k) at x_k = global(R_k), whose covariances the last energy pass left (the pose has not moved since)
+      m.smooth_local_step(m.current.data(), true);
       result.timings.local_ms += ms_since(t);
       t = Clock::now();
       m.gather_rotations(g);
