@@ -1,7 +1,8 @@
 // libFuzzer target for one mesh reader (ARAP_FUZZ_FORMAT: obj, off, ply or stl). Any input either parses
 // into a mesh whose indices are in range and whose coordinates are finite, or throws arap::Error; then the
 // statistics of `arap info` run on it, and for a small mesh the solver builds and solves a few iterations
-// with one of the methods and energies (which may refuse it with arap::Error, never crash). Anything else is a bug the fuzzer reports.
+// with one of the methods and energies (which may refuse it with arap::Error, never crash). Anything else
+// is a bug the fuzzer reports.
 #include <cstdint>
 #include <cstdlib>
 #include <string>
