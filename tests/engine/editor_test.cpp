@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <thread>
+#include <tuple>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -18,6 +19,7 @@
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
+#include "engine/editor/editor.h"
 #include "engine/editor/frame_pacing.h"
 #include "engine/editor/recovery.h"
 #include "pinhole.h"
@@ -226,6 +228,30 @@ TEST(Editor, AWindowPacesItsFramesWhileTheSolverSettles) {
   const arap::Mesh after = arap::load_mesh(dir + "/after.obj").mesh;
   arap::Solver solver(m);
   EXPECT_GT(solver.energy_of(after.positions), 0.0);
+}
+
+TEST(Editor, ADenseMeshOffersSmoothRotationsAndThePanelsButtonsTakeTheAnswer) {
+  // A grid of 317 x 317 vertices, past dense_mesh_vertices. A script's press clicks the panel's button of that
+  // label; pressing one the panel does not show fails the script (exit 1), naming it.
+  const arap::Mesh grid = arap::make_grid(316);
+  ASSERT_GE(grid.vertex_count(), dense_mesh_vertices);
+  const std::string dense = (arap::test::scratch_dir() / "dense-grid.off").string();
+  arap::save_mesh(dense, grid);
+  const Events use = {{"type", "press"}, {"label", "use smooth rotations"}};
+  const Events keep = {{"type", "press"}, {"label", "keep plain ARAP"}};
+  const Events wait = {{"type", "wait_solver"}}, quit = {{"type", "quit"}};
+  ASSERT_EQ(run_editor({use, wait, quit}, "dense-use", dense), 0);
+  EXPECT_NE(editor_output("dense-use").find("energy smooth-rotations"), std::string::npos) << "the solver switched";
+  ASSERT_EQ(run_editor({keep, wait, quit}, "dense-keep", dense), 0);
+  EXPECT_NE(editor_output("dense-keep").find("energy spokes-and-rims"), std::string::npos) << "plain ARAP kept";
+  for (const auto& [name, mesh, events] :
+       {std::tuple<std::string, std::string, std::vector<Events>>{"dense-kept-then-use", dense, {keep, wait, use, quit}},
+        {"dense-used-then-use", dense, {use, wait, use, quit}},
+        {"small-use", "cactus.obj", {use, quit}}}) {
+    SCOPED_TRACE(name);
+    EXPECT_EQ(run_editor(events, name, mesh), 1) << "the offer is not on the panel";
+    EXPECT_NE(editor_output(name).find("no button 'use smooth rotations'"), std::string::npos);
+  }
 }
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {

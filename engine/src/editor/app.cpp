@@ -173,6 +173,9 @@ class App {
   void panel();
   void rigidity_legend(Editor& ed);
   bool run_script();  // false when the script asked to quit
+  // ImGui::Button, which a script's press of the same label clicks as well (in the frame drawn after it).
+  bool button(const char* label);
+  std::string press_;  // a script's press that no button has taken yet
   void screenshot_now(const std::string& path);
 
   // Declared in the order of their dependencies: destroyed in reverse, ImGui first and the window last.
@@ -400,7 +403,7 @@ void App::profiler_panel() {
   plot("frame (CPU)", cpu_ms);
   plot("GPU passes", gpu_ms);
   plot("solver latency", latency);
-  if (ImGui::Button("record trace (the last 10 s)")) {
+  if (button("record trace (the last 10 s)")) {
     const std::string path = path_[0] != 0 && std::string(path_).ends_with(".json") ? std::string(path_) : "arap-trace.json";
     try {
       live_.write_trace(path);
@@ -419,7 +422,7 @@ void App::recovery_prompt() {
   const Recovery& r = *offered_;
   ImGui::Text("arap did not close normally while editing %s", r.mesh.empty() ? "the bundled cactus" : r.mesh.c_str());
   ImGui::Text("(saved %s). Restore its constraints, pose and solver settings?", r.saved.c_str());
-  if (ImGui::Button("restore")) {
+  if (button("restore")) {
     const Recovery taken = std::move(*offered_);
     offered_.reset();
     if (taken.mesh != (session_.path.empty() ? std::string() : fs::absolute(session_.path).string())) open(taken.mesh);
@@ -431,11 +434,18 @@ void App::recovery_prompt() {
     }
   }
   ImGui::SameLine();
-  if (ImGui::Button("discard")) {
+  if (button("discard")) {
     remove_recovery(options_.recovery);
     offered_.reset();
   }
   ImGui::End();
+}
+
+bool App::button(const char* label) {
+  const bool clicked = ImGui::Button(label);
+  if (press_.empty() || press_ != label) return clicked;
+  press_.clear();
+  return true;
 }
 
 void App::panel() {
@@ -475,13 +485,13 @@ void App::panel() {
   if (!ed.solver_error().empty()) ImGui::TextColored(ImVec4(1, 0.3f, 0.3f, 1), "solver: %s", ed.solver_error().c_str());
   if (!session_.plain_arap_kept && suggests_smooth_rotations(ed.mesh().vertex_count(), ed.solver_options())) {
     ImGui::TextColored(ImVec4(1, 0.8f, 0.4f, 1), "a dense mesh: plain ARAP folds at its triangles' scale and settles slowly");
-    if (ImGui::Button("use smooth rotations")) {
+    if (button("use smooth rotations")) {
       arap::SolverOptions o = ed.solver_options();
       o.energy = arap::Energy::smooth_rotations;
       ed.set_solver_options(o);
     }
     ImGui::SameLine();
-    if (ImGui::Button("keep plain ARAP")) session_.plain_arap_kept = true;
+    if (button("keep plain ARAP")) session_.plain_arap_kept = true;
     ImGui::SameLine();
     ImGui::TextDisabled("(Solver > energy)");
   }
@@ -502,14 +512,14 @@ void App::panel() {
     ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
-    if (ImGui::Button("new group (N)")) ed.new_handle_group();
-    if (ImGui::Button("undo")) ed.undo();
+    if (button("new group (N)")) ed.new_handle_group();
+    if (button("undo")) ed.undo();
     ImGui::SameLine();
-    if (ImGui::Button("redo")) ed.redo();
+    if (button("redo")) ed.redo();
     ImGui::SameLine();
-    if (ImGui::Button("reset pose")) ed.reset_pose();
+    if (button("reset pose")) ed.reset_pose();
     ImGui::SameLine();
-    if (ImGui::Button("clear")) ed.clear_constraints();
+    if (button("clear")) ed.clear_constraints();
     ImGui::Checkbox("wireframe (W)", &ed.wireframe);
     ImGui::SameLine();
     bool heat = ed.rigidity_map();
@@ -566,9 +576,9 @@ void App::panel() {
       browser_.typed.clear();
     }
     ImGui::InputText("path", path_, sizeof path_);
-    if (ImGui::Button("open mesh")) pending_open_ = path_;
+    if (button("open mesh")) pending_open_ = path_;
     ImGui::SameLine();
-    if (ImGui::Button("export pose")) {
+    if (button("export pose")) {
       try {
         ed.export_pose(path_);
         message_ = fmt::format("wrote {}", path_);
@@ -576,7 +586,7 @@ void App::panel() {
         error_ = e.what();
       }
     }
-    if (ImGui::Button("save constraints")) {
+    if (button("save constraints")) {
       try {
         arap::save_constraints(path_, ed.constraints());
         message_ = fmt::format("wrote {}", path_);
@@ -585,9 +595,9 @@ void App::panel() {
       }
     }
     ImGui::SameLine();
-    if (ImGui::Button("load constraints")) load_constraints_file(path_);
+    if (button("load constraints")) load_constraints_file(path_);
     ImGui::SameLine();
-    if (ImGui::Button("screenshot")) screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
+    if (button("screenshot")) screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
   }
   if (ImGui::CollapsingHeader("Bindings")) {
     ImGui::TextWrapped(
@@ -649,6 +659,9 @@ bool App::run_script() {
       case EventType::load_constraints:
         if (!load_constraints_file(e.path)) std::cerr << "arap: error: " << error_ << '\n';
         break;
+      case EventType::press:
+        press_ = e.label;
+        return true;  // the next events follow once this frame's panel has taken it
       case EventType::quit: return false;
     }
   }
@@ -886,6 +899,9 @@ void App::loop() {
     panel();
     if (show_profiler_) profiler_panel();
     ImGui::Render();
+    if (!press_.empty())  // (after Render, which closes ImGui's frame)
+      throw std::runtime_error(fmt::format("script: the panel shows no button '{}' (a collapsed section's are hidden)",
+                                           std::exchange(press_, {})));
     ed.ui_wants_mouse = ImGui::GetIO().WantCaptureMouse && script_.empty();
     ed.ui_wants_keyboard = ImGui::GetIO().WantCaptureKeyboard && script_.empty();
     sample.cpu_ms[2] = since(t);
@@ -988,8 +1004,8 @@ int App::teardown() {
                              session_.editor->solver_iterations_per_second());
     if (!session_.editor->solver_error().empty()) std::cerr << who << ": solver: " << session_.editor->solver_error() << '\n';
     if (const PublishedPose* p = session_.editor->last_pose())
-      std::cerr << fmt::format("{}: last pose: request {}, {} iterations, {}\n", who, p->request_id, p->iterations,
-                               to_string(p->stop));
+      std::cerr << fmt::format("{}: last pose: request {}, {} iterations, {}, energy {}\n", who, p->request_id, p->iterations,
+                               to_string(p->stop), arap::to_string(session_.editor->solver_options().energy));
     std::vector<double> settle = session_.editor->settle_history();
     if (!settle.empty()) {
       const double last = settle.back();

@@ -44,6 +44,7 @@ const char* to_string(EventType t) {
     case EventType::save_constraints: return "save_constraints";
     case EventType::load_constraints: return "load_constraints";
     case EventType::open: return "open";
+    case EventType::press: return "press";
     case EventType::quit: return "quit";
   }
   return "?";
@@ -128,6 +129,9 @@ std::vector<ScriptEvent> parse_script(const std::string& text, const std::string
     } else if (takes_path(ev.type)) {
       ev.path = text("path");
       if (ev.path.empty()) throw std::runtime_error(fmt::format("{}: 'path' is empty", where));
+    } else if (ev.type == EventType::press) {
+      ev.label = text("label");
+      if (ev.label.empty()) throw std::runtime_error(fmt::format("{}: 'label' is empty", where));
     }
     events.push_back(ev);
   }

@@ -6,8 +6,11 @@
 //               {"type": "wait_solver"}, {"type": "wait_settled"},
 //               {"type": "screenshot", "path": P}, {"type": "export", "path": P},
 //               {"type": "save_constraints", "path": P}, {"type": "quit"},
-//               {"type": "open", "path": P}, {"type": "load_constraints", "path": P}]}
+//               {"type": "open", "path": P}, {"type": "load_constraints", "path": P},
+//               {"type": "press", "label": L}]}
 // An event with "frame" waits for that frame; one without follows the previous event in the same frame.
+// press clicks the panel's button labelled L in the next frame drawn (the next events wait for it); a
+// script that presses a button the panel does not show there fails.
 // wait_solver blocks the frame loop until the solver is idle (exact, for tests); wait_settled holds the
 // script while the frames go on being drawn, as a user's would be (up to 600 s either way).
 #include <string>
@@ -30,13 +33,14 @@ enum class EventType {
   save_constraints,
   load_constraints,
   open,
+  press,
   quit,
 };
 inline constexpr EventType event_types[] = {
     EventType::mouse_move,  EventType::mouse_down,       EventType::mouse_up,         EventType::key,
     EventType::scroll,      EventType::wait_solver,      EventType::wait_settled,     EventType::screenshot,
     EventType::export_pose, EventType::save_constraints, EventType::load_constraints, EventType::open,
-    EventType::quit};
+    EventType::press,       EventType::quit};
 // The name a script uses ("export" for export_pose).
 const char* to_string(EventType t);
 // Events that carry a "path".
@@ -50,6 +54,7 @@ struct ScriptEvent {
   Mods mods;
   int key = 0;  // a GLFW key code
   std::string path;
+  std::string label;  // press: the button's label
 };
 
 // Throws std::runtime_error naming the file and the event for anything malformed.
