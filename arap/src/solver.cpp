@@ -227,22 +227,13 @@ struct Solver::Impl {
         for (int lane = 0; lane < count; ++lane) {
           const std::size_t v = first + static_cast<std::size_t>(lane);
           for (int e = 0; e < 9; ++e) batch.s[e][lane] = in[9 * static_cast<Eigen::Index>(v) + e];
-          const Eigen::Quaterniond& w = warm[v];
-          const double start[4] = {w.w(), w.x(), w.y(), w.z()};
-          for (int e = 0; e < 4; ++e) batch.q[e][lane] = batch.p[e][lane] = start[e];
+          start_lane(batch, lane, warm[v]);
         }
         fit_rotations(batch, count);
         for (int lane = 0; lane < count; ++lane) {
           const std::size_t v = first + static_cast<std::size_t>(lane);
-          Eigen::Matrix3d fitted;
           saved_warm[v] = warm[v];
-          if (batch.accepted[lane] != 0.0) {
-            for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
-            saved_warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
-          } else {
-            fitted = fit_rotation(covariance(batch, lane), saved_warm[v]);
-          }
-          for (int e = 0; e < 9; ++e) saved_r[v].c[e] = fitted(e % 3, e / 3);
+          store_lane(batch, lane, saved_r[v], saved_warm[v]);
         }
       }
     });
@@ -346,21 +337,12 @@ struct Solver::Impl {
             for (int q = ring_start[v]; q < ring_start[v + 1]; ++q)
               s += (bend * ring[static_cast<std::size_t>(q)].w) * rotation_of(ring[static_cast<std::size_t>(q)].vertex).transpose();
             for (int e = 0; e < 9; ++e) batch.s[e][lane] = s(e / 3, e % 3);
-            const Eigen::Quaterniond& w = warm[static_cast<std::size_t>(v)];
-            const double start[4] = {w.w(), w.x(), w.y(), w.z()};
-            for (int e = 0; e < 4; ++e) batch.q[e][lane] = batch.p[e][lane] = start[e];  // no drift to extrapolate
+            start_lane(batch, lane, warm[static_cast<std::size_t>(v)]);
           }
           fit_rotations(batch, count);
           for (int lane = 0; lane < count; ++lane) {
             const auto v = static_cast<std::size_t>(by_colour[first + static_cast<std::size_t>(lane)]);
-            Eigen::Matrix3d fitted;
-            if (batch.accepted[lane] != 0.0) {
-              for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
-              warm[v] = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
-            } else {
-              fitted = fit_rotation(covariance(batch, lane), warm[v]);  // the scalar fit, which falls back to the SVD
-            }
-            for (int e = 0; e < 9; ++e) r[v].c[e] = fitted(e % 3, e / 3);
+            store_lane(batch, lane, r[v], warm[v]);
           }
         }
       });
@@ -538,6 +520,24 @@ struct Solver::Impl {
     Eigen::Matrix3d s;
     for (int k = 0; k < 9; ++k) s(k / 3, k % 3) = batch.s[k][lane];
     return s;
+  }
+
+  // A lane's start for the smooth energy's fits: the warm start itself (no drift to extrapolate).
+  static void start_lane(RotationBatch& batch, int lane, const Eigen::Quaterniond& w) {
+    const double start[4] = {w.w(), w.x(), w.y(), w.z()};
+    for (int e = 0; e < 4; ++e) batch.q[e][lane] = batch.p[e][lane] = start[e];
+  }
+  // A fitted lane into `out` and its warm start `w`, which holds the lane's start on entry: where the batch did
+  // not accept the lane, the scalar fit (which falls back to the SVD) starts from it.
+  static void store_lane(const RotationBatch& batch, int lane, Rotation& out, Eigen::Quaterniond& w) {
+    Eigen::Matrix3d fitted;
+    if (batch.accepted[lane] != 0.0) {
+      for (int e = 0; e < 9; ++e) fitted(e / 3, e % 3) = batch.r[e][lane];
+      w = Eigen::Quaterniond(batch.q[0][lane], batch.q[1][lane], batch.q[2][lane], batch.q[3][lane]);
+    } else {
+      fitted = fit_rotation(covariance(batch, lane), w);
+    }
+    for (int e = 0; e < 9; ++e) out.c[e] = fitted(e % 3, e / 3);
   }
 
   // For a lane the batch did not accept: the scalar fit from the same warm start (which falls back to the
