@@ -443,7 +443,7 @@ void App::recovery_prompt() {
 
 bool App::button(const char* label) {
   const bool clicked = ImGui::Button(label);
-  if (press_.empty() || press_ != label) return clicked;
+  if (press_ != label) return clicked;  // (no press pending is an empty press_, and no label is empty)
   press_.clear();
   return true;
 }
