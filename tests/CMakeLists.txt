@@ -48,12 +48,17 @@ arap_test(arap_raster_tests engine/raster_test.cpp)
 target_link_libraries(arap_raster_tests PRIVATE arap_engine ${STB_LIBRARY})
 target_include_directories(arap_raster_tests PRIVATE /usr/include/stb)
 
-# The window test needs a display: CTest runs it under Xvfb.
+# The tests that need a display: each runs on an X server of its own (xvfb-run -a retries the next display
+# when two start at once), so CTest runs them side by side, each with its own timeout and name in the report.
 find_program(XVFB_RUN xvfb-run REQUIRED)
+function(arap_display_tests target prefix timeout)
+  set_target_properties(${target} PROPERTIES CROSSCOMPILING_EMULATOR "${XVFB_RUN};-a;-s;-screen 0 1280x1024x24 -noreset")
+  gtest_discover_tests(${target} TEST_PREFIX ${prefix} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT ${timeout})
+endfunction()
 add_executable(arap_window_tests engine/window_test.cpp)
 target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
-add_test(NAME engine.window COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:arap_window_tests>)
-set_tests_properties(engine.window PROPERTIES ENVIRONMENT "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json" TIMEOUT 120)
+arap_display_tests(arap_window_tests engine.window. 120)
 
 # The editor's gestures, with a CPU pick and no window; its frame pacing.
 arap_test(arap_editor_state_tests engine/editor_state_test.cpp engine/frame_pacing_test.cpp engine/heat_map_test.cpp
@@ -88,11 +93,7 @@ target_link_libraries(arap_editor_tests PRIVATE arap_engine GTest::gtest_main ${
 target_include_directories(arap_editor_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} /usr/include/stb)
 target_compile_definitions(arap_editor_tests PRIVATE ARAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" ARAP_EXECUTABLE="$<TARGET_FILE:arap>")
 add_dependencies(arap_editor_tests arap)
-add_test(NAME engine.editor COMMAND ${XVFB_RUN} -a -s "-screen 0 1280x1024x24 -noreset" $<TARGET_FILE:arap_editor_tests>)
-# ARAP_RECOVERY: the editors these tests start autosave into the build folder, not the user's state folder.
-set_tests_properties(engine.editor PROPERTIES ENVIRONMENT
-                     "VK_DRIVER_FILES=/usr/share/vulkan/icd.d/lvp_icd.x86_64.json;ARAP_RECOVERY=${CMAKE_CURRENT_BINARY_DIR}/editor-tests-recovery.json"
-                     TIMEOUT 300)
+arap_display_tests(arap_editor_tests engine.editor. 300)
 
 # tools/mutations.txt names code by its text: an edit that changes a mutated line must update the mutation.
 add_test(NAME tools.mutations_apply COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <thread>
 #include <tuple>
 
@@ -29,6 +31,10 @@ namespace engine {
 namespace {
 
 constexpr int width = 800, height = 600;
+
+// The editors these tests start autosave into this process's scratch folder, not the user's state folder
+// (and not into one file that the tests CTest runs side by side would share).
+const bool recovery_in_scratch = ::setenv("ARAP_RECOVERY", (arap::test::scratch_dir() / "recovery.json").c_str(), 1) == 0;
 
 // The pixel where vertex v of the rest mesh appears with the editor's opening camera (the documented
 // default camera, in the tests' own model).
@@ -169,11 +175,14 @@ INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
                                            DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "hardware"}),
                          [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + "_" + info.param.raster; });
 
-// The frames drawn, from the exit summary ("arap edit: N frames on ...").
+// The frames drawn, from the exit summary ("arap edit: N frames (and K paced while settling or idle) on
+// ..."): N + K, since whether a frame after the input is paced depends on the machine's load.
 int frames_drawn(const std::string& output) {
-  const std::string key = "arap edit: ";
-  const auto at = output.find(key);
-  return at == std::string::npos ? -1 : std::atoi(output.c_str() + at + key.size());
+  const auto at = output.find("arap edit: ");
+  int frames = 0, paced = 0;
+  if (at == std::string::npos || std::sscanf(output.c_str() + at, "arap edit: %d frames (and %d paced", &frames, &paced) < 1)
+    return -1;
+  return frames + paced;
 }
 
 TEST(Editor, WaitSettledDrawsOnUntilTheSolverSettles) {
@@ -215,8 +224,12 @@ TEST(Editor, AWindowPacesItsFramesWhileTheSolverSettles) {
   events[std::find(events.rbegin(), events.rend(), Events{{"type", "wait_solver"}}).base() - events.begin() - 1] = {
       {"type", "wait_settled"}};
   events.push_back({{"type", "quit"}});
+  // Under the sanitizers (tools/sanitize) an iteration costs some five (ASan) or fifty (TSan) times more:
+  // the cap shrinks to match.
+  const char* sanitized = std::getenv("ARAP_SANITIZED");
+  const std::string cap = sanitized == nullptr ? "6000" : std::string(sanitized) == "thread" ? "300" : "2000";
   const auto start = std::chrono::steady_clock::now();
-  ASSERT_EQ(run_editor(events, "paced", "cactus.obj", "--tolerance 0 --iterations 6000"), 0);
+  ASSERT_EQ(run_editor(events, "paced", "cactus.obj", "--tolerance 0 --iterations " + cap), 0);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string out = editor_output("paced");
   const auto at = out.find(" paced while settling");
