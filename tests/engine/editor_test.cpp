@@ -175,6 +175,15 @@ INSTANTIATE_TEST_SUITE_P(Meshes, PaintAndDrag,
                                            DragCase{"bar.obj", {0.1, 0.2, 3.8, 3.9}, "hardware"}),
                          [](const auto& info) { return std::string(info.param.mesh).substr(0, 3) + "_" + info.param.raster; });
 
+// `arap edit`'s options for solves held to a cap of iterations (--tolerance 0) that takes the release build
+// about a second per 10,000; under the sanitizers (tools/sanitize) an iteration costs some three (ASan) or
+// twenty (TSan) times more, and the cap shrinks to match.
+std::string held_solves(int iterations) {
+  const char* sanitized = std::getenv("ARAP_SANITIZED");
+  const int slowdown = sanitized == nullptr ? 1 : std::string(sanitized) == "thread" ? 20 : 3;
+  return "--tolerance 0 --iterations " + std::to_string(iterations / slowdown);
+}
+
 // The frames drawn, from the exit summary ("arap edit: N frames (and K paced while settling or idle) on
 // ..."): N + K, since whether a frame after the input is paced depends on the machine's load.
 int frames_drawn(const std::string& output) {
@@ -188,7 +197,8 @@ int frames_drawn(const std::string& output) {
 TEST(Editor, WaitSettledDrawsOnUntilTheSolverSettles) {
   // The same paint and drag twice: wait_solver blocks the frame loop until the solver is idle, wait_settled
   // holds only the script. Both exports are the settled pose; only the second run draws frames meanwhile
-  // (each of its two waits starts with a request in flight, so at least one frame each).
+  // (each of its two waits starts with a request in flight that takes several frames, so at least one frame
+  // each: a solve that converges at once can end before the wait first looks, on a loaded machine).
   const auto mesh_path = arap::test::source_dir() / "assets/cactus.obj";
   const arap::Mesh m = arap::load_mesh(mesh_path).mesh;
   std::vector<int> frames;
@@ -201,7 +211,7 @@ TEST(Editor, WaitSettledDrawsOnUntilTheSolverSettles) {
     for (Events& e : events)
       if (e["type"] == "wait_solver") e["type"] = wait;
     events.push_back({{"type", "quit"}});
-    ASSERT_EQ(run_editor(events, std::string("waits-") + wait), 0);
+    ASSERT_EQ(run_editor(events, std::string("waits-") + wait, "cactus.obj", held_solves(3000)), 0);
     frames.push_back(frames_drawn(editor_output(std::string("waits-") + wait)));
     arap::Solver solver(m);
     energies.push_back(solver.energy_of(arap::load_mesh(dir + "/after.obj").mesh.positions));
@@ -224,12 +234,8 @@ TEST(Editor, AWindowPacesItsFramesWhileTheSolverSettles) {
   events[std::find(events.rbegin(), events.rend(), Events{{"type", "wait_solver"}}).base() - events.begin() - 1] = {
       {"type", "wait_settled"}};
   events.push_back({{"type", "quit"}});
-  // Under the sanitizers (tools/sanitize) an iteration costs some five (ASan) or fifty (TSan) times more:
-  // the cap shrinks to match.
-  const char* sanitized = std::getenv("ARAP_SANITIZED");
-  const std::string cap = sanitized == nullptr ? "6000" : std::string(sanitized) == "thread" ? "300" : "2000";
   const auto start = std::chrono::steady_clock::now();
-  ASSERT_EQ(run_editor(events, "paced", "cactus.obj", "--tolerance 0 --iterations " + cap), 0);
+  ASSERT_EQ(run_editor(events, "paced", "cactus.obj", held_solves(6000)), 0);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::string out = editor_output("paced");
   const auto at = out.find(" paced while settling");
