@@ -13,6 +13,7 @@ option(ARAP_WERROR "Treat warnings as errors" OFF)
 # tools/fuzz: only the core library and the libFuzzer targets, instrumented for coverage, ASan and UBSan.
 option(ARAP_FUZZ "Build the libFuzzer targets (clang) instead of the project" OFF)
 set(ARAP_SANITIZE "" CACHE STRING "Sanitizers to build with: 'address,undefined' or 'thread'")
+set(ARAP_NO_SANITIZE "" CACHE STRING "Checks of ARAP_SANITIZE to leave out, for -fno-sanitize= (tools/sanitize)")
 
 add_compile_options(-Wall -Wextra)
 if(ARAP_WERROR)
@@ -30,6 +31,10 @@ if(ARAP_SANITIZE)
   # which is what the reports need and compiles faster).
   add_compile_options(-fsanitize=${ARAP_SANITIZE} -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${ARAP_SANITIZE})
+  if(ARAP_NO_SANITIZE)
+    add_compile_options(-fno-sanitize=${ARAP_NO_SANITIZE})
+    add_link_options(-fno-sanitize=${ARAP_NO_SANITIZE})
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
