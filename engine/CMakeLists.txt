@@ -21,6 +21,7 @@ add_library(arap_engine
   src/render/camera.cpp
   src/render/heat_map.cpp
   src/render/mesh_renderer.cpp
+  src/render/normal_fans.cpp
   src/render/target.cpp
   src/render/offscreen.cpp
   src/render/swapchain.cpp

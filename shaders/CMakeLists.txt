@@ -2,7 +2,7 @@
 # (build/shaders/NAME.spv.h, array NAME_spv), so a binary runs from any folder. A shader error fails the build.
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
-set(ARAP_SHADERS faces.comp normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp project.comp raster.comp raster_large.comp
+set(ARAP_SHADERS normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp project.comp raster.comp raster_large.comp
                  tiles.comp shade.comp)
 set(ARAP_SHADER_HEADERS)
 foreach(shader ${ARAP_SHADERS})

@@ -26,13 +26,11 @@ using uint = std::uint32_t;
 // llvmpipe turns a storage-buffer access into a loop over the SIMD lanes with a branch per lane and
 // component, and a texel fetch into one vector gather (docs/PERFORMANCE.md: about half the time).
 #define NORMALS_BINDING_POSITIONS 0
-#define NORMALS_BINDING_TRIANGLES 1
-#define NORMALS_BINDING_OFFSETS 2
-#define NORMALS_BINDING_INCIDENT 3
-#define NORMALS_BINDING_NORMALS 4
-#define NORMALS_BINDING_FACES 5       // written by faces.comp
-#define NORMALS_BINDING_FACES_READ 6  // the same buffer, read by normals.comp
-#define NORMALS_BINDINGS 7
+#define NORMALS_BINDING_OFFSETS 1
+#define NORMALS_BINDING_FANS 2
+#define NORMALS_BINDING_NORMALS 3
+#define NORMALS_BINDINGS 4
+#define NORMALS_FAN_START 0x80000000u  // engine::fan_start (normal_fans.h)
 #define PICK_BINDING_POSITIONS 0
 #define PICK_BINDING_TRIANGLES 1
 #define PICK_BINDING_NEAREST 2
@@ -141,7 +139,7 @@ struct DispatchArgs {
 };
 
 struct NormalsConstants {
-  uint count;  // triangles (faces.comp) or vertices (normals.comp)
+  uint count;  // vertices
   uint pad0, pad1, pad2;
 };
 

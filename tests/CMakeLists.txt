@@ -60,9 +60,9 @@ add_executable(arap_window_tests engine/window_test.cpp)
 target_link_libraries(arap_window_tests PRIVATE arap_engine glfw GTest::gtest_main)
 arap_display_tests(arap_window_tests engine.window. 120)
 
-# The editor's gestures, with a CPU pick and no window; its frame pacing.
+# The editor's gestures, with a CPU pick and no window; its frame pacing; the normals' fans.
 arap_test(arap_editor_state_tests engine/editor_state_test.cpp engine/frame_pacing_test.cpp engine/heat_map_test.cpp
-          engine/profiler_test.cpp)
+          engine/normal_fans_test.cpp engine/profiler_test.cpp)
 target_link_libraries(arap_editor_state_tests PRIVATE arap_engine)
 
 arap_test(arap_worker_tests engine/worker_test.cpp)

@@ -219,9 +219,12 @@ TEST_F(Render, NothingBehindTheRayOriginIsHit) {
 }
 
 TEST_F(Render, ComputeNormalsMatchCpuNormals) {
-  // On the rest pose, and again after the positions change (a shear), in the same frame slot.
-  for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj"}) {
-    arap::Mesh m = asset(name);
+  // On the rest pose, and again after the positions change (a shear), in the same frame slot. The last
+  // mesh has every 7th triangle flipped, so that its corners' fans break into several runs (normal_fans.h).
+  arap::Mesh flipped = arap::make_icosphere(2);
+  for (int f = 0; f < flipped.triangle_count(); f += 7) std::swap(flipped.triangles(f, 1), flipped.triangles(f, 2));
+  for (const char* name : {"cactus.obj", "icosphere.obj", "bar.obj", "flipped"}) {
+    arap::Mesh m = std::string(name) == "flipped" ? flipped : asset(name);
     Scene& s = scene(m, 64, 64);
     const Box box = box_of(m);
     for (int pose = 0; pose < 2; ++pose) {

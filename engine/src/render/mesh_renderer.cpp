@@ -2,16 +2,17 @@
 
 #include <glm/gtc/matrix_inverse.hpp>
 #include <glm/gtc/packing.hpp>
+#include <algorithm>
 #include <array>
 #include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "engine/render/normal_fans.h"
 #include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
-#include "faces_comp.spv.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
 #include "normals_comp.spv.h"
@@ -32,7 +33,7 @@ namespace {
 // storage buffers for atomics, indirect arguments and the passes that run once a frame.
 constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, texels = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
                            image = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
-constexpr std::array<VkDescriptorType, NORMALS_BINDINGS> normals_types{texels, texels, texels, texels, image, image, texels};
+constexpr std::array<VkDescriptorType, NORMALS_BINDINGS> normals_types{texels, texels, texels, image};
 constexpr std::array<VkDescriptorType, PICK_BINDINGS> pick_types{storage, storage, storage};
 constexpr std::array<VkDescriptorType, RESOLVE_BINDINGS> resolve_types{storage, storage, storage, storage};
 constexpr std::array<VkDescriptorType, PROJECT_BINDINGS> project_types{texels, image, image};
@@ -92,7 +93,7 @@ void require_texel_formats(const vk::Context& ctx, std::size_t elements) {
                                std::to_string(format) + "), which the renderer needs");
   }
   if (elements > ctx.properties().limits.maxTexelBufferElements)
-    throw std::runtime_error("the mesh has " + std::to_string(elements) + " vertices or triangles, more than " +
+    throw std::runtime_error("the mesh needs texel buffers of " + std::to_string(elements) + " elements, more than " +
                              std::string(ctx.properties().deviceName) + "'s texel buffer limit of " +
                              std::to_string(ctx.properties().limits.maxTexelBufferElements));
 }
@@ -138,23 +139,18 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     : ctx_(ctx), vertex_count_(mesh.vertex_count()), triangle_count_(mesh.triangle_count()) {
   VkDevice device = ctx.device();
   const auto n = static_cast<std::size_t>(vertex_count_), m = static_cast<std::size_t>(triangle_count_);
-  require_texel_formats(ctx, 3 * m);
-  // Static data: triangles, and each vertex's incident triangles (CSR) for the normals gather.
-  std::vector<uint32_t> tris(3 * m), offsets(n + 1, 0), incident(3 * m);
+  // Static data: triangles, and each vertex's fans of neighbours (normal_fans.h) for the normals.
+  const NormalFans fans = normal_fans(mesh);
+  require_texel_formats(ctx, std::max({fans.entries.size(), n + 1, m}));
+  std::vector<uint32_t> tris(3 * m);
   for (std::size_t f = 0; f < m; ++f)
-    for (int k = 0; k < 3; ++k) {
+    for (int k = 0; k < 3; ++k)
       tris[3 * f + static_cast<std::size_t>(k)] = static_cast<uint32_t>(mesh.triangles(static_cast<Eigen::Index>(f), k));
-      ++offsets[tris[3 * f + static_cast<std::size_t>(k)] + 1];
-    }
-  for (std::size_t v = 0; v < n; ++v) offsets[v + 1] += offsets[v];
-  std::vector<uint32_t> fill(offsets.begin(), offsets.end() - 1);
-  for (std::size_t f = 0; f < m; ++f)
-    for (int k = 0; k < 3; ++k) incident[fill[tris[3 * f + static_cast<std::size_t>(k)]]++] = static_cast<uint32_t>(f);
   constexpr VkBufferUsageFlags read = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
   constexpr VkBufferUsageFlags read_write = read | VK_BUFFER_USAGE_STORAGE_TEXEL_BUFFER_BIT;
   triangles_ = vk::upload_buffer(ctx, tris.data(), tris.size() * 4, VK_BUFFER_USAGE_INDEX_BUFFER_BIT | read);
-  offsets_ = vk::upload_buffer(ctx, offsets.data(), offsets.size() * 4, read);
-  incident_ = vk::upload_buffer(ctx, incident.data(), incident.size() * 4, read);
+  offsets_ = vk::upload_buffer(ctx, fans.offsets.data(), fans.offsets.size() * 4, read);
+  fans_ = vk::upload_buffer(ctx, fans.entries.data(), fans.entries.size() * 4, read);
 
   normals_layout_ = vk::make_layout(device, normals_types, VK_SHADER_STAGE_COMPUTE_BIT);
   pick_layout_ = vk::make_layout(device, pick_types, VK_SHADER_STAGE_COMPUTE_BIT);
@@ -168,7 +164,6 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
                              {project_types, frames_in_flight},
                              {shade_types, frames_in_flight},
                              {raster_types, 1}});
-  faces_ = vk::Buffer(ctx, m * 16, read_write, false);
   screen_ = vk::Buffer(ctx, n * 16, read_write, false);
   clip_ = vk::Buffer(ctx, n * 16, read_write, false);
   large_ = vk::Buffer(ctx, 2 * m * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);  // at most two halves per triangle
@@ -178,7 +173,6 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   shade_dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
   raster_set_ = allocate_set(device, pool_, raster_layout_);
   const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
-                     faces_texels = view(views_, faces_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
                      screen_texels = view(views_, screen_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
                      clip_texels = view(views_, clip_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
 
@@ -204,12 +198,9 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
                {PROJECT_BINDING_CLIP, clip_.handle(), clip_texels}});
     write_set(device, fr.normals_set, normals_types,
               {{NORMALS_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
-               {NORMALS_BINDING_TRIANGLES, triangles_.handle(), triangle_texels},
                {NORMALS_BINDING_OFFSETS, offsets_.handle(), view(views_, offsets_.handle(), VK_FORMAT_R32_UINT)},
-               {NORMALS_BINDING_INCIDENT, incident_.handle(), view(views_, incident_.handle(), VK_FORMAT_R32_UINT)},
-               {NORMALS_BINDING_NORMALS, fr.normals.handle(), fr.normals_texels},
-               {NORMALS_BINDING_FACES, faces_.handle(), faces_texels},
-               {NORMALS_BINDING_FACES_READ, faces_.handle(), faces_texels}});
+               {NORMALS_BINDING_FANS, fans_.handle(), view(views_, fans_.handle(), VK_FORMAT_R32_UINT)},
+               {NORMALS_BINDING_NORMALS, fr.normals.handle(), fr.normals_texels}});
     write_set(device, fr.pick_set, pick_types,
               {{PICK_BINDING_POSITIONS, fr.positions.handle()},
                {PICK_BINDING_TRIANGLES, triangles_.handle()},
@@ -230,7 +221,6 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   pick_pipeline_layout_ = vk::make_pipeline_layout(device, pick_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
   resolve_pipeline_layout_ =
       vk::make_pipeline_layout(device, resolve_layout_, sizeof(gpu::PickConstants), VK_SHADER_STAGE_COMPUTE_BIT);
-  faces_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, faces_comp_spv, sizeof faces_comp_spv);
   normals_pipeline_ = vk::make_compute_pipeline(device, normals_pipeline_layout_, normals_comp_spv, sizeof normals_comp_spv);
   pick_pipeline_ = vk::make_compute_pipeline(device, pick_pipeline_layout_, pick_comp_spv, sizeof pick_comp_spv);
   resolve_pipeline_ =
@@ -341,7 +331,7 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
   fr.computed = compute;
   vkCmdResetQueryPool(cmd, queries_, q, QUERIES_PER_FRAME);
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_NORMALS_BEGIN);
-  // The previous frame's reads of the shared buffers (faces; the raster's, below) end before this frame
+  // The previous frame's reads of the shared buffers (the raster's, below) end before this frame
   // writes them.
   vk::memory_barrier(cmd,
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
@@ -349,12 +339,7 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
                       VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT});
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_layout_, 0, 1, &fr.normals_set, 0, nullptr);
-  gpu::NormalsConstants pc{static_cast<uint32_t>(triangle_count_), 0, 0, 0};
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, faces_pipeline_);
-  vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
-  if (normals) vkCmdDispatch(cmd, groups(triangle_count_, NORMALS_GROUP), 1, 1);
-  vk::memory_barrier(cmd, compute_write, {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT});
-  pc.count = static_cast<uint32_t>(vertex_count_);
+  const gpu::NormalsConstants pc{static_cast<uint32_t>(vertex_count_), 0, 0, 0};
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, normals_pipeline_);
   vkCmdPushConstants(cmd, normals_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   if (normals) vkCmdDispatch(cmd, groups(vertex_count_, NORMALS_GROUP), 1, 1);

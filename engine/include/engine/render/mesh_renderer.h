@@ -113,11 +113,11 @@ class MeshRenderer {
 
   const vk::Context& ctx_;
   int vertex_count_, triangle_count_;
-  vk::Buffer triangles_, offsets_, incident_;
+  vk::Buffer triangles_, offsets_, fans_;
   std::array<Frame, frames_in_flight> frames_;
   // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
   // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
-  vk::Buffer faces_, screen_, clip_, visibility_, colour_, tile_list_, large_, dispatch_, shade_dispatch_;
+  vk::Buffer screen_, clip_, visibility_, colour_, tile_list_, large_, dispatch_, shade_dispatch_;
   // Texel views of those buffers (after them: destroyed first): of the mesh's buffers, and of the buffers
   // sized by the image, remade with them.
   std::vector<vk::BufferView> views_, extent_views_;
@@ -130,7 +130,7 @@ class MeshRenderer {
   vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_;
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
-  vk::Pipeline faces_pipeline_, normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
+  vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
       project_pipeline_, raster_pipeline_, large_pipeline_, tiles_pipeline_, shade_pipeline_, shade_wire_pipeline_;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
