@@ -265,6 +265,25 @@ TEST(SolverWorker, IntermediatePosesAreStillSettling) {
   EXPECT_FALSE(worker.pose().final);
 }
 
+TEST(SolverWorker, IntermediatePosesCarryTheIterationsRate) {
+  // During a drag every request is replaced and no final pose is shown: the panel's rate comes from these.
+  // Against the pose's own clock: its iterations took at most the time since the request was taken.
+  const arap::Mesh m = test_mesh();
+  SolverWorker worker(m);
+  start_endless_solve(worker, m);
+  const auto started = std::chrono::steady_clock::now();
+  while (!(worker.acquire() && worker.pose().iterations >= 5)) {
+    ASSERT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(30)) << "the solve never got going";
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  const PublishedPose& p = worker.pose();
+  EXPECT_FALSE(p.final);
+  EXPECT_GT(p.last_iteration_ms, 0.0);
+  EXPECT_LE(p.last_iteration_ms * p.iterations, p.solve_ms + 1e-9) << "iterations " << p.iterations;
+  EXPECT_GT(p.last_iteration_ms * p.iterations, 0.2 * (p.solve_ms - p.precompute_ms))
+      << "nearly all of a solve on the cactus is iterations (" << p.iterations << ")";
+}
+
 TEST(SolverWorker, GoingAwayStopsARunningSolve) {
   // Closing the editor or opening another mesh destroys the worker: that must not wait for the solve.
   const arap::Mesh m = test_mesh();

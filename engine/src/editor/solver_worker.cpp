@@ -212,6 +212,8 @@ void SolverWorker::run() {
         }
         if (Clock::now() - last > std::chrono::milliseconds(8)) {
           info.solve_ms = elapsed_ms();
+          // The rate so far: while a drag replaces every request, no final pose is ever shown.
+          info.last_iteration_ms = solver->progress_timings().iterations_ms() / iteration;
           const auto p0 = Clock::now();
           publish(solver->current_positions(), info, &*solver);
           last = Clock::now();
@@ -224,8 +226,7 @@ void SolverWorker::run() {
       info.energy = r.energy;
       info.iterations = r.iterations;
       info.converged = r.converged;
-      info.last_iteration_ms =
-          r.iterations > 0 ? (r.timings.local_ms + r.timings.rhs_ms + r.timings.solve_ms) / r.iterations : 0.0;
+      info.last_iteration_ms = r.iterations > 0 ? r.timings.iterations_ms() / r.iterations : 0.0;
       info.stop = r.converged                               ? SolveStop::converged
                   : r.iterations >= request.options.max_iterations ? SolveStop::cap
                                                                    : SolveStop::replaced;

@@ -53,7 +53,7 @@ struct PublishedPose {
   SolveStop stop = SolveStop::running;
   double solve_ms = 0;         // from the worker taking the request to this pose
   std::vector<double> energy;  // E_0 ... of the current solve
-  double last_iteration_ms = 0;
+  double last_iteration_ms = 0;  // the mean of this solve's iterations so far, acceleration included
   double precompute_ms = 0;
   std::string error;  // a failed factorization or solve: the message, positions unchanged
   std::vector<double> rigidity;  // per vertex, E_i / A_i (Solver::vertex_energies), while the heat map is on
