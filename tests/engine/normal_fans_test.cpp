@@ -95,5 +95,20 @@ TEST(NormalFans, NonManifoldAndFlippedCornersAllAppear) {
   EXPECT_EQ(runs_of(fans, 0), 3) << "the bowtie's sides and the flipped triangle cannot chain";
 }
 
+TEST(NormalFans, AFinOfThousandsOfTrianglesOnOneEdge) {
+  // Half of them each way round, so that every run at 0 and 1 ends after one step and the next one takes
+  // the next of the equal corners (found from a cursor, not by a scan from the first).
+  constexpr int k = 2000;
+  arap::Mesh m;
+  m.positions.setRandom(k + 2, 3);
+  m.triangles.resize(k, 3);
+  for (int f = 0; f < k; ++f) {
+    if (f % 2 == 0) m.triangles.row(f) << 0, 1, f + 2;
+    else m.triangles.row(f) << 1, 0, f + 2;
+  }
+  const NormalFans fans = normal_fans(m);
+  expect_every_corner_once(m, fans);
+}
+
 }  // namespace
 }  // namespace engine

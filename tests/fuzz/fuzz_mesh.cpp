@@ -1,6 +1,7 @@
 // libFuzzer target for one mesh reader (ARAP_FUZZ_FORMAT: obj, off, ply or stl). Any input either parses
 // into a mesh whose indices are in range and whose coordinates are finite, or throws arap::Error; then the
-// statistics of `arap info` run on it, and for a small mesh the solver builds and solves a few iterations
+// statistics of `arap info` and the renderer's normals' fans (each triangle one pair in each corner's
+// list) run on it, and for a small mesh the solver builds and solves a few iterations
 // with one of the methods and energies (which may refuse it with arap::Error, never crash). Anything else
 // is a bug the fuzzer reports.
 #include <cstdint>
@@ -10,6 +11,7 @@
 #include "arap/diagnostics.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
+#include "engine/render/normal_fans.h"
 
 namespace {
 
@@ -32,6 +34,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   require(m.positions.allFinite());
   require((m.triangles.array() >= 0).all() && (m.triangles.array() < m.vertex_count()).all());
   arap::compute_stats(m);
+  {
+    const engine::NormalFans fans = engine::normal_fans(m);
+    require(fans.offsets.size() == static_cast<std::size_t>(m.vertex_count()) + 1 && fans.offsets.back() == fans.entries.size());
+    std::size_t pairs = 0;
+    for (int v = 0; v < m.vertex_count(); ++v) {
+      const std::uint32_t begin = fans.offsets[static_cast<std::size_t>(v)], end = fans.offsets[static_cast<std::size_t>(v) + 1];
+      require(begin <= end && (begin == end || (fans.entries[begin] & engine::fan_start) != 0));
+      for (std::uint32_t q = begin; q < end; ++q) {
+        require((fans.entries[q] & ~engine::fan_start) < static_cast<std::uint32_t>(m.vertex_count()));
+        pairs += q > begin && (fans.entries[q] & engine::fan_start) == 0;
+      }
+    }
+    require(pairs == 3 * static_cast<std::size_t>(m.triangle_count()));
+  }
   if (m.vertex_count() > 300) return 0;
   try {
     arap::SolverOptions o;

@@ -29,7 +29,8 @@ NormalFans normal_fans(const arap::Mesh& mesh) {
   fans.offsets.assign(n + 1, 0);
   fans.entries.reserve(4 * m);
   std::vector<char> used;
-  std::vector<std::uint32_t> ends;  // the corners' c, sorted: whether a b continues another corner
+  std::vector<std::uint32_t> ends;    // the corners' c, sorted: whether a b continues another corner
+  std::vector<std::uint32_t> cursor;  // per group of equal b, at its start: where its unused ones may begin
   for (std::size_t v = 0; v < n; ++v) {
     const auto first = corners.begin() + start[v], last = corners.begin() + start[v + 1];
     // By b, so that the corner that continues a run (its b the run's last entry) is found by bisection
@@ -37,14 +38,21 @@ NormalFans normal_fans(const arap::Mesh& mesh) {
     std::sort(first, last, [](const Corner& x, const Corner& y) { return x.b < y.b || (x.b == y.b && x.c < y.c); });
     const std::size_t k = static_cast<std::size_t>(last - first);
     used.assign(k, 0);
+    cursor.resize(k);
+    for (std::size_t i = 0; i < k; ++i) cursor[i] = static_cast<std::uint32_t>(i);
     ends.clear();
     for (auto it = first; it != last; ++it) ends.push_back(it->c);
     std::sort(ends.begin(), ends.end());
+    // The group's cursor only moves forward past used corners, so that many triangles on one edge (a fin
+    // of thousands) cost linear time, not quadratic.
     const auto next_unused = [&](std::uint32_t b) -> std::ptrdiff_t {
-      auto it = std::lower_bound(first, last, b, [](const Corner& x, std::uint32_t key) { return x.b < key; });
-      for (; it != last && it->b == b; ++it)
-        if (!used[static_cast<std::size_t>(it - first)]) return it - first;
-      return -1;
+      const auto group = static_cast<std::size_t>(
+          std::lower_bound(first, last, b, [](const Corner& x, std::uint32_t key) { return x.b < key; }) - first);
+      if (group == k || first[static_cast<std::ptrdiff_t>(group)].b != b) return -1;
+      std::size_t i = cursor[group];
+      while (i < k && first[static_cast<std::ptrdiff_t>(i)].b == b && used[i]) ++i;
+      cursor[group] = static_cast<std::uint32_t>(i);
+      return i < k && first[static_cast<std::ptrdiff_t>(i)].b == b ? static_cast<std::ptrdiff_t>(i) : -1;
     };
     const auto run_from = [&](std::size_t i) {
       used[i] = 1;
