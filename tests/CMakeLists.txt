@@ -25,6 +25,7 @@ arap_test(arap_solver_tests
   arap/coarse_test.cpp
   arap/constraints_test.cpp
   arap/factor_test.cpp
+  arap/huge_pages_test.cpp
   arap/rotation_test.cpp
   arap/rigidity_test.cpp
   arap/smooth_rotations_test.cpp

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <vector>
 
+#include "huge_pages.h"
+
 namespace arap {
 
 Anderson::Anderson(Eigen::Index size, int history) { reshape(size, history); }
@@ -15,6 +17,11 @@ void Anderson::reshape(Eigen::Index size, int history) {
   if (size == size_ && history == history_ && dg_.rows() == size) return;
   size_ = size, history_ = history;
   dg_.resize(size, history), df_.resize(size, history);
+  last_g_.resize(size), last_f_.resize(size);
+  advise_huge_pages(dg_.data(), sizeof(float) * static_cast<std::size_t>(dg_.size()));
+  advise_huge_pages(df_.data(), sizeof(float) * static_cast<std::size_t>(df_.size()));
+  advise_huge_pages(last_g_.data(), sizeof(double) * static_cast<std::size_t>(size));
+  advise_huge_pages(last_f_.data(), sizeof(double) * static_cast<std::size_t>(size));
   gram_.resize(history, history), rhs_.resize(history);
 }
 
@@ -22,8 +29,6 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   // Into buffers kept from step to step (a fresh vector of this size is a fresh mapping of pages that the
   // kernel must fault in and zero, which cost more than the arithmetic), in one pass over the unknowns
   // that also takes the new column's dots: at 416k vertices with smooth rotations a column is 5M entries.
-  last_g_.resize(size_);
-  last_f_.resize(size_);
   const bool pair = has_last_;
   const int c = next_;
   if (pair) {
@@ -72,7 +77,7 @@ bool Anderson::step(const Eigen::VectorXd& x, const Eigen::VectorXd& g, Eigen::V
   a.diagonal().array() += 1e-10 * std::max(a.diagonal().maxCoeff(), 1e-300);
   const Eigen::VectorXd theta = a.ldlt().solve(rhs_.head(count_));
   if (!theta.allFinite()) return false;
-  out.resize(size_);
+  resize_for_writes(out, size_);
   const auto combine = [&](std::size_t begin, std::size_t end) {
     double* o = out.data();
     for (std::size_t i = begin; i < end; ++i) o[i] = gs[i];

@@ -17,6 +17,7 @@
 #include "cells.h"
 #include "coarse.h"
 #include "factor.h"
+#include "huge_pages.h"
 #include "ordering.h"
 #include "rotation_batch.h"
 #include "thread_pool.h"
@@ -191,7 +192,7 @@ struct Solver::Impl {
   // The free vertices' coordinates as one vector (Anderson's unknowns), and back.
   // (On the pool: at 416k vertices each is a few milliseconds.)
   void gather_free(Eigen::VectorXd& out) {
-    out.resize(3 * static_cast<Eigen::Index>(free_vertices.size()));
+    resize_for_writes(out, 3 * static_cast<Eigen::Index>(free_vertices.size()));
     copy_free(out);
   }
   void copy_free(Eigen::VectorXd& out) {
@@ -207,7 +208,7 @@ struct Solver::Impl {
     });
   }
   void gather_rotations(Eigen::VectorXd& out) {
-    out.resize(9 * static_cast<Eigen::Index>(r.size() - 1));
+    resize_for_writes(out, 9 * static_cast<Eigen::Index>(r.size() - 1));
     pool.parallel_for(r.size() - 1, [&](std::size_t begin, std::size_t end) {
       for (std::size_t v = begin; v < end; ++v)
         for (int e = 0; e < 9; ++e) out[9 * static_cast<Eigen::Index>(v) + e] = r[v].c[e];
