@@ -678,7 +678,11 @@ struct Solver::Impl {
   // The two-level map's coarse space: its nodes once per mesh, its L_w part once per free set.
   void coarse_setup() {
     if (!coarse) {
-      coarse = std::make_unique<CoarseSpace>(rest, *cells, options.coarse_nodes, 3);
+      // At most one node per 8 vertices: the coarse unknowns (12 a node) stay at most half the fine ones.
+      // More make A_c denser than the fine problem (64 nodes on a 140-vertex mesh: 768 unknowns, 45 ms an
+      // iteration in its factorisation) for no better correction.
+      const int nodes = std::clamp(rest.vertex_count() / 8, 1, options.coarse_nodes);
+      coarse = std::make_unique<CoarseSpace>(rest, *cells, nodes, 3);
       projected.resize(static_cast<std::size_t>(rest.vertex_count()));
     }
     if (coarse_version != factorizations) {
@@ -1440,6 +1444,8 @@ SolveTimings Solver::progress_timings() const { return impl_->running ? *impl_->
 const SolverOptions& Solver::options() const { return impl_->options; }
 int Solver::vertex_count() const { return impl_->rest.vertex_count(); }
 int Solver::factorizations() const { return impl_->factorizations; }
+
+int Solver::coarse_nodes() const { return impl_->coarse ? impl_->coarse->nodes() : 0; }
 
 double Solver::refit_rotations() { return impl_->local_step(impl_->current.data(), false); }
 

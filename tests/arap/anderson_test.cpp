@@ -457,6 +457,22 @@ TEST(TwoLevelMethod, RefusesACoarseSpaceOutOfRange) {
   EXPECT_TRUE(r.converged);
 }
 
+// A coarse space with more unknowns than the mesh (64 nodes of 12 on a 140-vertex mesh) made each iteration
+// tens of milliseconds of dense factorisation, which the fuzzer found as a timeout.
+TEST(TwoLevelMethod, TakesAtMostOneNodePerEightVerticesAndStillReachesThePlainMinimum) {
+  const Bent grid = bent(test::source_dir() / "assets/grid.obj");
+  ASSERT_EQ(grid.mesh.vertex_count(), 441);
+  Solver* solver = nullptr;
+  const SolveResult two = solve(grid, method(Acceleration::two_level, Energy::spokes_and_rims, 1e-12), &solver);
+  EXPECT_EQ(solver->coarse_nodes(), 441 / 8);
+  const SolveResult plain = solve(grid, method(Acceleration::none, Energy::spokes_and_rims, 1e-12, 20000));
+  ASSERT_TRUE(two.converged && plain.converged);
+  EXPECT_NEAR(two.energy.back(), plain.energy.back(), 1e-8 * plain.energy.back());
+  const Bent cactus = bent(test::source_dir() / "assets/cactus.obj");  // 1,768 vertices: the 64 asked for
+  solve(cactus, method(Acceleration::two_level, Energy::spokes_and_rims, 1e-6), &solver);
+  EXPECT_EQ(solver->coarse_nodes(), 64);
+}
+
 TEST(NewtonMethod, ThreadsGiveTheSameIteratesAndAWarmStartStays) {
   const Bent b = bent(test::source_dir() / "assets/cactus.obj");
   expect_same_on_two_threads(b, Acceleration::newton, 12);

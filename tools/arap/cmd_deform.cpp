@@ -33,7 +33,7 @@ void add_method_options(CLI::App& cmd, SolverOptions& o, SolverNames& names) {
                              to_string(o.acceleration)))
       ->check(CLI::IsMember(acceleration_names()));
   cmd.add_option("--history", o.history, "Anderson: the steps it extrapolates from; L-BFGS: the secant pairs it keeps")->check(CLI::Range(1, 50));
-  cmd.add_option("--coarse-nodes", o.coarse_nodes, fmt::format("two-level: the coarse space's nodes (default {})", o.coarse_nodes))
+  cmd.add_option("--coarse-nodes", o.coarse_nodes, fmt::format("two-level: the coarse space's nodes (default {}; at most one per 8 vertices)", o.coarse_nodes))
       ->check(CLI::Range(1, 1024));
 }
 

@@ -81,7 +81,7 @@ struct SolverOptions {
   // meshes: docs/PERFORMANCE.md.
   Acceleration acceleration = Acceleration::lbfgs;
   int history = 5;
-  int coarse_nodes = 64;  // two_level: the coarse space's nodes (1..1024)
+  int coarse_nodes = 64;  // two_level: the coarse space's nodes (1..1024; at most one per 8 vertices)
   double smoothness = 0.02;  // alpha of Energy::smooth_rotations (CGAL's example value); >= 0
 };
 
@@ -155,6 +155,9 @@ class Solver {
   int vertex_count() const;
   // How many times the system was factored so far (for tests of "only when the set changes").
   int factorizations() const;
+  // The two-level map's coarse nodes: options().coarse_nodes, at most one per 8 vertices; 0 before the
+  // first two-level solve.
+  int coarse_nodes() const;
   // The energy of any pose, with rotations fitted to it: min over R of E(p', R).
   double energy_of(const Positions& pose);
   // Fits every cell's rotation to the current iterate, as a local step does, and returns the energy with
