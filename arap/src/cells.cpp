@@ -35,15 +35,21 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
     rhs_.reserve(static_cast<std::size_t>(nf) * 3);
   }
   std::vector<Neighbour> ring;
+  // Each vertex's place in the current ring, or -1: a search of the ring instead made a vertex of valence k
+  // cost k^2 (a cone's apex of 40,000 triangles took a second).
+  std::vector<int> place(static_cast<std::size_t>(n), -1);
   for (int i = 0; i < n; ++i) {
     Vector3d self = Vector3d::Zero();
+    for (const Neighbour& nb : ring) place[static_cast<std::size_t>(nb.m)] = -1;
     ring.clear();
     auto slot = [&](int m) {  // m's place in the ring, added if new; -1 for i itself
       if (m == i) return -1;
-      for (std::size_t k = 0; k < ring.size(); ++k)
-        if (ring[k].m == m) return static_cast<int>(k);
-      ring.push_back({m, 0.0, Vector3d::Zero(), Vector3d::Zero()});
-      return static_cast<int>(ring.size()) - 1;
+      int& at = place[static_cast<std::size_t>(m)];
+      if (at < 0) {
+        at = static_cast<int>(ring.size());
+        ring.push_back({m, 0.0, Vector3d::Zero(), Vector3d::Zero()});
+      }
+      return at;
     };
     for (int q = tri_start[static_cast<std::size_t>(i)]; q < tri_start[static_cast<std::size_t>(i) + 1]; ++q) {
       const int f = tris[static_cast<std::size_t>(q)];

@@ -336,30 +336,43 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
     else roots.push_back(s);
   }
   const double total = std::accumulate(roots.begin(), roots.end(), 0.0, [&](double sum, int r) { return sum + work[r]; });
-  // Split the largest subtree of the frontier until a greedy assignment to the parts is balanced.
-  auto by_work = [&](int a, int b) { return work[a] < work[b]; };
+  // Split the largest subtree of the frontier until a greedy assignment to the parts is balanced. The
+  // frontier is a heap, and the assignment is tried only when the largest subtree fits a part: with a sort
+  // and a try every step, a cone's apex of 40,000 triangles (6,000 splits, a frontier of 5,700) took 0.5 s.
+  auto lighter = [&](int a, int b) { return work[a] < work[b] || (work[a] == work[b] && a < b); };  // a total order
   std::vector<int> frontier = roots;
+  std::make_heap(frontier.begin(), frontier.end(), lighter);
   std::vector<char> is_top(nodes, 0);
   double top_work = 0.0;
   std::vector<std::vector<int>> assignment;
-  for (int step = 0; step < 100000; ++step) {
-    std::sort(frontier.begin(), frontier.end(), by_work);
+  const auto assign = [&] {  // largest first, each to the lightest part; returns the heaviest part's work
+    std::vector<int> sorted = frontier;
+    std::sort(sorted.begin(), sorted.end(), [&](int a, int b) { return lighter(b, a); });
     std::vector<double> load(parts, 0.0);
     assignment.assign(parts, {});
-    for (auto it = frontier.rbegin(); it != frontier.rend(); ++it) {
+    for (int s : sorted) {
       const auto lightest = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
-      load[lightest] += work[*it];
-      assignment[lightest].push_back(*it);
+      load[lightest] += work[s];
+      assignment[lightest].push_back(s);
     }
-    const double heaviest = *std::max_element(load.begin(), load.end());
+    return *std::max_element(load.begin(), load.end());
+  };
+  for (int step = 0; step < 100000; ++step) {
     const double ideal = (total - top_work) / parts;
-    if (heaviest <= 1.05 * ideal || top_work > 0.2 * total || frontier.empty()) break;
+    if (top_work > 0.2 * total || frontier.empty()) break;
+    // The part that takes the largest subtree carries at least its work.
+    if (work[frontier.front()] <= 1.05 * ideal && assign() <= 1.05 * ideal) break;
+    std::pop_heap(frontier.begin(), frontier.end(), lighter);
     const int split = frontier.back();  // the largest
     frontier.pop_back();
     is_top[split] = 1;
     top_work += own[split];
-    for (int c : children[split]) frontier.push_back(c);
+    for (int c : children[split]) {
+      frontier.push_back(c);
+      std::push_heap(frontier.begin(), frontier.end(), lighter);
+    }
   }
+  assign();
   // Each part's supernodes: the nodes of its subtrees, in increasing order (descendants before ancestors).
   std::vector<int> owner(nodes, -1);
   for (std::size_t p = 0; p < assignment.size(); ++p)

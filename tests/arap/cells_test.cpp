@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <map>
 #include <random>
+#include <tuple>
 
 #include "arap/generate.h"
 #include "cells.h"
@@ -28,16 +29,41 @@ Mesh irregular_mesh() {
   return m;
 }
 
+// Two cones on a jittered ring of 300 vertices, base to base: two apexes of valence 300, which each cell's
+// ring must hold (the build once searched the ring for each corner: quadratic in the valence).
+Mesh double_cone() {
+  const int rim = 300;
+  Mesh m;
+  m.positions.resize(rim + 2, 3);
+  m.triangles.resize(2 * rim, 3);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> jitter(-0.1, 0.1);
+  for (int k = 0; k < rim; ++k) {
+    const double a = 2.0 * M_PI * (k + 0.3 * jitter(rng)) / rim, r = 1.0 + jitter(rng);
+    m.positions.row(k) << r * std::cos(a), r * std::sin(a), jitter(rng);
+  }
+  m.positions.row(rim) << 0.1, -0.05, 0.6;
+  m.positions.row(rim + 1) << -0.05, 0.1, -0.5;
+  for (int k = 0; k < rim; ++k) {
+    m.triangles.row(k) << rim, k, (k + 1) % rim;
+    m.triangles.row(rim + k) << rim + 1, (k + 1) % rim, k;
+  }
+  return m;
+}
+
 Vec4Array padded(const Positions& p) {
   Vec4Array out(static_cast<std::size_t>(p.rows()) + 1);  // one more: gathers may read a lane past the end
   for (Eigen::Index v = 0; v < p.rows(); ++v) out[static_cast<std::size_t>(v)] = Vec4{p(v, 0), p(v, 1), p(v, 2), 0.0};
   return out;
 }
 
-class CellsVersusTerms : public ::testing::TestWithParam<Energy> {
+class CellsVersusTerms : public ::testing::TestWithParam<std::tuple<Energy, bool>> {  // the energy; the double cone
  protected:
   CellsVersusTerms()
-      : mesh(irregular_mesh()), dense(mesh, GetParam()), cells(GetParam(), mesh, corner_weights(mesh, Weights::cotangent)) {}
+      : mesh(std::get<1>(GetParam()) ? double_cone() : irregular_mesh()),
+        dense(mesh, energy()),
+        cells(energy(), mesh, corner_weights(mesh, Weights::cotangent)) {}
+  static Energy energy() { return std::get<0>(GetParam()); }
   Mesh mesh;
   test::DenseArap dense;
   Cells cells;
@@ -93,7 +119,7 @@ TEST_P(CellsVersusTerms, RestSumCovariancesAndDeformedSums) {
         for (int col = 0; col < 3; ++col)
           EXPECT_NEAR(batch.s[3 * row + col][lane], s[static_cast<std::size_t>(i)](row, col), 1e-12) << "S of cell " << i;
       // Per cell only for spokes (a spoke belongs to the cells of its ends); with rims, the sums agree.
-      if (GetParam() == Energy::spokes) {
+      if (energy() == Energy::spokes) {
         EXPECT_NEAR(deformed_sq[lane], deformed[static_cast<std::size_t>(i)], 1e-12) << "cell " << i;
       }
       total += deformed_sq[lane];
@@ -121,7 +147,7 @@ TEST_P(CellsVersusTerms, RightHandSidesForGivenRotations) {
     expected.row(t.j) += g;
     expected.row(t.k) -= g;
   }
-  const double cells_per_term = GetParam() == Energy::spokes ? 2.0 : 3.0;
+  const double cells_per_term = energy() == Energy::spokes ? 2.0 : 3.0;
   std::vector<int> rows(static_cast<std::size_t>(nv)), coupling_start(static_cast<std::size_t>(nv) + 1, 0);
   for (int v = 0; v < nv; ++v) rows[static_cast<std::size_t>(v)] = v;
   const Vec4Array p = padded(mesh.positions);
@@ -132,9 +158,11 @@ TEST_P(CellsVersusTerms, RightHandSidesForGivenRotations) {
       EXPECT_NEAR(out[static_cast<std::size_t>(v)][k], expected(v, k) / cells_per_term, 1e-12) << "b of vertex " << v;
 }
 
-INSTANTIATE_TEST_SUITE_P(Energies, CellsVersusTerms, ::testing::Values(Energy::spokes, Energy::spokes_and_rims),
+INSTANTIATE_TEST_SUITE_P(Energies, CellsVersusTerms,
+                         ::testing::Combine(::testing::Values(Energy::spokes, Energy::spokes_and_rims), ::testing::Bool()),
                          [](const auto& info) {
-                           return std::string(info.param == Energy::spokes ? "spokes" : "spokes_and_rims");
+                           return std::string(std::get<0>(info.param) == Energy::spokes ? "spokes" : "spokes_and_rims") +
+                                  (std::get<1>(info.param) ? "_double_cone" : "_irregular_grid");
                          });
 
 }  // namespace
