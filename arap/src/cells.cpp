@@ -36,7 +36,7 @@ Cells::Cells(Energy energy, const Mesh& rest, const CornerWeights& c) {
   }
   std::vector<Neighbour> ring;
   // Each vertex's place in the current ring, or -1: a search of the ring instead made a vertex of valence k
-  // cost k^2 (a cone's apex of 40,000 triangles took a second).
+  // cost k^2 (a cone's apex of 40,000 triangles: 0.8 s).
   std::vector<int> place(static_cast<std::size_t>(n), -1);
   for (int i = 0; i < n; ++i) {
     Vector3d self = Vector3d::Zero();
