@@ -357,11 +357,13 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
     }
     return *std::max_element(load.begin(), load.end());
   };
+  bool balanced = false;
   for (int step = 0; step < 100000; ++step) {
     const double ideal = (total - top_work) / parts;
     if (top_work > 0.2 * total || frontier.empty()) break;
     // The part that takes the largest subtree carries at least its work.
-    if (work[frontier.front()] <= 1.05 * ideal && assign() <= 1.05 * ideal) break;
+    balanced = work[frontier.front()] <= 1.05 * ideal && assign() <= 1.05 * ideal;
+    if (balanced) break;
     std::pop_heap(frontier.begin(), frontier.end(), lighter);
     const int split = frontier.back();  // the largest
     frontier.pop_back();
@@ -372,7 +374,7 @@ void Factor::plan(int parts, const std::vector<int>& node_of) {
       std::push_heap(frontier.begin(), frontier.end(), lighter);
     }
   }
-  assign();
+  if (!balanced) assign();  // the assignment of the frontier as it was left
   // Each part's supernodes: the nodes of its subtrees, in increasing order (descendants before ancestors).
   std::vector<int> owner(nodes, -1);
   for (std::size_t p = 0; p < assignment.size(); ++p)
