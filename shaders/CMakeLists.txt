@@ -3,6 +3,7 @@
 find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 set(ARAP_SHADERS normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp project.comp raster.comp raster_large.comp
+                 raster_thin.comp
                  tiles.comp shade.comp)
 set(ARAP_SHADER_HEADERS)
 foreach(shader ${ARAP_SHADERS})

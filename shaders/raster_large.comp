@@ -1,6 +1,7 @@
 #version 450
 // The compute raster's large-triangle path: each triangle raster.comp deferred is LARGE_SPLITS work
-// items, each walking every LARGE_SPLITS-th row of 8x8 pixel blocks of its box, one invocation per pixel;
+// items, each walking every LARGE_SPLITS-th row of 8x8 pixel blocks of its box (those blocks of the row the
+// triangle reaches), one invocation per pixel;
 // the workgroups stride over the work items. Triangles the near plane cuts are clipped here.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_atomic_int64 : require
@@ -14,7 +15,7 @@ layout(binding = RASTER_BINDING_CLIP) uniform samplerBuffer clip;            // 
 layout(binding = RASTER_BINDING_TRIANGLES) uniform usamplerBuffer triangles;  // rgb32ui
 layout(std430, binding = RASTER_BINDING_VISIBILITY) buffer Visibility { uint64_t visibility[]; };
 layout(std430, binding = RASTER_BINDING_LARGE) readonly buffer Large { uint large[]; };
-layout(std430, binding = RASTER_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
+layout(std430, binding = RASTER_BINDING_DISPATCH) readonly buffer Dispatch { RasterDispatch lists; };
 layout(push_constant) uniform Constants { RasterConstants pc; };
 
 // Where the near plane (clip z = 0) cuts the edge between vertices i and j, both ways round the same
@@ -63,7 +64,7 @@ void entry_triangle(uint entry, out vec3 p0, out vec3 p1, out vec3 p2) {
 }
 
 void main() {
-  uint items = args.count * LARGE_SPLITS;
+  uint items = lists.large.count * LARGE_SPLITS;
   for (uint item = gl_WorkGroupID.x; item < items; item += gl_NumWorkGroups.x) {
     uint entry = large[item / LARGE_SPLITS];
     int split = int(item % LARGE_SPLITS);
@@ -73,13 +74,17 @@ void main() {
     if (!setup_triangle(p0, p1, p2, r)) continue;
     ivec4 box = pixel_box(r, pc.width, pc.height);
     if (box.x > box.z || box.y > box.w) continue;
-    int blocks_x = (box.z - box.x) / LARGE_BLOCK + 1, blocks_y = (box.w - box.y) / LARGE_BLOCK + 1;
-    for (int by = split; by < blocks_y; by += int(LARGE_SPLITS))
-      for (int bx = 0; bx < blocks_x; ++bx) {
+    int blocks_y = (box.w - box.y) / LARGE_BLOCK + 1;
+    for (int by = split; by < blocks_y; by += int(LARGE_SPLITS)) {
+      // Only the blocks of this row that the triangle reaches (the grid stays aligned to the box).
+      int y0 = box.y + by * LARGE_BLOCK;
+      ivec2 columns = strip_columns(r, float(y0) + 0.5, float(min(y0 + LARGE_BLOCK - 1, box.w)) + 0.5, box);
+      for (int bx = (columns.x - box.x) / LARGE_BLOCK; bx <= (columns.y - box.x) / LARGE_BLOCK && columns.x <= columns.y; ++bx) {
         ivec2 pixel = box.xy + ivec2(bx, by) * LARGE_BLOCK + ivec2(gl_LocalInvocationID.xy);
         if (pixel.x > box.z || pixel.y > box.w) continue;
         uint64_t key;
         if (cover(r, pixel, entry >> 1, key)) atomicMin(visibility[uint(pixel.y) * pc.width + uint(pixel.x)], key);
       }
+    }
   }
 }

@@ -40,7 +40,7 @@ using uint = std::uint32_t;
 #define RESOLVE_BINDING_NEAREST 2
 #define RESOLVE_BINDING_RESULT 3
 #define RESOLVE_BINDINGS 4
-// The compute raster (project.comp, raster.comp, raster_large.comp) and shade.frag.
+// The compute raster (project.comp, raster.comp, raster_large.comp, raster_thin.comp) and shade.frag.
 #define PROJECT_BINDING_POSITIONS 0
 #define PROJECT_BINDING_SCREEN 1
 #define PROJECT_BINDING_CLIP 2
@@ -93,6 +93,9 @@ using uint = std::uint32_t;
 // would pay the full shading for the background too.)
 #define SHADE_TILE 8
 #define TILES_GROUP 64
+// raster.comp walks a triangle's box whole when the box holds at most THIN_RATIO times the pixels the
+// row-by-row walk of raster_thin.comp would test; a thinner triangle goes to raster_thin.comp.
+#define THIN_RATIO 4.0
 // raster_large.comp: a workgroup covers a LARGE_BLOCK x LARGE_BLOCK pixel block at a time; each large
 // triangle is LARGE_SPLITS work items (every LARGE_SPLITS-th row of blocks), so that one triangle filling
 // the screen still runs on every core. At most LARGE_MAX_GROUPS workgroups stride over the work items:
@@ -136,6 +139,12 @@ struct ShadeConstants {
 struct DispatchArgs {
   uint x, y, z;
   uint count;  // entries appended
+};
+// The two lists raster.comp appends to, each with the indirect dispatch that walks it: the large triangles
+// (raster_large.comp) from the front of the list buffer, the thin ones (raster_thin.comp) from its back.
+struct RasterDispatch {
+  DispatchArgs large;
+  DispatchArgs thin;
 };
 
 struct NormalsConstants {

@@ -4,6 +4,7 @@
 // edges, and the pick from the visibility buffer against the ray cast. Lavapipe, validation on.
 #include <Eigen/Geometry>
 #include <limits>
+#include <numbers>
 #include <random>
 
 #include "arap/generate.h"
@@ -139,6 +140,47 @@ TEST_F(ComputeRaster, AClosedMeshHasNoHolesFromAnyCamera) {
       s.render(camera, false, {0, 0, 0}, Raster::compute);
       const Leaks l = compare(expected, s.renderer.download_visibility());
       EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold;
+      EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
+      inside += l.inside;
+    }
+  }
+  EXPECT_GT(inside, 20000);
+}
+
+// A cone of n slivers round one apex (a CAD cylinder's cap, lifted): each sliver's box is mostly empty.
+arap::Mesh sliver_cone(int n) {
+  arap::Mesh m;
+  m.positions.resize(n + 1, 3);
+  m.positions.row(0) << 0, 0, 0.5;
+  m.triangles.resize(n, 3);
+  for (int i = 0; i < n; ++i) {
+    const double a = 2 * std::numbers::pi * i / n;
+    m.positions.row(i + 1) << std::cos(a), std::sin(a), 0;
+    m.triangles.row(i) << 0, i + 1, 1 + (i + 1) % n;
+  }
+  return m;
+}
+
+TEST_F(ComputeRaster, AConeOfSliversHasNoHolesFromAnyCamera) {
+  // 2,000 slivers from one apex: row by row (raster_thin.comp), by blocks of the columns each row reaches
+  // (raster_large.comp, threshold 0) and mixed. The cone's outline is the convex hull of its projected
+  // vertices: a ray through the solid cone meets its side at least once.
+  const arap::Mesh m = sliver_cone(2000);
+  const int w = 200, h = 150;
+  Scene& s = scene(m, w, h);
+  std::mt19937 rng(17);
+  int inside = 0;
+  for (int view = 0; view < 10; ++view) {
+    const Camera camera = random_camera(rng, 1.5, 5.0, false);
+    const test::Pinhole model = pinhole_of(camera, w, h);
+    std::vector<Eigen::Vector2d> projected;
+    for (int v = 0; v < m.vertex_count(); ++v) projected.push_back(model.pixel(m.positions.row(v).transpose()));
+    const std::vector<int> expected = classify(convex_hull(projected), w, h, 0.01);
+    for (uint32_t threshold : {0u, 1024u, 1u << 30}) {
+      s.renderer.set_large_threshold(threshold);
+      s.render(camera, false, {0, 0, 0}, Raster::compute);
+      const Leaks l = compare(expected, s.renderer.download_visibility());
+      EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold << ": of " << l.inside << " inside";
       EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
       inside += l.inside;
     }

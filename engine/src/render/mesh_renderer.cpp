@@ -4,6 +4,7 @@
 #include <glm/gtc/packing.hpp>
 #include <algorithm>
 #include <array>
+#include <cstddef>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -21,6 +22,7 @@
 #include "project_comp.spv.h"
 #include "raster_comp.spv.h"
 #include "raster_large_comp.spv.h"
+#include "raster_thin_comp.spv.h"
 #include "shade_comp.spv.h"
 #include "tiles_comp.spv.h"
 
@@ -166,10 +168,11 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
                              {raster_types, 1}});
   screen_ = vk::Buffer(ctx, n * 16, read_write, false);
   clip_ = vk::Buffer(ctx, n * 16, read_write, false);
-  large_ = vk::Buffer(ctx, 2 * m * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);  // at most two halves per triangle
+  // Large entries (at most two halves per triangle) from the front, thin ones (one) from the back.
+  large_ = vk::Buffer(ctx, 2 * m * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, false);
   constexpr VkBufferUsageFlags dispatch_usage =
       VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
-  dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
+  dispatch_ = vk::Buffer(ctx, sizeof(gpu::RasterDispatch), dispatch_usage, false);
   shade_dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
   raster_set_ = allocate_set(device, pool_, raster_layout_);
   const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
@@ -256,6 +259,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   raster_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_comp_spv, sizeof raster_comp_spv);
   large_pipeline_ =
       vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_large_comp_spv, sizeof raster_large_comp_spv);
+  thin_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_thin_comp_spv, sizeof raster_thin_comp_spv);
   tiles_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, tiles_comp_spv, sizeof tiles_comp_spv);
   shade_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {0});
   shade_wire_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {1});
@@ -371,8 +375,9 @@ void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settin
   vkCmdPushConstants(cmd, project_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatch(cmd, groups(vertex_count_, PROJECT_GROUP), 1, 1);
   vkCmdFillBuffer(cmd, visibility_.handle(), 0, VK_WHOLE_SIZE, VISIBILITY_EMPTY);
-  const gpu::DispatchArgs none_large{0, 1, 1, 0}, none_shaded{0, 1, 1, 0};
-  vkCmdUpdateBuffer(cmd, dispatch_.handle(), 0, sizeof none_large, &none_large);
+  const gpu::RasterDispatch none_listed{{0, 1, 1, 0}, {0, 1, 1, 0}};
+  const gpu::DispatchArgs none_shaded{0, 1, 1, 0};
+  vkCmdUpdateBuffer(cmd, dispatch_.handle(), 0, sizeof none_listed, &none_listed);
   vkCmdUpdateBuffer(cmd, shade_dispatch_.handle(), 0, sizeof none_shaded, &none_shaded);
   vk::memory_barrier(cmd,
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
@@ -387,7 +392,9 @@ void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settin
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT,
                       VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT});
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, large_pipeline_);
-  vkCmdDispatchIndirect(cmd, dispatch_.handle(), 0);
+  vkCmdDispatchIndirect(cmd, dispatch_.handle(), offsetof(gpu::RasterDispatch, large));
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, thin_pipeline_);  // no barrier: both only atomicMin
+  vkCmdDispatchIndirect(cmd, dispatch_.handle(), offsetof(gpu::RasterDispatch, thin));
   vk::memory_barrier(cmd, compute_write, compute_read_write);
   const uint32_t tiles_x = (pc.width + SHADE_TILE - 1) / SHADE_TILE, tiles_y = (pc.height + SHADE_TILE - 1) / SHADE_TILE;
   pc.count = tiles_x * tiles_y;

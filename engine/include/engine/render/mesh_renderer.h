@@ -4,9 +4,9 @@
 // every frame, the mesh is shaded two-sided with per-vertex state colours and an optional wireframe, and
 // a compute ray-pick finds the nearest triangle under a ray on the GPU, from the current positions.
 //
-// Two rasters draw it. `compute`: project.comp, raster.comp and raster_large.comp fill a visibility
-// buffer (64 bits per pixel: depth << 32 | triangle) with atomicMin, and shade.frag, one full-screen
-// triangle, shades it per pixel; the pick can read the triangle under the cursor from it. `hardware`:
+// Two rasters draw it. `compute`: project.comp, raster.comp, raster_thin.comp and raster_large.comp fill
+// a visibility buffer (64 bits per pixel: depth << 32 | triangle) with atomicMin, and shade.comp shades
+// the tiles where a triangle won a pixel; the pick can read the triangle under the cursor from it. `hardware`:
 // the graphics pipeline, with a line-mode pass for the wireframe. See docs/ARCHITECTURE.md.
 #include <array>
 #include <cstdint>
@@ -131,7 +131,7 @@ class MeshRenderer {
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
   vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
-      project_pipeline_, raster_pipeline_, large_pipeline_, tiles_pipeline_, shade_pipeline_, shade_wire_pipeline_;
+      project_pipeline_, raster_pipeline_, large_pipeline_, thin_pipeline_, tiles_pipeline_, shade_pipeline_, shade_wire_pipeline_;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
 
