@@ -164,14 +164,21 @@ arap::Mesh sliver_cone(int n) {
 TEST_F(ComputeRaster, AConeOfSliversHasNoHolesFromAnyCamera) {
   // 2,000 slivers from one apex: row by row (raster_thin.comp), by blocks of the columns each row reaches
   // (raster_large.comp, threshold 0) and mixed. The cone's outline is the convex hull of its projected
-  // vertices: a ray through the solid cone meets its side at least once.
+  // vertices: a ray through the solid cone meets its side at least once. The last views are from up
+  // close, where the slivers run far off the image (but every vertex stays in front of the camera).
   const arap::Mesh m = sliver_cone(2000);
   const int w = 200, h = 150;
   Scene& s = scene(m, w, h);
   std::mt19937 rng(17);
   int inside = 0;
-  for (int view = 0; view < 10; ++view) {
-    const Camera camera = random_camera(rng, 1.5, 5.0, false);
+  for (int view = 0; view < 16; ++view) {
+    Camera camera = random_camera(rng, 1.5, 5.0, false);
+    for (bool in_front = false; view >= 10 && !in_front;) {
+      camera = random_camera(rng, 0.5, 1.0, false);
+      const test::Pinhole close = pinhole_of(camera, w, h);
+      in_front = true;
+      for (int v = 0; v < m.vertex_count(); ++v) in_front &= close.depth(m.positions.row(v).transpose()) > 1.1 * camera.near_plane;
+    }
     const test::Pinhole model = pinhole_of(camera, w, h);
     std::vector<Eigen::Vector2d> projected;
     for (int v = 0; v < m.vertex_count(); ++v) projected.push_back(model.pixel(m.positions.row(v).transpose()));
