@@ -98,6 +98,31 @@ Leaks compare(const std::vector<int>& expected, const std::vector<uint64_t>& vis
   return l;
 }
 
+// No hole and no spill in the compute raster's image of a surface whose outline is the convex polygon
+// `outline`, through the small-triangle paths, the large one and the measured mix. Returns the pixel
+// centres inside.
+int expect_outline_covered(Scene& s, const std::vector<Eigen::Vector2d>& outline, const Camera& camera, int view) {
+  const std::vector<int> expected =
+      classify(outline, static_cast<int>(s.target.extent().width), static_cast<int>(s.target.extent().height), 0.01);
+  int inside = 0;
+  for (uint32_t threshold : {0u, 1024u, 1u << 30}) {
+    s.renderer.set_large_threshold(threshold);
+    s.render(camera, false, {0, 0, 0}, Raster::compute);
+    const Leaks l = compare(expected, s.renderer.download_visibility());
+    EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold << ": of " << l.inside << " inside";
+    EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
+    inside += l.inside;
+  }
+  return inside;
+}
+
+// The convex hull of a mesh's projected vertices: the outline of a convex solid's surface, or of a cone's side.
+std::vector<Eigen::Vector2d> projected_hull(const arap::Mesh& m, const test::Pinhole& model) {
+  std::vector<Eigen::Vector2d> projected;
+  for (int v = 0; v < m.vertex_count(); ++v) projected.push_back(model.pixel(m.positions.row(v).transpose()));
+  return convex_hull(projected);
+}
+
 TEST_F(ComputeRaster, AFinelyTessellatedQuadHasNoHolesFromAnyCamera) {
   // 60 x 60 cells (7,200 triangles, most of them sharing every edge), from 12 random cameras, through the
   // small-triangle path, the large one, and the measured mix of the two.
@@ -111,14 +136,7 @@ TEST_F(ComputeRaster, AFinelyTessellatedQuadHasNoHolesFromAnyCamera) {
     std::vector<Eigen::Vector2d> outline;
     for (const auto& [x, y] : {std::pair(-1.0, -1.0), std::pair(1.0, -1.0), std::pair(1.0, 1.0), std::pair(-1.0, 1.0)})
       outline.push_back(model.pixel({x, y, 0}));
-    const std::vector<int> expected = classify(outline, w, h, 0.01);
-    for (uint32_t threshold : {0u, 1024u, 1u << 30}) {
-      s.renderer.set_large_threshold(threshold);
-      s.render(camera, false, {0, 0, 0}, Raster::compute);
-      const Leaks l = compare(expected, s.renderer.download_visibility());
-      EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold << ": of " << l.inside << " inside";
-      EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
-    }
+    expect_outline_covered(s, outline, camera, view);
   }
 }
 
@@ -131,18 +149,7 @@ TEST_F(ComputeRaster, AClosedMeshHasNoHolesFromAnyCamera) {
   int inside = 0;
   for (int view = 0; view < 12; ++view) {
     const Camera camera = random_camera(rng, 1.8, 6.0, false);
-    const test::Pinhole model = pinhole_of(camera, w, h);
-    std::vector<Eigen::Vector2d> projected;
-    for (int v = 0; v < m.vertex_count(); ++v) projected.push_back(model.pixel(m.positions.row(v).transpose()));
-    const std::vector<int> expected = classify(convex_hull(projected), w, h, 0.01);
-    for (uint32_t threshold : {0u, 1024u, 1u << 30}) {
-      s.renderer.set_large_threshold(threshold);
-      s.render(camera, false, {0, 0, 0}, Raster::compute);
-      const Leaks l = compare(expected, s.renderer.download_visibility());
-      EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold;
-      EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
-      inside += l.inside;
-    }
+    inside += expect_outline_covered(s, projected_hull(m, pinhole_of(camera, w, h)), camera, view);
   }
   EXPECT_GT(inside, 20000);
 }
@@ -179,18 +186,7 @@ TEST_F(ComputeRaster, AConeOfSliversHasNoHolesFromAnyCamera) {
       in_front = true;
       for (int v = 0; v < m.vertex_count(); ++v) in_front &= close.depth(m.positions.row(v).transpose()) > 1.1 * camera.near_plane;
     }
-    const test::Pinhole model = pinhole_of(camera, w, h);
-    std::vector<Eigen::Vector2d> projected;
-    for (int v = 0; v < m.vertex_count(); ++v) projected.push_back(model.pixel(m.positions.row(v).transpose()));
-    const std::vector<int> expected = classify(convex_hull(projected), w, h, 0.01);
-    for (uint32_t threshold : {0u, 1024u, 1u << 30}) {
-      s.renderer.set_large_threshold(threshold);
-      s.render(camera, false, {0, 0, 0}, Raster::compute);
-      const Leaks l = compare(expected, s.renderer.download_visibility());
-      EXPECT_EQ(l.holes, 0) << "view " << view << ", large threshold " << threshold << ": of " << l.inside << " inside";
-      EXPECT_EQ(l.spills, 0) << "view " << view << ", large threshold " << threshold;
-      inside += l.inside;
-    }
+    inside += expect_outline_covered(s, projected_hull(m, pinhole_of(camera, w, h)), camera, view);
   }
   EXPECT_GT(inside, 20000);
 }
