@@ -24,14 +24,13 @@ void main() {
   if (!setup_triangle(texelFetch(screen, int(v.x)).xyz, texelFetch(screen, int(v.y)).xyz, texelFetch(screen, int(v.z)).xyz, r))
     return;
   ivec4 box = pixel_box(r, pc.width, pc.height);
-  // One loop, as in raster.comp: x runs over the current row's columns, then moves to the next row's.
-  ivec2 span = ivec2(0, -1);
-  for (ivec2 p = ivec2(0, box.y - 1); p.y <= box.w;) {
-    if (p.x <= span.y) {
-      uint64_t key;
-      if (cover(r, p, t, key)) atomicMin(visibility[uint(p.y) * pc.width + uint(p.x)], key);
-      ++p.x;
-    } else {
+  // One loop, as in raster.comp: x runs over the current row's columns, and the step past a row's last
+  // column moves to the next row's first, so that a row costs its columns (one when it has none).
+  ivec2 span = strip_columns(r, float(box.y) + 0.5, float(box.y) + 0.5, box);
+  for (ivec2 p = ivec2(span.x, box.y); p.y <= box.w;) {
+    uint64_t key;
+    if (p.x <= span.y && cover(r, p, t, key)) atomicMin(visibility[uint(p.y) * pc.width + uint(p.x)], key);
+    if (++p.x > span.y) {
       ++p.y;
       span = strip_columns(r, float(p.y) + 0.5, float(p.y) + 0.5, box);
       p.x = span.x;
