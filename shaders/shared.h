@@ -119,7 +119,7 @@ struct RasterConstants {
   mat4 view_projection;
   uint count;  // vertices (project.comp) or triangles (raster.comp)
   uint width, height;
-  uint large_threshold;  // pixels of bounding box above which a triangle goes to raster_large.comp
+  uint large_threshold;  // pixels above which a box is not walked whole, and a row-by-row walk goes to raster_large.comp
 };
 
 // shade.comp: the ray through pixel coordinates (x, y) (centres at +0.5) is eye + t (d0 + x dx + y dy).

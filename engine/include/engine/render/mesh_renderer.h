@@ -82,8 +82,9 @@ class MeshRenderer {
   // inside the render pass instead (record_draw, which the compute raster leaves empty).
   void record_fill(VkCommandBuffer cmd, int f, const DrawSettings& settings, const FrameImage& image) const;
   void record_draw(VkCommandBuffer cmd, int f, const DrawSettings& settings) const;
-  // Triangles whose pixel bounding box exceeds this many pixels take the large-triangle path (tests set
-  // 0 to send them all there, or a huge value to keep all but the near-clipped in the small path).
+  // Triangles whose row-by-row walk would test more than this many pixels take the large-triangle path,
+  // and a box above it is never walked whole (tests set 0 to send every triangle there, or a huge value
+  // to keep all but the near-clipped in the small and thin paths).
   void set_large_threshold(uint32_t pixels) { large_threshold_ = pixels; }
   // After frame f's commands completed.
   gpu::PickResult pick_result(int f) const { return *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>(); }
