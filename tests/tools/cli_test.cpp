@@ -545,6 +545,14 @@ TEST(Cli, BenchRenderReportsFrameTimes) {
   EXPECT_EQ(rows[0]["triangles"], 4 * 5804);
   EXPECT_EQ(rows[0]["raster"], "compute");
   EXPECT_NE(run("bench --render cow --raster sideways").code, 0);
+  // A camera as `arap render --camera`, echoed in the row; a bad one is refused, the option named.
+  const Result close = run("bench --render cow --width 32 --height 32 --frames 2 --raster compute --camera 'eye=0,0.2,0.9 fov=30' --json");
+  ASSERT_EQ(close.code, 0) << close.out;
+  EXPECT_EQ(nlohmann::json::parse(close.out.substr(close.out.find('{')))["rows"][0]["camera"], "eye=0,0.2,0.9 fov=30");
+  EXPECT_EQ(rows[0]["camera"], "default");
+  const Result bad = run("bench --render cow --frames 2 --camera 'eye=1,2'");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("--camera"), std::string::npos) << bad.out;
 }
 
 // tests/data/bad/: every reader's failure modes, constraint files and editor scripts. catalogue.json holds

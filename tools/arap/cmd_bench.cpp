@@ -238,7 +238,7 @@ void add_bench(CLI::App& app) {
     int repeat = 3;
     bool json = false, render = false, wireframe = false, settle = false;
     int width = 1280, height = 720, frames = 100;
-    std::string raster = "both";
+    std::string raster = "both", camera;
     SolverNames names;
     SolverOptions solver;
     std::vector<std::string> methods{"none", "anderson", "newton", "two-level", "hybrid", "lbfgs"};
@@ -267,6 +267,7 @@ void add_bench(CLI::App& app) {
   cmd->add_option("--height", opts->height, "--render: image height")->check(CLI::Range(1, 16384));
   cmd->add_option("--frames", opts->frames, "--render: frames to time")->check(CLI::Range(1, 100000));
   cmd->add_flag("--wireframe", opts->wireframe, "--render: draw the wireframe overlay too");
+  cmd->add_option("--camera", opts->camera, "--render: \"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\" (as arap render; default: the box from +Z)");
   cmd->add_option("--raster", opts->raster, "--render: compute, hardware, auto (as arap render) or both (a row each)")
       ->check(CLI::IsMember({"compute", "hardware", "auto", "both"}));
   cmd->callback([opts] {
@@ -276,7 +277,7 @@ void add_bench(CLI::App& app) {
       for (const std::string& mesh : opts->meshes.empty() ? std::vector<std::string>{"armadillo"} : opts->meshes) {
         const std::vector<std::string> rasters =
             opts->raster == "both" ? std::vector<std::string>{"hardware", "compute"} : std::vector<std::string>{opts->raster};
-        for (const nlohmann::json& row : bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe, rasters)) {
+        for (const nlohmann::json& row : bench_render(mesh, opts->width, opts->height, opts->frames, opts->wireframe, rasters, opts->camera)) {
           rows.push_back(row);
           if (opts->json) continue;
           std::string passes;

@@ -2,6 +2,7 @@
 // readback of the image), wall clock and GPU timestamps per pass; median and p95 over the frames.
 #include <fmt/format.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -17,11 +18,16 @@ namespace arap::cli {
 
 
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
-                            const std::vector<std::string>& rasters) {
+                            const std::vector<std::string>& rasters, const std::string& camera_text) {
   const Mesh mesh = resolve_mesh(spec);
   const MeshStats s = compute_stats(mesh);
-  const engine::Camera camera =
-      engine::default_camera({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  engine::Camera camera;
+  try {
+    camera = engine::camera_for_box(camera_text, {s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
+                                    {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError("--camera", e.what());
+  }
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
@@ -74,6 +80,7 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
                     {"frames", frames},
                     {"raster", engine::to_string(r.draw.raster)},
                     {"wireframe", wireframe},
+                    {"camera", camera_text.empty() ? "default" : camera_text},
                     {"device", ctx.properties().deviceName},
                     {"frame_ms", {{"p50", wall.p50}, {"p95", wall.p95}}},
                     {"gpu_ms", gpu}});

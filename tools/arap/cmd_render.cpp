@@ -87,14 +87,11 @@ void add_render(CLI::App& app) {
     const MeshStats stats = compute_stats(mesh);
     const glm::dvec3 lo(stats.bbox_min.x(), stats.bbox_min.y(), stats.bbox_min.z());
     const glm::dvec3 hi(stats.bbox_max.x(), stats.bbox_max.y(), stats.bbox_max.z());
-    engine::Camera camera = engine::default_camera(lo, hi);
-    if (!opts->camera.empty()) {
-      try {
-        camera = engine::parse_camera(opts->camera, camera);
-      } catch (const std::invalid_argument& e) {
-        throw CLI::ValidationError("--camera", e.what());
-      }
-      engine::fit_clip_planes(camera, lo, hi);
+    engine::Camera camera;
+    try {
+      camera = engine::camera_for_box(opts->camera, lo, hi);
+    } catch (const std::invalid_argument& e) {
+      throw CLI::ValidationError("--camera", e.what());
     }
 
     engine::vk::ContextOptions context_options;

@@ -92,4 +92,12 @@ Camera parse_camera(const std::string& text, Camera c) {
   return c;
 }
 
+Camera camera_for_box(const std::string& text, const glm::dvec3& box_min, const glm::dvec3& box_max) {
+  Camera camera = default_camera(box_min, box_max);
+  if (text.empty()) return camera;
+  camera = parse_camera(text, camera);
+  fit_clip_planes(camera, box_min, box_max);
+  return camera;
+}
+
 }  // namespace engine

@@ -35,4 +35,8 @@ void fit_clip_planes(Camera& camera, const glm::dvec3& box_min, const glm::dvec3
 // naming the bad part.
 Camera parse_camera(const std::string& text, Camera base);
 
+// The default camera of the box, or `text` (as parse_camera) over it with its clip planes fitted to the box
+// again; empty text is the default. Throws std::invalid_argument as parse_camera.
+Camera camera_for_box(const std::string& text, const glm::dvec3& box_min, const glm::dvec3& box_max);
+
 }  // namespace engine
