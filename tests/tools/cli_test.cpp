@@ -274,6 +274,16 @@ TEST(Cli, RenderWritesAPngAndPicks) {
   EXPECT_EQ(picks[0]["hit"], true);  // the image centre is the trunk
   for (const char* key : {"triangle", "vertex", "barycentric", "position", "depth"}) EXPECT_TRUE(picks[0].contains(key)) << key;
   EXPECT_EQ(picks[1], nlohmann::json({{"hit", false}}));  // a corner is empty
+  // From a camera of --camera: the centre pixel's ray is the line from the eye to the target, so the hit
+  // lies on it, its depth the eye's distance along it.
+  const Result aimed = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") +
+                           " --width 120 --height 90 --camera 'eye=0.3,1.2,6 target=0.3,1.2,0' --pick 60,45");
+  ASSERT_EQ(aimed.code, 0) << aimed.out;
+  const auto hit = nlohmann::json::parse(aimed.out.substr(aimed.out.find('{')));
+  ASSERT_EQ(hit["hit"], true) << aimed.out;
+  EXPECT_NEAR(hit["position"][0].get<double>(), 0.3, 1e-5);
+  EXPECT_NEAR(hit["position"][1].get<double>(), 1.2, 1e-5);
+  EXPECT_NEAR(hit["depth"].get<double>(), 6.0 - hit["position"][2].get<double>(), 1e-4);
   const Result verbose = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --pick 1,1 --verbose");
   ASSERT_EQ(verbose.code, 0) << verbose.out;
   EXPECT_NE(verbose.out.find("(cpu): chosen"), std::string::npos) << "lavapipe is listed as chosen: " << verbose.out;
