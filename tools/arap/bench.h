@@ -22,7 +22,7 @@ Protocol protocol(const Mesh& mesh, int fixed_percent = 5, int handle_percent = 
 
 // Frame times of `spec` on the offscreen target: one JSON row per raster ("compute", "hardware" or
 // "auto"), all timed in one process with one mesh and one device, taking turns frame by frame. `camera`
-// as `arap render --camera` (empty: the default); a bad one throws CLI::ValidationError.
+// as `arap render --camera` (camera_option).
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
                             const std::vector<std::string>& rasters, const std::string& camera = {});
 

@@ -2,7 +2,6 @@
 // readback of the image), wall clock and GPU timestamps per pass; median and p95 over the frames.
 #include <fmt/format.h>
 
-#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <iostream>
@@ -10,6 +9,7 @@
 
 #include "arap/diagnostics.h"
 #include "bench.h"
+#include "commands.h"
 #include "engine/editor/profiler.h"
 #include "engine/render/mesh_renderer.h"
 #include "engine/render/offscreen.h"
@@ -20,14 +20,7 @@ namespace arap::cli {
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
                             const std::vector<std::string>& rasters, const std::string& camera_text) {
   const Mesh mesh = resolve_mesh(spec);
-  const MeshStats s = compute_stats(mesh);
-  engine::Camera camera;
-  try {
-    camera = engine::camera_for_box(camera_text, {s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
-                                    {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
-  } catch (const std::invalid_argument& e) {
-    throw CLI::ValidationError("--camera", e.what());
-  }
+  const engine::Camera camera = camera_option(camera_text, mesh);
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);

@@ -36,6 +36,16 @@ void add_raster_option(CLI::App& cmd, std::string& raster) {
       ->check(CLI::IsMember({"compute", "hardware", "auto"}));
 }
 
+engine::Camera camera_option(const std::string& text, const Mesh& mesh) {
+  const MeshStats s = compute_stats(mesh);
+  try {
+    return engine::camera_for_box(text, {s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
+                                  {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+  } catch (const std::invalid_argument& e) {
+    throw CLI::ValidationError("--camera", e.what());
+  }
+}
+
 void add_render(CLI::App& app) {
   struct Options {
     std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state";
@@ -84,15 +94,7 @@ void add_render(CLI::App& app) {
     Constraints constraints;
     if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.vertex_count());
 
-    const MeshStats stats = compute_stats(mesh);
-    const glm::dvec3 lo(stats.bbox_min.x(), stats.bbox_min.y(), stats.bbox_min.z());
-    const glm::dvec3 hi(stats.bbox_max.x(), stats.bbox_max.y(), stats.bbox_max.z());
-    engine::Camera camera;
-    try {
-      camera = engine::camera_for_box(opts->camera, lo, hi);
-    } catch (const std::invalid_argument& e) {
-      throw CLI::ValidationError("--camera", e.what());
-    }
+    const engine::Camera camera = camera_option(opts->camera, mesh);
 
     engine::vk::ContextOptions context_options;
     context_options.validation = opts->validation || std::getenv("ARAP_VALIDATION") != nullptr;

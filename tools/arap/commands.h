@@ -12,6 +12,7 @@
 
 namespace engine {
 struct EditOptions;
+struct Camera;
 }
 
 namespace arap::cli {
@@ -57,6 +58,9 @@ inline CLI::Validator finite_number(bool positive) {
 
 // --raster compute|hardware|auto (engine::choose_raster says what auto picks).
 void add_raster_option(CLI::App& cmd, std::string& raster);
+// The camera of --camera TEXT for a mesh (engine::camera_for_box over its box; empty: the default), a bad
+// TEXT reported as --camera's error.
+engine::Camera camera_option(const std::string& text, const Mesh& mesh);
 
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);
