@@ -41,10 +41,14 @@ class EditorState : public ::testing::Test {
     return test::Pinhole(eigen(c.eye), eigen(c.target), eigen(c.up), c.fov_y_degrees, width, height);
   }
   arap::Positions pose() const {
+    // What the GPU would draw, back in world coordinates.
     const std::vector<float>& p = editor_->positions();
     arap::Positions out(mesh_.vertex_count(), 3);
-    for (int v = 0; v < mesh_.vertex_count(); ++v)
-      for (int k = 0; k < 3; ++k) out(v, k) = p[static_cast<std::size_t>(3 * v + k)];
+    for (int v = 0; v < mesh_.vertex_count(); ++v) {
+      const std::size_t i = static_cast<std::size_t>(3 * v);
+      const glm::dvec3 w = editor_->render_frame().to_world(glm::dvec3(p[i], p[i + 1], p[i + 2]));
+      for (int k = 0; k < 3; ++k) out(v, k) = w[k];
+    }
     return out;
   }
   // The pick the editor gets: the nearest triangle under the pixel and its corner nearest the hit.
@@ -439,7 +443,7 @@ TEST_F(EditorState, APressOffTheMeshDoesNotGrabAHandleHiddenAtItsOwnPixel) {
   ASSERT_LT((pixel_of(corner) - off).norm(), editor_->pick_radius) << "and the corner is within the radius";
   const std::optional<PickHit> front = pick(pixel_of(corner).x(), pixel_of(corner).y());
   ASSERT_TRUE(front);
-  ASSERT_EQ(front->position.z, 0.0) << "the front plate covers the corner's pixel";
+  ASSERT_NEAR(front->position.z, 0.0, 1e-6) << "the front plate (z 0, the back one's -0.2) covers the corner's pixel";
   const Eigen::Vector3d eye = eigen(editor_->camera().eye);
   press(off);
   drag_to(off, off + Eigen::Vector2d(40, 0));
@@ -576,6 +580,20 @@ TEST_F(EditorState, WheelZoomsTowardsTheTargetAndFrameRestores) {
   const test::Pinhole framed = model(), documented = test::Pinhole::default_for(mesh_.positions, width, height);
   EXPECT_LT((framed.eye - documented.eye).norm(), 1e-9);
   EXPECT_LT((framed.forward - documented.forward).norm(), 1e-12);
+}
+
+TEST_F(EditorState, WheelZoomsByTheSameFactorInAnyUnits) {
+  // The zoom's limits are relative to the mesh: absolute ones (1e-6 to 1e9) put the camera inside a mesh
+  // measured in micrometres or held it far from one in nanometres.
+  for (const double scale : {1e12, 1e-9}) {
+    arap::Mesh m = mesh_;
+    m.positions *= scale;
+    Editor editor(m, [](double, double) { return std::optional<PickHit>(); });
+    editor.set_viewport(width, height);
+    const double before = glm::length(editor.camera().eye - editor.camera().target);
+    editor.scroll(2);
+    EXPECT_NEAR(glm::length(editor.camera().eye - editor.camera().target) / before, 0.81, 1e-9) << "scale " << scale;
+  }
 }
 
 TEST_F(EditorState, ResetAndClearKeys) {

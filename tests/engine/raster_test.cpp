@@ -395,21 +395,21 @@ TEST_P(VisiblePick, AgreesWithTheRayCastOnRestAndDeformedPoses) {
       const int y = std::uniform_int_distribution<int>(0, h - 1)(rng);
       const Ray ray = camera.ray(x + 0.5, y + 0.5, w, h);
       ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray, false); });
-      const gpu::PickResult cast = s.renderer.pick_result(0);
+      const PickResult cast = s.renderer.pick_result(0);
       ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick_visible(c, 0, x, y, ray); });
-      const gpu::PickResult seen = s.renderer.pick_result(0);
+      const PickResult seen = s.renderer.pick_result(0);
       if (seen.hit != cast.hit) {
         ++disagreements;
         continue;
       }
       if (!seen.hit) continue;
       ++hits;
-      const bool same = seen.triangle == cast.triangle || std::abs(seen.position.w - cast.position.w) <= 1e-4 * scene_size;
-      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": visible triangle " << seen.triangle << " at " << seen.position.w
-                        << ", cast " << cast.triangle << " at " << cast.position.w;
+      const bool same = seen.triangle == cast.triangle || std::abs(seen.depth - cast.depth) <= 1e-4 * scene_size;
+      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": visible triangle " << seen.triangle << " at " << seen.depth
+                        << ", cast " << cast.triangle << " at " << cast.depth;
       if (seen.triangle == cast.triangle) {
         EXPECT_EQ(seen.vertex, cast.vertex);
-        EXPECT_NEAR(seen.position.w, cast.position.w, 1e-5 * scene_size);
+        EXPECT_NEAR(seen.depth, cast.depth, 1e-5 * scene_size);
       }
     }
     EXPECT_GT(hits, 300);
@@ -417,7 +417,7 @@ TEST_P(VisiblePick, AgreesWithTheRayCastOnRestAndDeformedPoses) {
   }
   // Outside the image, nothing.
   ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick_visible(c, 0, w, 0, Ray{}); });
-  EXPECT_EQ(s.renderer.pick_result(0).hit, 0u);
+  EXPECT_EQ(s.renderer.pick_result(0).hit, false);
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, VisiblePick, ::testing::Values("cactus.obj", "bar.obj", "icosphere.obj"));
@@ -433,8 +433,7 @@ TEST_F(ComputeRaster, ATargetOfAnotherSizeResizesTheVisibilityBuffer) {
   DrawSettings draw;
   draw.raster = Raster::compute;
   draw.extent = small.extent();
-  draw.view_projection = glm::mat4(camera.view_projection(90.0 / 70.0));
-  draw.eye = glm::vec3(camera.eye);
+  draw.look_through(camera, 90.0 / 70.0);
   small.render(mesh_frame(s.renderer, draw), {1, 1, 1});
   const std::vector<uint8_t> resized = small.pixels();
   EXPECT_EQ(s.render(camera, false, {1, 1, 1}, Raster::compute), first);

@@ -40,8 +40,7 @@ struct Scene {
     DrawSettings draw;
     draw.raster = raster;
     draw.extent = target.extent();
-    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(target.extent().width) / target.extent().height));
-    draw.eye = glm::vec3(camera.eye);
+    draw.look_through(camera, static_cast<double>(target.extent().width) / target.extent().height);
     draw.wireframe = wireframe;
     target.render(mesh_frame(renderer, draw), background);
     return target.pixels();

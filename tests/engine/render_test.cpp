@@ -115,28 +115,28 @@ TEST_P(Pick, AgreesWithACpuRayCastOnRestAndDeformedPoses) {
       const double y = std::uniform_real_distribution<double>(0.05 * h, 0.95 * h)(rng);
       const Ray ray = camera.ray(x, y, w, h);
       ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray); });
-      const gpu::PickResult g = s.renderer.pick_result(0);
+      const PickResult g = s.renderer.pick_result(0);
       // The reference ray is the test's own, through the same pixel: a ray of camera.h's that missed its
       // pixel would disagree here.
       const test::Pinhole model = pinhole_of(camera, w, h);
       const test::RayHit cpu = test::cast_ray(*pose, rest.triangles, model.eye, model.direction(x, y));
-      if ((g.hit != 0) != (cpu.triangle >= 0)) {
+      if (g.hit != (cpu.triangle >= 0)) {
         ++disagreements;
         continue;
       }
       if (!g.hit) continue;
       ++hits;
-      const bool same = static_cast<int>(g.triangle) == cpu.triangle || std::abs(g.position.w - cpu.t) <= 1e-5 * scene_size;
-      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": GPU triangle " << g.triangle << " at " << g.position.w << ", CPU "
+      const bool same = g.triangle == cpu.triangle || std::abs(g.depth - cpu.t) <= 1e-5 * scene_size;
+      EXPECT_TRUE(same) << "pixel " << x << "," << y << ": GPU triangle " << g.triangle << " at " << g.depth << ", CPU "
                         << cpu.triangle << " at " << cpu.t;
       // The result is self-consistent: barycentrics sum to 1 and reproduce the hit point.
-      const int t = static_cast<int>(g.triangle);
+      const int t = g.triangle;
       const Eigen::Vector3d recon = g.barycentric.x * pose->row(rest.triangles(t, 0)) +
                                     g.barycentric.y * pose->row(rest.triangles(t, 1)) +
                                     g.barycentric.z * pose->row(rest.triangles(t, 2));
       EXPECT_LT((recon - Eigen::Vector3d(g.position.x, g.position.y, g.position.z)).norm(), 1e-4 * scene_size);
       bool corner = false;
-      for (int k = 0; k < 3; ++k) corner |= static_cast<int>(g.vertex) == rest.triangles(t, k);
+      for (int k = 0; k < 3; ++k) corner |= g.vertex == rest.triangles(t, k);
       EXPECT_TRUE(corner);
     }
     EXPECT_GT(hits, 300);
@@ -167,9 +167,9 @@ TEST_P(Pick, FindsExactlyTheVertexUnderItsPixel) {
       const int v = visible[i];
       const Eigen::Vector2d px = model.pixel(m.positions.row(v).transpose());
       ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, camera.ray(px.x(), px.y(), w, h), false); });
-      const gpu::PickResult g = s.renderer.pick_result(0);
-      ASSERT_EQ(g.hit, 1u) << "vertex " << v << " at pixel " << px.transpose() << " [" << view << "]";
-      EXPECT_EQ(static_cast<int>(g.vertex), v) << "at pixel " << px.transpose() << " [" << view << "]";
+      const PickResult g = s.renderer.pick_result(0);
+      ASSERT_EQ(g.hit, true) << "vertex " << v << " at pixel " << px.transpose() << " [" << view << "]";
+      EXPECT_EQ(g.vertex, v) << "at pixel " << px.transpose() << " [" << view << "]";
       ++checked;
     }
     EXPECT_GT(checked, 40);
@@ -194,7 +194,7 @@ TEST_F(Render, PicksThroughVerticesAndEdgesHit) {
         const Ray ray{camera.eye, glm::normalize(glm::dvec3(p.x(), p.y(), p.z()) - camera.eye)};
         ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray, false); });
         ++aims;
-        misses += s.renderer.pick_result(0).hit == 0;
+        misses += !s.renderer.pick_result(0).hit;
       }
     }
   EXPECT_GT(aims, 500);
@@ -209,11 +209,11 @@ TEST_F(Render, NothingBehindTheRayOriginIsHit) {
     ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, Ray{origin, direction}, false); });
     return s.renderer.pick_result(0);
   };
-  EXPECT_EQ(pick({0, 0, 3}, {0, 0, 1}).hit, 0u) << "the sphere is behind the origin";
+  EXPECT_EQ(pick({0, 0, 3}, {0, 0, 1}).hit, false) << "the sphere is behind the origin";
   for (const glm::dvec3 d : {glm::dvec3(1, 0, 0), glm::normalize(glm::dvec3(-1, 2, 0.5))}) {
-    const gpu::PickResult r = pick({0.05, -0.02, 0.01}, d);
-    ASSERT_EQ(r.hit, 1u);
-    EXPECT_GT(r.position.w, 0.9f) << "the hit is in front, about one radius away";
+    const PickResult r = pick({0.05, -0.02, 0.01}, d);
+    ASSERT_EQ(r.hit, true);
+    EXPECT_GT(r.depth, 0.9) << "the hit is in front, about one radius away";
     EXPECT_GT(glm::dot(glm::dvec3(r.position.x, r.position.y, r.position.z), d), 0.9);
   }
 }
@@ -252,6 +252,28 @@ TEST_F(Render, ComputeNormalsMatchCpuNormals) {
   }
 }
 
+// Two RGBA8 images of the same size, compared as the goldens are: the share of pixels whose largest
+// channel difference exceeds 16, the worst difference, and an image of the differences (white: none).
+struct ImageDifference {
+  double fraction = 0;
+  int worst = 0;
+  std::vector<uint8_t> image;
+};
+ImageDifference difference(const std::vector<uint8_t>& actual, const uint8_t* expected) {
+  ImageDifference r;
+  r.image.assign(actual.size(), 255);
+  std::size_t failing = 0;
+  for (std::size_t i = 0; i < actual.size() / 4; ++i) {
+    int d = 0;
+    for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(static_cast<int>(actual[4 * i + k]) - expected[4 * i + k]));
+    r.worst = std::max(r.worst, d);
+    if (d > 16) ++failing;
+    for (int k = 0; k < 3; ++k) r.image[4 * i + k] = static_cast<uint8_t>(255 - std::min(255, 8 * d));
+  }
+  r.fraction = static_cast<double>(failing) / static_cast<double>(actual.size() / 4);
+  return r;
+}
+
 // Golden images: compared with a tolerance; on failure the actual and a diff image are written next to
 // the test binary; UPDATE_GOLDENS=1 rewrites the goldens.
 void compare_with_golden(const std::vector<uint8_t>& actual, uint32_t w, uint32_t h, const std::string& name) {
@@ -265,24 +287,52 @@ void compare_with_golden(const std::vector<uint8_t>& actual, uint32_t w, uint32_
   ASSERT_NE(golden, nullptr) << golden_path << " is missing: run with UPDATE_GOLDENS=1";
   ASSERT_EQ(gw, static_cast<int>(w));
   ASSERT_EQ(gh, static_cast<int>(h));
-  std::vector<uint8_t> diff(actual.size(), 255);
-  std::size_t failing = 0;
-  int worst = 0;
-  for (std::size_t i = 0; i < actual.size() / 4; ++i) {
-    int d = 0;
-    for (int k = 0; k < 3; ++k) d = std::max(d, std::abs(static_cast<int>(actual[4 * i + k]) - golden[4 * i + k]));
-    worst = std::max(worst, d);
-    if (d > 16) ++failing;
-    for (int k = 0; k < 3; ++k) diff[4 * i + k] = static_cast<uint8_t>(255 - std::min(255, 8 * d));
-  }
+  const ImageDifference d = difference(actual, golden);
   stbi_image_free(golden);
-  const double fraction = static_cast<double>(failing) / static_cast<double>(actual.size() / 4);
-  if (fraction > 0.005) {
+  if (d.fraction > 0.005) {
     write_png(name + ".actual.png", actual, w, h);
-    write_png(name + ".diff.png", diff, w, h);
+    write_png(name + ".diff.png", d.image, w, h);
   }
-  EXPECT_LE(fraction, 0.005) << name << ": " << failing << " pixels differ by more than 16 (worst " << worst << "); wrote "
-                             << name << ".actual.png and " << name << ".diff.png";
+  EXPECT_LE(d.fraction, 0.005) << name << ": " << d.fraction * 100 << "% of the pixels differ by more than 16 (worst "
+                               << d.worst << "); wrote " << name << ".actual.png and " << name << ".diff.png";
+}
+
+TEST_P(Rasters, AMeshInOtherUnitsOrFarFromTheOriginDrawsAndPicksAsAtUnitScale) {
+  // float32 on the GPU: at an offset of 1e7 a unit mesh was noise, at 1e12 the normals' lengths overflowed
+  // (black), at 1e-12 they underflowed (flat), and at 1e-20 the camera's floor of 1e-12 lost the mesh.
+  const arap::Mesh unit = asset("cactus.obj");
+  const int w = 160, h = 120;
+  const Box box = box_of(unit);
+  const std::vector<uint8_t> reference = scene(unit, w, h).render(default_camera(box.lo, box.hi), false, {1, 1, 1}, GetParam());
+  struct Placement {
+    double scale;
+    glm::dvec3 offset;
+  };
+  for (const Placement& at : {Placement{1e12, {0, 0, 0}}, Placement{1e-12, {0, 0, 0}}, Placement{1e-20, {0, 0, 0}},
+                              Placement{1.0, {1e7, -2e7, 3e7}}, Placement{1e-3, {5e6, 4e5, 0}}}) {
+    arap::Mesh m = unit;
+    for (int v = 0; v < m.vertex_count(); ++v)
+      for (int k = 0; k < 3; ++k) m.positions(v, k) = m.positions(v, k) * at.scale + at.offset[k];
+    const Box placed = box_of(m);
+    const Camera camera = default_camera(placed.lo, placed.hi);
+    Scene& s = scene(m, w, h);
+    const std::string name = "placed_" + std::to_string(at.scale) + "_" + std::to_string(at.offset.x);
+    const ImageDifference d = difference(s.render(camera, false, {1, 1, 1}, GetParam()), reference.data());
+    if (d.fraction > 0.005) write_png(name + ".diff.png", d.image, w, h);
+    EXPECT_LE(d.fraction, 0.005) << "scale " << at.scale << ", offset " << at.offset.x << ": " << d.fraction * 100
+                                 << "% of the pixels differ by more than 16 (worst " << d.worst << ")";
+    // The pick through the image's centre meets the surface where a double-precision ray cast does.
+    const Ray ray = camera.ray(0.5 * w, 0.5 * h, w, h);
+    ctx().immediate_submit([&](VkCommandBuffer c) { s.renderer.record_pick(c, 0, ray, false); });
+    const PickResult g = s.renderer.pick_result(0);
+    const test::RayHit cpu = test::cast_ray(m.positions, m.triangles, {ray.origin.x, ray.origin.y, ray.origin.z},
+                                            {ray.direction.x, ray.direction.y, ray.direction.z});
+    ASSERT_TRUE(g.hit && cpu.triangle >= 0) << "scale " << at.scale;
+    const double size = glm::length(placed.hi - placed.lo);
+    EXPECT_NEAR(g.depth, cpu.t, 1e-5 * size) << "scale " << at.scale << ", offset " << at.offset.x;
+    const glm::dvec3 expected = ray.origin + cpu.t * ray.direction;
+    EXPECT_LT(glm::length(g.position - expected), 1e-5 * size) << "scale " << at.scale << ", offset " << at.offset.x;
+  }
 }
 
 // The goldens of the hardware raster keep their names; the compute raster's end in _compute.

@@ -38,8 +38,7 @@ TEST_P(Window, OpenResizeMinimiseRestoreClose) {
       DrawSettings settings;
       settings.raster = GetParam();
       settings.extent = e;
-      settings.view_projection = glm::mat4(camera.view_projection(e.height > 0 ? static_cast<double>(e.width) / e.height : 1.0));
-      settings.eye = glm::vec3(camera.eye);
+      settings.look_through(camera, e.height > 0 ? static_cast<double>(e.width) / e.height : 1.0);
       glfwPollEvents();
       return target.draw_frame(mesh_frame(renderer, settings), {51 / 255.0f, 77 / 255.0f, 102 / 255.0f});
     };

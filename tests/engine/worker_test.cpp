@@ -83,13 +83,16 @@ TEST(SolverWorker, LatestRequestWinsAndTheFinalPoseIsItsSolution) {
   EXPECT_TRUE(pose.final);
   EXPECT_TRUE(pose.converged);
   EXPECT_TRUE(pose.error.empty()) << pose.error;
-  // Handles at their targets, fixed vertices at rest (float precision), and the energy of a direct solve.
+  // Handles at their targets, fixed vertices at rest (float precision, in the worker's render frame), and
+  // the energy of a direct solve.
+  const auto world = [&](int v) {
+    const std::size_t i = static_cast<std::size_t>(3 * v);
+    return worker.frame().to_world(glm::dvec3(pose.positions[i], pose.positions[i + 1], pose.positions[i + 2]));
+  };
   for (std::size_t h = 0; h < last.handles.size(); ++h)
-    for (int k = 0; k < 3; ++k)
-      EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * last.handles[h] + k)],
-                  last.targets(static_cast<Eigen::Index>(h), k), 1e-5);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(world(last.handles[h])[k], last.targets(static_cast<Eigen::Index>(h), k), 1e-5);
   for (int v : last.fixed)
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(pose.positions[static_cast<std::size_t>(3 * v + k)], m.positions(v, k), 1e-6);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(world(v)[k], m.positions(v, k), 1e-6);
   arap::Solver direct(m, last.options);
   direct.set_constraints(last.fixed, last.handles);
   direct.set_targets(last.targets);

@@ -35,8 +35,7 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
     Run r;
     r.draw.raster = engine::choose_raster(name, ctx);
     r.draw.extent = target.extent();
-    r.draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(width) / height));
-    r.draw.eye = glm::vec3(camera.eye);
+    r.draw.look_through(camera, static_cast<double>(width) / height);
     r.draw.wireframe = wireframe;
     runs.push_back(r);
   }

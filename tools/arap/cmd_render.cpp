@@ -128,8 +128,7 @@ void add_render(CLI::App& app) {
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);
     draw.extent = target.extent();
-    draw.view_projection = glm::mat4(camera.view_projection(static_cast<double>(opts->width) / opts->height));
-    draw.eye = glm::vec3(camera.eye);
+    draw.look_through(camera, static_cast<double>(opts->width) / opts->height);
     draw.wireframe = opts->wireframe;
     const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
     target.render(engine::mesh_frame(renderer, draw), background);
@@ -142,14 +141,14 @@ void add_render(CLI::App& app) {
     for (const auto& [x, y] : picks) {
       const engine::Ray ray = camera.ray(x, y, opts->width, opts->height);
       ctx.immediate_submit([&](VkCommandBuffer c) { renderer.record_pick(c, 0, ray); });
-      const engine::gpu::PickResult r = renderer.pick_result(0);
-      nlohmann::json j = {{"hit", r.hit != 0}};
+      const engine::PickResult r = renderer.pick_result(0);
+      nlohmann::json j = {{"hit", r.hit}};
       if (r.hit) {
         j["triangle"] = r.triangle;
         j["vertex"] = r.vertex;
         j["barycentric"] = {r.barycentric.x, r.barycentric.y, r.barycentric.z};
         j["position"] = {r.position.x, r.position.y, r.position.z};
-        j["depth"] = r.position.w;
+        j["depth"] = r.depth;
       }
       std::cout << j.dump() << '\n';
     }

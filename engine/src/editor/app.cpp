@@ -318,9 +318,9 @@ std::optional<PickHit> App::pick(double x, double y) {
     const Ray ray = cam.ray(x, y, session_.editor->viewport_width(), session_.editor->viewport_height());
     ctx_->immediate_submit([&](VkCommandBuffer c) { session_.renderer->record_pick(c, last_frame_, ray, false); });
   }
-  const gpu::PickResult r = session_.renderer->pick_result(last_frame_);
+  const PickResult r = session_.renderer->pick_result(last_frame_);
   if (!r.hit) return std::nullopt;
-  return PickHit{static_cast<int>(r.triangle), static_cast<int>(r.vertex), {r.position.x, r.position.y, r.position.z}};
+  return PickHit{r.triangle, r.vertex, r.position};
 }
 
 void App::screenshot_now(const std::string& path) {
@@ -909,14 +909,13 @@ void App::loop() {
     const Camera cam = ed.camera();
     DrawSettings draw;
     draw.raster = raster_;
-    draw.eye = glm::vec3(cam.eye);
     draw.wireframe = ed.wireframe;
     double record_ms = 0;  // the recorder's callbacks; the rest of draw_frame is submit, wait and present
     FrameRecorder recorder;
     recorder.before_pass = [&](VkCommandBuffer c, int f) {
       const auto r0 = Clock::now();
       const VkExtent2D e = target_->extent();
-      draw.view_projection = glm::mat4(cam.view_projection(static_cast<double>(e.width) / std::max(e.height, 1u)));
+      draw.look_through(cam, static_cast<double>(e.width) / std::max(e.height, 1u));
       draw.extent = e;
       draw.positions_changed = session_.positions_version[f] != ed.positions_version() + 1;
       if (draw.positions_changed) {

@@ -36,8 +36,7 @@ Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pic
   state_.target = mesh_.positions;
   exact_ = mesh_.positions;
   display_.resize(static_cast<std::size_t>(n) * 3);
-  for (int v = 0; v < n; ++v)
-    for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(mesh_.positions(v, k));
+  worker_.frame().write(mesh_.positions, display_.data());
   flags_.assign(static_cast<std::size_t>(n), 0);
   corner_of_.assign(static_cast<std::size_t>(n), -1);
   for (int f = mesh_.triangle_count() - 1; f >= 0; --f)
@@ -118,8 +117,7 @@ void Editor::restore(const Snapshot& s) {
   state_ = s.state;
   group_ = std::min(group_, state_.groups - 1);
   exact_ = s.pose;
-  for (Eigen::Index v = 0; v < exact_.rows(); ++v)
-    for (int k = 0; k < 3; ++k) display_[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(exact_(v, k));
+  worker_.frame().write(exact_, display_.data());
   ++display_version_;
   refresh_flags();
   post(false, exact_, true);  // the exact pose, without iterating

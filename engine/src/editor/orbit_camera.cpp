@@ -29,7 +29,10 @@ void OrbitCamera::pan(double dx, double dy, int height) {
   target_ += (-dx * right + dy * up) * scale;
 }
 
-void OrbitCamera::zoom(double steps) { distance_ = std::clamp(distance_ * std::pow(0.9, steps), 1e-6, 1e9); }
+void OrbitCamera::zoom(double steps) {
+  const double r = box_radius(box_min_, box_max_);  // relative: the mesh's units may be anything
+  distance_ = std::clamp(distance_ * std::pow(0.9, steps), 1e-6 * r, 1e9 * r);
+}
 
 Camera OrbitCamera::camera() const {
   Camera c;

@@ -33,7 +33,7 @@ const char* to_string(SolveStop s) {
   return "?";
 }
 
-SolverWorker::SolverWorker(arap::Mesh rest) : rest_(std::move(rest)) {
+SolverWorker::SolverWorker(arap::Mesh rest) : rest_(std::move(rest)), frame_(RenderFrame::of(rest_.positions)) {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -70,8 +70,7 @@ void SolverWorker::publish(const arap::Positions& p, const PublishedPose& info, 
   std::vector<float> positions = std::move(slot.positions);  // reuse the slot's storage
   slot = info;
   positions.resize(static_cast<std::size_t>(p.rows()) * 3);
-  for (Eigen::Index v = 0; v < p.rows(); ++v)
-    for (int k = 0; k < 3; ++k) positions[static_cast<std::size_t>(3 * v + k)] = static_cast<float>(p(v, k));
+  frame_.write(p, positions.data());
   slot.positions = std::move(positions);
   slot.exact = p;
   if (rigidity_ && solver) {

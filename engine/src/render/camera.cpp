@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
@@ -27,8 +28,14 @@ Ray Camera::ray(double x, double y, int width, int height) const {
   return {eye, glm::normalize(forward + right * (nx * t * aspect) + true_up * (ny * t))};
 }
 
+double box_radius(const glm::dvec3& lo, const glm::dvec3& hi) {
+  const glm::dvec3 size = glm::abs(hi - lo);
+  const double largest = std::max({size.x, size.y, size.z});
+  return largest > 0 && std::isfinite(largest) ? 0.5 * largest * glm::length(size / largest) : 1.0;
+}
+
 void fit_clip_planes(Camera& c, const glm::dvec3& lo, const glm::dvec3& hi) {
-  const double r = std::max(0.5 * glm::length(hi - lo), 1e-12);
+  const double r = box_radius(lo, hi);
   const double d = glm::length(0.5 * (lo + hi) - c.eye);
   c.far_plane = d + 1.05 * r;
   c.near_plane = std::max(d - 1.05 * r, c.far_plane * 1e-4);
@@ -37,7 +44,7 @@ void fit_clip_planes(Camera& c, const glm::dvec3& lo, const glm::dvec3& hi) {
 Camera default_camera(const glm::dvec3& lo, const glm::dvec3& hi) {
   Camera c;
   const glm::dvec3 centre = 0.5 * (lo + hi);
-  const double r = std::max(0.5 * glm::length(hi - lo), 1e-12);
+  const double r = box_radius(lo, hi);
   const double d = r / std::sin(glm::radians(22.5));
   c.target = centre;
   c.eye = centre + glm::dvec3(0, 0, d);

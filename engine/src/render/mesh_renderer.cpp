@@ -116,9 +116,9 @@ constexpr vk::Scope compute_read_write{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
 
 uint32_t groups(int count, uint32_t size) { return (static_cast<uint32_t>(count) + size - 1) / size; }
 
-gpu::PickConstants pick_constants(const Ray& ray, int triangle_count) {
+gpu::PickConstants pick_constants(const RenderFrame& frame, const Ray& ray, int triangle_count) {
   gpu::PickConstants pc{};
-  pc.origin = glm::vec4(glm::vec3(ray.origin), 1.0f);
+  pc.origin = glm::vec4(glm::vec3(frame.to_frame(ray.origin)), 1.0f);  // the direction is unit in both frames
   pc.direction = glm::vec4(glm::vec3(ray.direction), 0.0f);
   pc.triangle_count = static_cast<uint32_t>(triangle_count);
   return pc;
@@ -138,7 +138,10 @@ Raster choose_raster(const std::string& name, const vk::Context& ctx) {
 }
 
 MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, const arap::Mesh& mesh)
-    : ctx_(ctx), vertex_count_(mesh.vertex_count()), triangle_count_(mesh.triangle_count()) {
+    : ctx_(ctx),
+      frame_(RenderFrame::of(mesh.positions)),
+      vertex_count_(mesh.vertex_count()),
+      triangle_count_(mesh.triangle_count()) {
   VkDevice device = ctx.device();
   const auto n = static_cast<std::size_t>(vertex_count_), m = static_cast<std::size_t>(triangle_count_);
   // Static data: triangles, and each vertex's fans of neighbours (normal_fans.h) for the normals.
@@ -319,10 +322,19 @@ VkBufferView MeshRenderer::view(std::vector<vk::BufferView>& owner, VkBuffer buf
 
 MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
 
-void MeshRenderer::set_positions(int f, const arap::Positions& p) const {
-  float* out = positions(f);
-  for (Eigen::Index v = 0; v < p.rows(); ++v)
-    for (int k = 0; k < 3; ++k) out[3 * v + k] = static_cast<float>(p(v, k));
+void MeshRenderer::set_positions(int f, const arap::Positions& p) const { frame_.write(p, positions(f)); }
+
+PickResult MeshRenderer::pick_result(int f) const {
+  const gpu::PickResult& r = *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>();
+  PickResult p;
+  if (!r.hit) return p;
+  p.hit = true;
+  p.triangle = static_cast<int>(r.triangle);
+  p.vertex = static_cast<int>(r.vertex);
+  p.barycentric = glm::dvec3(glm::vec3(r.barycentric));
+  p.position = frame_.to_world(glm::dvec3(glm::vec3(r.position)));
+  p.depth = r.position.w / frame_.scale;
+  return p;
 }
 
 void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings& settings) {
@@ -366,7 +378,7 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
 
 void MeshRenderer::record_raster(VkCommandBuffer cmd, const DrawSettings& settings) const {
   gpu::RasterConstants pc{};
-  pc.view_projection = settings.view_projection;
+  pc.view_projection = glm::mat4(settings.view_projection * frame_.frame_to_world());
   pc.count = static_cast<uint32_t>(vertex_count_);
   pc.width = visibility_extent_.width;
   pc.height = visibility_extent_.height;
@@ -423,7 +435,7 @@ void MeshRenderer::record_pick_visible(VkCommandBuffer cmd, int f, int x, int y,
 }
 
 void MeshRenderer::record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const {
-  const gpu::PickConstants pc = pick_constants(ray, triangle_count_);
+  const gpu::PickConstants pc = pick_constants(frame_, ray, triangle_count_);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, resolve_pipeline_layout_, 0, 1, &fr.resolve_set, 0, nullptr);
   vkCmdPushConstants(cmd, resolve_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
@@ -441,7 +453,7 @@ void MeshRenderer::record_pick(VkCommandBuffer cmd, int f, const Ray& ray, bool 
   vkCmdFillBuffer(cmd, fr.nearest.handle(), 0, 8, VISIBILITY_EMPTY);
   vk::buffer_barrier(cmd, fr.nearest.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT});
-  const gpu::PickConstants pc = pick_constants(ray, triangle_count_);
+  const gpu::PickConstants pc = pick_constants(frame_, ray, triangle_count_);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pick_pipeline_layout_, 0, 1, &fr.pick_set, 0, nullptr);
   vkCmdPushConstants(cmd, pick_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
@@ -466,15 +478,16 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   }
   // The pixel (x, y)'s ray: eye + t (d0 + x dx + y dy), from three points of the far plane (affine in
   // the pixel for a perspective camera), unprojected in double precision.
-  const glm::dmat4 inverse = glm::inverse(glm::dmat4(s.view_projection));
+  const glm::dmat4 inverse = glm::inverse(s.view_projection * frame_.frame_to_world());
+  const glm::dvec3 eye = frame_.to_frame(s.eye);
   const auto far_point = [&](double x, double y) {
     const glm::dvec4 h = inverse * glm::dvec4(2.0 * x / e.width - 1.0, 2.0 * y / e.height - 1.0, 1.0, 1.0);
     return glm::dvec3(h) / h.w;
   };
   const glm::dvec3 p00 = far_point(0, 0), p10 = far_point(1, 0), p01 = far_point(0, 1);
   gpu::ShadeConstants pc{};
-  pc.eye = glm::vec4(s.eye, 1.0f);
-  pc.d0 = glm::vec4(glm::vec3(p00 - glm::dvec3(s.eye)), 0.0f);
+  pc.eye = glm::vec4(glm::vec3(eye), 1.0f);
+  pc.d0 = glm::vec4(glm::vec3(p00 - eye), 0.0f);
   pc.dx = glm::vec4(glm::vec3(p10 - p00), 0.0f);
   pc.dy = glm::vec4(glm::vec3(p01 - p00), 0.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
@@ -513,8 +526,8 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   vkCmdBindVertexBuffers(cmd, 0, 3, buffers, offsets);
   vkCmdBindIndexBuffer(cmd, triangles_.handle(), 0, VK_INDEX_TYPE_UINT32);
   gpu::DrawConstants pc{};
-  pc.view_projection = s.view_projection;
-  pc.eye = glm::vec4(s.eye, 1.0f);
+  pc.view_projection = glm::mat4(s.view_projection * frame_.frame_to_world());
+  pc.eye = glm::vec4(glm::vec3(frame_.to_frame(s.eye)), 1.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
   const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, fill_pipeline_);

@@ -86,7 +86,9 @@ class Editor {
 
   // Display.
   const arap::Mesh& mesh() const { return mesh_; }
+  // The pose as the GPU takes it: 3 floats per vertex in render_frame() coordinates.
   const std::vector<float>& positions() const { return display_; }
+  const RenderFrame& render_frame() const { return worker_.frame(); }
   // Changes whenever positions() does (the renderer recomputes normals only then).
   std::uint64_t positions_version() const { return display_version_; }
   // The newest request posted to the solver (0 before any): a pose with this id answers the last input.

@@ -16,6 +16,7 @@
 
 #include "arap/solver.h"
 #include "engine/editor/position_slots.h"
+#include "engine/render/render_frame.h"
 
 namespace engine {
 
@@ -44,7 +45,7 @@ const char* to_string(SolveStop s);
 inline constexpr int interactive_safety_cap = 20000;
 
 struct PublishedPose {
-  std::vector<float> positions;  // 3 per vertex, ready for the GPU
+  std::vector<float> positions;  // 3 per vertex, ready for the GPU (in SolverWorker::frame())
   arap::Positions exact;         // the same in double precision (export, undo)
   std::uint64_t request_id = 0;
   int iterations = 0;          // of the current solve so far
@@ -77,6 +78,8 @@ class SolverWorker {
   SolverWorker(const SolverWorker&) = delete;
   SolverWorker& operator=(const SolverWorker&) = delete;
 
+  // The frame of the published float positions (RenderFrame::of the rest mesh, as the renderer's).
+  const RenderFrame& frame() const { return frame_; }
   // Replaces any request not yet taken (latest wins); never blocks on a solve.
   void post(SolveRequest request);
   // The newest published pose, if one arrived since the last call.
@@ -110,6 +113,7 @@ class SolverWorker {
   void publish(const arap::Positions& p, const PublishedPose& info, const arap::Solver* solver);
 
   arap::Mesh rest_;
+  RenderFrame frame_;
   mutable std::mutex mutex_;
   mutable std::condition_variable wake_, idle_;
   std::optional<SolveRequest> pending_;

@@ -24,6 +24,9 @@ struct Camera {
   Ray ray(double x, double y, int width, int height) const;
 };
 
+// Half the box's diagonal, without overflow or underflow whatever the units (1 for a box of no size).
+double box_radius(const glm::dvec3& box_min, const glm::dvec3& box_max);
+
 // Looks at the box centre from +Z: eye = centre + d (0, 0, 1), up +Y, 45 degrees vertical field of view,
 // d = r / sin(22.5 degrees) with r half the box diagonal; near and far planes enclose the box.
 Camera default_camera(const glm::dvec3& box_min, const glm::dvec3& box_max);

@@ -15,6 +15,7 @@
 
 #include "arap/mesh.h"
 #include "engine/render/camera.h"
+#include "engine/render/render_frame.h"
 #include "engine/render/target.h"
 #include "engine/vk/owned.h"
 #include "engine/vk/resources.h"
@@ -37,11 +38,27 @@ struct DrawSettings {
   // False when this frame slot's positions are those its normals were last computed from: the normals
   // passes are skipped (the editor, while the pose stands still).
   bool positions_changed = true;
-  glm::mat4 view_projection{1.0f};
-  glm::vec3 eye{0, 0, 1};
+  // The camera, in world coordinates (the renderer maps it into its RenderFrame).
+  glm::dmat4 view_projection{1.0};
+  glm::dvec3 eye{0, 0, 1};
   glm::vec3 colour{0.78f, 0.80f, 0.84f};
   bool wireframe = false;
   glm::vec3 wire_colour{0.1f, 0.1f, 0.12f};
+
+  void look_through(const Camera& camera, double aspect) {
+    view_projection = camera.view_projection(aspect);
+    eye = camera.eye;
+  }
+};
+
+// A pick's result in world coordinates.
+struct PickResult {
+  bool hit = false;
+  int triangle = -1;
+  int vertex = -1;  // the triangle's corner nearest the hit point
+  glm::dvec3 barycentric{0.0};  // the weights of the triangle's corners 0, 1, 2
+  glm::dvec3 position{0.0};
+  double depth = 0;  // the ray parameter t of the hit
 };
 
 // GPU time of each pass of the last completed frame, in milliseconds.
@@ -62,7 +79,10 @@ class MeshRenderer {
   int vertex_count() const { return vertex_count_; }
   int triangle_count() const { return triangle_count_; }
 
-  // The mapped buffers of frame `f`: 3 floats per vertex, one flags word per vertex (VERTEX_* bits).
+  // Where the GPU's coordinates are (RenderFrame::of the mesh it was made with).
+  const RenderFrame& frame() const { return frame_; }
+  // The mapped buffers of frame `f`: 3 floats per vertex in frame() coordinates, one flags word per vertex
+  // (VERTEX_* bits).
   float* positions(int f) const { return frames_[static_cast<std::size_t>(f)].positions.as<float>(); }
   uint32_t* flags(int f) const { return frames_[static_cast<std::size_t>(f)].flags.as<uint32_t>(); }
   void set_positions(int f, const arap::Positions& p) const;
@@ -87,7 +107,7 @@ class MeshRenderer {
   // to keep all but the near-clipped in the small and thin paths).
   void set_large_threshold(uint32_t pixels) { large_threshold_ = pixels; }
   // After frame f's commands completed.
-  gpu::PickResult pick_result(int f) const { return *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>(); }
+  PickResult pick_result(int f) const;
   PassTimes pass_times(int f) const;
   // Bracket what the caller draws over the mesh (the ImGui panel), inside the render pass.
   void record_overlay_begin(VkCommandBuffer cmd, int f) const;
@@ -113,6 +133,7 @@ class MeshRenderer {
   void record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const;
 
   const vk::Context& ctx_;
+  RenderFrame frame_;
   int vertex_count_, triangle_count_;
   vk::Buffer triangles_, offsets_, fans_;
   std::array<Frame, frames_in_flight> frames_;
