@@ -1250,8 +1250,12 @@ SolveResult Solver::solve(const Progress& progress) {
   double energy = m.local_step(m.current.data(), false);
   result.timings.local_ms += ms_since(t);
   if (!std::isfinite(energy)) fail_non_finite(0);
-  result.energy.push_back(energy);
   const double tiny = 1e-14 * m.cells->rest_sq();  // rigid up to rounding
+  // The expanded form (rest + deformed - 2 tr(R S)) rounds by about (vertices x epsilon) of the rest term:
+  // the bar held rigid came out at -7e-12 (-7e-14 of it). What lies within that is recorded as 0.
+  const double noise = 1e-10 * m.cells->rest_sq();
+  const auto record = [&](double e) { result.energy.push_back(std::abs(e) <= noise ? 0.0 : e); };
+  record(energy);
   const SolverOptions& o = m.options;
   if (o.tolerance > 0 && std::abs(energy) <= tiny) result.converged = true;
   const std::size_t nf = m.free_vertices.size();
@@ -1273,7 +1277,7 @@ SolveResult Solver::solve(const Progress& progress) {
   const auto finish = [&](double next) {
     if (!std::isfinite(next)) fail_non_finite(result.iterations + 1);
     ++result.iterations;
-    result.energy.push_back(next);
+    record(next);
     if (o.tolerance > 0 && (std::abs(next) <= tiny || std::abs(energy - next) < o.tolerance * std::abs(next)))
       result.converged = true;
     energy = next;

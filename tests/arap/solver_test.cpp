@@ -496,6 +496,19 @@ TEST(Solver, ParallelBackSubstitutionAgreesToRounding) {
   EXPECT_NEAR(a.energy.back(), b.energy.back(), 1e-9 * a.energy.back());
 }
 
+TEST(Solver, ARigidPoseReportsAnEnergyOfZeroNotARoundingBelowIt) {
+  // With every vertex fixed the pose is the rest pose; the expanded energy rounded to -7e-12 on the bar.
+  const Mesh m = load_mesh(test::source_dir() / "assets/bar.obj").mesh;
+  Pinning s;
+  for (int v = 0; v < m.vertex_count(); ++v) s.fixed.push_back(v);
+  for (const Energy e : {Energy::spokes_and_rims, Energy::spokes, Energy::smooth_rotations}) {
+    SolverOptions o;
+    o.energy = e;
+    const SolveResult r = make_solver(m, s, o).solve();
+    for (const double energy : r.energy) EXPECT_EQ(energy, 0.0) << to_string(e);
+  }
+}
+
 TEST(Solver, NoConstraintsGivesTheRestPose) {
   const Mesh m = make_icosphere(2);
   Solver solver(m);
