@@ -596,6 +596,25 @@ TEST_F(EditorState, WheelZoomsByTheSameFactorInAnyUnits) {
   }
 }
 
+TEST(Camera, ParseJudgesDirectionsInTheCameraOwnUnits) {
+  // A camera a tenth of a picometre from its target, with an up vector of that size, is a camera;
+  // coincident points and a zero or parallel up are not, whatever the units.
+  const Camera tiny = parse_camera("eye=0,0,1e-13 target=0,0,0 up=0,1e-13,0", Camera{});
+  EXPECT_EQ(tiny.eye.z, 1e-13);
+  const auto refused = [](const std::string& text) {
+    try {
+      parse_camera(text, Camera{});
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(refused("eye=5e6,0,0 target=5e6,0,0").find("coincide"), std::string::npos);
+  EXPECT_NE(refused("eye=1e-20,0,0 target=1e-20,0,0").find("coincide"), std::string::npos);
+  EXPECT_NE(refused("up=0,0,0").find("no direction"), std::string::npos);
+  EXPECT_NE(refused("eye=0,0,1e-12 target=0,0,0 up=0,0,1e-30").find("parallel"), std::string::npos);
+}
+
 TEST_F(EditorState, ResetAndClearKeys) {
   drag_painted_bar({100, 0});
   ASSERT_TRUE(editor_->wait_solver(60));

@@ -93,8 +93,12 @@ Camera parse_camera(const std::string& text, Camera c) {
       throw std::invalid_argument(fmt::format("camera: unknown key '{}' (eye, target, up, fov)", key));
     }
   }
-  if (glm::length(c.target - c.eye) < 1e-12) throw std::invalid_argument("camera: eye and target coincide");
-  if (glm::length(glm::cross(glm::normalize(c.target - c.eye), c.up)) < 1e-9)
+  // Relative tests: the mesh's units may be anything.
+  const glm::dvec3 view = c.target - c.eye;
+  if (!(glm::length(view) > 1e-12 * std::max(glm::length(c.eye), glm::length(c.target))))
+    throw std::invalid_argument("camera: eye and target coincide");
+  if (!(glm::length(c.up) > 0)) throw std::invalid_argument("camera: up=0,0,0 is no direction");
+  if (glm::length(glm::cross(glm::normalize(view), glm::normalize(c.up))) < 1e-9)
     throw std::invalid_argument("camera: up is parallel to the viewing direction");
   return c;
 }
