@@ -3,6 +3,8 @@
 #include <Eigen/SVD>
 #include <cmath>
 
+#include "arap/weights.h"
+
 namespace arap {
 
 Eigen::Matrix3d fit_rotation_svd(const Eigen::Matrix3d& covariance) {
@@ -77,6 +79,23 @@ Eigen::Matrix3d fit_rotation(const Eigen::Matrix3d& covariance, Eigen::Quaternio
   }
   const Eigen::Matrix3d r = fit_rotation_svd(covariance);
   warm = Eigen::Quaterniond(r);
+  return r;
+}
+
+std::vector<Eigen::Matrix3d> vertex_rotations(const Mesh& rest, const Positions& pose) {
+  // Clamped weights: a negative cotangent (an obtuse corner) cannot turn a covariance the wrong way.
+  const CornerWeights w = corner_weights(rest, Weights::cotangent_clamped);
+  std::vector<Eigen::Matrix3d> s(static_cast<std::size_t>(rest.vertex_count()), Eigen::Matrix3d::Zero());
+  for (int f = 0; f < rest.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = rest.triangles(f, (k + 1) % 3), b = rest.triangles(f, (k + 2) % 3);
+      const Eigen::Vector3d e = (rest.positions.row(a) - rest.positions.row(b)).transpose();
+      const Eigen::Vector3d d = (pose.row(a) - pose.row(b)).transpose();
+      const Eigen::Matrix3d term = w(f, k) * e * d.transpose();
+      for (int c = 0; c < 3; ++c) s[static_cast<std::size_t>(rest.triangles(f, c))] += term;  // the rims too
+    }
+  std::vector<Eigen::Matrix3d> r(s.size());
+  for (std::size_t v = 0; v < s.size(); ++v) r[v] = fit_rotation_svd(s[v]);
   return r;
 }
 

@@ -301,6 +301,11 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
   std::filesystem::create_directories(dir);
   const auto truncated = arap::test::write_file("truncated.off", "OFF\n3 1 0\n0 0 0\n");
   const auto bad = arap::test::write_file("bad-range.json", R"({"fixed": [99999]})");
+  // Then a mesh that opens: its export in its own format is its file with the vertices moved (here, at rest,
+  // not at all), texture coordinates, material, group and quad kept.
+  const std::string square = "# a textured square\nmtllib paper.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0.5\nv 0 1 0\nvt 0 0\nvt 1 0\n"
+                             "vt 1 1\nvt 0 1\ng sheet\nusemtl paper\nf 1/1 2/2 3/3 4/4\n";
+  const auto textured = arap::test::write_file("square.obj", square);
   std::vector<Events> events = paint_and_drag(m, dir);
   events.insert(events.end(), {{{"type", "open"}, {"path", truncated.string()}},
                                {{"type", "open"}, {"path", dir + "/missing.obj"}},
@@ -308,12 +313,16 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
                                {{"type", "wait_solver"}},
                                {{"type", "export"}, {"path", dir + "/kept.obj"}},
                                {{"type", "save_constraints"}, {"path", dir + "/kept.json"}},
+                               {{"type", "open"}, {"path", textured.string()}},
+                               {{"type", "wait_solver"}},
+                               {{"type", "export"}, {"path", dir + "/square.obj"}},
                                {{"type", "quit"}}});
   ASSERT_EQ(run_editor(events, "failed"), 0);
   const arap::Positions after = arap::load_mesh(dir + "/after.obj").mesh.positions;
   const arap::Positions kept = arap::load_mesh(dir + "/kept.obj").mesh.positions;
   EXPECT_TRUE((kept.array() == after.array()).all()) << "the pose survived the failed loads";
   EXPECT_EQ(arap::test::read_file(dir + "/kept.json"), arap::test::read_file(dir + "/constraints.json"));
+  EXPECT_EQ(arap::test::read_file(dir + "/square.obj"), square);
 }
 
 TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {

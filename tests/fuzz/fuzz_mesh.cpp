@@ -2,7 +2,8 @@
 // into a mesh whose indices are in range and whose coordinates are finite, or throws arap::Error; then the
 // statistics of `arap info` and the renderer's normals' fans (each triangle one pair in each corner's
 // list) run on it, and for a small mesh the solver builds and solves a few iterations
-// with one of the methods and energies (which may refuse it with arap::Error, never crash). Anything else
+// with one of the methods and energies (which may refuse it with arap::Error, never crash); the rest pose
+// written into a copy of the file reads back as the same mesh. Anything else
 // is a bug the fuzzer reports.
 #include <cstdint>
 #include <cstdlib>
@@ -47,6 +48,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
     require(pairs == 3 * static_cast<std::size_t>(m.triangle_count()));
+  }
+  if (loaded.source != nullptr) {
+    // The rest pose written into a copy of the file reads back as the same mesh, exactly.
+    const arap::LoadedMesh back =
+        arap::parse_mesh(arap::pose_into_source(*loaded.source, m, m.positions), arap::MeshFormat::ARAP_FUZZ_FORMAT, "back");
+    require((back.mesh.positions.array() == m.positions.array()).all());
+    require(back.mesh.triangles.rows() == m.triangles.rows() && (back.mesh.triangles.array() == m.triangles.array()).all());
   }
   if (m.vertex_count() > 300) return 0;
   try {

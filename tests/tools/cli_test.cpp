@@ -4,6 +4,8 @@
 
 #include <stb_image.h>
 
+#include <fmt/format.h>
+
 #include <array>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -169,6 +171,34 @@ TEST(Cli, DeformWritesThePoseAndTheReport) {
   const Result info = run("info --json " + quoted(out));
   ASSERT_EQ(info.code, 0) << info.out;
   EXPECT_EQ(nlohmann::json::parse(info.out)["vertices"], 650);
+}
+
+// `--out` in the mesh's own format keeps what the file holds besides the vertices; another format cannot.
+TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
+  std::string obj = "# a strip of quads with texture coordinates\nmtllib strip.mtl\n";
+  for (int k = 0; k <= 8; ++k) obj += fmt::format("v 0 {} 0\nv 1 {} 0\nvt 0 {}\nvt 1 {}\n", k, k, k / 8.0, k / 8.0);
+  obj += "usemtl cloth\n";
+  for (int k = 0; k < 8; ++k)
+    obj += fmt::format("f {0}/{0} {1}/{1} {2}/{2} {3}/{3}\n", 2 * k + 1, 2 * k + 2, 2 * k + 4, 2 * k + 3);
+  const auto strip = arap::test::write_file("strip.obj", obj);
+  const auto constraints = arap::test::write_file(
+      "strip.json", R"({"fixed": [0, 1, 2, 3], "handles": [{"vertex": 16, "position": [0, 7, 2]}, {"vertex": 17, "position": [1, 7, 2]}]})");
+  const auto out = arap::test::scratch_dir() / "strip-posed.obj";
+  const Result r = run("deform " + quoted(strip) + " --constraints " + quoted(constraints) + " --out " + quoted(out));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("strip-posed.obj: " + strip.string() + " with the vertices moved"), std::string::npos) << r.out;
+  std::istringstream was(obj), is(arap::test::read_file(out));
+  int moved = 0, lines = 0;
+  for (std::string a, b; std::getline(was, a) && std::getline(is, b); ++lines) {
+    if (a.rfind("v ", 0) == 0) moved += a != b;
+    else EXPECT_EQ(b, a);
+  }
+  EXPECT_EQ(lines, 2 + 4 * 9 + 1 + 8);
+  EXPECT_GT(moved, 8) << "the free half of the strip bent";
+  const auto other = arap::test::scratch_dir() / "strip-posed.off";
+  const Result off = run("deform " + quoted(strip) + " --constraints " + quoted(constraints) + " --out " + quoted(other));
+  ASSERT_EQ(off.code, 0) << off.out;
+  EXPECT_EQ(off.out.find("with the vertices moved"), std::string::npos) << off.out;
 }
 
 TEST(Cli, DeformWritesTheSolvedPose) {

@@ -130,9 +130,8 @@ void add_deform(CLI::App& app) {
                              to_string(opts->solver.energy), to_string(opts->solver.weights), r.timings.precompute_ms,
                              r.timings.total_ms);
     if (!opts->out.empty()) {
-      Mesh posed{r.positions, loaded.mesh.triangles};
-      save_mesh(opts->out, posed);
-      std::cout << fmt::format("wrote {}\n", opts->out);
+      const bool kept = save_pose(opts->out, loaded.mesh, r.positions, loaded.source.get()) == PoseWritten::into_source;
+      std::cout << fmt::format("wrote {}{}\n", opts->out, kept ? fmt::format(": {} with the vertices moved", opts->mesh) : "");
     }
     if (!opts->report.empty()) {
       write_atomically(opts->report, solve_report(loaded.mesh, opts->solver, r).dump(2) + "\n");

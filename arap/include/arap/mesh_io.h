@@ -1,9 +1,10 @@
 #pragma once
-// Reading and writing meshes: positions and triangles only, in the file's vertex order (constraint files
-// index it). Readers are strict: anything malformed throws arap::Error naming the file, the line or byte
+// Reading and writing meshes: positions and triangles, in the file's vertex order (constraint files index
+// it), and poses written into a copy of the file they came from. Readers are strict: anything malformed throws arap::Error naming the file, the line or byte
 // offset, and the problem. Degenerate faces are dropped and counted; unreferenced vertices are kept.
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -25,9 +26,18 @@ struct LoadReport {
   std::vector<std::string> warnings;      // one line each, naming the file
 };
 
+// The bytes a mesh was read from (OBJ, OFF and PLY), kept so that a pose can be written into a copy of the
+// file with everything else it holds.
+struct SourceFile {
+  MeshFormat format = MeshFormat::obj;
+  std::string bytes;
+  std::string name;  // the file, for messages
+};
+
 struct LoadedMesh {
   Mesh mesh;
   LoadReport report;
+  std::shared_ptr<const SourceFile> source;  // null for STL, whose corners are welded into other vertices
 };
 
 LoadedMesh load_mesh(const std::filesystem::path& path);
@@ -38,5 +48,15 @@ LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::st
 // Writes OBJ, OFF or PLY (binary little-endian, double coordinates) by the extension, atomically: a
 // temporary file beside the target, then a rename. Coordinates round-trip exactly.
 void save_mesh(const std::filesystem::path& path, const Mesh& mesh);
+
+// Writes `pose` (#V by 3) of the mesh `rest` that was read from `source`, atomically. Where `path` has the
+// source's format, it writes the source file with the vertices moved: their coordinates replaced (in the
+// file's own number type in binary PLY) and the normals turned with the rotations that fit the pose
+// (vertex_rotations); texture coordinates, colours, materials, groups, polygons, comments and every other
+// property stay as they were. Otherwise (another format, or no source) it writes as save_mesh does.
+enum class PoseWritten { into_source, positions_and_triangles };
+PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
+// The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY).
+std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose);
 
 }  // namespace arap

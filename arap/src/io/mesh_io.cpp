@@ -13,7 +13,9 @@
 
 #include "arap/atomic_write.h"
 #include "arap/error.h"
+#include "arap/rotation.h"
 #include "raw_mesh.h"
+#include "splice.h"
 
 namespace arap {
 
@@ -30,7 +32,9 @@ MeshFormat format_from_path(const fs::path& path) {
                           ext.empty() ? "no extension" : ext));
 }
 
-LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
+namespace {
+
+LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string& name) {
   switch (format) {
     case MeshFormat::obj: return io::read_obj(bytes, name);
     case MeshFormat::off: return io::read_off(bytes, name);
@@ -38,6 +42,19 @@ LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::st
     case MeshFormat::stl: return io::read_stl(bytes, name);
   }
   throw Error(fmt::format("{}: unknown mesh format", name));
+}
+
+// Parses the source's bytes and keeps them with the mesh.
+LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
+  LoadedMesh loaded = parse(source->bytes, source->format, source->name);
+  if (source->format != MeshFormat::stl) loaded.source = std::move(source);
+  return loaded;
+}
+
+}  // namespace
+
+LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name}));
 }
 
 LoadedMesh load_mesh(const fs::path& path) {
@@ -50,17 +67,10 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_mesh(std::move(buffer).str(), format, name);
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name}));
 }
 
 namespace {
-
-// Shortest decimal that reads back as the same double.
-void put_double(std::string& out, double v) {
-  std::array<char, 32> buf;
-  const auto r = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  out.append(buf.data(), r.ptr);
-}
 
 void put_int(std::string& out, long long v) {
   std::array<char, 24> buf;
@@ -73,7 +83,7 @@ void put_vertices(std::string& out, const Mesh& mesh, std::string_view prefix) {
     out += prefix;
     for (int k = 0; k < 3; ++k) {
       if (k > 0) out += ' ';
-      put_double(out, mesh.positions(v, k));
+      io::put_shortest(out, mesh.positions(v, k));
     }
     out += '\n';
   }
@@ -139,6 +149,51 @@ void save_mesh(const fs::path& path, const Mesh& mesh) {
       throw Error(
           fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply", path.string()));
   }
+}
+
+namespace io {
+
+const Eigen::Matrix3d& PoseToWrite::rotation(int vertex) {
+  if (rotations_.empty()) rotations_ = vertex_rotations(rest_, pose_);
+  return rotations_[static_cast<std::size_t>(vertex)];
+}
+
+Eigen::Vector3d PoseToWrite::turn(const Eigen::Vector3d& normal, const Eigen::Matrix3d& summed_rotations) const {
+  const Eigen::Vector3d turned = summed_rotations * normal;
+  const double length = turned.norm();
+  if (!(length > 1e-6 * normal.norm())) return normal;
+  return turned * (normal.norm() / length);
+}
+
+void PoseToWrite::require_vertices(long long count, const std::string& name) const {
+  if (count != pose_.rows())
+    throw Error(fmt::format("{}: the file holds {} vertices, the pose {}: it is not this mesh's file", name, count, pose_.rows()));
+}
+
+}  // namespace io
+
+std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose) {
+  if (pose.rows() != rest.vertex_count())
+    throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", source.name, pose.rows(), rest.vertex_count()));
+  io::PoseToWrite to_write(rest, pose);
+  switch (source.format) {
+    case MeshFormat::obj: return io::rewrite_obj(source.bytes, source.name, to_write);
+    case MeshFormat::off: return io::rewrite_off(source.bytes, source.name, to_write);
+    case MeshFormat::ply: return io::rewrite_ply(source.bytes, source.name, to_write);
+    case MeshFormat::stl: break;
+  }
+  throw Error(fmt::format("{}: an STL file keeps no vertex order to write a pose into", source.name));
+}
+
+PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {
+  if (pose.rows() != rest.vertex_count())
+    throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
+  if (source == nullptr || source->format != format_from_path(path) || source->format == MeshFormat::stl) {
+    save_mesh(path, Mesh{pose, rest.triangles});
+    return PoseWritten::positions_and_triangles;
+  }
+  write_atomically(path, pose_into_source(*source, rest, pose));
+  return PoseWritten::into_source;
 }
 
 }  // namespace arap

@@ -2,13 +2,16 @@
 // malformed number reads as 0, an unknown line is skipped) and its number parser is not correctly rounded,
 // so the pass here checks every record, reports the line of the first problem, and keeps the exact
 // coordinates (std::from_chars); tinyobjloader supplies the polygons with their indices resolved.
+// rewrite_obj writes a pose into a copy of the file (splice.h).
 #include <fmt/format.h>
 #include <tiny_obj_loader.h>
 
 #include <array>
+#include <cmath>
 #include <sstream>
 
 #include "raw_mesh.h"
+#include "splice.h"
 #include "text_lines.h"
 
 namespace arap::io {
@@ -124,6 +127,83 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
     throw Error(
         fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(), strict.faces));
   return finish_mesh(std::move(raw), name);
+}
+
+namespace {
+
+// The normal index of a face corner ("v//vn" or "v/vt/vn"), 0-based, or -1 where the corner names none.
+long long corner_normal(std::string_view token, long long normals_so_far) {
+  const std::size_t first = token.find('/');
+  if (first == std::string_view::npos) return -1;
+  const std::size_t second = token.find('/', first + 1);
+  if (second == std::string_view::npos || second + 1 >= token.size()) return -1;
+  long long index = 0;
+  if (TextLines::to_integer(token.substr(second + 1), index) != TextLines::Parse::ok || index == 0) return -1;
+  return index < 0 ? normals_so_far + index : index - 1;
+}
+
+}  // namespace
+
+std::string rewrite_obj(const std::string& bytes, const std::string& name, PoseToWrite& pose) {
+  // First pass: the vertices, and which vertices use each normal (a normal turns with them).
+  long long vertices = 0;
+  std::vector<Eigen::Vector3d> normals;
+  std::vector<Eigen::Matrix3d> turns;
+  std::vector<bool> used;
+  std::string_view token;
+  {
+    TextLines in(bytes, name);
+    std::vector<std::pair<long long, int>> corners;  // (normal, vertex)
+    while (in.next_line()) {
+      const std::string_view key = in.expect_token("a statement");
+      if (key == "v") {
+        ++vertices;
+      } else if (key == "vn") {
+        // The reader skips normals, so one that is not three numbers is kept as it is rather than refused here.
+        Eigen::Vector3d n = Eigen::Vector3d::Constant(std::nan(""));
+        for (int k = 0; k < 3 && in.next_token(token); ++k)
+          if (TextLines::to_double(token, n[k]) != TextLines::Parse::ok) n[k] = std::nan("");
+        normals.push_back(n);
+      } else if (key == "f") {
+        while (in.next_token(token)) {
+          const long long normal = corner_normal(token, static_cast<long long>(normals.size()));
+          if (normal < 0) continue;
+          long long v = in.parse_integer(token.substr(0, token.find('/')), "a corner's vertex");
+          v = v < 0 ? vertices + v : v - 1;
+          corners.emplace_back(normal, static_cast<int>(v));
+        }
+      }
+    }
+    pose.require_vertices(vertices, name);
+    turns.assign(normals.size(), Eigen::Matrix3d::Zero());
+    used.assign(normals.size(), false);
+    for (const auto& [normal, v] : corners) {
+      if (normal >= static_cast<long long>(normals.size()) || v < 0 || v >= vertices) continue;
+      if (!normals[static_cast<std::size_t>(normal)].allFinite()) continue;
+      turns[static_cast<std::size_t>(normal)] += pose.rotation(v);
+      used[static_cast<std::size_t>(normal)] = true;
+    }
+  }
+  // Second pass: the coordinates replaced; every other byte as it was.
+  TextLines in(bytes, name);
+  Splice out(bytes);
+  int v = 0;
+  std::size_t n = 0;
+  while (in.next_line()) {
+    const std::string_view key = in.expect_token("a statement");
+    const bool is_vertex = key == "v";
+    if (!is_vertex && key != "vn") continue;
+    Eigen::Vector3d value;
+    if (is_vertex) {
+      value = pose.positions().row(v++).transpose();
+    } else {
+      const std::size_t normal = n++;
+      if (!used[normal]) continue;  // no face uses it: no vertex to turn it with
+      value = pose.turn(normals[normal], turns[normal]);
+    }
+    for (int k = 0; k < 3; ++k) out.replace_number(in.expect_token("a coordinate"), value[k]);
+  }
+  return out.finish();
 }
 
 }  // namespace arap::io

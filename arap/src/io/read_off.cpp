@@ -1,8 +1,10 @@
 // OFF (Geomview): "[ST][C][N]OFF" header, counts on the header line or the next, vertex lines with
 // optional colour or normal values after x y z, polygon faces with an optional colour after the indices.
+// rewrite_off writes a pose into a copy of the file (splice.h).
 #include <fmt/format.h>
 
 #include "raw_mesh.h"
+#include "splice.h"
 #include "text_lines.h"
 
 namespace arap::io {
@@ -10,11 +12,13 @@ namespace arap::io {
 namespace {
 
 // How many numbers follow x y z on a vertex line for this header keyword; -1 for an unknown keyword.
-int extra_vertex_values(std::string_view keyword, bool& colours) {
+// Normals, where the keyword has N, come first (then colours, then texture coordinates).
+int extra_vertex_values(std::string_view keyword, bool& colours, bool& normals) {
   if (keyword.size() < 3 || keyword.substr(keyword.size() - 3) != "OFF") return -1;
   std::string_view prefix = keyword.substr(0, keyword.size() - 3);
   int extra = 0;
   colours = false;
+  normals = false;
   if (prefix.starts_with("ST")) {
     extra += 2;
     prefix.remove_prefix(2);
@@ -25,6 +29,7 @@ int extra_vertex_values(std::string_view keyword, bool& colours) {
   }
   if (prefix.starts_with("N")) {
     extra += 3;
+    normals = true;
     prefix.remove_prefix(1);
   }
   return prefix.empty() ? extra : -1;
@@ -37,8 +42,8 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
   TextLines in(bytes, name);
   if (!in.next_line()) throw Error(fmt::format("{}: the file is empty", name));
   const std::string_view keyword = in.expect_token("the OFF header");
-  bool colours = false;
-  const int extra = extra_vertex_values(keyword, colours);
+  bool colours = false, normals = false;
+  const int extra = extra_vertex_values(keyword, colours, normals);
   if (keyword.ends_with("OFF") && (keyword.find('4') != std::string_view::npos || keyword.starts_with("n")))
     in.fail(fmt::format("'{}' (homogeneous or n-dimensional OFF) is not supported; use 3D OFF", keyword));
   if (extra < 0) in.fail(fmt::format("expected the header 'OFF', found '{}'", keyword));
@@ -92,6 +97,29 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
   if (in.next_line())
     in.fail(fmt::format("unexpected data after the last face (the header announces {} vertices and {} faces)", nv, nf));
   return finish_mesh(std::move(raw), name);
+}
+
+std::string rewrite_off(const std::string& bytes, const std::string& name, PoseToWrite& pose) {
+  TextLines in(bytes, name);  // the file was read when it was loaded: its structure is known to be sound
+  in.next_line();
+  bool colours = false, normals = false;
+  extra_vertex_values(in.expect_token("the OFF header"), colours, normals);
+  if (!in.line_has_more()) in.next_line();
+  const long long nv = in.expect_integer("the vertex count");
+  pose.require_vertices(nv, name);
+  Splice out(bytes);
+  for (int v = 0; v < static_cast<int>(nv); ++v) {
+    in.next_line();
+    for (int k = 0; k < 3; ++k) out.replace_number(in.expect_token("a coordinate"), pose.positions()(v, k));
+    if (!normals) continue;
+    // The normal (Geomview: right after x y z), read whole before it is turned.
+    std::string_view token[3];
+    Eigen::Vector3d n;
+    for (int k = 0; k < 3; ++k) n[k] = in.parse_double(token[k] = in.expect_token("a normal"), "a normal");
+    const Eigen::Vector3d turned = pose.turn(n, pose.rotation(v));
+    for (int k = 0; k < 3; ++k) out.replace_number(token[k], turned[k]);
+  }
+  return out.finish();
 }
 
 }  // namespace arap::io

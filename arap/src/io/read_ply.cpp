@@ -1,15 +1,19 @@
 // PLY, ASCII and binary (either endian): a text header of elements and properties, then the body.
 // Reads x, y, z of "vertex" (any scalar type) and "vertex_indices" (or "vertex_index") of "face" (any list
-// type); every other element and property is parsed and skipped.
+// type); every other element and property is parsed and skipped. rewrite_ply writes a pose into a copy of
+// the file (splice.h).
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <bit>
 #include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <limits>
 
 #include "raw_mesh.h"
+#include "splice.h"
 #include "text_lines.h"
 
 namespace arap::io {
@@ -120,6 +124,7 @@ class BodyReader {
  public:
   BodyReader(const std::string& bytes, std::size_t start, Encoding enc, const std::string& name, std::size_t header_lines)
       : enc_(enc),
+        bytes_(bytes),
         binary_(bytes, start, enc == Encoding::big, name),
         text_(std::string_view(bytes).substr(start), name, '\0', header_lines + 1) {}
 
@@ -140,11 +145,15 @@ class BodyReader {
       if (binary_.left() < scalar_size(t)) binary_.fail(at, fmt::format("unexpected end of file while reading {}", what()));
       const double v = binary_.read(t);
       if (!std::isfinite(v)) binary_.fail(at, fmt::format("{} is {} (values must be finite)", what(), v));
+      last_ = std::string_view(bytes_).substr(at, scalar_size(t));
       return v;
     }
     const std::string_view token = text_.expect_token(what);
+    last_ = token;
     return is_integer(t) ? static_cast<double>(text_.parse_integer(token, what)) : text_.parse_double(token, what);
   }
+  // The bytes of the value read last (a token in ASCII), within the file.
+  std::string_view last() const { return last_; }
   void finish() {
     if (enc_ == Encoding::ascii ? text_.next_line() : binary_.left() > 0)
       fail("unexpected data after the last element announced by the header");
@@ -157,29 +166,38 @@ class BodyReader {
 
  private:
   Encoding enc_;
+  std::string_view bytes_;
   BinaryBody binary_;
   TextLines text_;
   std::size_t at_ = 0;
+  std::string_view last_;
 };
 
-}  // namespace
+struct Header {
+  Encoding enc = Encoding::ascii;
+  std::vector<Element> elements;
+  std::size_t body = 0;   // the body's first byte
+  std::size_t lines = 0;  // the header's lines
+  std::vector<std::string> warnings;
+};
 
-LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
+Header read_header(const std::string& bytes, const std::string& name) {
   if (bytes.empty()) throw Error(fmt::format("{}: the file is empty", name));
   const std::size_t header_end = bytes.find("end_header");
   if (bytes.compare(0, 3, "ply") != 0) throw Error(fmt::format("{}: line 1: expected the magic 'ply'", name));
   if (header_end == std::string::npos) throw Error(fmt::format("{}: no 'end_header' line: the header is truncated", name));
-  std::size_t body = bytes.find('\n', header_end);
-  body = body == std::string::npos ? bytes.size() : body + 1;
-  require_text(std::string_view(bytes).substr(0, body), name);
+  Header h;
+  h.body = bytes.find('\n', header_end);
+  h.body = h.body == std::string::npos ? bytes.size() : h.body + 1;
+  require_text(std::string_view(bytes).substr(0, h.body), name);
 
-  TextLines header(std::string_view(bytes).substr(0, body), name, '\0');
+  TextLines header(std::string_view(bytes).substr(0, h.body), name, '\0');
   header.next_line();
   if (header.expect_token("the magic 'ply'") != "ply" || header.line_has_more()) header.fail("expected the magic 'ply'");
-  Encoding enc = Encoding::ascii;
   bool have_format = false;
-  std::vector<Element> elements;
-  std::vector<std::string> warnings;
+  std::vector<Element>& elements = h.elements;
+  std::vector<std::string>& warnings = h.warnings;
+  Encoding& enc = h.enc;
   while (header.next_line()) {
     const std::string_view key = header.expect_token("a header keyword");
     if (key == "comment" || key == "obj_info") continue;
@@ -224,24 +242,93 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
   }
   if (!have_format) header.fail("the header has no 'format' line");
 
+  h.lines = header.line_number();
+  return h;
+}
+
+// The vertex element and the slots of x, y, z in it.
+struct VertexLayout {
   const Element* vertex = nullptr;
-  const Element* face = nullptr;
-  for (const Element& e : elements) {
-    if (e.name == "vertex") vertex = &e;
-    if (e.name == "face") face = &e;
-  }
-  if (vertex == nullptr) throw Error(fmt::format("{}: the header declares no 'vertex' element", name));
-  int xyz_slot[3] = {-1, -1, -1};
-  for (std::size_t i = 0; i < vertex->properties.size(); ++i) {
-    const Property& p = vertex->properties[i];
-    for (int k = 0; k < 3; ++k)
+  int xyz[3] = {-1, -1, -1};
+  int normal[3] = {-1, -1, -1};  // nx, ny, nz where all three are scalars
+};
+
+VertexLayout vertex_layout(const Header& h, const std::string& name) {
+  VertexLayout l;
+  for (const Element& e : h.elements)
+    if (e.name == "vertex") l.vertex = &e;
+  if (l.vertex == nullptr) throw Error(fmt::format("{}: the header declares no 'vertex' element", name));
+  for (std::size_t i = 0; i < l.vertex->properties.size(); ++i) {
+    const Property& p = l.vertex->properties[i];
+    for (int k = 0; k < 3; ++k) {
       if (p.name == std::string(1, "xyz"[k])) {
         if (p.list) throw Error(fmt::format("{}: vertex property '{}' is a list", name, p.name));
-        xyz_slot[k] = static_cast<int>(i);
+        l.xyz[k] = static_cast<int>(i);
       }
+      if (p.name == std::string("n") + "xyz"[k] && !p.list) l.normal[k] = static_cast<int>(i);
+    }
   }
   for (int k = 0; k < 3; ++k)
-    if (xyz_slot[k] < 0) throw Error(fmt::format("{}: the vertex element has no '{}' property", name, "xyz"[k]));
+    if (l.xyz[k] < 0) throw Error(fmt::format("{}: the vertex element has no '{}' property", name, "xyz"[k]));
+  if (l.normal[0] < 0 || l.normal[1] < 0 || l.normal[2] < 0) l.normal[0] = l.normal[1] = l.normal[2] = -1;
+  return l;
+}
+
+// `v` as the file stores a value of type `t`: integers rounded and held to the type's range; binary floats
+// at the type's precision. An ASCII number has no width, so it keeps the double (a float reader rounds it
+// as it would have), and the rest pose written back reads as the same mesh.
+std::string encode_value(Scalar t, double v, Encoding enc) {
+  std::string out;
+  const auto put = [&](auto x) {
+    if (enc == Encoding::ascii) {
+      put_shortest(out, x);
+      return;
+    }
+    char b[sizeof x];
+    std::memcpy(b, &x, sizeof x);
+    if ((enc == Encoding::big) != (std::endian::native == std::endian::big)) std::reverse(b, b + sizeof x);
+    out.append(b, sizeof x);
+  };
+  const auto integer = [&](auto type) {
+    using T = decltype(type);
+    const double held = std::clamp(std::round(v), static_cast<double>(std::numeric_limits<T>::min()),
+                                   static_cast<double>(std::numeric_limits<T>::max()));
+    if (enc == Encoding::ascii) put(static_cast<long long>(held));
+    else put(static_cast<T>(held));
+  };
+  switch (t) {
+    case Scalar::i8: integer(std::int8_t{}); break;
+    case Scalar::u8: integer(std::uint8_t{}); break;
+    case Scalar::i16: integer(std::int16_t{}); break;
+    case Scalar::u16: integer(std::uint16_t{}); break;
+    case Scalar::i32: integer(std::int32_t{}); break;
+    case Scalar::u32: integer(std::uint32_t{}); break;
+    case Scalar::f32: {
+      if (enc == Encoding::ascii) {
+        put(v);
+        break;
+      }
+      const double most = std::numeric_limits<float>::max();
+      put(static_cast<float>(std::clamp(v, -most, most)));
+      break;
+    }
+    case Scalar::f64: put(v); break;
+  }
+  return out;
+}
+
+}  // namespace
+
+LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
+  const Header h = read_header(bytes, name);
+  const Encoding enc = h.enc;
+  const std::vector<Element>& elements = h.elements;
+  const VertexLayout layout = vertex_layout(h, name);
+  const Element* vertex = layout.vertex;
+  const int* xyz_slot = layout.xyz;
+  const Element* face = nullptr;
+  for (const Element& e : elements)
+    if (e.name == "face") face = &e;
   int index_slot = -1;
   if (face != nullptr)
     for (std::size_t i = 0; i < face->properties.size(); ++i)
@@ -252,7 +339,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
       }
   if (face != nullptr && index_slot < 0) throw Error(fmt::format("{}: the face element has no 'vertex_indices' list", name));
 
-  BodyReader in(bytes, body, enc, name, header.line_number());
+  BodyReader in(bytes, h.body, enc, name, h.lines);
   std::size_t room = in.bytes_left();
   for (const Element& e : elements) {
     require_room(e.count, e.min_bytes(enc != Encoding::ascii), room, fmt::format("'{}' elements", e.name),
@@ -300,8 +387,54 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
   }
   in.finish();
   LoadedMesh loaded = finish_mesh(std::move(raw), name);
-  loaded.report.warnings.insert(loaded.report.warnings.begin(), warnings.begin(), warnings.end());
+  loaded.report.warnings.insert(loaded.report.warnings.begin(), h.warnings.begin(), h.warnings.end());
   return loaded;
+}
+
+std::string rewrite_ply(const std::string& bytes, const std::string& name, PoseToWrite& pose) {
+  const Header h = read_header(bytes, name);
+  const VertexLayout l = vertex_layout(h, name);
+  pose.require_vertices(l.vertex->count, name);
+  const bool normals = l.normal[0] >= 0;
+  BodyReader in(bytes, h.body, h.enc, name, h.lines);
+  Splice out(bytes);
+  std::vector<std::pair<std::string_view, std::string>> edits;  // a record's, in the file's order
+  for (const Element& e : h.elements) {
+    const bool is_vertex = &e == l.vertex;
+    for (long long i = 0; i < e.count; ++i) {
+      const auto record = [&] { return fmt::format("{} {}", e.name, i); };
+      const int v = static_cast<int>(i);
+      in.begin(record);
+      edits.clear();
+      Eigen::Vector3d normal;
+      std::string_view normal_at[3];
+      for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
+        const Property& p = e.properties[pi];
+        if (p.list) {
+          const double count = in.value(p.count_type, record);
+          for (long long k = 0; k < static_cast<long long>(count); ++k) in.value(p.type, record);
+          continue;
+        }
+        const double value = in.value(p.type, record);
+        if (!is_vertex) continue;
+        for (int k = 0; k < 3; ++k) {
+          if (l.xyz[k] == static_cast<int>(pi)) edits.emplace_back(in.last(), encode_value(p.type, pose.positions()(v, k), h.enc));
+          if (l.normal[k] == static_cast<int>(pi)) normal[k] = value, normal_at[k] = in.last();
+        }
+      }
+      in.end(record);
+      if (!is_vertex) continue;
+      if (normals) {
+        const Eigen::Vector3d turned = pose.turn(normal, pose.rotation(v));
+        for (int k = 0; k < 3; ++k)
+          edits.emplace_back(normal_at[k], encode_value(e.properties[static_cast<std::size_t>(l.normal[k])].type, turned[k], h.enc));
+      }
+      std::sort(edits.begin(), edits.end(), [](const auto& a, const auto& b) { return a.first.data() < b.first.data(); });
+      for (const auto& [at, with] : edits) out.replace(at, with);
+    }
+    if (is_vertex) break;  // what follows the vertices is copied as it is
+  }
+  return out.finish();
 }
 
 }  // namespace arap::io

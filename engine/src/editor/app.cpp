@@ -166,7 +166,7 @@ class App {
   int teardown();
   void open(const std::string& path);                   // synchronous (scripts); a failure keeps the session
   bool load_constraints_file(const std::string& path);  // false: error_ says why, the edits stay
-  void install(const arap::Mesh& mesh, const std::string& name, const std::string& path);
+  void install(const arap::LoadedMesh& loaded, const std::string& name, const std::string& path);
   void recovery_prompt();  // the question after a crash, until it is answered
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
@@ -244,21 +244,21 @@ void App::finish_loading() {
   try {
     const arap::LoadedMesh loaded = loading_.get();
     for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
-    install(loaded.mesh, loading_name_, loading_name_);
+    install(loaded, loading_name_, loading_name_);
   } catch (const std::exception& e) {
     error_ = e.what();  // the current mesh and edits stay
   }
 }
 
 // The mesh at `path`, or the bundled cactus for an empty path; prints the loader's warnings.
-arap::Mesh load_for_editing(const std::string& path) {
+arap::LoadedMesh load_for_editing(const std::string& path) {
   if (path.empty()) {
     const fs::path cactus = fs::path(ARAP_SOURCE_DIR) / "assets/cactus.obj";
-    return fs::exists(cactus) ? arap::load_mesh(cactus).mesh : arap::make_cactus();
+    return fs::exists(cactus) ? arap::load_mesh(cactus) : arap::LoadedMesh{arap::make_cactus(), {}, nullptr};
   }
-  const arap::LoadedMesh loaded = arap::load_mesh(path);
+  arap::LoadedMesh loaded = arap::load_mesh(path);
   for (const auto& w : loaded.report.warnings) std::cerr << "arap: warning: " << w << '\n';
-  return loaded.mesh;
+  return loaded;
 }
 
 void App::open(const std::string& path) {
@@ -269,7 +269,8 @@ void App::open(const std::string& path) {
   }
 }
 
-void App::install(const arap::Mesh& mesh, const std::string& name, const std::string& path) {
+void App::install(const arap::LoadedMesh& loaded, const std::string& name, const std::string& path) {
+  const arap::Mesh& mesh = loaded.mesh;
   {
     // Build the new session completely before replacing the old one: a failure keeps the current edits.
     vkDeviceWaitIdle(ctx_->device());
@@ -278,6 +279,7 @@ void App::install(const arap::Mesh& mesh, const std::string& name, const std::st
     next.path = path;
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
+    next.editor->set_source(loaded.source);
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
     next.editor->record_solver_spans(true);  // the profiler's solver track
     if (!options_.record_solve.empty()) next.editor->record_settled_solves(options_.record_solve);
@@ -580,8 +582,7 @@ void App::panel() {
     ImGui::SameLine();
     if (button("export pose")) {
       try {
-        ed.export_pose(path_);
-        message_ = fmt::format("wrote {}", path_);
+        message_ = ed.export_pose(path_);
       } catch (const std::exception& e) {
         error_ = e.what();
       }
@@ -650,7 +651,7 @@ bool App::run_script() {
         break;
       }
       case EventType::screenshot: screenshot_now(e.path); return true;
-      case EventType::export_pose: ed.export_pose(e.path); break;
+      case EventType::export_pose: message_ = ed.export_pose(e.path); break;
       case EventType::save_constraints: arap::save_constraints(e.path, ed.constraints()); break;
       case EventType::open:
         open(e.path);  // a failure shows the error and keeps the session
@@ -690,9 +691,10 @@ void App::setup() {
       std::cerr << "arap: warning: " << e.what() << " (not offered for restoring)\n";
     }
   }
-  const arap::Mesh first = options_.mesh_value ? *options_.mesh_value : load_for_editing(mesh_path);
+  const arap::LoadedMesh first =
+      options_.mesh_value ? arap::LoadedMesh{*options_.mesh_value, {}, nullptr} : load_for_editing(mesh_path);
   std::optional<arap::Constraints> constraints = options_.constraints_value;
-  if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.vertex_count());
+  if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.mesh.vertex_count());
 
   if (options_.headless && script_.empty())
     throw std::runtime_error("a headless run needs a script (its input and its end)");
@@ -743,8 +745,8 @@ void App::setup() {
     options_.profiler->info["raster"] = raster_ == Raster::compute ? "compute" : "hardware";
     options_.profiler->info["width"] = target_->extent().width;
     options_.profiler->info["height"] = target_->extent().height;
-    options_.profiler->info["vertices"] = first.vertex_count();
-    options_.profiler->info["triangles"] = first.triangle_count();
+    options_.profiler->info["vertices"] = first.mesh.vertex_count();
+    options_.profiler->info["triangles"] = first.mesh.triangle_count();
     options_.profiler->info["window"] = window_ != nullptr;
   }
   if (window_) install_callbacks();

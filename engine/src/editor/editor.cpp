@@ -201,10 +201,10 @@ arap::Constraints Editor::constraints() const {
   return c;
 }
 
-void Editor::export_pose(const std::string& path) const {
-  arap::Mesh posed = mesh_;
-  posed.positions = exact_;
-  arap::save_mesh(path, posed);
+std::string Editor::export_pose(const std::string& path) const {
+  if (arap::save_pose(path, mesh_, exact_, source_.get()) == arap::PoseWritten::into_source)
+    return fmt::format("wrote {}: {} with the vertices moved", path, source_->name);
+  return fmt::format("wrote {} (positions and triangles)", path);
 }
 
 void Editor::set_solver_options(const arap::SolverOptions& o) {

@@ -6,12 +6,14 @@
 #include <chrono>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "arap/constraints.h"
 #include "arap/mesh.h"
+#include "arap/mesh_io.h"
 #include "engine/editor/orbit_camera.h"
 #include "engine/editor/solver_worker.h"
 
@@ -74,7 +76,10 @@ class Editor {
   void frame_mesh();
   void set_constraints(const arap::Constraints& c);  // one handle group; throws arap::Error for bad indices
   arap::Constraints constraints() const;
-  void export_pose(const std::string& path) const;  // OBJ, OFF or PLY by extension
+  // The file the mesh was read from (null: none), so that an export in its format keeps what it holds.
+  void set_source(std::shared_ptr<const arap::SourceFile> source) { source_ = std::move(source); }
+  // OBJ, OFF or PLY by extension (arap::save_pose); says how it was written, for the status line.
+  std::string export_pose(const std::string& path) const;
   void set_solver_options(const arap::SolverOptions& o);
   EditSession session() const;
   // Takes `s` over (an undoable step) and shows its pose without iterating; throws arap::Error for sizes
@@ -158,6 +163,7 @@ class Editor {
   std::optional<PickHit> pick_near(double x, double y, const std::function<bool(int)>& wanted) const;
 
   arap::Mesh mesh_;
+  std::shared_ptr<const arap::SourceFile> source_;
   PickFunction pick_;
   SolverWorker worker_;
   OrbitCamera camera_;
