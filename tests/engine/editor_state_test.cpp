@@ -97,6 +97,22 @@ class EditorState : public ::testing::Test {
     }
     editor_->mouse_button(b, false, {});
   }
+  // Where an alt-drag takes a handle group: its centroid, the centroid's pixel, and the offset from it
+  // of the handle vertex in view farthest from it on screen.
+  struct TurnGrip {
+    Eigen::Vector3d centroid;
+    Eigen::Vector2d centre, offset;
+  };
+  TurnGrip turn_grip(const std::map<int, Eigen::Vector3d>& group) const {
+    TurnGrip g{Eigen::Vector3d::Zero(), {}, Eigen::Vector2d::Zero()};
+    for (const auto& [v, t] : group) g.centroid += t;
+    g.centroid /= static_cast<double>(group.size());
+    const test::Pinhole cam = model();
+    g.centre = cam.pixel(g.centroid);
+    for (int v : test::visible_vertices(pose(), mesh_.triangles, cam, 2.0))
+      if (group.count(v) && (pixel_of(v) - g.centre).norm() > g.offset.norm()) g.offset = pixel_of(v) - g.centre;
+    return g;
+  }
   // A brush stroke with `tool` along the given pixels; returns them.
   std::vector<Eigen::Vector2d> stroke(int glfw_key, const std::vector<Eigen::Vector2d>& points) {
     editor_->key(glfw_key, {});
@@ -286,16 +302,10 @@ TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
 TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {
   const int top = paint_bar();
   const std::map<int, Eigen::Vector3d> before = handles();
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& [v, t] : before) centroid += t;
-  centroid /= static_cast<double>(before.size());
   const test::Pinhole cam = model();
   // Press on the handle vertex in view farthest from the centroid's pixel, then carry the cursor 60
   // degrees around that pixel (clockwise on a screen whose y points down).
-  const Eigen::Vector2d c = cam.pixel(centroid);
-  Eigen::Vector2d offset(0, 0);
-  for (int v : test::visible_vertices(pose(), mesh_.triangles, cam, 2.0))
-    if (before.count(v) && (pixel_of(v) - c).norm() > offset.norm()) offset = pixel_of(v) - c;
+  const auto [centroid, c, offset] = turn_grip(before);
   ASSERT_GT(offset.norm(), 5.0);
   (void)top;
   const double turn = M_PI / 3;
@@ -314,6 +324,88 @@ TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {
   ASSERT_EQ(after.size(), before.size());
   for (const auto& [v, t] : after)
     EXPECT_LT((t - centroid - expected * (before.at(v) - centroid)).norm(), 1e-6) << "vertex " << v;
+}
+
+// X, Y or Z mid-drag locks the move to that world axis, at once and for the rest of the drag; the same key
+// frees it. The cursor carried to where the axis projects takes the handle to that point of the axis.
+TEST_F(EditorState, XYOrZMidDragLocksTheMoveToThatWorldAxis) {
+  const int top = paint_bar();
+  const std::map<int, Eigen::Vector3d> before = handles();
+  const test::Pinhole cam = model();
+  const Eigen::Vector2d start = pixel_of(top);
+  const std::optional<PickHit> grab = pick(start.x(), start.y());
+  ASSERT_TRUE(grab);
+  const Eigen::Vector3d g = eigen(grab->position);
+  const auto moved_by = [&](const Eigen::Vector3d& expected, const char* what) {
+    const std::map<int, Eigen::Vector3d> now = handles();
+    for (const auto& [v, t] : now)
+      ASSERT_LT((t - before.at(v) - expected).norm(), 1e-9) << what << ": vertex " << v << " at " << (t - before.at(v)).transpose();
+  };
+  press(start);
+  const Eigen::Vector2d aside = start + Eigen::Vector2d(40, 30);
+  editor_->mouse_move(aside.x(), aside.y());
+  ASSERT_EQ(editor_->axis_lock(), -1);
+  editor_->key(GLFW_KEY_X, {});
+  ASSERT_EQ(editor_->axis_lock(), 0);
+  ASSERT_TRUE(editor_->axis_line());
+  for (const auto& [v, t] : handles()) {
+    EXPECT_EQ(t.y(), before.at(v).y()) << "the lock applies at once: only x moves";
+    EXPECT_EQ(t.z(), before.at(v).z());
+    EXPECT_GT(t.x(), before.at(v).x() + 0.05) << "the cursor is 40 px right";
+  }
+  const Eigen::Vector2d on_x = cam.pixel(g + Eigen::Vector3d(0.7, 0, 0));
+  editor_->mouse_move(on_x.x(), on_x.y() + 25);  // off the projected axis: still along x
+  for (const auto& [v, t] : handles()) EXPECT_EQ(t.y(), before.at(v).y());
+  editor_->mouse_move(on_x.x(), on_x.y());
+  moved_by({0.7, 0, 0}, "x locked");
+
+  editor_->key(GLFW_KEY_Y, {});  // another axis replaces the lock
+  ASSERT_EQ(editor_->axis_lock(), 1);
+  const Eigen::Vector2d on_y = cam.pixel(g + Eigen::Vector3d(0, -0.9, 0));
+  editor_->mouse_move(on_y.x(), on_y.y());
+  moved_by({0, -0.9, 0}, "y locked");
+
+  editor_->key(GLFW_KEY_Y, {});  // freed: the plane facing the camera again (z = the grab's)
+  EXPECT_EQ(editor_->axis_lock(), -1);
+  EXPECT_FALSE(editor_->axis_line());
+  const Eigen::Vector2d free_at = cam.pixel(g + Eigen::Vector3d(0.4, 0.5, 0));
+  editor_->mouse_move(free_at.x(), free_at.y());
+  moved_by({0.4, 0.5, 0}, "free");
+  editor_->key(GLFW_KEY_X, {});
+  editor_->mouse_button(MouseButton::left, false, {});
+  EXPECT_EQ(editor_->axis_lock(), -1) << "a release ends the lock";
+  editor_->key(GLFW_KEY_Z, {});
+  EXPECT_EQ(editor_->axis_lock(), -1) << "outside a drag the keys lock nothing";
+}
+
+// Locked mid-turn, alt-drag turns the group about the world axis through its centroid.
+TEST_F(EditorState, AnAxisLockedTurnIsAboutThatWorldAxis) {
+  paint_bar();
+  const std::map<int, Eigen::Vector3d> before = handles();
+  const test::Pinhole cam = model();
+  const auto [centroid, c, offset] = turn_grip(before);
+  ASSERT_GT(offset.norm(), 5.0);
+  Mods alt;
+  alt.alt = true;
+  press(c + offset, MouseButton::left, alt);
+  editor_->key(GLFW_KEY_Y, {});
+  for (int k = 1; k <= 10; ++k) {
+    const Eigen::Vector2d p = c + Eigen::Rotation2Dd(M_PI / 4 * k / 10) * offset;
+    editor_->mouse_move(p.x(), p.y());
+  }
+  double turned = 0;
+  for (const auto& [v, t] : handles()) {
+    const Eigen::Vector3d was = before.at(v) - centroid, is = t - centroid;
+    EXPECT_NEAR(is.y(), was.y(), 1e-12) << "vertex " << v << ": a turn about y keeps y";
+    EXPECT_NEAR(std::hypot(is.x(), is.z()), std::hypot(was.x(), was.z()), 1e-12) << "and the distance from the axis";
+    turned = std::max(turned, (is - was).norm());
+  }
+  EXPECT_GT(turned, 0.1);
+  editor_->key(GLFW_KEY_Z, {});  // seen end-on from the default camera: the view axis's turn, the same sense
+  const Eigen::Matrix3d expected = Eigen::AngleAxisd(M_PI / 4, cam.forward).toRotationMatrix();
+  for (const auto& [v, t] : handles())
+    EXPECT_LT((t - centroid - expected * (before.at(v) - centroid)).norm(), 1e-9) << "vertex " << v;
+  editor_->mouse_button(MouseButton::left, false, {});
 }
 
 TEST_F(EditorState, EraseFreesOnlyTheVerticesUnderTheBrush) {

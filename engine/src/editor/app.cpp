@@ -458,6 +458,14 @@ void App::panel() {
   ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::Text("%s", session_.name.c_str());
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
+  if (const auto line = ed.axis_line()) {
+    // The locked axis through the grabbed point, in the axis's conventional colour.
+    static constexpr ImU32 colours[3] = {IM_COL32(230, 70, 70, 255), IM_COL32(90, 200, 90, 255), IM_COL32(80, 130, 240, 255)};
+    ImGui::GetBackgroundDrawList()->AddLine(ImVec2(static_cast<float>(line->first.x), static_cast<float>(line->first.y)),
+                                            ImVec2(static_cast<float>(line->second.x), static_cast<float>(line->second.y)),
+                                            colours[ed.axis_lock()], 2.0f);
+    ImGui::Text("locked to the %c axis (%c again frees it)", "xyz"[ed.axis_lock()], "XYZ"[ed.axis_lock()]);
+  }
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
   const PassTimes gpu = session_.renderer->pass_times(last_frame_);
   if (raster_ == Raster::compute)
@@ -603,6 +611,7 @@ void App::panel() {
   if (ImGui::CollapsingHeader("Bindings")) {
     ImGui::TextWrapped(
         "left-drag: orbit, or drag a handle group (alt: rotate it about its centre)\n"
+        "X / Y / Z while dragging: move along (rotate about) that world axis; again: free\n"
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"

@@ -27,6 +27,21 @@ std::optional<glm::dvec3> intersect(const Ray& ray, const glm::dvec3& point, con
   return ray.origin + ray.direction * (glm::dot(point - ray.origin, normal) / denom);
 }
 
+// The point of the line through `point` along the unit `axis` nearest the ray, or nullopt when the two
+// are (nearly) parallel: an axis seen end-on gives no way to read a move along it.
+std::optional<glm::dvec3> nearest_on_line(const Ray& ray, const glm::dvec3& point, const glm::dvec3& axis) {
+  const glm::dvec3 d = glm::normalize(ray.direction), w = point - ray.origin;
+  const double b = glm::dot(axis, d), denom = 1.0 - b * b;
+  if (denom < 1e-6) return std::nullopt;
+  return point + axis * ((b * glm::dot(d, w) - glm::dot(axis, w)) / denom);
+}
+
+glm::dvec3 world_axis(int k) {
+  glm::dvec3 a(0.0);
+  a[k] = 1.0;
+  return a;
+}
+
 }  // namespace
 
 Editor::Editor(arap::Mesh mesh, PickFunction pick) : mesh_(std::move(mesh)), pick_(std::move(pick)), worker_(mesh_) {
@@ -67,6 +82,14 @@ glm::dvec2 to_pixels(const glm::dvec4& clip, int width, int height) {
 
 glm::dvec2 Editor::project(const glm::dvec3& p) const {
   return to_pixels(camera().view_projection(static_cast<double>(width_) / height_) * glm::dvec4(p, 1.0), width_, height_);
+}
+
+std::optional<std::pair<glm::dvec2, glm::dvec2>> Editor::axis_line() const {
+  if (axis_lock_ < 0 || (gesture_ != Gesture::drag && gesture_ != Gesture::rotate)) return std::nullopt;
+  const glm::dvec3 pivot = gesture_ == Gesture::drag ? grab_point_ : grab_centroid_;
+  // Half the eye's distance either way: both ends stay in front of the eye, and the line spans the view.
+  const glm::dvec3 reach = world_axis(axis_lock_) * (0.5 * glm::length(pivot - camera().eye));
+  return std::make_pair(project(pivot - reach), project(pivot + reach));
 }
 
 std::optional<PickHit> Editor::pick_near(double x, double y, const std::function<bool(int)>& wanted) const {
@@ -275,40 +298,47 @@ void Editor::mouse_move(double x, double y) {
     case Gesture::orbit: camera_.orbit(dx, dy); break;
     case Gesture::pan: camera_.pan(dx, dy, height_); break;
     case Gesture::paint: paint_at(x, y); break;
-    case Gesture::drag: {
-      const Ray ray = camera().ray(x, y, width_, height_);
-      if (const auto p = intersect(ray, grab_point_, grab_normal_)) {
-        const glm::dvec3 delta = *p - grab_point_;
-        for (int v = 0; v < mesh_.vertex_count(); ++v)
-          if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_)
-            state_.target.row(v) = grab_targets_.row(v) + Eigen::RowVector3d(delta.x, delta.y, delta.z);
-        dirty_ = true;
-      }
-      break;
-    }
-    case Gesture::rotate: {
-      const glm::dvec2 c = project(grab_centroid_);
-      const double angle = std::atan2(y - c.y, x - c.x) - grab_angle_;
-      // Screen y points down: a clockwise drag on screen turns the group clockwise as seen.
-      const Eigen::Vector3d axis(grab_normal_.x, grab_normal_.y, grab_normal_.z);
-      const Eigen::Matrix3d rot = Eigen::AngleAxisd(angle, axis).toRotationMatrix();
-      const Eigen::RowVector3d centre(grab_centroid_.x, grab_centroid_.y, grab_centroid_.z);
-      for (int v = 0; v < mesh_.vertex_count(); ++v)
-        if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_)
-          state_.target.row(v) = (rot * (grab_targets_.row(v) - centre).transpose()).transpose() + centre;
-      dirty_ = true;
-      break;
-    }
+    case Gesture::drag:
+    case Gesture::rotate: move_group(x, y); break;
     case Gesture::none:
       hover_pending_ = !ui_wants_mouse;  // one pick per frame, in update(), however many events arrive
       break;
   }
 }
 
+void Editor::move_group(double x, double y) {
+  const auto each_dragged = [&](const auto& f) {
+    for (int v = 0; v < mesh_.vertex_count(); ++v)
+      if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_) f(v);
+  };
+  if (gesture_ == Gesture::drag) {
+    // In the plane facing the camera, or along the locked world axis.
+    const Ray ray = camera().ray(x, y, width_, height_);
+    const auto p =
+        axis_lock_ < 0 ? intersect(ray, grab_point_, grab_normal_) : nearest_on_line(ray, grab_point_, world_axis(axis_lock_));
+    if (!p) return;
+    const glm::dvec3 delta = *p - grab_point_;
+    each_dragged([&](int v) { state_.target.row(v) = grab_targets_.row(v) + Eigen::RowVector3d(delta.x, delta.y, delta.z); });
+    dirty_ = true;
+    return;
+  }
+  const glm::dvec2 c = project(grab_centroid_);
+  const double angle = std::atan2(y - c.y, x - c.x) - grab_angle_;
+  // Screen y points down: a clockwise drag on screen turns the group clockwise as seen, about the view
+  // axis or about the locked world axis (taken pointing away from the eye, as the view axis does).
+  glm::dvec3 about = grab_normal_;
+  if (axis_lock_ >= 0) about = world_axis(axis_lock_) * (glm::dot(world_axis(axis_lock_), grab_normal_) < 0 ? -1.0 : 1.0);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(angle, Eigen::Vector3d(about.x, about.y, about.z)).toRotationMatrix();
+  const Eigen::RowVector3d centre(grab_centroid_.x, grab_centroid_.y, grab_centroid_.z);
+  each_dragged([&](int v) { state_.target.row(v) = (rot * (grab_targets_.row(v) - centre).transpose()).transpose() + centre; });
+  dirty_ = true;
+}
+
 void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
   if (!pressed) {
     if (gesture_ == Gesture::drag || gesture_ == Gesture::rotate) drag_group_ = -1;
     gesture_ = Gesture::none;
+    axis_lock_ = -1;
     refresh_flags();
     return;
   }
@@ -372,6 +402,13 @@ void Editor::key(int k, Mods mods) {
   }
   if (mods.ctrl && k == GLFW_KEY_Y) {
     redo();
+    return;
+  }
+  if ((gesture_ == Gesture::drag || gesture_ == Gesture::rotate) && (k == GLFW_KEY_X || k == GLFW_KEY_Y || k == GLFW_KEY_Z)) {
+    // Mid-drag: lock the move to a world axis (the turn about it); the same key again frees it.
+    const int axis = k - GLFW_KEY_X;
+    axis_lock_ = axis_lock_ == axis ? -1 : axis;
+    move_group(mouse_x_, mouse_y_);
     return;
   }
   switch (k) {

@@ -123,6 +123,11 @@ class Editor {
   bool wait_solver(double timeout_seconds);  // poll_settled() until true, or false after the timeout
   const std::string& solver_error() const { return error_; }
   double solver_iterations_per_second() const { return iterations_per_second_; }
+  // The world axis (0, 1, 2) a drag or turn is locked to (X, Y or Z while dragging), or -1.
+  int axis_lock() const { return axis_lock_; }
+  // The locked axis's line through the grabbed point, as two window points across the viewport (for the
+  // panel to draw); nullopt without a lock.
+  std::optional<std::pair<glm::dvec2, glm::dvec2>> axis_line() const;
   int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
   const char* solver_phase() const { return worker_.phase(); }
@@ -159,6 +164,8 @@ class Editor {
   void refresh_flags();
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
   glm::dvec2 project(const glm::dvec3& p) const;
+  // The dragged group's targets for the cursor at (x, y): moved or turned from where the press grabbed it.
+  void move_group(double x, double y);
   // pick_ at (x, y), or the nearest visible `wanted` vertex within pick_radius where that finds none.
   std::optional<PickHit> pick_near(double x, double y, const std::function<bool(int)>& wanted) const;
 
@@ -184,6 +191,7 @@ class Editor {
   // Gestures.
   enum class Gesture { none, orbit, pan, paint, drag, rotate } gesture_ = Gesture::none;
   int drag_group_ = -1;
+  int axis_lock_ = -1;  // during a drag or turn: 0, 1, 2 for the world x, y, z axis; -1 for none
   glm::dvec3 grab_point_{0.0}, grab_normal_{0.0}, grab_centroid_{0.0};
   double grab_angle_ = 0;
   arap::Positions grab_targets_;
