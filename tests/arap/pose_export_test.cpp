@@ -105,7 +105,7 @@ Positions rigid_pose(const Mesh& m) {
 
 TEST(PoseExport, ObjKeepsEverythingButTheVerticesAndTurnsTheNormals) {
   const std::string source = textured_obj();
-  const LoadedMesh loaded = parse_mesh(source, MeshFormat::obj, "two.obj");
+  const LoadedMesh loaded = parse_mesh(source, MeshFormat::obj, (test::scratch_dir() / "two.obj").string());
   ASSERT_NE(loaded.source, nullptr);
   ASSERT_EQ(loaded.mesh.vertex_count(), 12);
   const Positions pose = rigid_pose(loaded.mesh);
@@ -288,6 +288,26 @@ TEST_P(PlyPoseExport, WritesEachRecordInTheFileOwnTypes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Encodings, PlyPoseExport, ::testing::Values("ascii", "binary_little_endian", "binary_big_endian"));
+
+// Written to another folder, the copy still finds its materials: a relative library path is rewritten to
+// reach the same file from there; an absolute one, and the copy in the source's own folder, keep theirs.
+TEST(PoseExport, AnObjWrittenElsewhereStillFindsItsMaterialLibrary) {
+  const std::filesystem::path models = test::scratch_dir() / "models";
+  std::filesystem::create_directories(models / "textures");
+  const std::string source = "mtllib two.mtl textures/more.mtl /opt/shared.mtl\n" + textured_obj();
+  const auto path = write_file("models/two.obj", source);
+  const LoadedMesh loaded = load_mesh(path);
+  const Positions pose = rigid_pose(loaded.mesh);
+  const auto first_line = [](const std::filesystem::path& p) { return lines_of(read_file(p)).front(); };
+  const auto deeper = test::scratch_dir() / "out/deeper";
+  std::filesystem::create_directories(deeper);
+  save_pose(deeper / "posed.obj", loaded.mesh, pose, loaded.source.get());
+  EXPECT_EQ(first_line(deeper / "posed.obj"), "mtllib ../../models/two.mtl ../../models/textures/more.mtl /opt/shared.mtl");
+  save_pose(models / "posed.obj", loaded.mesh, pose, loaded.source.get());
+  EXPECT_EQ(first_line(models / "posed.obj"), "mtllib two.mtl textures/more.mtl /opt/shared.mtl");
+  save_pose(models / "textures/posed.obj", loaded.mesh, pose, loaded.source.get());
+  EXPECT_EQ(first_line(models / "textures/posed.obj"), "mtllib ../two.mtl more.mtl /opt/shared.mtl");
+}
 
 TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
   const LoadedMesh loaded = parse_mesh(textured_obj(), MeshFormat::obj, "two.obj");

@@ -53,10 +53,13 @@ void save_mesh(const std::filesystem::path& path, const Mesh& mesh);
 // source's format, it writes the source file with the vertices moved: their coordinates replaced (in the
 // file's own number type in binary PLY) and the normals turned with the rotations that fit the pose
 // (vertex_rotations); texture coordinates, colours, materials, groups, polygons, comments and every other
-// property stay as they were. Otherwise (another format, or no source) it writes as save_mesh does.
+// property stay as they were (an OBJ's material library paths are rewritten to resolve from `path`'s folder).
+// Otherwise (another format, or no source) it writes as save_mesh does.
 enum class PoseWritten { into_source, positions_and_triangles };
 PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
-// The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY).
-std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose);
+// The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY). Given the `destination`, an OBJ's
+// relative material library paths are rewritten to reach the same files from the destination's folder.
+std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose,
+                             const std::filesystem::path& destination = {});
 
 }  // namespace arap

@@ -165,6 +165,14 @@ Eigen::Vector3d PoseToWrite::turn(const Eigen::Vector3d& normal, const Eigen::Ma
   return turned * (normal.norm() / length);
 }
 
+std::string PoseToWrite::relink(std::string_view relative_path) const {
+  const fs::path path(relative_path);
+  if (destination_folder.empty() || path.is_absolute()) return std::string(relative_path);
+  const fs::path target = (source_folder / path).lexically_normal();
+  const fs::path from_destination = target.lexically_relative(destination_folder);
+  return (from_destination.empty() ? target : from_destination).generic_string();
+}
+
 void PoseToWrite::require_vertices(long long count, const std::string& name) const {
   if (count != pose_.rows())
     throw Error(fmt::format("{}: the file holds {} vertices, the pose {}: it is not this mesh's file", name, count, pose_.rows()));
@@ -172,10 +180,15 @@ void PoseToWrite::require_vertices(long long count, const std::string& name) con
 
 }  // namespace io
 
-std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose) {
+std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose, const fs::path& destination) {
   if (pose.rows() != rest.vertex_count())
     throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", source.name, pose.rows(), rest.vertex_count()));
   io::PoseToWrite to_write(rest, pose);
+  if (!destination.empty()) {
+    const fs::path from = fs::absolute(source.name).parent_path().lexically_normal();
+    const fs::path to = fs::absolute(destination).parent_path().lexically_normal();
+    if (from != to) to_write.source_folder = from, to_write.destination_folder = to;
+  }
   switch (source.format) {
     case MeshFormat::obj: return io::rewrite_obj(source.bytes, source.name, to_write);
     case MeshFormat::off: return io::rewrite_off(source.bytes, source.name, to_write);
@@ -192,7 +205,7 @@ PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& p
     save_mesh(path, Mesh{pose, rest.triangles});
     return PoseWritten::positions_and_triangles;
   }
-  write_atomically(path, pose_into_source(*source, rest, pose));
+  write_atomically(path, pose_into_source(*source, rest, pose, path));
   return PoseWritten::into_source;
 }
 

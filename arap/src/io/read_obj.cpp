@@ -191,6 +191,10 @@ std::string rewrite_obj(const std::string& bytes, const std::string& name, PoseT
   std::size_t n = 0;
   while (in.next_line()) {
     const std::string_view key = in.expect_token("a statement");
+    if (key == "mtllib" && !pose.destination_folder.empty()) {
+      for (std::string_view library; in.next_token(library);) out.replace(library, pose.relink(library));
+      continue;
+    }
     const bool is_vertex = key == "v";
     if (!is_vertex && key != "vn") continue;
     Eigen::Vector3d value;

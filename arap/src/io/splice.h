@@ -5,6 +5,7 @@
 #include <array>
 #include <charconv>
 #include <cstddef>
+#include <filesystem>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -58,6 +59,10 @@ class Splice {
 class PoseToWrite {
  public:
   PoseToWrite(const Mesh& rest, const Positions& pose) : rest_(rest), pose_(pose) {}
+  // Set when the copy goes to another folder than its source: a relative path the file names (an OBJ's
+  // material library) is rewritten to reach the same file from there.
+  std::filesystem::path source_folder, destination_folder;
+  std::string relink(std::string_view relative_path) const;
   const Positions& positions() const { return pose_; }
   const Eigen::Matrix3d& rotation(int vertex);
   // `normal` turned by `summed_rotations` (the sum of rotation(v) over the face corners that use it: their
