@@ -456,6 +456,55 @@ TEST_F(EditorState, HandleGroupsAreDraggedOneAtATime) {
   }
 }
 
+// The panel's typed offset moves the current group so that its mean displacement from rest is exactly
+// that, keeping a turn it was given and the other group; one undo step takes it back.
+TEST_F(EditorState, ATypedOffsetTranslatesTheGroupExactly) {
+  paint_bar();
+  const std::map<int, Eigen::Vector3d> first = handles();
+  editor_->key(GLFW_KEY_N, {});
+  EXPECT_FALSE(editor_->group_offset(1)) << "the new group has no vertices yet";
+  editor_->set_group_offset(1, {1, 2, 3});
+  EXPECT_EQ(handles(), first) << "an empty group moves nothing";
+  stroke(GLFW_KEY_2, line_through(front_vertex(2.0), 10, 2));
+  const std::map<int, Eigen::Vector3d> both = handles();
+  // Turn group 0 a little, so that the offset has a rotation to keep.
+  const auto [centroid, c, offset] = turn_grip(first);
+  Mods alt;
+  alt.alt = true;
+  press(c + offset, MouseButton::left, alt);
+  const Eigen::Vector2d turned = c + Eigen::Rotation2Dd(0.3) * offset;
+  editor_->mouse_move(turned.x(), turned.y());
+  editor_->mouse_button(MouseButton::left, false, {});
+  const std::map<int, Eigen::Vector3d> before = handles();
+  ASSERT_NE(before, both);
+
+  editor_->set_group_offset(0, {0.25, -0.5, 0.125});
+  ASSERT_TRUE(editor_->group_offset(0));
+  EXPECT_LT((*editor_->group_offset(0) - Eigen::Vector3d(0.25, -0.5, 0.125)).norm(), 1e-12);
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (const auto& [v, t] : handles()) {
+    if (!first.count(v)) {
+      EXPECT_EQ(t, before.at(v)) << "group 1 vertex " << v << " moved";
+      continue;
+    }
+    if (shift.isZero()) shift = t - before.at(v);
+    EXPECT_LT((t - before.at(v) - shift).norm(), 1e-12) << "vertex " << v << ": one translation for the whole group";
+  }
+  Eigen::Vector3d mean_rest = Eigen::Vector3d::Zero(), mean_target = Eigen::Vector3d::Zero();
+  for (const auto& [v, t] : handles())
+    if (first.count(v)) mean_rest += mesh_.positions.row(v).transpose(), mean_target += t;
+  EXPECT_LT(((mean_target - mean_rest) / static_cast<double>(first.size()) - Eigen::Vector3d(0.25, -0.5, 0.125)).norm(), 1e-12);
+  editor_->set_group_offset(0, {std::nan(""), 0, 0});
+  EXPECT_LT((*editor_->group_offset(0) - Eigen::Vector3d(0.25, -0.5, 0.125)).norm(), 1e-12) << "NaN is ignored";
+
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  for (const auto& [v, t] : handles()) EXPECT_LT((p->exact.row(v).transpose() - t).norm(), 1e-9) << "the solve reaches the targets";
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_EQ(handles(), before) << "one undo step";
+}
+
 // A press a few pixels off a handle at the silhouette, where the ray passes the mesh by, grabs it; with no
 // pick radius the same press orbits. A handle hidden behind the front face is not grabbed through it.
 TEST_F(EditorState, APressNearAVisibleHandleGrabsItAndNotAHiddenOne) {

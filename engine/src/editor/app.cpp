@@ -523,6 +523,17 @@ void App::panel() {
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
     if (button("new group (N)")) ed.new_handle_group();
+    if (const std::optional<Eigen::Vector3d> offset = ed.group_offset(ed.current_group())) {
+      // Exact values for the group's move from rest (what a drag does by eye), taken on Enter: one undo step.
+      // Rounding far below the mesh's size shows as 0, not as -5.55e-17.
+      const double size = (ed.mesh().positions.colwise().maxCoeff() - ed.mesh().positions.colwise().minCoeff()).norm();
+      double typed[3];
+      for (int k = 0; k < 3; ++k) typed[k] = std::abs((*offset)[k]) <= 1e-12 * size ? 0.0 : (*offset)[k];
+      ImGui::SetNextItemWidth(270);
+      if (ImGui::InputScalarN("offset from rest", ImGuiDataType_Double, typed, 3, nullptr, nullptr, "%.5g",
+                              ImGuiInputTextFlags_EnterReturnsTrue))
+        ed.set_group_offset(ed.current_group(), Eigen::Vector3d(typed[0], typed[1], typed[2]));
+    }
     if (button("undo")) ed.undo();
     ImGui::SameLine();
     if (button("redo")) ed.redo();

@@ -161,6 +161,29 @@ bool Editor::redo() { return step(redo_, undo_); }
 
 void Editor::new_handle_group() { group_ = state_.groups++; }
 
+std::optional<Eigen::Vector3d> Editor::group_offset(int group) const {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group) {
+      sum += (state_.target.row(v) - mesh_.positions.row(v)).transpose();
+      ++count;
+    }
+  if (count == 0) return std::nullopt;
+  return sum / count;
+}
+
+void Editor::set_group_offset(int group, const Eigen::Vector3d& offset) {
+  const std::optional<Eigen::Vector3d> now = group_offset(group);
+  if (!now || !offset.allFinite()) return;
+  push_undo();
+  // A translation of the whole group: a turn it was given stays.
+  const Eigen::RowVector3d delta = (offset - *now).transpose();
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group) state_.target.row(v) += delta;
+  dirty_ = true;
+}
+
 void Editor::clear_constraints() {
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);

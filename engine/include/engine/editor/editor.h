@@ -69,6 +69,12 @@ class Editor {
   void set_tool(Tool t) { tool_ = t; }
   Tool tool() const { return tool_; }
   void new_handle_group();
+  // A handle group's mean displacement from rest (its targets' centroid less its rest centroid); nullopt
+  // for a group without vertices.
+  std::optional<Eigen::Vector3d> group_offset(int group) const;
+  // Translates the group so that its offset is `offset` (the panel's typed values), as one undoable step;
+  // a group without vertices, or a value that is not finite, changes nothing.
+  void set_group_offset(int group, const Eigen::Vector3d& offset);
   void clear_constraints();
   void reset_pose();
   bool undo();
