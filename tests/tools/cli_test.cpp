@@ -13,6 +13,7 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "arap/constraints.h"
 #include "arap/dense_arap.h"
@@ -661,6 +662,28 @@ TEST(Cli, FailedWritesKeepTheOldFileAndLeaveNothingBehind) {
   EXPECT_NE(missing.out.find((dir / "no/such/folder/x.obj").string() + ": cannot write: No such file or directory"),
             std::string::npos)
       << missing.out;
+}
+
+// An output that cannot be written is refused before the work, not after a long solve or run.
+TEST(Cli, OutputsThatCannotBeWrittenAreRefusedBeforeTheWork) {
+  const std::string cactus = quoted(arap::test::source_dir() / "assets/cactus.obj");
+  const auto constraints = arap::test::write_file("early.json", R"({"fixed": [0], "handles": [{"vertex": 9, "position": [0, 3, 0]}]})");
+  const auto missing = arap::test::scratch_dir() / "no/such/folder";
+  const auto folder = arap::test::scratch_dir();
+  for (const auto& [args, path, message] : std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"deform " + cactus + " --constraints " + quoted(constraints) + " --out ", (missing / "p.obj").string(),
+            "the folder '" + missing.string() + "' does not exist"},
+           {"deform " + cactus + " --constraints " + quoted(constraints) + " --report ", (missing / "r.json").string(),
+            "the folder '" + missing.string() + "' does not exist"},
+           {"deform " + cactus + " --constraints " + quoted(constraints) + " --report ", folder.string(), "is a folder"},
+           {"render " + cactus + " --out ", (missing / "i.png").string(), "the folder '" + missing.string() + "' does not exist"},
+           {"profile " + cactus + " --frames 10 --csv ", (missing / "f.csv").string(),
+            "the folder '" + missing.string() + "' does not exist"}}) {
+    const Result r = run(args + quoted(std::filesystem::path(path)));
+    EXPECT_EQ(r.code, 1) << args << r.out;
+    EXPECT_NE(r.out.find("arap: error: " + path + ": cannot write: " + message), std::string::npos) << r.out;
+    EXPECT_EQ(r.out.find("iterations"), std::string::npos) << "nothing was solved first: " << r.out;
+  }
 }
 
 TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {

@@ -103,6 +103,8 @@ void add_deform(CLI::App& app) {
                   "Start from this pose (a mesh file with the same vertex count) instead of the rest pose");
   cmd->callback([opts] {
     if (!opts->out.empty()) format_from_path(opts->out);
+    for (const std::string* out : {&opts->out, &opts->report})
+      if (!out->empty()) require_writable(*out);  // before the solve, not after it
     apply_names(opts->solver, opts->names);
     const LoadedMesh loaded = load_reporting(opts->mesh);
     const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());

@@ -12,6 +12,7 @@
 #include <map>
 #include <thread>
 
+#include "arap/atomic_write.h"
 #include "arap/diagnostics.h"
 #include "bench.h"
 #include "commands.h"
@@ -166,6 +167,8 @@ void add_profile(CLI::App& app) {
   add_solver_options(*cmd, o->solver, o->names);
   cmd->callback([o] {
     apply_names(o->solver, o->names);
+    for (const std::string* out : {&o->out, &o->trace, &o->csv, &o->plot})
+      if (!out->empty()) require_writable(*out);  // before the run, not after it
     const Mesh mesh = resolve_mesh(o->mesh);
     engine::EditOptions e;
     e.mesh = o->mesh;

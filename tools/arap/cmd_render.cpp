@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "arap/atomic_write.h"
 #include "arap/constraints.h"
 #include "arap/diagnostics.h"
 #include "commands.h"
@@ -87,6 +88,7 @@ void add_render(CLI::App& app) {
     }
     std::vector<std::array<double, 2>> picks;
     for (const std::string& p : opts->picks) picks.push_back(parse_pair(p, "--pick"));
+    if (!opts->out.empty()) require_writable(opts->out);
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
     Mesh mesh = loaded.mesh;

@@ -8,4 +8,8 @@ namespace arap {
 
 void write_atomically(const std::filesystem::path& path, const std::string& bytes);
 
+// Fails, naming the path, when write_atomically could not create a file there: its folder is missing, is
+// not a folder, or is not writable. The commands check their outputs before a long run, not after it.
+void require_writable(const std::filesystem::path& path);
+
 }  // namespace arap

@@ -48,4 +48,16 @@ void write_atomically(const fs::path& path, const std::string& bytes) {
   }
 }
 
+void require_writable(const fs::path& path) {
+  const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  if (!fs::exists(folder, ec))
+    throw Error(fmt::format("{}: cannot write: the folder '{}' does not exist", path.string(), folder.string()));
+  if (!fs::is_directory(folder, ec))
+    throw Error(fmt::format("{}: cannot write: '{}' is not a folder", path.string(), folder.string()));
+  if (::access(folder.c_str(), W_OK) != 0)
+    throw Error(fmt::format("{}: cannot write: {}", path.string(), std::strerror(errno)));
+  if (fs::is_directory(path, ec)) throw Error(fmt::format("{}: cannot write: is a folder", path.string()));
+}
+
 }  // namespace arap

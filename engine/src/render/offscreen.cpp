@@ -6,6 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "arap/error.h"
 #include "engine/vk/barrier.h"
 #include "engine/vk/pipeline.h"
 
@@ -55,10 +56,11 @@ void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32
   const std::string tmp = path + ".tmp.png";
   if (!stbi_write_png(tmp.c_str(), static_cast<int>(width), static_cast<int>(height), 4, rgba.data(),
                       static_cast<int>(width) * 4))
-    throw std::runtime_error(fmt::format("{}: cannot write the PNG", path));
+    throw arap::Error(fmt::format("{}: cannot write the PNG: {}", path, std::strerror(errno)));  // a user's path
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int error = errno;
     std::remove(tmp.c_str());
-    throw std::runtime_error(fmt::format("{}: cannot write the PNG: {}", path, std::strerror(errno)));
+    throw arap::Error(fmt::format("{}: cannot write the PNG: {}", path, std::strerror(error)));
   }
 }
 
