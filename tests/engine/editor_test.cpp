@@ -302,7 +302,7 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
   const auto truncated = arap::test::write_file("truncated.off", "OFF\n3 1 0\n0 0 0\n");
   const auto bad = arap::test::write_file("bad-range.json", R"({"fixed": [99999]})");
   // Then a mesh that opens: its export in its own format is its file with the vertices moved (here, at rest,
-  // not at all), texture coordinates, material, group and quad kept.
+  // not at all), texture coordinates, material, group and quad kept, the material library relinked.
   const std::string square = "# a textured square\nmtllib paper.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0.5\nv 0 1 0\nvt 0 0\nvt 1 0\n"
                              "vt 1 1\nvt 0 1\ng sheet\nusemtl paper\nf 1/1 2/2 3/3 4/4\n";
   const auto textured = arap::test::write_file("square.obj", square);
@@ -322,7 +322,9 @@ TEST(Editor, AFailedLoadKeepsTheMeshAndTheEdits) {
   const arap::Positions kept = arap::load_mesh(dir + "/kept.obj").mesh.positions;
   EXPECT_TRUE((kept.array() == after.array()).all()) << "the pose survived the failed loads";
   EXPECT_EQ(arap::test::read_file(dir + "/kept.json"), arap::test::read_file(dir + "/constraints.json"));
-  EXPECT_EQ(arap::test::read_file(dir + "/square.obj"), square);
+  std::string expected = square;  // written one folder down: its material library is one folder up
+  expected.replace(expected.find("mtllib paper.mtl"), 16, "mtllib ../paper.mtl");
+  EXPECT_EQ(arap::test::read_file(dir + "/square.obj"), expected);
 }
 
 TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {

@@ -246,7 +246,7 @@ Header read_header(const std::string& bytes, const std::string& name) {
   return h;
 }
 
-// The vertex element and the slots of x, y, z in it.
+// The vertex element and the slots of its coordinates and, where it has all three, its normal.
 struct VertexLayout {
   const Element* vertex = nullptr;
   int xyz[3] = {-1, -1, -1};
