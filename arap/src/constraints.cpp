@@ -11,6 +11,7 @@
 
 #include "arap/atomic_write.h"
 #include "arap/json_text.h"
+#include "arap/mesh_io.h"
 
 namespace arap {
 
@@ -100,6 +101,10 @@ Constraints load_constraints(const std::filesystem::path& path, int vertex_count
 }
 
 void save_constraints(const std::filesystem::path& path, const Constraints& c) {
+  // The editor's one path field serves meshes, constraints and screenshots: a name that is not .json is
+  // most likely the open mesh's, which the JSON would replace.
+  if (lowercase_extension(path) != ".json")
+    throw Error(fmt::format("{}: constraints are written as JSON: choose a name ending in .json", path.string()));
   json doc;
   doc["fixed"] = c.fixed;
   doc["handles"] = json::array();

@@ -28,6 +28,25 @@ TEST(Constraints, ParsesTheDocumentedFormat) {
   EXPECT_EQ(parse_constraints("{}", 3, "e.json").fixed.size(), 0u);
 }
 
+// Constraints are JSON: a name that is not .json (most likely the open mesh's, left in the editor's path
+// field) is refused and the file there stays.
+TEST(Constraints, AreWrittenOnlyUnderAJsonName) {
+  const auto mesh = test::write_file("kept.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  Constraints c;
+  c.fixed = {0};
+  for (const char* name : {"kept.obj", "kept.OFF", "kept"}) {
+    try {
+      save_constraints(mesh.parent_path() / name, c);
+      FAIL() << name;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("choose a name ending in .json"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(test::read_file(mesh), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  save_constraints(mesh.parent_path() / "kept.JSON", c);
+  EXPECT_EQ(load_constraints(mesh.parent_path() / "kept.JSON", 3).fixed, c.fixed);
+}
+
 TEST(Constraints, RoundTripIsExact) {
   Constraints c;
   c.fixed = {3, 1, 4};

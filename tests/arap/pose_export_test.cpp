@@ -323,6 +323,22 @@ TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
   EXPECT_EQ(read_file(path).find("vt"), std::string::npos);
 }
 
+// The editor's one path field may still hold the open mesh's name: a pose written over its own source
+// would replace the rest shape, so it is refused and the file stays.
+TEST(PoseExport, APoseIsNotWrittenOverItsOwnSource) {
+  const auto path = write_file("own.obj", textured_obj());
+  const LoadedMesh loaded = load_mesh(path);
+  for (const std::filesystem::path& same : {path, path.parent_path() / "." / "own.obj"}) {
+    try {
+      save_pose(same, loaded.mesh, rigid_pose(loaded.mesh), loaded.source.get());
+      FAIL() << same;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("is the mesh being posed"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(read_file(path), textured_obj());
+}
+
 TEST(PoseExport, StlKeepsNoSource) {
   const std::string stl = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
   EXPECT_EQ(parse_mesh(stl, MeshFormat::stl, "t.stl").source, nullptr) << "its corners were welded: no vertex order to keep";

@@ -335,6 +335,11 @@ TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {
   const std::string out = editor_output("throws");
   EXPECT_NE(out.find("/nonexistent/folder/pose.obj"), std::string::npos) << out;
   EXPECT_EQ(out.find("vulkan"), std::string::npos) << out;
+  // A screenshot under a mesh's name (the path field's last mesh) is refused, and the file stays.
+  const auto mesh = arap::test::write_file("shot-target.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_EQ(run_editor({{{"type", "screenshot"}, {"path", mesh.string()}}, {{"type", "quit"}}}, "shot"), 1);
+  EXPECT_NE(editor_output("shot").find(mesh.string() + ": a screenshot is a PNG"), std::string::npos) << editor_output("shot");
+  EXPECT_EQ(arap::test::read_file(mesh), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
 }
 
 // The editor autosaves while the session changes; killed mid-session (SIGKILL: no clean exit), it leaves

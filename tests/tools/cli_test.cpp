@@ -678,10 +678,16 @@ TEST(Cli, OutputsThatCannotBeWrittenAreRefusedBeforeTheWork) {
            {"deform " + cactus + " --constraints " + quoted(constraints) + " --report ", folder.string(), "is a folder"},
            {"render " + cactus + " --out ", (missing / "i.png").string(), "the folder '" + missing.string() + "' does not exist"},
            {"profile " + cactus + " --frames 10 --csv ", (missing / "f.csv").string(),
-            "the folder '" + missing.string() + "' does not exist"}}) {
+            "the folder '" + missing.string() + "' does not exist"},
+           {"render " + cactus + " --out ", (folder / "i.jpg").string(), ""},
+           {"edit " + cactus + " --screenshot ", (folder / "cactus.obj").string(), ""}}) {
     const Result r = run(args + quoted(std::filesystem::path(path)));
     EXPECT_EQ(r.code, 1) << args << r.out;
-    EXPECT_NE(r.out.find("arap: error: " + path + ": cannot write: " + message), std::string::npos) << r.out;
+    if (message.empty())  // an image under another extension (a mesh's name, left in the editor's path field)
+      EXPECT_NE(r.out.find("arap: error: " + path + ": a screenshot is a PNG: choose a name ending in .png"), std::string::npos)
+          << r.out;
+    else
+      EXPECT_NE(r.out.find("arap: error: " + path + ": cannot write: " + message), std::string::npos) << r.out;
     EXPECT_EQ(r.out.find("iterations"), std::string::npos) << "nothing was solved first: " << r.out;
   }
 }

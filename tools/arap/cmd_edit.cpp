@@ -1,9 +1,11 @@
 // `arap edit [MESH]`: the interactive editor (a window; under xvfb-run without a display).
 #include <cstdlib>
 
+#include "arap/atomic_write.h"
 #include "commands.h"
 #include "engine/editor/app.h"
 #include "engine/editor/recovery.h"
+#include "engine/render/offscreen.h"
 
 namespace arap::cli {
 
@@ -56,6 +58,10 @@ void add_edit(CLI::App& app) {
       o.recovery = engine::default_recovery_path().string();
     }
     o.validation = o.validation || std::getenv("ARAP_VALIDATION") != nullptr;
+    if (!o.screenshot.empty()) {  // before the window opens, not after the solve
+      engine::require_png_name(o.screenshot);
+      require_writable(o.screenshot);
+    }
     if (run_editor_reporting(o) != 0) throw Error("the editor reported Vulkan validation messages");
   });
 }

@@ -88,7 +88,10 @@ void add_render(CLI::App& app) {
     }
     std::vector<std::array<double, 2>> picks;
     for (const std::string& p : opts->picks) picks.push_back(parse_pair(p, "--pick"));
-    if (!opts->out.empty()) require_writable(opts->out);
+    if (!opts->out.empty()) {
+      engine::require_png_name(opts->out);
+      require_writable(opts->out);
+    }
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
     Mesh mesh = loaded.mesh;

@@ -15,6 +15,9 @@ namespace arap {
 
 enum class MeshFormat { obj, off, ply, stl };
 
+// The path's extension in lower case, with its dot ("" for none).
+std::string lowercase_extension(const std::filesystem::path& path);
+
 // The format named by the file's extension (case-insensitive); throws arap::Error for any other.
 MeshFormat format_from_path(const std::filesystem::path& path);
 

@@ -21,9 +21,14 @@ namespace arap {
 
 namespace fs = std::filesystem;
 
-MeshFormat format_from_path(const fs::path& path) {
+std::string lowercase_extension(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+MeshFormat format_from_path(const fs::path& path) {
+  const std::string ext = lowercase_extension(path);
   if (ext == ".obj") return MeshFormat::obj;
   if (ext == ".off") return MeshFormat::off;
   if (ext == ".ply") return MeshFormat::ply;
@@ -201,6 +206,10 @@ std::string pose_into_source(const SourceFile& source, const Mesh& rest, const P
 PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {
   if (pose.rows() != rest.vertex_count())
     throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
+  std::error_code ec;
+  if (source != nullptr && fs::equivalent(path, source->name, ec))
+    throw Error(fmt::format("{}: is the mesh being posed: writing the pose over it would lose its rest shape; "
+                            "choose another name", path.string()));
   if (source == nullptr || source->format != format_from_path(path) || source->format == MeshFormat::stl) {
     save_mesh(path, Mesh{pose, rest.triangles});
     return PoseWritten::positions_and_triangles;

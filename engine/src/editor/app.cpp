@@ -326,6 +326,7 @@ std::optional<PickHit> App::pick(double x, double y) {
 }
 
 void App::screenshot_now(const std::string& path) {
+  require_png_name(path);
   if (swapchain_) swapchain_->request_screenshot();
   screenshot_path_ = path;
 }
@@ -617,7 +618,13 @@ void App::panel() {
     ImGui::SameLine();
     if (button("load constraints")) load_constraints_file(path_);
     ImGui::SameLine();
-    if (button("screenshot")) screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
+    if (button("screenshot")) {
+      try {
+        screenshot_now(path_[0] ? path_ : "arap-screenshot.png");
+      } catch (const std::exception& e) {
+        error_ = e.what();
+      }
+    }
   }
   if (ImGui::CollapsingHeader("Bindings")) {
     ImGui::TextWrapped(

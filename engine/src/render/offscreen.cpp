@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "arap/error.h"
+#include "arap/mesh_io.h"
 #include "engine/vk/barrier.h"
 #include "engine/vk/pipeline.h"
 
@@ -49,6 +50,11 @@ void OffscreenTarget::render(const FrameRecorder& recorder, const std::array<flo
 bool OffscreenTarget::draw_frame(const FrameRecorder& recorder, const std::array<float, 3>& background) {
   render(recorder, background);
   return true;
+}
+
+void require_png_name(const std::string& path) {
+  if (arap::lowercase_extension(path) != ".png")
+    throw arap::Error(fmt::format("{}: a screenshot is a PNG: choose a name ending in .png", path));
 }
 
 void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32_t width, uint32_t height) {

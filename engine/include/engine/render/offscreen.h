@@ -46,5 +46,8 @@ class OffscreenTarget final : public RenderTarget {
 
 // Writes RGBA8 pixels as a PNG (stb_image_write); throws std::runtime_error naming the file on failure.
 void write_png(const std::string& path, const std::vector<uint8_t>& rgba, uint32_t width, uint32_t height);
+// Fails (arap::Error) for a name that does not end in .png: the editor's one path field may still hold the
+// open mesh's name, which a screenshot would replace.
+void require_png_name(const std::string& path);
 
 }  // namespace engine
