@@ -95,7 +95,10 @@ std::vector<Eigen::Matrix3d> vertex_rotations(const Mesh& rest, const Positions&
       for (int c = 0; c < 3; ++c) s[static_cast<std::size_t>(rest.triangles(f, c))] += term;  // the rims too
     }
   std::vector<Eigen::Matrix3d> r(s.size());
-  for (std::size_t v = 0; v < s.size(); ++v) r[v] = fit_rotation_svd(s[v]);
+  for (std::size_t v = 0; v < s.size(); ++v) {
+    Eigen::Quaterniond warm = Eigen::Quaterniond::Identity();  // a pose near rest: the local step's fast fit
+    r[v] = fit_rotation(s[v], warm);
+  }
   return r;
 }
 
