@@ -204,13 +204,13 @@ std::string pose_into_source(const SourceFile& source, const Mesh& rest, const P
 }
 
 PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {
-  if (pose.rows() != rest.vertex_count())
-    throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
   std::error_code ec;
   if (source != nullptr && fs::equivalent(path, source->name, ec))
     throw Error(fmt::format("{}: is the mesh being posed: writing the pose over it would lose its rest shape; "
                             "choose another name", path.string()));
   if (source == nullptr || source->format != format_from_path(path) || source->format == MeshFormat::stl) {
+    if (pose.rows() != rest.vertex_count())  // pose_into_source checks its own
+      throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
     save_mesh(path, Mesh{pose, rest.triangles});
     return PoseWritten::positions_and_triangles;
   }

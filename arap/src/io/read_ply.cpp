@@ -195,18 +195,15 @@ Header read_header(const std::string& bytes, const std::string& name) {
   header.next_line();
   if (header.expect_token("the magic 'ply'") != "ply" || header.line_has_more()) header.fail("expected the magic 'ply'");
   bool have_format = false;
-  std::vector<Element>& elements = h.elements;
-  std::vector<std::string>& warnings = h.warnings;
-  Encoding& enc = h.enc;
   while (header.next_line()) {
     const std::string_view key = header.expect_token("a header keyword");
     if (key == "comment" || key == "obj_info") continue;
     if (key == "end_header") break;
     if (key == "format") {
       const std::string_view f = header.expect_token("the format");
-      if (f == "ascii") enc = Encoding::ascii;
-      else if (f == "binary_little_endian") enc = Encoding::little;
-      else if (f == "binary_big_endian") enc = Encoding::big;
+      if (f == "ascii") h.enc = Encoding::ascii;
+      else if (f == "binary_little_endian") h.enc = Encoding::little;
+      else if (f == "binary_big_endian") h.enc = Encoding::big;
       else header.fail(fmt::format("unknown format '{}'", f));
       if (header.expect_token("the format version") != "1.0") header.fail("only PLY version 1.0 is supported");
       have_format = true;
@@ -214,9 +211,9 @@ Header read_header(const std::string& bytes, const std::string& name) {
       Element e;
       e.name = header.expect_token("the element name");
       e.count = header.expect_integer(fmt::format("the count of element '{}'", e.name));
-      elements.push_back(std::move(e));
+      h.elements.push_back(std::move(e));
     } else if (key == "property") {
-      if (elements.empty()) header.fail("a property before any element");
+      if (h.elements.empty()) header.fail("a property before any element");
       Property p;
       std::string_view type = header.expect_token("the property type");
       if (type == "list") {
@@ -228,13 +225,13 @@ Header read_header(const std::string& bytes, const std::string& name) {
       }
       if (!scalar_from_name(type, p.type)) header.fail(fmt::format("unknown property type '{}'", type));
       p.name = header.expect_token("the property name");
-      elements.back().properties.push_back(std::move(p));
+      h.elements.back().properties.push_back(std::move(p));
     } else {
       // Blender 2.4x writes "Created by Blender3D ..." without "comment"; other readers skip such lines.
       // A line that mattered would leave the body unlike the declared elements, which fails below.
       std::string_view rest = header.line_has_more() ? header.rest_of_line() : std::string_view{};
       while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.back()))) rest.remove_suffix(1);  // a CR
-      warnings.push_back(fmt::format("{}: line {}: skipped the header line '{}{}{}', which is not PLY", name,
+      h.warnings.push_back(fmt::format("{}: line {}: skipped the header line '{}{}{}', which is not PLY", name,
                                      header.line_number(), key, rest.empty() ? "" : " ", rest));
       continue;
     }

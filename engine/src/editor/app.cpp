@@ -527,9 +527,8 @@ void App::panel() {
     if (const std::optional<Eigen::Vector3d> offset = ed.group_offset(ed.current_group())) {
       // Exact values for the group's move from rest (what a drag does by eye), taken on Enter: one undo step.
       // Rounding far below the mesh's size shows as 0, not as -5.55e-17.
-      const double size = (ed.mesh().positions.colwise().maxCoeff() - ed.mesh().positions.colwise().minCoeff()).norm();
       double typed[3];
-      for (int k = 0; k < 3; ++k) typed[k] = std::abs((*offset)[k]) <= 1e-12 * size ? 0.0 : (*offset)[k];
+      for (int k = 0; k < 3; ++k) typed[k] = std::abs((*offset)[k]) <= 1e-12 * ed.diagonal() ? 0.0 : (*offset)[k];
       ImGui::SetNextItemWidth(270);
       if (ImGui::InputScalarN("offset from rest", ImGuiDataType_Double, typed, 3, nullptr, nullptr, "%.5g",
                               ImGuiInputTextFlags_EnterReturnsTrue))

@@ -72,6 +72,7 @@ class Editor {
   // A handle group's mean displacement from rest (its targets' centroid less its rest centroid); nullopt
   // for a group without vertices.
   std::optional<Eigen::Vector3d> group_offset(int group) const;
+  double diagonal() const { return diagonal_; }  // the rest mesh's bounding box
   // Translates the group so that its offset is `offset` (the panel's typed values), as one undoable step;
   // a group without vertices, or a value that is not finite, changes nothing.
   void set_group_offset(int group, const Eigen::Vector3d& offset);
