@@ -11,6 +11,7 @@
 #include <memory>
 #include <set>
 
+#include "arap/constraints.h"
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
@@ -503,6 +504,76 @@ TEST_F(EditorState, ATypedOffsetTranslatesTheGroupExactly) {
   for (const auto& [v, t] : handles()) EXPECT_LT((p->exact.row(v).transpose() - t).norm(), 1e-9) << "the solve reaches the targets";
   ASSERT_TRUE(editor_->undo());
   EXPECT_EQ(handles(), before) << "one undo step";
+}
+
+// The panel's typed turn: a quarter turn about y through the group's centroid takes (x, y, z) about it to
+// (z, y, -x), right-handed; one undo step; nothing for a bad axis, NaN or an empty group.
+TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroid) {
+  paint_bar();
+  const std::map<int, Eigen::Vector3d> before = handles();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& [v, t] : before) centroid += t / static_cast<double>(before.size());
+  editor_->turn_group(0, 1, 90);
+  const std::map<int, Eigen::Vector3d> turned = handles();
+  ASSERT_EQ(turned.size(), before.size());
+  for (const auto& [v, t] : before) {
+    const Eigen::Vector3d d = t - centroid;
+    EXPECT_LT((turned.at(v) - (centroid + Eigen::Vector3d(d.z(), d.y(), -d.x()))).norm(), 1e-12) << "vertex " << v;
+  }
+  for (const auto& [axis, degrees] : {std::pair{3, 10.0}, std::pair{-1, 10.0}, std::pair{0, std::nan("")}}) {
+    editor_->turn_group(0, axis, degrees);
+    EXPECT_EQ(handles(), turned) << axis << " " << degrees;
+  }
+  editor_->key(GLFW_KEY_N, {});
+  editor_->turn_group(1, 0, 45);
+  EXPECT_EQ(handles(), turned) << "an empty group";
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_EQ(handles(), before) << "one undo step";
+}
+
+// Two painted handle groups, saved and loaded back, are still two: a drag of one leaves the other's targets
+// alone. A file's group numbers need not be 0, 1, ...: the editor's groups follow their order.
+TEST_F(EditorState, SavedConstraintsKeepTheirHandleGroups) {
+  paint_bar();
+  const std::map<int, Eigen::Vector3d> first = handles();
+  editor_->key(GLFW_KEY_N, {});
+  const int middle = front_vertex(2.0);
+  stroke(GLFW_KEY_2, line_through(middle, 10, 2));
+  const arap::Constraints painted = editor_->constraints();
+  for (const auto& h : painted.handles) EXPECT_EQ(h.group, first.count(h.vertex) ? 0 : 1) << "vertex " << h.vertex;
+  const auto path = arap::test::scratch_dir() / "two-groups.json";
+  arap::save_constraints(path, painted);
+  editor_->clear_constraints();
+  editor_->set_constraints(arap::load_constraints(path, mesh_.positions));
+  EXPECT_EQ(editor_->handle_groups(), 2);
+  const arap::Constraints loaded = editor_->constraints();
+  ASSERT_EQ(loaded.handles.size(), painted.handles.size());
+  for (std::size_t h = 0; h < loaded.handles.size(); ++h) {
+    EXPECT_EQ(loaded.handles[h].vertex, painted.handles[h].vertex);
+    EXPECT_EQ(loaded.handles[h].group, painted.handles[h].group);
+  }
+
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const std::map<int, Eigen::Vector3d> before = handles();
+  const Eigen::Vector2d start = pixel_of(middle);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(60, 0));
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  for (const auto& [v, t] : handles()) {
+    if (first.count(v)) {
+      EXPECT_EQ(t, before.at(v)) << "group 0 vertex " << v << " moved with group 1";
+      continue;
+    }
+    if (shift.isZero()) shift = t - before.at(v);
+    EXPECT_LT((t - before.at(v) - shift).norm(), 1e-12) << "vertex " << v;
+  }
+  EXPECT_GT(shift.norm(), 0.1) << "group 1 moved";
+
+  editor_->set_constraints(arap::parse_constraints(
+      R"({"handles": [{"vertex": 5, "position": [0, 0, 0], "group": 7}, {"vertex": 6, "position": [0, 0, 0], "group": 3}]})",
+      mesh_.positions, "sparse.json"));
+  EXPECT_EQ(editor_->handle_groups(), 2);
+  for (const auto& h : editor_->constraints().handles) EXPECT_EQ(h.group, h.vertex == 5 ? 1 : 0) << "vertex " << h.vertex;
 }
 
 // A press a few pixels off a handle at the silhouette, where the ray passes the mesh by, grabs it; with no

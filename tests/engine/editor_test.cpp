@@ -121,7 +121,7 @@ TEST_P(PaintAndDrag, ExportMatchesDeform) {
                        std::string("--tolerance 1e-10 --iterations 20000 --raster ") + param.raster),
             0);
 
-  const arap::Constraints c = arap::load_constraints(dir + "/constraints.json", m.vertex_count());
+  const arap::Constraints c = arap::load_constraints(dir + "/constraints.json", m.positions);
   ASSERT_GT(c.fixed.size(), 5u);
   ASSERT_GT(c.handles.size(), 0u);
   const arap::Mesh after = arap::load_mesh(dir + "/after.obj").mesh;
@@ -270,6 +270,47 @@ TEST(Editor, ADenseMeshOffersSmoothRotationsAndThePanelsButtonsTakeTheAnswer) {
     SCOPED_TRACE(name);
     EXPECT_EQ(run_editor(events, name, mesh), 1) << "the offer is not on the panel";
     EXPECT_NE(editor_output(name).find("no button 'use smooth rotations'"), std::string::npos);
+  }
+}
+
+// A constraint file's rigid group and a second group (numbered 4) open as two handle groups; the panel's
+// "turn" turns the current one, group 0, a quarter about y through its centre; "save constraints" writes the
+// groups back, renumbered, with the turned targets, and the pose meets them.
+TEST(Editor, AFilesGroupsOpenAsHandleGroupsAndThePanelTurnsOne) {
+  const arap::Mesh bar = arap::load_mesh(arap::test::source_dir() / "assets/bar.obj").mesh;
+  nlohmann::json fixed = nlohmann::json::array(), top = nlohmann::json::array(), ring = nlohmann::json::array();
+  for (int v = 0; v < bar.vertex_count(); ++v) {
+    if (bar.positions(v, 1) < 0.01) fixed.push_back(v);
+    if (bar.positions(v, 1) > 3.99) top.push_back(v);
+    if (std::abs(bar.positions(v, 1) - 2) < 0.05) ring.push_back(v);
+  }
+  const nlohmann::json doc = {{"fixed", fixed},
+                              {"handles", {{{"vertices", top}, {"translate", {0.5, 0, 0}}}, {{"vertices", ring}, {"group", 4}}}}};
+  const auto file = arap::test::write_file("bar-groups.json", doc.dump());
+  const std::string dir = (arap::test::scratch_dir() / "turned").string();
+  std::filesystem::create_directories(dir);
+  const std::vector<Events> events = {{{"type", "press"}, {"label", "turn"}},
+                                      {{"type", "wait_solver"}},
+                                      {{"type", "save_constraints"}, {"path", dir + "/saved.json"}},
+                                      {{"type", "export"}, {"path", dir + "/turned.obj"}},
+                                      {{"type", "quit"}}};
+  ASSERT_EQ(run_editor(events, "turn-group", "bar.obj", "--constraints '" + file.string() + "' --tolerance 1e-10 --iterations 20000"), 0);
+  const arap::Constraints saved = arap::load_constraints(dir + "/saved.json", bar.positions);
+  const arap::Positions pose = arap::load_mesh(dir + "/turned.obj").mesh.positions;
+  ASSERT_EQ(saved.handles.size(), top.size() + ring.size());
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& v : top) centre += bar.positions.row(v.get<int>()).transpose() / static_cast<double>(top.size());
+  centre.x() += 0.5;
+  for (const auto& h : saved.handles) {
+    const bool on_top = bar.positions(h.vertex, 1) > 3.99;
+    EXPECT_EQ(h.group, on_top ? 0 : 1) << "vertex " << h.vertex;
+    Eigen::Vector3d expected = bar.positions.row(h.vertex).transpose();
+    if (on_top) {
+      const Eigen::Vector3d d = expected + Eigen::Vector3d(0.5, 0, 0) - centre;
+      expected = centre + Eigen::Vector3d(d.z(), d.y(), -d.x());
+    }
+    EXPECT_LT((h.position - expected).norm(), 1e-12) << "vertex " << h.vertex;
+    EXPECT_LT((pose.row(h.vertex).transpose() - h.position).norm(), 1e-9) << "vertex " << h.vertex;
   }
 }
 

@@ -195,7 +195,7 @@ TEST(SolverWorker, RecordsWhatASettledSolveStartedFromAndTheReplayRetracesIt) {
   EXPECT_EQ(pose.triangles, m.triangles);
   EXPECT_GT((start - first).cwiseAbs().maxCoeff(), 1e-3) << "the capped solve should have moved the pose on";
   EXPECT_EQ(pose.positions, start) << "the start pose, exactly (round-trip digits)";
-  const arap::Constraints c = arap::load_constraints(json, m.vertex_count());
+  const arap::Constraints c = arap::load_constraints(json, m.positions);
   EXPECT_EQ(c.fixed, second.fixed);
   EXPECT_EQ(c.handle_vertices(), second.handles);
   EXPECT_EQ(c.handle_positions(), second.targets);

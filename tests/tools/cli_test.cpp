@@ -233,6 +233,62 @@ TEST(Cli, DeformWritesTheSolvedPose) {
   }
 }
 
+// A half turn of the bar's top about its axis, in ten frames from rest, each solved from the one before:
+// frame k's top is the closed-form turn by 18 k degrees, and the bar twists evenly, so that its middle ring
+// turns by half as much and stays at its height.
+TEST(Cli, DeformFramesTwistABarInEqualSteps) {
+  const auto bar_path = arap::test::source_dir() / "assets/bar.obj";
+  const arap::Mesh bar = arap::load_mesh(bar_path).mesh;
+  nlohmann::json fixed = nlohmann::json::array(), top = nlohmann::json::array();
+  std::vector<int> middle;
+  for (int v = 0; v < bar.vertex_count(); ++v) {
+    if (bar.positions(v, 1) < 0.01) fixed.push_back(v);
+    if (bar.positions(v, 1) > 3.99) top.push_back(v);
+    if (std::abs(bar.positions(v, 1) - 2) < 0.05) middle.push_back(v);
+  }
+  ASSERT_FALSE(middle.empty());
+  const nlohmann::json doc = {{"fixed", fixed},
+                              {"handles", {{{"vertices", top}, {"rotate", {{"axis", {0, 1, 0}}, {"degrees", 180}}}}}}};
+  const auto constraints = arap::test::write_file("twist.json", doc.dump());
+  const auto dir = arap::test::scratch_dir() / "twist";
+  std::filesystem::create_directories(dir);
+  const Result r = run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --frames 10 --out " +
+                       quoted(dir / "bar-#.obj") + " --report " + quoted(dir / "report.json"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto turn = [](const Eigen::RowVector3d& from, const Eigen::RowVector3d& to) {
+    const double d = std::remainder(std::atan2(from.z(), from.x()) - std::atan2(to.z(), to.x()), 2 * M_PI);
+    return d * 180 / M_PI;
+  };
+  for (int k = 1; k <= 10; ++k) {
+    const auto path = dir / fmt::format("bar-{:02}.obj", k);  // ten frames: two digits
+    ASSERT_TRUE(std::filesystem::exists(path)) << path;
+    const arap::Positions p = arap::load_mesh(path).mesh.positions;
+    const double a = 18.0 * k * M_PI / 180;
+    for (const auto& v : top) {
+      const Eigen::RowVector3d q = bar.positions.row(v.get<int>());
+      const Eigen::RowVector3d expected(std::cos(a) * q.x() + std::sin(a) * q.z(), q.y(), -std::sin(a) * q.x() + std::cos(a) * q.z());
+      EXPECT_LT((p.row(v.get<int>()) - expected).norm(), 1e-12) << "frame " << k << ", top vertex " << v;
+    }
+    double mean = 0;
+    for (int v : middle) {
+      mean += turn(bar.positions.row(v), p.row(v)) / static_cast<double>(middle.size());
+      EXPECT_LT(std::abs(p(v, 1) - 2), 0.02) << "frame " << k << ": middle vertex " << v << " left its height";
+    }
+    EXPECT_NEAR(mean, 9.0 * k, 1.0) << "frame " << k << ": the middle turns by half the top's turn";
+  }
+  const auto report = nlohmann::json::parse(arap::test::read_file(dir / "report.json"));
+  ASSERT_EQ(report["frames"].size(), 10u);
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(report["frames"][k]["frame"], k + 1);
+    EXPECT_TRUE(report["frames"][k]["converged"].get<bool>());
+  }
+  const Result unnumbered = run("deform " + quoted(bar_path) + " --constraints " + quoted(constraints) + " --frames 3 --out " +
+                                quoted(dir / "bar.obj"));
+  EXPECT_EQ(unnumbered.code, 2);
+  EXPECT_NE(unnumbered.out.find("--out: with --frames, the name needs a run of '#'"), std::string::npos) << unnumbered.out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bar.obj"));
+}
+
 TEST(Cli, DeformErrors) {
   const std::string bar = quoted(arap::test::source_dir() / "assets/bar.obj");
   const auto bad = arap::test::write_file("bad.json", R"({"fixed": [0, 650]})");
@@ -386,7 +442,7 @@ TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
   ASSERT_EQ(ih, h);
   const arap::Mesh posed = arap::load_mesh(posed_path).mesh;
   const engine::test::Pinhole camera = engine::test::Pinhole::default_for(posed.positions, w, h);
-  const arap::Constraints loaded = arap::load_constraints(constraints, bar.vertex_count());
+  const arap::Constraints loaded = arap::load_constraints(constraints, bar.positions);
   std::vector<int> role(static_cast<std::size_t>(bar.vertex_count()), 0);
   for (int v : loaded.fixed) role[static_cast<std::size_t>(v)] = 1;
   for (const auto& hv : loaded.handles) role[static_cast<std::size_t>(hv.vertex)] = 2;

@@ -84,9 +84,26 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"accelerate_ms", r.timings.accelerate_ms}};
 }
 
+namespace {
+
+// The path of frame k of `frames`: the last run of '#' in the file name, replaced with k zero-padded to the
+// run's length (or to the digits of `frames`, if more), as in Blender's output paths.
+std::string frame_path(const std::string& pattern, int k, int frames) {
+  const std::size_t name = pattern.find_last_of('/') == std::string::npos ? 0 : pattern.find_last_of('/') + 1;
+  const std::size_t last = pattern.find_last_of('#');
+  if (last == std::string::npos || last < name) return pattern;
+  std::size_t first = last;
+  while (first > name && pattern[first - 1] == '#') --first;
+  const std::size_t width = std::max(last - first + 1, fmt::format("{}", frames).size());
+  return pattern.substr(0, first) + fmt::format("{:0{}}", k, width) + pattern.substr(last + 1);
+}
+
+}  // namespace
+
 void add_deform(CLI::App& app) {
   struct Options {
     std::string mesh, constraints, out, report, initial;
+    int frames = 1;
     SolverNames names;
     SolverOptions solver;
   };
@@ -94,49 +111,70 @@ void add_deform(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("deform", "Deform a mesh as rigidly as possible to meet constraints");
   cmd->add_option("mesh", opts->mesh, "Rest mesh (.obj, .off, .ply, .stl)")->required();
   cmd->add_option("--constraints", opts->constraints,
-                  "JSON: {\"fixed\": [i, ...], \"handles\": [{\"vertex\": i, \"position\": [x, y, z]}, ...]}")
+                  "JSON: {\"fixed\": [i, ...], \"handles\": [{\"vertex\": i, \"position\": [x, y, z]}, ..., {\"vertices\": [i, ...], "
+                  "\"translate\": [x, y, z], \"rotate\": {\"axis\": [x, y, z], \"degrees\": d}}, ...]}")
       ->required();
   add_solver_options(*cmd, opts->solver, opts->names);
-  cmd->add_option("--out", opts->out, "Write the posed mesh (.obj, .off, .ply)");
-  cmd->add_option("--report", opts->report, "Write a JSON report (energies, iterations, timings)");
+  cmd->add_option("--out", opts->out,
+                  "Write the posed mesh (.obj, .off, .ply); with --frames, a run of '#' in the name is the frame's number");
+  cmd->add_option("--report", opts->report, "Write a JSON report (energies, iterations, timings; with --frames, one per frame)");
   cmd->add_option("--initial", opts->initial,
                   "Start from this pose (a mesh file with the same vertex count) instead of the rest pose");
+  cmd->add_option("--frames", opts->frames,
+                  "Solve N poses on the way from the rest pose to the constraints, each from the one before (a rigid group "
+                  "turns and moves in N equal steps, any other handle along its straight line): an animation, and the way "
+                  "to a large turn")
+      ->check(CLI::Range(1, 100000));
   cmd->callback([opts] {
-    if (!opts->out.empty()) format_from_path(opts->out);
-    for (const std::string* out : {&opts->out, &opts->report})
-      if (!out->empty()) require_writable(*out);  // before the solve, not after it
+    if (opts->frames > 1 && !opts->out.empty() && frame_path(opts->out, 1, opts->frames) == opts->out)
+      throw CLI::ValidationError("--out", "with --frames, the name needs a run of '#' for the frame's number (pose-###.obj)");
+    const std::string first_out = opts->out.empty() ? std::string() : frame_path(opts->out, 1, opts->frames);
+    if (!first_out.empty()) format_from_path(first_out);
+    for (const std::string& out : {first_out, opts->report})
+      if (!out.empty()) require_writable(out);  // before the solve, not after it
     apply_names(opts->solver, opts->names);
     const LoadedMesh loaded = load_reporting(opts->mesh);
-    const Constraints c = load_constraints(opts->constraints, loaded.mesh.vertex_count());
+    const Constraints c = load_constraints(opts->constraints, loaded.mesh.positions);
     Solver solver(loaded.mesh, opts->solver);
     if (!opts->initial.empty()) {
       solver.set_pose(load_pose_reporting(opts->initial, loaded.mesh, opts->mesh));
     }
     try {
       solver.set_constraints(c.fixed, c.handle_vertices());
-      solver.set_targets(c.handle_positions());
+      solver.set_targets(c.handle_positions());  // the farthest targets are checked before the first solve
     } catch (const Error& e) {
       throw Error(fmt::format("{}: {}", opts->constraints, e.what()));
     }
-    auto last = std::chrono::steady_clock::now();
-    const SolveResult r = solver.solve([&](int iteration, double energy) {
-      const auto now = std::chrono::steady_clock::now();
-      if (now - last > std::chrono::seconds(1)) {
-        std::cerr << fmt::format("arap: iteration {}, energy {:.6g}\n", iteration, energy);
-        last = now;
+    nlohmann::json reports = nlohmann::json::array();
+    for (int k = 1; k <= opts->frames; ++k) {
+      const double t = static_cast<double>(k) / opts->frames;
+      solver.set_targets(c.handle_positions_at(t, loaded.mesh.positions));
+      auto last = std::chrono::steady_clock::now();
+      const SolveResult r = solver.solve([&](int iteration, double energy) {
+        const auto now = std::chrono::steady_clock::now();
+        if (now - last > std::chrono::seconds(1)) {
+          std::cerr << fmt::format("arap: iteration {}, energy {:.6g}\n", iteration, energy);
+          last = now;
+        }
+        return true;
+      });
+      // Every frame's timings carry the one factorisation: it is printed with the first.
+      std::cout << fmt::format("{}{} iterations ({}), energy {:.6g} -> {:.6g}{}, solve {:.1f} ms\n",
+                               opts->frames > 1 ? fmt::format("frame {} of {}: ", k, opts->frames) : "", r.iterations,
+                               r.converged ? "converged" : "not converged", r.energy.front(), r.energy.back(),
+                               k > 1 ? "" : fmt::format(", {} / {}, precompute {:.1f} ms", to_string(opts->solver.energy),
+                                                        to_string(opts->solver.weights), r.timings.precompute_ms),
+                               r.timings.total_ms);
+      if (!opts->out.empty()) {
+        const std::string out = frame_path(opts->out, k, opts->frames);
+        const bool kept = save_pose(out, loaded.mesh, r.positions, loaded.source.get()) == PoseWritten::into_source;
+        std::cout << fmt::format("wrote {}{}\n", out, kept ? fmt::format(": {} with the vertices moved", opts->mesh) : "");
       }
-      return true;
-    });
-    std::cout << fmt::format("{} iterations ({}), energy {:.6g} -> {:.6g}, {} / {}, precompute {:.1f} ms, solve {:.1f} ms\n",
-                             r.iterations, r.converged ? "converged" : "not converged", r.energy.front(), r.energy.back(),
-                             to_string(opts->solver.energy), to_string(opts->solver.weights), r.timings.precompute_ms,
-                             r.timings.total_ms);
-    if (!opts->out.empty()) {
-      const bool kept = save_pose(opts->out, loaded.mesh, r.positions, loaded.source.get()) == PoseWritten::into_source;
-      std::cout << fmt::format("wrote {}{}\n", opts->out, kept ? fmt::format(": {} with the vertices moved", opts->mesh) : "");
+      reports.push_back(solve_report(loaded.mesh, opts->solver, r));
+      if (opts->frames > 1) reports.back()["frame"] = k;
     }
     if (!opts->report.empty()) {
-      write_atomically(opts->report, solve_report(loaded.mesh, opts->solver, r).dump(2) + "\n");
+      write_atomically(opts->report, (opts->frames > 1 ? nlohmann::json{{"frames", reports}} : reports[0]).dump(2) + "\n");
       std::cout << fmt::format("wrote {}\n", opts->report);
     }
   });

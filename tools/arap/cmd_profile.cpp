@@ -180,7 +180,7 @@ void add_profile(CLI::App& app) {
     e.headless = !o->window;
     e.validation = o->validation || std::getenv("ARAP_VALIDATION") != nullptr;
     if (!o->constraints.empty()) {
-      e.constraints_value = load_constraints(o->constraints, mesh.vertex_count());
+      e.constraints_value = load_constraints(o->constraints, mesh.positions);
     } else {
       e.constraints_value = constraints_of(protocol(mesh), mesh);
     }

@@ -97,7 +97,7 @@ void add_render(CLI::App& app) {
     Mesh mesh = loaded.mesh;
     if (!opts->positions.empty()) mesh.positions = load_pose_reporting(opts->positions, mesh, opts->mesh);
     Constraints constraints;
-    if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.vertex_count());
+    if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.positions);
 
     const engine::Camera camera = camera_option(opts->camera, mesh);
 

@@ -202,6 +202,8 @@ class App {
   void finish_loading();
   FileBrowser browser_;
   char path_[512] = "";
+  int turn_axis_ = 1;  // the panel's typed turn: about y by 90 degrees until changed
+  double turn_degrees_ = 90;
   std::vector<ScriptEvent> script_;
   std::size_t next_event_ = 0;
   std::optional<std::chrono::steady_clock::time_point> settle_wait_since_;  // a wait_settled in progress
@@ -297,7 +299,7 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
 
 bool App::load_constraints_file(const std::string& path) {
   try {
-    editor().set_constraints(arap::load_constraints(path, editor().mesh().vertex_count()));
+    editor().set_constraints(arap::load_constraints(path, editor().mesh().positions));
     message_ = fmt::format("loaded {}", path);
     return true;
   } catch (const std::exception& e) {
@@ -533,6 +535,16 @@ void App::panel() {
       if (ImGui::InputScalarN("offset from rest", ImGuiDataType_Double, typed, 3, nullptr, nullptr, "%.5g",
                               ImGuiInputTextFlags_EnterReturnsTrue))
         ed.set_group_offset(ed.current_group(), Eigen::Vector3d(typed[0], typed[1], typed[2]));
+      // An exact turn about a world axis through the group's centre: a drag turns only about the view axis.
+      if (button("turn")) ed.turn_group(ed.current_group(), turn_axis_, turn_degrees_);
+      ImGui::SameLine();
+      ImGui::TextUnformatted("about");
+      ImGui::SameLine();
+      ImGui::SetNextItemWidth(50);
+      ImGui::Combo("##turn axis", &turn_axis_, "x\0y\0z\0");
+      ImGui::SameLine();
+      ImGui::SetNextItemWidth(90);
+      ImGui::InputDouble("degrees", &turn_degrees_, 0, 0, "%.4g");
     }
     if (button("undo")) ed.undo();
     ImGui::SameLine();
@@ -720,7 +732,7 @@ void App::setup() {
   const arap::LoadedMesh first =
       options_.mesh_value ? arap::LoadedMesh{*options_.mesh_value, {}, nullptr} : load_for_editing(mesh_path);
   std::optional<arap::Constraints> constraints = options_.constraints_value;
-  if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.mesh.vertex_count());
+  if (!options_.constraints.empty()) constraints = arap::load_constraints(options_.constraints, first.mesh.positions);
 
   if (options_.headless && script_.empty())
     throw std::runtime_error("a headless run needs a script (its input and its end)");

@@ -1,5 +1,6 @@
 #include "engine/editor/editor.h"
 
+#include <Eigen/Geometry>
 #include <GLFW/glfw3.h>
 #include <fmt/format.h>
 
@@ -184,6 +185,22 @@ void Editor::set_group_offset(int group, const Eigen::Vector3d& offset) {
   dirty_ = true;
 }
 
+void Editor::turn_group(int group, int axis, double degrees) {
+  if (axis < 0 || axis > 2 || !std::isfinite(degrees)) return;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group) centroid += state_.target.row(v).transpose(), ++count;
+  if (count == 0) return;
+  centroid /= count;
+  push_undo();
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * (EIGEN_PI / 180.0), Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group)
+      state_.target.row(v) = (centroid + turn * (state_.target.row(v).transpose() - centroid)).transpose();
+  dirty_ = true;
+}
+
 void Editor::clear_constraints() {
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);
@@ -208,15 +225,21 @@ void Editor::set_constraints(const arap::Constraints& c) {
   for (const auto& h : c.handles)
     if (h.vertex < 0 || h.vertex >= n)
       throw arap::Error(fmt::format("handle vertex {} is out of range (the mesh has {} vertices)", h.vertex, n));
+  // The file's groups, numbered 0, 1, ... in their order (a file may skip numbers; the editor's groups do not).
+  std::vector<int> groups;
+  for (const auto& h : c.handles) groups.push_back(h.group);
+  std::sort(groups.begin(), groups.end());
+  groups.erase(std::unique(groups.begin(), groups.end()), groups.end());
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);
   for (int v : c.fixed) state_.role[static_cast<std::size_t>(v)] = role_fixed;
   for (const auto& h : c.handles) {
-    state_.role[static_cast<std::size_t>(h.vertex)] = role_handle;
+    const auto group = std::lower_bound(groups.begin(), groups.end(), h.group) - groups.begin();
+    state_.role[static_cast<std::size_t>(h.vertex)] = role_handle + static_cast<int>(group);
     state_.target.row(h.vertex) = h.position.transpose();
   }
   group_ = 0;
-  state_.groups = 1;
+  state_.groups = std::max(1, static_cast<int>(groups.size()));
   refresh_flags();
   dirty_ = true;
 }
@@ -242,7 +265,7 @@ arap::Constraints Editor::constraints() const {
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
     const int r = state_.role[static_cast<std::size_t>(v)];
     if (r == role_fixed) c.fixed.push_back(v);
-    else if (r >= role_handle) c.handles.push_back({v, state_.target.row(v).transpose()});
+    else if (r >= role_handle) c.handles.push_back({v, state_.target.row(v).transpose(), r - role_handle});
   }
   return c;
 }

@@ -76,12 +76,16 @@ class Editor {
   // Translates the group so that its offset is `offset` (the panel's typed values), as one undoable step;
   // a group without vertices, or a value that is not finite, changes nothing.
   void set_group_offset(int group, const Eigen::Vector3d& offset);
+  // Turns the group's targets by `degrees` (right-handed) about the world axis `axis` (0, 1, 2: x, y, z)
+  // through their centroid, as one undoable step (the panel's typed turn, a constraint file's "rotate"); a
+  // group without vertices, an axis out of range or an angle that is not finite changes nothing.
+  void turn_group(int group, int axis, double degrees);
   void clear_constraints();
   void reset_pose();
   bool undo();
   bool redo();
   void frame_mesh();
-  void set_constraints(const arap::Constraints& c);  // one handle group; throws arap::Error for bad indices
+  void set_constraints(const arap::Constraints& c);  // the file's groups, renumbered 0, 1, ...; throws for bad indices
   arap::Constraints constraints() const;
   // The file the mesh was read from (null: none), so that an export in its format keeps what it holds.
   void set_source(std::shared_ptr<const arap::SourceFile> source) { source_ = std::move(source); }
