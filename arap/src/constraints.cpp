@@ -72,8 +72,8 @@ Eigen::Vector3d finite_vector(const json& p, const std::string& where) {
 }
 
 void require_keys(const json& object, std::initializer_list<const char*> keys, const std::string& where) {
-  for (const auto& [key, value] : object.items())
-    if (std::none_of(keys.begin(), keys.end(), [&](const char* k) { return key == k; })) {
+  for (auto item = object.begin(); item != object.end(); ++item)
+    if (const std::string& key = item.key(); std::none_of(keys.begin(), keys.end(), [&](const char* k) { return key == k; })) {
       std::string expected;
       for (auto k = keys.begin(); k != keys.end(); ++k)
         expected += fmt::format("{}'{}'", k == keys.begin() ? "" : k + 1 == keys.end() ? " or " : ", ", *k);
