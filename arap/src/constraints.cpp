@@ -171,8 +171,10 @@ Constraints parse_constraints(const std::string& text, const Positions& rest, co
     const RigidMotion motion = parse_motion(h, vertices, rest, where);
     const int group = group_of(h, vertex_count, where);
     for (int v : vertices) {
-      const Eigen::Vector3d target = motion.apply(rest.row(v).transpose());
-      if (!target.allFinite())
+      const Eigen::Vector3d from = rest.row(v).transpose(), target = motion.apply(from);
+      // Every point on the way (deform --frames) lies within this distance of the origin.
+      const double reach = motion.centre.stableNorm() + (from - motion.centre).stableNorm() + motion.translate.stableNorm();
+      if (!target.allFinite() || !std::isfinite(reach))
         throw Error(fmt::format("{}: the motion takes vertex {} to a non-finite position", where, v));
       c.handles.push_back({v, target, group, static_cast<int>(c.motions.size())});
     }

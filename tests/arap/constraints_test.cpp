@@ -154,6 +154,9 @@ TEST(Constraints, MalformedRigidGroupsAndGroupsNameTheEntry) {
                "handles[0]: unknown key 'scale' (expected 'vertices', 'translate', 'rotate' or 'group')");
   expect_error(R"({"handles": [{"vertices": [1, 9], "rotate": {"axis": [0, 0, 1], "degrees": 180, "centre": [1.7e308, 0, 0]}}]})",
                "handles[0]: the motion takes vertex 1 to a non-finite position");
+  // A whole turn ends where it began, but half way (deform --frames) it would overflow.
+  expect_error(R"({"handles": [{"vertices": [1], "rotate": {"axis": [0, 1, 0], "degrees": 360, "centre": [1.7e308, 0, 0]}}]})",
+               "handles[0]: the motion takes vertex 1 to a non-finite position");
   expect_error(R"({"handles": [{"vertex": 1, "position": [0, 0, 0], "group": -1}]})",
                "handles[0].group: must be an integer from 0 to 9, found -1");
   expect_error(R"({"handles": [{"vertex": 1, "position": [0, 0, 0], "group": 10}]})", "handles[0].group: must be an integer from 0 to 9");
