@@ -507,19 +507,36 @@ TEST_F(EditorState, ATypedOffsetTranslatesTheGroupExactly) {
 }
 
 // The panel's typed turn: a quarter turn about y through the group's centroid takes (x, y, z) about it to
-// (z, y, -x), right-handed; one undo step; nothing for a bad axis, NaN or an empty group.
-TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroid) {
+// (z, y, -x), right-handed, in three steps of 30 degrees, each solved before the next; one undo step;
+// nothing for a bad axis, NaN or an empty group.
+TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroidInSteps) {
   paint_bar();
+  ASSERT_TRUE(editor_->wait_solver(60));
   const std::map<int, Eigen::Vector3d> before = handles();
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& [v, t] : before) centroid += t / static_cast<double>(before.size());
+  const auto turned_by = [&](double degrees) {
+    const double a = degrees * M_PI / 180;
+    std::map<int, Eigen::Vector3d> out;
+    for (const auto& [v, t] : before) {
+      const Eigen::Vector3d d = t - centroid;
+      out[v] = centroid + Eigen::Vector3d(std::cos(a) * d.x() + std::sin(a) * d.z(), d.y(), -std::sin(a) * d.x() + std::cos(a) * d.z());
+    }
+    return out;
+  };
+  const auto expect_near = [&](const std::map<int, Eigen::Vector3d>& expected, const char* what) {
+    const std::map<int, Eigen::Vector3d> now = handles();
+    ASSERT_EQ(now.size(), expected.size());
+    for (const auto& [v, t] : expected) EXPECT_LT((now.at(v) - t).norm(), 1e-12) << what << ", vertex " << v;
+  };
   editor_->turn_group(0, 1, 90);
+  ASSERT_TRUE(editor_->turn_progress());
+  EXPECT_EQ(*editor_->turn_progress(), (std::pair{1, 3}));
+  expect_near(turned_by(30), "the first step");
+  ASSERT_TRUE(editor_->wait_solver(60));
+  EXPECT_FALSE(editor_->turn_progress());
+  expect_near(turned_by(90), "the whole turn");
   const std::map<int, Eigen::Vector3d> turned = handles();
-  ASSERT_EQ(turned.size(), before.size());
-  for (const auto& [v, t] : before) {
-    const Eigen::Vector3d d = t - centroid;
-    EXPECT_LT((turned.at(v) - (centroid + Eigen::Vector3d(d.z(), d.y(), -d.x()))).norm(), 1e-12) << "vertex " << v;
-  }
   for (const auto& [axis, degrees] : {std::pair{3, 10.0}, std::pair{-1, 10.0}, std::pair{0, std::nan("")}}) {
     editor_->turn_group(0, axis, degrees);
     EXPECT_EQ(handles(), turned) << axis << " " << degrees;
@@ -529,6 +546,38 @@ TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroid) {
   EXPECT_EQ(handles(), turned) << "an empty group";
   ASSERT_TRUE(editor_->undo());
   EXPECT_EQ(handles(), before) << "one undo step";
+
+  // Another edit during a stepped turn completes it first.
+  editor_->turn_group(0, 1, -60);
+  EXPECT_EQ(*editor_->turn_progress(), (std::pair{1, 2}));
+  editor_->set_group_offset(0, *editor_->group_offset(0));
+  EXPECT_FALSE(editor_->turn_progress());
+  expect_near(turned_by(-60), "completed at once");
+}
+
+// A half turn of the bar's top, typed: taken in steps, the bar twists evenly (its middle ring turns by half as
+// much and keeps its height), where a solve of the whole turn at once crumples it.
+TEST_F(EditorState, ATypedHalfTurnTwistsTheBar) {
+  arap::Constraints c;
+  std::vector<int> middle;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    if (mesh_.positions(v, 1) < 0.01) c.fixed.push_back(v);
+    if (mesh_.positions(v, 1) > 3.99) c.handles.push_back({v, mesh_.positions.row(v).transpose()});
+    if (std::abs(mesh_.positions(v, 1) - 2) < 0.05) middle.push_back(v);
+  }
+  editor_->set_constraints(c);
+  ASSERT_TRUE(editor_->wait_solver(60));
+  editor_->turn_group(0, 1, 180);
+  ASSERT_TRUE(editor_->wait_solver(120));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  double mean = 0;
+  for (int v : middle) {
+    const Eigen::RowVector3d from = mesh_.positions.row(v), to = p->exact.row(v);
+    mean += std::remainder(std::atan2(from.z(), from.x()) - std::atan2(to.z(), to.x()), 2 * M_PI) * 180 / M_PI / middle.size();
+    EXPECT_LT(std::abs(to.y() - 2), 0.02) << "middle vertex " << v << " left its height";
+  }
+  EXPECT_NEAR(mean, 90, 2) << "the middle ring turned by half the top's turn";
 }
 
 // Two painted handle groups, saved and loaded back, are still two: a drag of one leaves the other's targets

@@ -487,6 +487,9 @@ void App::panel() {
     else
       ImGui::Text("%s: %d iterations, %.2f s since the last input, E = %.4g", to_string(p->stop), p->iterations,
                   ed.seconds_since_input(), energy);
+    if (const auto turning = ed.turn_progress())
+      ImGui::Text("turning in steps of at most %.0f degrees: step %d of %d", Editor::max_turn_step_degrees, turning->first,
+                  turning->second);
     ImGui::Text("%.1f ms per iteration, %.0f ms to prepare", p->last_iteration_ms, p->precompute_ms);
     if (p->energy.size() > 1) {
       std::vector<float> e(p->energy.begin(), p->energy.end());

@@ -132,6 +132,7 @@ std::optional<PickHit> Editor::pick_near(double x, double y, const std::function
 }
 
 void Editor::push_undo() {
+  finish_turn();
   undo_.push_back({state_, exact_});
   if (undo_.size() > undo_depth) undo_.pop_front();
   redo_.clear();
@@ -150,6 +151,7 @@ void Editor::restore(const Snapshot& s) {
 // Moves the newest snapshot of `from` into effect, keeping the current state on `to`.
 bool Editor::step(std::deque<Snapshot>& from, std::deque<Snapshot>& to) {
   if (from.empty()) return false;
+  turn_steps_.reset();
   to.push_back({state_, exact_});
   const Snapshot s = std::move(from.back());
   from.pop_back();
@@ -192,13 +194,32 @@ void Editor::turn_group(int group, int axis, double degrees) {
   for (int v = 0; v < mesh_.vertex_count(); ++v)
     if (state_.role[static_cast<std::size_t>(v)] == role_handle + group) centroid += state_.target.row(v).transpose(), ++count;
   if (count == 0) return;
-  centroid /= count;
   push_undo();
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * (EIGEN_PI / 180.0), Eigen::Vector3d::Unit(axis)).toRotationMatrix();
+  const int steps = std::max(1, static_cast<int>(std::ceil(std::abs(degrees) / max_turn_step_degrees - 1e-9)));
+  turn_steps_ = TurnSteps{group, axis, steps, 0, degrees, centroid / count, state_.target};
+  apply_turn_step(1);
+  if (steps == 1) turn_steps_.reset();
+}
+
+void Editor::apply_turn_step(int k) {
+  const TurnSteps& t = *turn_steps_;
+  const double radians = t.degrees * k / t.steps * (EIGEN_PI / 180.0);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(radians, Eigen::Vector3d::Unit(t.axis)).toRotationMatrix();
   for (int v = 0; v < mesh_.vertex_count(); ++v)
-    if (state_.role[static_cast<std::size_t>(v)] == role_handle + group)
-      state_.target.row(v) = (centroid + turn * (state_.target.row(v).transpose() - centroid)).transpose();
+    if (state_.role[static_cast<std::size_t>(v)] == role_handle + t.group)
+      state_.target.row(v) = (t.centroid + turn * (t.from.row(v).transpose() - t.centroid)).transpose();
   dirty_ = true;
+}
+
+void Editor::finish_turn() {
+  if (!turn_steps_) return;
+  apply_turn_step(turn_steps_->steps);
+  turn_steps_.reset();
+}
+
+std::optional<std::pair<int, int>> Editor::turn_progress() const {
+  if (!turn_steps_) return std::nullopt;
+  return std::pair{turn_steps_->done + 1, turn_steps_->steps};
 }
 
 void Editor::clear_constraints() {
@@ -509,6 +530,7 @@ void Editor::update() {
     const PublishedPose& p = worker_.pose();
     if (!p.error.empty()) {
       error_ = p.error;
+      finish_turn();
       continue;
     }
     if (p.request_id == request_id_) error_.clear();
@@ -517,7 +539,11 @@ void Editor::update() {
     exact_ = p.exact;
     pose_ = p;
     have_pose_ = true;
-    if (p.request_id == request_id_ && p.stop == SolveStop::converged && settle_seconds_ < 0) {
+    if (turn_steps_ && p.request_id == request_id_ && p.final) {  // a step solved: the next
+      if (++turn_steps_->done < turn_steps_->steps) apply_turn_step(turn_steps_->done + 1);
+      else turn_steps_.reset();
+    }
+    if (p.request_id == request_id_ && p.stop == SolveStop::converged && settle_seconds_ < 0 && !turn_steps_) {
       settle_seconds_ = seconds_since_input();
       if (settle_history_.size() < 100000) settle_history_.push_back(settle_seconds_);
     }
@@ -537,9 +563,9 @@ double Editor::seconds_since_input() const {
 
 bool Editor::poll_settled() {
   update();
-  if (dirty_ || worker_.busy()) return false;
+  if (dirty_ || worker_.busy() || turn_steps_) return false;
   update();  // the pose published as the worker went idle
-  return true;
+  return !dirty_ && !turn_steps_;
 }
 
 bool Editor::wait_solver(double timeout_seconds) {

@@ -78,8 +78,14 @@ class Editor {
   void set_group_offset(int group, const Eigen::Vector3d& offset);
   // Turns the group's targets by `degrees` (right-handed) about the world axis `axis` (0, 1, 2: x, y, z)
   // through their centroid, as one undoable step (the panel's typed turn, a constraint file's "rotate"); a
-  // group without vertices, an axis out of range or an angle that is not finite changes nothing.
+  // group without vertices, an axis out of range or an angle that is not finite changes nothing. A turn of
+  // more than max_turn_step_degrees is taken in equal steps, each solved before the next, as `arap deform
+  // --frames` does: a half turn solved at once can end in a crumpled minimum. Another edit first completes
+  // the turn at once; undo and redo stop it where it is.
   void turn_group(int group, int axis, double degrees);
+  static constexpr double max_turn_step_degrees = 30;
+  // A stepped turn in progress: (the step being solved, the steps); nullopt when there is none.
+  std::optional<std::pair<int, int>> turn_progress() const;
   void clear_constraints();
   void reset_pose();
   bool undo();
@@ -209,6 +215,15 @@ class Editor {
   double last_x_ = 0, last_y_ = 0;
   std::deque<Snapshot> undo_, redo_;
   bool dirty_ = false;
+  struct TurnSteps {
+    int group = 0, axis = 0, steps = 1, done = 0;
+    double degrees = 0;
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    arap::Positions from;  // the targets before the turn
+  };
+  std::optional<TurnSteps> turn_steps_;
+  void apply_turn_step(int k);  // the turning group's targets k steps of the way
+  void finish_turn();           // the rest of a stepped turn at once
   std::uint64_t request_id_ = 0;
   std::chrono::steady_clock::time_point input_time_{};
   double settle_seconds_ = -1;
