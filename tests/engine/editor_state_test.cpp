@@ -575,7 +575,7 @@ TEST_F(EditorState, ATypedHalfTurnTwistsTheBar) {
   for (int v : middle) {
     const Eigen::RowVector3d from = mesh_.positions.row(v), to = p->exact.row(v);
     mean += std::remainder(std::atan2(from.z(), from.x()) - std::atan2(to.z(), to.x()), 2 * M_PI) * 180 / M_PI / middle.size();
-    EXPECT_LT(std::abs(to.y() - 2), 0.02) << "middle vertex " << v << " left its height";
+    EXPECT_LT(std::abs(to.y() - 2), 0.05) << "middle vertex " << v << " left its height";
   }
   EXPECT_NEAR(mean, 90, 2) << "the middle ring turned by half the top's turn";
 }

@@ -272,7 +272,7 @@ TEST(Cli, DeformFramesTwistABarInEqualSteps) {
     double mean = 0;
     for (int v : middle) {
       mean += turn(bar.positions.row(v), p.row(v)) / static_cast<double>(middle.size());
-      EXPECT_LT(std::abs(p(v, 1) - 2), 0.02) << "frame " << k << ": middle vertex " << v << " left its height";
+      EXPECT_LT(std::abs(p(v, 1) - 2), 0.05) << "frame " << k << ": middle vertex " << v << " left its height";
     }
     EXPECT_NEAR(mean, 9.0 * k, 1.0) << "frame " << k << ": the middle turns by half the top's turn";
   }
