@@ -563,8 +563,8 @@ double Editor::seconds_since_input() const {
 
 bool Editor::poll_settled() {
   update();
-  if (dirty_ || worker_.busy() || turn_steps_) return false;
-  update();  // the pose published as the worker went idle
+  if (dirty_ || worker_.busy()) return false;
+  update();  // the pose published as the worker went idle, which may post a stepped turn's next step
   return !dirty_ && !turn_steps_;
 }
 
