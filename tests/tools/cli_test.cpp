@@ -467,6 +467,78 @@ TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
   EXPECT_GT(checked[2], 5);
 }
 
+// A sequence of poses drawn with one camera: the bar turned 0, 45 and 90 degrees about z and moved 0, 2.5 and 5
+// along x. By default the camera frames
+// them all (the test's camera model of their joint box puts each frame's bar where it is drawn, and no
+// frame touches the image's edge); with a given camera each frame is the image of that pose alone.
+TEST(Cli, RenderFramesDrawEveryPoseWithOneCamera) {
+  const auto bar_path = arap::test::source_dir() / "assets/bar.obj";
+  const arap::Mesh bar = arap::load_mesh(bar_path).mesh;
+  const auto dir = arap::test::scratch_dir() / "render-frames";
+  std::filesystem::create_directories(dir);
+  arap::Positions all(3 * bar.vertex_count(), 3);
+  for (int k = 1; k <= 3; ++k) {
+    // Turned by 45 degrees a frame about z as well, so that the normals change from frame to frame.
+    const double a = M_PI / 4 * (k - 1);
+    arap::Positions moved = bar.positions;
+    moved.col(0) = std::cos(a) * bar.positions.col(0) - std::sin(a) * bar.positions.col(1);
+    moved.col(1) = std::sin(a) * bar.positions.col(0) + std::cos(a) * bar.positions.col(1);
+    moved.col(0).array() += 2.5 * (k - 1);
+    arap::save_pose(dir / fmt::format("moved-{}.obj", k), bar, moved, nullptr);
+    all.middleRows((k - 1) * bar.vertex_count(), bar.vertex_count()) = moved;
+  }
+  const int w = 320, h = 160;
+  const std::string common = "render " + quoted(bar_path) + " --width 320 --height 160 --background 0,0,0 --validation";
+  const Result r = run(common + " --frames 3 --positions " + quoted(dir / "moved-#.obj") + " --out " + quoted(dir / "frame-#.png"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const engine::test::Pinhole camera = engine::test::Pinhole::default_for(all, w, h);
+  const auto load = [&](const std::filesystem::path& png) {
+    int iw = 0, ih = 0, channels = 0;
+    unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
+    EXPECT_NE(image, nullptr) << png;
+    EXPECT_EQ(iw, w);
+    EXPECT_EQ(ih, h);
+    std::vector<unsigned char> pixels(image, image + (image ? 3 * w * h : 0));
+    stbi_image_free(image);
+    return pixels;
+  };
+  for (int k = 1; k <= 3; ++k) {
+    const std::vector<unsigned char> image = load(dir / fmt::format("frame-{}.png", k));
+    ASSERT_EQ(image.size(), static_cast<std::size_t>(3 * w * h));
+    double lo = w, hi = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const unsigned char* p = &image[static_cast<std::size_t>(3 * (y * w + x))];
+        if (p[0] + p[1] + p[2] == 0) continue;
+        EXPECT_TRUE(x > 0 && y > 0 && x < w - 1 && y < h - 1) << "frame " << k << " touches the edge at " << x << ", " << y;
+        lo = std::min(lo, x + 0.5), hi = std::max(hi, x + 0.5);
+      }
+    double expected_lo = w, expected_hi = 0;
+    for (int v = 0; v < bar.vertex_count(); ++v) {
+      const double x = camera.pixel(all.row((k - 1) * bar.vertex_count() + v).transpose()).x();
+      expected_lo = std::min(expected_lo, x), expected_hi = std::max(expected_hi, x);
+    }
+    EXPECT_NEAR(lo, expected_lo, 1.5) << "frame " << k;
+    EXPECT_NEAR(hi, expected_hi, 1.5) << "frame " << k;
+  }
+  const std::string view = " --camera \"eye=6,2,12 target=2.5,2,0 up=0,1,0 fov=40\"";
+  ASSERT_EQ(run(common + view + " --frames 3 --positions " + quoted(dir / "moved-#.obj") + " --out " + quoted(dir / "seen-#.png")).code, 0);
+  for (int k = 1; k <= 3; ++k) {
+    const auto alone = dir / fmt::format("alone-{}.png", k);
+    ASSERT_EQ(run(common + view + " --positions " + quoted(dir / fmt::format("moved-{}.obj", k)) + " --out " + quoted(alone)).code, 0);
+    // The clip planes follow the box the camera frames (every frame's, or one's), so a pixel or two may differ.
+    const std::vector<unsigned char> seen = load(dir / fmt::format("seen-{}.png", k)), one = load(alone);
+    ASSERT_EQ(seen.size(), one.size());
+    int differ = 0;
+    for (std::size_t i = 0; i < seen.size(); i += 3) differ += !std::equal(&seen[i], &seen[i] + 3, &one[i]);
+    EXPECT_LE(differ, 8) << "frame " << k << ": pixels unlike the pose's own image";
+  }
+  const Result unnumbered = run(common + " --frames 3 --positions " + quoted(dir / "moved-1.obj") + " --out " + quoted(dir / "x-#.png"));
+  EXPECT_EQ(unnumbered.code, 2);
+  EXPECT_NE(unnumbered.out.find("--positions: with --frames, the name needs a run of '#'"), std::string::npos) << unnumbered.out;
+  EXPECT_EQ(run(common + " --frames 3 --positions " + quoted(dir / "moved-#.obj") + " --pick 10,10").code, 2);
+}
+
 TEST(Cli, GenerateWritesEveryKind) {
   const auto dir = arap::test::scratch_dir() / "generated";
   const Result r = run("generate all --dir " + quoted(dir));

@@ -84,10 +84,6 @@ nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& o, const Solv
           {"accelerate_ms", r.timings.accelerate_ms}};
 }
 
-namespace {
-
-// The path of frame k of `frames`: the last run of '#' in the file name, replaced with k zero-padded to the
-// run's length (or to the digits of `frames`, if more), as in Blender's output paths.
 std::string frame_path(const std::string& pattern, int k, int frames) {
   const std::size_t name = pattern.find_last_of('/') == std::string::npos ? 0 : pattern.find_last_of('/') + 1;
   const std::size_t last = pattern.find_last_of('#');
@@ -97,8 +93,6 @@ std::string frame_path(const std::string& pattern, int k, int frames) {
   const std::size_t width = std::max(last - first + 1, fmt::format("{}", frames).size());
   return pattern.substr(0, first) + fmt::format("{:0{}}", k, width) + pattern.substr(last + 1);
 }
-
-}  // namespace
 
 void add_deform(CLI::App& app) {
   struct Options {

@@ -1,7 +1,9 @@
 // `arap render MESH ...`: one frame offscreen (no window or display needed), to a PNG, and GPU picks.
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdlib>
+#include <optional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -37,14 +39,17 @@ void add_raster_option(CLI::App& cmd, std::string& raster) {
       ->check(CLI::IsMember({"compute", "hardware", "auto"}));
 }
 
-engine::Camera camera_option(const std::string& text, const Mesh& mesh) {
-  const MeshStats s = compute_stats(mesh);
+engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   try {
-    return engine::camera_for_box(text, {s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()},
-                                  {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
+    return engine::camera_for_box(text, {lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()});
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError("--camera", e.what());
   }
+}
+
+engine::Camera camera_option(const std::string& text, const Mesh& mesh) {
+  const MeshStats s = compute_stats(mesh);
+  return camera_option(text, s.bbox_min, s.bbox_max);
 }
 
 void add_render(CLI::App& app) {
@@ -52,7 +57,7 @@ void add_render(CLI::App& app) {
     std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state";
     double colour_max = 0;
     std::vector<std::string> picks;
-    int width = 800, height = 600;
+    int width = 800, height = 600, frames = 1;
     bool wireframe = false, validation = false, verbose = false;
   };
   auto opts = std::make_shared<Options>();
@@ -73,6 +78,10 @@ void add_render(CLI::App& app) {
   add_raster_option(*cmd, opts->raster);
   cmd->add_option("--background", opts->background, "R,G,B in 0..255 for every pixel no triangle covers");
   cmd->add_option("--out", opts->out, "Write the image (.png)");
+  cmd->add_option("--frames", opts->frames,
+                  "Draw N poses (deform --frames' output): --positions and --out each with a run of '#' for the frame's "
+                  "number, one camera for them all (the default frames every pose), one rigidity scale")
+      ->check(CLI::Range(1, 100000));
   cmd->add_option("--pick", opts->picks, "Pixel X,Y (top-left origin, centres at +0.5): prints the hit as JSON");
   cmd->add_flag("--validation", opts->validation, "Enable the Vulkan validation layers; any message fails the run");
   cmd->add_flag("--verbose", opts->verbose, "Print every Vulkan device found, which was chosen and why others were not");
@@ -88,18 +97,49 @@ void add_render(CLI::App& app) {
     }
     std::vector<std::array<double, 2>> picks;
     for (const std::string& p : opts->picks) picks.push_back(parse_pair(p, "--pick"));
+    const int frames = opts->frames;
+    if (frames > 1) {
+      if (!opts->picks.empty()) throw CLI::ValidationError("--frames", "--pick picks in one frame: leave out --frames");
+      for (const auto& [flag, path] : {std::pair{"--positions", opts->positions}, std::pair{"--out", opts->out}})
+        if (frame_path(path, 1, frames) == path)
+          throw CLI::ValidationError(flag, "with --frames, the name needs a run of '#' for the frame's number (pose-###.obj)");
+    }
+    // Frame k's files (1-based); one frame's are the names as given.
+    const auto pose_path = [&](int k) { return frames > 1 ? frame_path(opts->positions, k, frames) : opts->positions; };
+    const auto out_path = [&](int k) { return frames > 1 ? frame_path(opts->out, k, frames) : opts->out; };
     if (!opts->out.empty()) {
-      engine::require_png_name(opts->out);
-      require_writable(opts->out);
+      engine::require_png_name(out_path(1));
+      require_writable(out_path(1));
     }
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
     Mesh mesh = loaded.mesh;
-    if (!opts->positions.empty()) mesh.positions = load_pose_reporting(opts->positions, mesh, opts->mesh);
+    const auto pose_of = [&](int k) { return load_pose_reporting(pose_path(k), mesh, opts->mesh); };
+    if (!opts->positions.empty()) mesh.positions = pose_of(1);
     Constraints constraints;
-    if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, mesh.positions);
+    if (!opts->constraints.empty()) constraints = load_constraints(opts->constraints, loaded.mesh.positions);
+    std::optional<Solver> rigidity_solver;
+    if (opts->colour == "rigidity") rigidity_solver.emplace(loaded.mesh);
+    const auto rigidity_of = [&](const Positions& pose) {
+      rigidity_solver->set_pose(pose);
+      rigidity_solver->refit_rotations();
+      const Eigen::VectorXd rigidity = rigidity_solver->vertex_energies(true);
+      return std::vector<double>(rigidity.begin(), rigidity.end());
+    };
 
-    const engine::Camera camera = camera_option(opts->camera, mesh);
+    // One camera and one colour scale for every frame: a first pass over the poses finds their box and the
+    // largest of their 99th percentiles.
+    MeshStats first = compute_stats(mesh);
+    Eigen::Vector3d lo = first.bbox_min, hi = first.bbox_max;
+    double scale = opts->colour_max;
+    if (rigidity_solver && scale == 0) scale = engine::auto_scale(rigidity_of(mesh.positions));
+    for (int k = 2; k <= frames; ++k) {
+      const Mesh posed{pose_of(k), mesh.triangles};
+      const MeshStats s = compute_stats(posed);
+      lo = lo.cwiseMin(s.bbox_min), hi = hi.cwiseMax(s.bbox_max);
+      if (rigidity_solver && opts->colour_max == 0) scale = std::max(scale, engine::auto_scale(rigidity_of(posed.positions)));
+    }
+    const engine::Camera camera = camera_option(opts->camera, lo, hi);
 
     engine::vk::ContextOptions context_options;
     context_options.validation = opts->validation || std::getenv("ARAP_VALIDATION") != nullptr;
@@ -112,23 +152,9 @@ void add_render(CLI::App& app) {
                                                               : d.rejected_because);
     engine::OffscreenTarget target(ctx, static_cast<uint32_t>(opts->width), static_cast<uint32_t>(opts->height));
     engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
-    uint32_t* flags = renderer.flags(0);
-    for (int v : constraints.fixed) flags[v] = VERTEX_FIXED;
-    for (const HandleTarget& h : constraints.handles) flags[h.vertex] = VERTEX_HANDLE;
-    double scale = 0;
-    if (opts->colour == "rigidity") {
-      Solver solver(loaded.mesh);
-      solver.set_pose(mesh.positions);
-      solver.refit_rotations();
-      const Eigen::VectorXd rigidity = solver.vertex_energies(true);
-      const std::vector<double> values(rigidity.begin(), rigidity.end());
-      scale = opts->colour_max > 0 ? opts->colour_max : engine::auto_scale(values);
-      std::vector<uint32_t> coloured(flags, flags + mesh.vertex_count());
-      engine::colour_vertices(values, scale, coloured);
-      std::copy(coloured.begin(), coloured.end(), flags);
-      std::cerr << fmt::format("rigidity: max {:.4g}, 99th percentile {:.4g}, colour scale 0 .. {:.4g}\n", rigidity.maxCoeff(),
-                               engine::auto_scale(values), scale);
-    }
+    std::vector<uint32_t> state(static_cast<std::size_t>(mesh.vertex_count()), 0);
+    for (int v : constraints.fixed) state[static_cast<std::size_t>(v)] = VERTEX_FIXED;
+    for (const HandleTarget& h : constraints.handles) state[static_cast<std::size_t>(h.vertex)] = VERTEX_HANDLE;
 
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);
@@ -136,12 +162,25 @@ void add_render(CLI::App& app) {
     draw.look_through(camera, static_cast<double>(opts->width) / opts->height);
     draw.wireframe = opts->wireframe;
     const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
-    target.render(engine::mesh_frame(renderer, draw), background);
-    if (!opts->out.empty()) {
+    for (int k = 1; k <= frames; ++k) {
+      const Positions pose = k == 1 ? mesh.positions : pose_of(k);
+      renderer.set_positions(0, pose);
+      std::vector<uint32_t> flags = state;
+      if (rigidity_solver) {
+        const std::vector<double> values = rigidity_of(pose);
+        engine::colour_vertices(values, scale, flags);
+        std::cerr << fmt::format("rigidity{}: max {:.4g}, 99th percentile {:.4g}, colour scale 0 .. {:.4g}\n",
+                                 frames > 1 ? fmt::format(" of frame {}", k) : "", *std::max_element(values.begin(), values.end()),
+                                 engine::auto_scale(values), scale);
+      }
+      std::copy(flags.begin(), flags.end(), renderer.flags(0));
+      draw.positions_changed = true;
+      target.render(engine::mesh_frame(renderer, draw), background);
+      if (opts->out.empty()) continue;
       std::vector<uint8_t> pixels = target.pixels();
-      if (scale > 0) engine::draw_legend(pixels, target.extent().width, target.extent().height, scale, "rigidity");
-      engine::write_png(opts->out, pixels, target.extent().width, target.extent().height);
-      std::cerr << fmt::format("wrote {} ({}x{}, {})\n", opts->out, opts->width, opts->height, ctx.properties().deviceName);
+      if (rigidity_solver && scale > 0) engine::draw_legend(pixels, target.extent().width, target.extent().height, scale, "rigidity");
+      engine::write_png(out_path(k), pixels, target.extent().width, target.extent().height);
+      std::cerr << fmt::format("wrote {} ({}x{}, {})\n", out_path(k), opts->width, opts->height, ctx.properties().deviceName);
     }
     for (const auto& [x, y] : picks) {
       const engine::Ray ray = camera.ray(x, y, opts->width, opts->height);

@@ -40,6 +40,10 @@ std::vector<std::string> acceleration_names();
 // The method and the stopping rule and threads: --iterations, --tolerance, --threads too (deform and edit).
 void add_solver_options(CLI::App& cmd, SolverOptions& options, SolverNames& names);
 void apply_names(SolverOptions& options, const SolverNames& names);
+// The path of frame k of `frames` (deform's --out, render's --positions and --out): the last run of '#' in the
+// file name, replaced with k zero-padded to the run's length (or to the digits of `frames`, if more), as in
+// Blender's output paths; the pattern itself when its name has no '#'.
+std::string frame_path(const std::string& pattern, int k, int frames);
 // The report of one solve: the keys `arap deform --report` documents.
 nlohmann::json solve_report(const Mesh& mesh, const SolverOptions& options, const SolveResult& result);
 
@@ -61,6 +65,8 @@ void add_raster_option(CLI::App& cmd, std::string& raster);
 // The camera of --camera TEXT for a mesh (engine::camera_for_box over its box; empty: the default), a bad
 // TEXT reported as --camera's error.
 engine::Camera camera_option(const std::string& text, const Mesh& mesh);
+// The same for a box (render --frames: the box of every frame).
+engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
 
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);
