@@ -508,7 +508,8 @@ TEST_F(EditorState, ATypedOffsetTranslatesTheGroupExactly) {
 
 // The panel's typed turn: a quarter turn about y through the group's centroid takes (x, y, z) about it to
 // (z, y, -x), right-handed, in three steps of 30 degrees, each solved before the next; one undo step;
-// nothing for a bad axis, NaN or an empty group.
+// nothing for a bad axis, NaN, more than ten whole turns (1e300 degrees would be steps past counting) or an
+// empty group.
 TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroidInSteps) {
   paint_bar();
   ASSERT_TRUE(editor_->wait_solver(60));
@@ -537,7 +538,8 @@ TEST_F(EditorState, ATypedTurnIsAboutAWorldAxisThroughTheGroupsCentroidInSteps) 
   EXPECT_FALSE(editor_->turn_progress());
   expect_near(turned_by(90), "the whole turn");
   const std::map<int, Eigen::Vector3d> turned = handles();
-  for (const auto& [axis, degrees] : {std::pair{3, 10.0}, std::pair{-1, 10.0}, std::pair{0, std::nan("")}}) {
+  for (const auto& [axis, degrees] : {std::pair{3, 10.0}, std::pair{-1, 10.0}, std::pair{0, std::nan("")}, std::pair{0, 1e300},
+                                      std::pair{0, -3601.0}, std::pair{0, HUGE_VAL}}) {
     editor_->turn_group(0, axis, degrees);
     EXPECT_EQ(handles(), turned) << axis << " " << degrees;
   }

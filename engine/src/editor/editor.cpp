@@ -188,7 +188,7 @@ void Editor::set_group_offset(int group, const Eigen::Vector3d& offset) {
 }
 
 void Editor::turn_group(int group, int axis, double degrees) {
-  if (axis < 0 || axis > 2 || !std::isfinite(degrees)) return;
+  if (axis < 0 || axis > 2 || !(std::abs(degrees) <= max_turn_degrees)) return;
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   int count = 0;
   for (int v = 0; v < mesh_.vertex_count(); ++v)

@@ -78,12 +78,12 @@ class Editor {
   void set_group_offset(int group, const Eigen::Vector3d& offset);
   // Turns the group's targets by `degrees` (right-handed) about the world axis `axis` (0, 1, 2: x, y, z)
   // through their centroid, as one undoable step (the panel's typed turn, a constraint file's "rotate"); a
-  // group without vertices, an axis out of range or an angle that is not finite changes nothing. A turn of
-  // more than max_turn_step_degrees is taken in equal steps, each solved before the next, as `arap deform
-  // --frames` does: a half turn solved at once can end in a crumpled minimum. Another edit first completes
-  // the turn at once; undo and redo stop it where it is.
+  // group without vertices, an axis out of range or an angle beyond ten whole turns (or NaN) changes
+  // nothing. A turn of more than max_turn_step_degrees is taken in equal steps, each solved before the next,
+  // as `arap deform --frames` does: a half turn solved at once can end in a crumpled minimum. Another edit
+  // first completes the turn at once; undo and redo stop it where it is.
   void turn_group(int group, int axis, double degrees);
-  static constexpr double max_turn_step_degrees = 30;
+  static constexpr double max_turn_step_degrees = 30, max_turn_degrees = 3600;
   // A stepped turn in progress: (the step being solved, the steps); nullopt when there is none.
   std::optional<std::pair<int, int>> turn_progress() const;
   void clear_constraints();
