@@ -129,10 +129,14 @@ void add_render(CLI::App& app) {
 
     // One camera and one colour scale for every frame: a first pass over the poses finds their box and the
     // largest of their 99th percentiles.
-    MeshStats first = compute_stats(mesh);
+    const MeshStats first = compute_stats(mesh);
     Eigen::Vector3d lo = first.bbox_min, hi = first.bbox_max;
+    // The first frame's rigidity is kept for its image; the others' are computed again as they are drawn, so
+    // that no more than one pose is held at a time.
+    std::vector<double> first_rigidity;
+    if (rigidity_solver) first_rigidity = rigidity_of(mesh.positions);
     double scale = opts->colour_max;
-    if (rigidity_solver && scale == 0) scale = engine::auto_scale(rigidity_of(mesh.positions));
+    if (rigidity_solver && scale == 0) scale = engine::auto_scale(first_rigidity);
     for (int k = 2; k <= frames; ++k) {
       const Mesh posed{pose_of(k), mesh.triangles};
       const MeshStats s = compute_stats(posed);
@@ -167,7 +171,7 @@ void add_render(CLI::App& app) {
       renderer.set_positions(0, pose);
       std::vector<uint32_t> flags = state;
       if (rigidity_solver) {
-        const std::vector<double> values = rigidity_of(pose);
+        const std::vector<double> values = k == 1 ? first_rigidity : rigidity_of(pose);
         engine::colour_vertices(values, scale, flags);
         std::cerr << fmt::format("rigidity{}: max {:.4g}, 99th percentile {:.4g}, colour scale 0 .. {:.4g}\n",
                                  frames > 1 ? fmt::format(" of frame {}", k) : "", *std::max_element(values.begin(), values.end()),
