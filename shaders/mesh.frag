@@ -11,5 +11,5 @@ layout(push_constant) uniform Constants { DrawConstants pc; };
 layout(location = 0) out vec4 out_colour;
 
 void main() {
-  out_colour = vec4(pc.base_colour.a < 0.5 ? in_colour : headlight(in_colour, in_normal, in_position, pc.eye.xyz), 1.0);
+  out_colour = vec4(pc.base_colour.a < 0.5 ? in_colour : headlight(in_colour, in_normal, in_position, pc.eye.xyz, pc.key_light.xyz), 1.0);
 }

@@ -48,7 +48,7 @@ void shade(uvec2 pixel) {
   vec3 colour = w.x * state_colour(flag(i0), pc.base_colour.rgb) + w.y * state_colour(flag(i1), pc.base_colour.rgb) +
                 w.z * state_colour(flag(i2), pc.base_colour.rgb);
   vec3 normal = w.x * normal_of(i0) + w.y * normal_of(i1) + w.z * normal_of(i2);
-  colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz);
+  colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz, pc.key_light.xyz);
   if (WIREFRAME) {
     // Each barycentric is a ratio of functions affine in the pixel, u_i / sum; its gradient in pixels
     // turns it into a distance to the edge where it is zero.

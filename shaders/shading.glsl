@@ -10,12 +10,13 @@ vec3 state_colour(uint flags, vec3 base) {
   return base;
 }
 
-vec3 headlight(vec3 colour, vec3 normal, vec3 position, vec3 eye) {
+// `key`: the highlight's light comes from the eye's direction shifted by it (up and right on the screen).
+vec3 headlight(vec3 colour, vec3 normal, vec3 position, vec3 eye, vec3 key) {
   vec3 to_eye = normalize(eye - position);
   vec3 n = normalize(normal);
   if (dot(n, to_eye) < 0.0) n = -n;
   float diffuse = max(dot(n, to_eye), 0.0);
-  vec3 half_vector = normalize(to_eye + normalize(vec3(0.3, 0.6, 0.0) + to_eye));
+  vec3 half_vector = normalize(to_eye + normalize(key + to_eye));
   float specular = max(dot(n, half_vector), 0.0);  // to the 32nd power, by squaring (pow is slow on lavapipe)
   specular *= specular;
   specular *= specular;

@@ -111,6 +111,7 @@ using uint = std::uint32_t;
 struct DrawConstants {
   mat4 view_projection;
   vec4 eye;          // xyz: camera position (for the headlight)
+  vec4 key_light;    // xyz: the highlight's offset from the eye's direction (headlight in shading.glsl)
   vec4 base_colour;  // rgb of the surface; a: 1 shaded, 0 flat colour (the wireframe)
 };
 
@@ -124,7 +125,8 @@ struct RasterConstants {
 
 // shade.comp: the ray through pixel coordinates (x, y) (centres at +0.5) is eye + t (d0 + x dx + y dy).
 struct ShadeConstants {
-  vec4 eye;  // xyz
+  vec4 eye;        // xyz
+  vec4 key_light;  // xyz: as DrawConstants
   vec4 d0, dx, dy;
   vec4 base_colour;  // rgb
   vec4 wire_colour;  // rgb

@@ -878,6 +878,76 @@ TEST(Camera, ParseJudgesDirectionsInTheCameraOwnUnits) {
   EXPECT_NE(refused("eye=0,0,1e-12 target=0,0,0 up=0,0,1e-30").find("parallel"), std::string::npos);
 }
 
+TEST(Camera, UpAxesNameARightHandedBasisFacingTheDocumentedFront) {
+  const std::map<std::string, std::pair<glm::dvec3, glm::dvec3>> documented = {  // name: up, front
+      {"+y", {{0, 1, 0}, {0, 0, 1}}},  {"-y", {{0, -1, 0}, {0, 0, 1}}}, {"+z", {{0, 0, 1}, {0, -1, 0}}},
+      {"-z", {{0, 0, -1}, {0, 1, 0}}}, {"+x", {{1, 0, 0}, {0, 0, 1}}},  {"-x", {{-1, 0, 0}, {0, 0, 1}}}};
+  for (const auto& [name, axes] : documented) {
+    const ViewBasis b = parse_up_axis(name);
+    EXPECT_EQ(b.up, axes.first) << name;
+    EXPECT_EQ(b.front, axes.second) << name;
+    EXPECT_EQ(b.right, glm::cross(b.up, b.front)) << name;
+    EXPECT_EQ(glm::dot(glm::cross(b.right, b.up), b.front), 1.0) << name << ": right, up, front are right-handed";
+    EXPECT_EQ(up_axis_name(b), name);
+  }
+  EXPECT_EQ(parse_up_axis("z").up, glm::dvec3(0, 0, 1));
+  EXPECT_EQ(parse_up_axis("Y").up, glm::dvec3(0, 1, 0));
+  EXPECT_EQ(parse_up_axis("+z").right, glm::dvec3(1, 0, 0)) << "a Z-up front view keeps +X to the right";
+  for (const char* bad : {"", "w", "yy", "+", "--y", "y+", "1"})
+    EXPECT_THROW(parse_up_axis(bad), std::invalid_argument) << "'" << bad << "'";
+}
+
+TEST(Camera, TheDefaultViewIsTheFrontUnlessTheBoxIsFlatOrThinThatWay) {
+  // Closed forms over a box of extents (ex, ey, ez), +Y up: seen from the front it shows ex ey; turned 45
+  // degrees (ex ey + ey ez) / sqrt 2, raised 45 degrees (ex ey + ex ez) / sqrt 2, from the isometric view
+  // (ex ey + ey ez + ex ez) / sqrt 3. The front is kept while it shows a third of the best of these.
+  const auto seen_from = [](const glm::dvec3& size, const ViewBasis& b = {}) {
+    const Camera c = default_camera(glm::dvec3(3, -2, 7) - 0.5 * size, glm::dvec3(3, -2, 7) + 0.5 * size, b);
+    EXPECT_EQ(c.target, glm::dvec3(3, -2, 7));
+    const double r = size == glm::dvec3(0.0) ? 1.0 : 0.5 * glm::length(size);  // box_radius: 1 for no size
+    EXPECT_NEAR(glm::length(c.eye - c.target), r / std::sin(glm::radians(22.5)), 1e-12 * r);
+    EXPECT_EQ(c.up, b.up);
+    return glm::normalize(c.eye - c.target);
+  };
+  const double h = std::sqrt(0.5), t = 1.0 / std::sqrt(3.0);
+  const auto near = [](const glm::dvec3& a, const glm::dvec3& b) { return glm::length(a - b) < 1e-12; };
+  EXPECT_EQ(seen_from({0.84, 1.0, 0.76}), glm::dvec3(0, 0, 1)) << "armadillo's box: from +Z, exactly";
+  EXPECT_EQ(seen_from({1.0, 1.0, 0.0}), glm::dvec3(0, 0, 1)) << "a sheet facing +Z";
+  EXPECT_TRUE(near(seen_from({1.0, 0.0, 1.0}), {0, h, h})) << "a sheet lying flat: raised 45 degrees";
+  EXPECT_TRUE(near(seen_from({0.0, 1.0, 1.0}), {h, 0, h})) << "a sheet edge-on to +Z: turned 45 degrees";
+  EXPECT_TRUE(near(seen_from({0.11, 0.11, 1.0}), {t, t, t})) << "a rod pointing at the camera: isometric";
+  // A 1 x 1 x L box shows 1 from the front and (1 + 2L) / sqrt 3 isometrically: a third of it up to
+  // L = (3 sqrt 3 - 1) / 2 = 2.098.
+  EXPECT_EQ(seen_from({1.0, 1.0, 2.05}), glm::dvec3(0, 0, 1));
+  EXPECT_TRUE(near(seen_from({1.0, 1.0, 2.15}), {t, t, t}));
+  // With +Z up the front is -Y: a box standing along Z is seen from the front, one lying flat from above.
+  const ViewBasis z_up = parse_up_axis("z");
+  EXPECT_EQ(seen_from({0.42, 0.3, 1.0}, z_up), glm::dvec3(0, -1, 0)) << "man.off, standing along +Z";
+  EXPECT_TRUE(near(seen_from({1.0, 1.0, 0.0}, z_up), {0, -h, h}));
+  EXPECT_EQ(seen_from({0.0, 0.0, 0.0}), glm::dvec3(0, 0, 1)) << "a box of no size";
+}
+
+TEST_F(EditorState, AnUpAxisOfZFramesItsDefaultViewAndOrbitsAboutZ) {
+  // The bar (1 x 4 x 1 along Y) with +Z up is a rod pointing at the front (-Y): isometric, from (1, -1, 1).
+  editor_->set_view_up(parse_up_axis("z"));
+  const Eigen::Vector3d target = eigen(editor_->camera().target);
+  const test::Pinhole framed = model();
+  EXPECT_LT(((framed.eye - target).normalized() - Eigen::Vector3d(1, -1, 1).normalized()).norm(), 1e-12);
+  EXPECT_EQ(eigen(editor_->camera().up), Eigen::Vector3d(0, 0, 1));
+  EXPECT_GT(framed.up.z(), 0.8) << "+Z is up in the image";
+  press({5, 5});
+  drag_to({5, 5}, {105, 5});
+  const test::Pinhole turned = model();
+  EXPECT_NEAR(turned.eye.z(), framed.eye.z(), 1e-9) << "a horizontal drag turns about +Z";
+  EXPECT_NEAR((turned.eye - target).norm(), (framed.eye - target).norm(), 1e-9);
+  EXPECT_GT((turned.eye - framed.eye).norm(), 0.1);
+  editor_->key(GLFW_KEY_F, {});
+  EXPECT_LT((model().eye - framed.eye).norm(), 1e-9) << "F frames from the same default";
+  editor_->set_view_up(parse_up_axis("y"));
+  const test::Pinhole documented = test::Pinhole::default_for(mesh_.positions, width, height);
+  EXPECT_LT((model().eye - documented.eye).norm(), 1e-9) << "+Y up again: the documented front view";
+}
+
 TEST_F(EditorState, ResetAndClearKeys) {
   drag_painted_bar({100, 0});
   ASSERT_TRUE(editor_->wait_solver(60));

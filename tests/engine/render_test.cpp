@@ -67,6 +67,67 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Silhouette,
 
 class Rasters : public Render, public ::testing::WithParamInterface<Raster> {};
 
+// The fraction of pixels covered in both masks among those covered in either, and how many that is.
+std::pair<std::size_t, double> overlap(const std::vector<char>& a, const std::vector<char>& b) {
+  std::size_t both = 0, either = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    both += a[i] && b[i];
+    either += a[i] || b[i];
+  }
+  return {either, static_cast<double>(both) / static_cast<double>(std::max<std::size_t>(either, 1))};
+}
+
+TEST_P(Rasters, TheDefaultViewSeesASheetLyingFlatFromAbove) {
+  // grid.obj lies in the XY plane; turned to lie flat in XZ, the front view would see only its edge. The
+  // documented default: raised 45 degrees, from centre + d (0, 1, 1) / sqrt 2.
+  arap::Mesh flat = asset("grid.obj");
+  for (int v = 0; v < flat.vertex_count(); ++v) {
+    const double y = flat.positions(v, 1);
+    flat.positions(v, 1) = flat.positions(v, 2);
+    flat.positions(v, 2) = -y;
+  }
+  const Box box = box_of(flat);
+  ASSERT_EQ(box.lo.y, box.hi.y);
+  Camera documented;
+  documented.target = 0.5 * (box.lo + box.hi);
+  documented.eye = documented.target + 0.5 * glm::length(box.hi - box.lo) / std::sin(M_PI / 8) * glm::dvec3(0, 1, 1) / std::sqrt(2.0);
+  documented.up = {0, 1, 0};
+  documented.fov_y_degrees = 45;
+  fit_clip_planes(documented, box.lo, box.hi);
+  const int w = 240, h = 180;
+  Scene& s = scene(flat, w, h);
+  const auto [either, ratio] =
+      overlap(gpu_coverage(s.render(default_camera(box.lo, box.hi), false, {1.0f, 0.0f, 1.0f}, GetParam()), {255, 0, 255}),
+              cpu_coverage(flat, documented, w, h));
+  EXPECT_GT(either, 0.15 * w * h) << "the sheet fills a good part of the image";
+  EXPECT_GE(ratio, 0.99);
+}
+
+TEST_P(Rasters, AZUpMeshWithUpZLooksAsTheYUpMeshDoes) {
+  // The cactus turned so that its +Y becomes +Z and its +Z becomes -Y, (x, y, z) -> (x, -z, y), seen with
+  // +Z up from the front (-Y): the same picture as the cactus itself from +Z, up to rounding.
+  const arap::Mesh cactus = asset("cactus.obj");
+  arap::Mesh turned = cactus;
+  turned.positions.col(1) = -cactus.positions.col(2);
+  turned.positions.col(2) = cactus.positions.col(1);
+  const int w = 240, h = 180;
+  const Box box = box_of(cactus), turned_box = box_of(turned);
+  const std::vector<uint8_t> upright = scene(cactus, w, h).render(default_camera(box.lo, box.hi), false, {1, 0, 1}, GetParam());
+  const std::vector<uint8_t> z_up =
+      scene(turned, w, h).render(default_camera(turned_box.lo, turned_box.hi, parse_up_axis("z")), false, {1, 0, 1}, GetParam());
+  const auto [either, ratio] = overlap(gpu_coverage(upright, {255, 0, 255}), gpu_coverage(z_up, {255, 0, 255}));
+  EXPECT_GT(either, 0.05 * w * h);
+  EXPECT_GE(ratio, 0.995);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < upright.size(); ++i) differ += std::abs(int(upright[i]) - int(z_up[i])) > 3;
+  EXPECT_LT(differ, upright.size() / 200) << "the headlight shades both alike";
+  // Seen with the default +Y up, the turned cactus shows its top (a much smaller silhouette).
+  const auto [seen, top_ratio] = overlap(
+      gpu_coverage(scene(turned, w, h).render(default_camera(turned_box.lo, turned_box.hi), false, {1, 0, 1}, GetParam()), {255, 0, 255}),
+      gpu_coverage(upright, {255, 0, 255}));
+  EXPECT_LT(top_ratio, 0.8) << seen;
+}
+
 TEST_P(Rasters, BackgroundIsExactEverywhereNoTriangleCovers) {
   const arap::Mesh m = asset("icosphere.obj");
   const Box box = box_of(m);

@@ -35,6 +35,7 @@ void add_edit(CLI::App& app) {
   cmd->add_option("--height", opts->height, "Window height")->check(CLI::Range(64, 8192));
   cmd->add_option("--screenshot", opts->screenshot, "Once the solver is idle, write the window image (.png) and quit");
   add_raster_option(*cmd, opts->raster);
+  add_up_option(*cmd, opts->up);
   cmd->add_flag("--validation", opts->validation, "Vulkan validation layers on; any message fails the run");
   cmd->add_option("--recovery", opts->recovery,
                   "The recovery file the session is autosaved to every 2 s (removed at a normal exit); default: "

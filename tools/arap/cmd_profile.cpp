@@ -33,22 +33,26 @@ void add_event(std::vector<engine::ScriptEvent>& events, int frame, engine::Even
   events.push_back(std::move(e));
 }
 
-// The default drag: press on the handle vertex nearest the camera in frame `first`, then move it along a
+// The default drag: press on the handle vertex nearest the default camera in frame `first`, then move it along a
 // circle of radius 0.2 x the bounding-box diagonal in the camera plane, one step per frame, in bursts of 60
 // frames with 30 still frames after each (where the solver may settle), and release it in frame `end - 1`.
 void circle_drag(std::vector<engine::ScriptEvent>& events, const Mesh& mesh, const std::vector<int>& handles, int first,
-                 int end, int width, int height) {
+                 int end, int width, int height, const engine::ViewBasis& basis) {
   const MeshStats s = compute_stats(mesh);
   const glm::dvec3 lo(s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()), hi(s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z());
-  const engine::Camera camera = engine::default_camera(lo, hi);
+  const engine::Camera camera = engine::default_camera(lo, hi, basis);
   const glm::dmat4 vp = camera.view_projection(static_cast<double>(width) / height);
   const auto pixel = [&](const glm::dvec3& p) {
     const glm::dvec4 c = vp * glm::dvec4(p, 1.0);
     return glm::dvec2((c.x / c.w * 0.5 + 0.5) * width, (c.y / c.w * 0.5 + 0.5) * height);
   };
+  const glm::dvec3 toward_eye = camera.eye - camera.target;
+  const auto nearness = [&](int v) {
+    return glm::dot(glm::dvec3(mesh.positions(v, 0), mesh.positions(v, 1), mesh.positions(v, 2)), toward_eye);
+  };
   int grab = handles.front();
   for (int v : handles)
-    if (mesh.positions(v, 2) > mesh.positions(grab, 2)) grab = v;
+    if (nearness(v) > nearness(grab)) grab = v;
   const glm::dvec3 p(mesh.positions(grab, 0), mesh.positions(grab, 1), mesh.positions(grab, 2));
   const glm::dvec3 right = glm::normalize(glm::cross(camera.target - camera.eye, camera.up));
   const glm::dvec3 up = glm::normalize(glm::cross(right, camera.target - camera.eye));
@@ -82,7 +86,7 @@ Constraints constraints_of(const Protocol& p, const Mesh& mesh) {
 // the bottom; files written into `folder`), with the circle drag on its handles.
 std::vector<engine::ScriptEvent> soak_script(const std::vector<std::string>& specs, const std::vector<Mesh>& meshes, int frames,
                                              int open_every, int constraints_every, int width, int height,
-                                             const std::filesystem::path& folder) {
+                                             const std::filesystem::path& folder, const engine::ViewBasis& basis) {
   constexpr int shares[][2] = {{5, 2}, {10, 3}, {3, 1}, {8, 4}};
   std::vector<engine::ScriptEvent> events;
   add_event(events, 2, engine::EventType::wait_solver);
@@ -95,7 +99,7 @@ std::vector<engine::ScriptEvent> soak_script(const std::vector<std::string>& spe
     const auto file = folder / fmt::format("mesh{}-block{}.json", m, block);
     save_constraints(file, constraints_of(p, meshes[m]));
     add_event(events, first, engine::EventType::load_constraints, 0, 0, file.string());
-    circle_drag(events, meshes[m], p.handles, first + 1, std::min(first + constraints_every, frames), width, height);
+    circle_drag(events, meshes[m], p.handles, first + 1, std::min(first + constraints_every, frames), width, height, basis);
   }
   add_event(events, frames, engine::EventType::quit);
   return events;
@@ -128,7 +132,7 @@ bool soak_verdict(const engine::Profiler& profiler, const std::vector<std::strin
 
 void add_profile(CLI::App& app) {
   struct Options {
-    std::string mesh, script, constraints, out, trace, csv, plot, record_solve, raster = "auto";
+    std::string mesh, script, constraints, out, trace, csv, plot, record_solve, raster = "auto", up = "y";
     int frames = 600, width = 1280, height = 720;
     std::vector<std::string> soak;
     int open_every = 5000, constraints_every = 500;
@@ -144,6 +148,7 @@ void add_profile(CLI::App& app) {
   cmd->add_option("--width", o->width, "Image width")->check(CLI::Range(64, 8192));
   cmd->add_option("--height", o->height, "Image height")->check(CLI::Range(64, 8192));
   add_raster_option(*cmd, o->raster);
+  add_up_option(*cmd, o->up);
   cmd->add_option("--script", o->script,
                   "Input events JSON (as arap edit --script); the run ends when it quits, runs out or reaches --frames. Default: press on the handle and drag it "
                   "around a circle of 0.2 x the diagonal, 60 frames moving and 30 still in turn");
@@ -175,6 +180,8 @@ void add_profile(CLI::App& app) {
     e.mesh_value = mesh;
     e.width = o->width, e.height = o->height;
     e.raster = o->raster;
+    e.up = o->up;
+    const engine::ViewBasis basis = engine::parse_up_axis(o->up);
     e.solver = o->solver;
     e.record_solve = o->record_solve;
     e.headless = !o->window;
@@ -198,7 +205,8 @@ void add_profile(CLI::App& app) {
       if (!std::filesystem::is_regular_file(o->mesh)) throw Error(fmt::format("{}: --soak needs mesh files", o->mesh));
       soak_folder = std::filesystem::temp_directory_path() / fmt::format("arap-soak-{}", ::getpid());
       std::filesystem::create_directories(soak_folder);
-      e.events = soak_script(soak_specs, meshes, o->frames, o->open_every, o->constraints_every, o->width, o->height, soak_folder);
+      e.events = soak_script(soak_specs, meshes, o->frames, o->open_every, o->constraints_every, o->width, o->height, soak_folder,
+                             basis);
     } else if (!o->script.empty()) {
       e.script = o->script;
       e.max_frames = o->frames;  // a script that never quits still ends
@@ -206,7 +214,7 @@ void add_profile(CLI::App& app) {
       if (e.constraints_value->handles.empty()) throw Error(fmt::format("{}: the default drag needs a handle", o->constraints));
       e.events.clear();
       add_event(e.events, 2, engine::EventType::wait_solver);
-      circle_drag(e.events, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height);
+      circle_drag(e.events, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height, basis);
       add_event(e.events, o->frames, engine::EventType::quit);
     }
     engine::Profiler profiler(0, !o->trace.empty());  // the solver's spans only for the trace

@@ -39,22 +39,38 @@ void add_raster_option(CLI::App& cmd, std::string& raster) {
       ->check(CLI::IsMember({"compute", "hardware", "auto"}));
 }
 
-engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+void add_up_option(CLI::App& cmd, std::string& up) {
+  cmd.add_option("--up", up,
+                 "The world axis that appears up and that orbits turn about: x, y or z, optionally signed (-z); with "
+                 "+z the default view looks along +Y")
+      ->check([](const std::string& text) {
+        try {
+          engine::parse_up_axis(text);
+          return std::string();
+        } catch (const std::invalid_argument& e) {
+          return std::string(e.what());
+        }
+      });
+}
+
+engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                             const std::string& up) {
   try {
-    return engine::camera_for_box(text, {lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()});
+    return engine::camera_for_box(text, {lo.x(), lo.y(), lo.z()}, {hi.x(), hi.y(), hi.z()}, engine::parse_up_axis(up));
   } catch (const std::invalid_argument& e) {
     throw CLI::ValidationError("--camera", e.what());
   }
 }
 
-engine::Camera camera_option(const std::string& text, const Mesh& mesh) {
+engine::Camera camera_option(const std::string& text, const Mesh& mesh, const std::string& up) {
   const MeshStats s = compute_stats(mesh);
-  return camera_option(text, s.bbox_min, s.bbox_max);
+  return camera_option(text, s.bbox_min, s.bbox_max, up);
 }
 
 void add_render(CLI::App& app) {
   struct Options {
-    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state";
+    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state",
+                up = "y";
     double colour_max = 0;
     std::vector<std::string> picks;
     int width = 800, height = 600, frames = 1;
@@ -67,7 +83,9 @@ void add_render(CLI::App& app) {
   cmd->add_option("--constraints", opts->constraints, "Constraints JSON: colours the fixed and handle vertices");
   cmd->add_option("--width", opts->width, "Image width")->check(CLI::Range(1, 16384));
   cmd->add_option("--height", opts->height, "Image height")->check(CLI::Range(1, 16384));
-  cmd->add_option("--camera", opts->camera, "\"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\" (default: the box from +Z)");
+  cmd->add_option("--camera", opts->camera, "\"eye=X,Y,Z target=X,Y,Z up=X,Y,Z fov=DEG\", each key over the default view: the box from +Z "
+                  "(from --up's front), or from an oblique view where the box is flat or thin that way");
+  add_up_option(*cmd, opts->up);
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
   cmd->add_option("--colour", opts->colour,
                   "state (fixed and handle colours) or rigidity: each vertex's share of the ARAP energy of the --positions "
@@ -143,7 +161,7 @@ void add_render(CLI::App& app) {
       lo = lo.cwiseMin(s.bbox_min), hi = hi.cwiseMax(s.bbox_max);
       if (rigidity_solver && opts->colour_max == 0) scale = std::max(scale, engine::auto_scale(rigidity_of(posed.positions)));
     }
-    const engine::Camera camera = camera_option(opts->camera, lo, hi);
+    const engine::Camera camera = camera_option(opts->camera, lo, hi, opts->up);
 
     engine::vk::ContextOptions context_options;
     context_options.validation = opts->validation || std::getenv("ARAP_VALIDATION") != nullptr;

@@ -62,11 +62,14 @@ inline CLI::Validator finite_number(bool positive) {
 
 // --raster compute|hardware|auto (engine::choose_raster says what auto picks).
 void add_raster_option(CLI::App& cmd, std::string& raster);
-// The camera of --camera TEXT for a mesh (engine::camera_for_box over its box; empty: the default), a bad
-// TEXT reported as --camera's error.
-engine::Camera camera_option(const std::string& text, const Mesh& mesh);
+// --up AXIS (engine::parse_up_axis), checked as it is parsed.
+void add_up_option(CLI::App& cmd, std::string& up);
+// The camera of --camera TEXT for a mesh (engine::camera_for_box over its box, with --up's basis; empty
+// text: the default), a bad TEXT reported as --camera's error.
+engine::Camera camera_option(const std::string& text, const Mesh& mesh, const std::string& up = "y");
 // The same for a box (render --frames: the box of every frame).
-engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
+engine::Camera camera_option(const std::string& text, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                             const std::string& up = "y");
 
 // Loads a mesh and prints the loader's warnings to standard error.
 LoadedMesh load_reporting(const std::string& path);

@@ -175,6 +175,8 @@ class App {
   bool run_script();  // false when the script asked to quit
   // ImGui::Button, which a script's press of the same label clicks as well (in the frame drawn after it).
   bool button(const char* label);
+  bool radio(const char* label, bool active);  // ImGui::RadioButton, pressed as button() is
+  bool take_press(const char* label, bool clicked);
   std::string press_;  // a script's press that no button has taken yet
   void screenshot_now(const std::string& path);
 
@@ -283,6 +285,7 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_source(loaded.source);
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
+    next.editor->set_view_up(session_.editor ? session_.editor->view_up() : parse_up_axis(options_.up));
     next.editor->record_solver_spans(true);  // the profiler's solver track
     if (!options_.record_solve.empty()) next.editor->record_settled_solves(options_.record_solve);
     if (window_ && !options_.profiler) next.editor->set_settle_threads(1);  // a paced window (pace())
@@ -446,8 +449,11 @@ void App::recovery_prompt() {
   ImGui::End();
 }
 
-bool App::button(const char* label) {
-  const bool clicked = ImGui::Button(label);
+bool App::button(const char* label) { return take_press(label, ImGui::Button(label)); }
+
+bool App::radio(const char* label, bool active) { return take_press(label, ImGui::RadioButton(label, active)); }
+
+bool App::take_press(const char* label, bool clicked) {
   if (press_ != label) return clicked;  // (no press pending is an empty press_, and no label is empty)
   press_.clear();
   return true;
@@ -561,6 +567,12 @@ void App::panel() {
     bool heat = ed.rigidity_map();
     if (ImGui::Checkbox("rigidity heat map (H)", &heat)) ed.set_rigidity_map(heat);
     if (ed.rigidity_map()) rigidity_legend(ed);
+    // A Z-up file (CAD, scanners, Blender) stands upright with +z, and the orbit turns about its up axis.
+    ImGui::Text("up:");
+    for (const char* axis : {"+y", "+z", "+x", "-y", "-z", "-x"}) {
+      ImGui::SameLine();
+      if (radio(axis, up_axis_name(ed.view_up()) == axis)) ed.set_view_up(parse_up_axis(axis));
+    }
     int raster = static_cast<int>(raster_);
     ImGui::Text("raster:");
     ImGui::SameLine();

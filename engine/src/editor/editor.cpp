@@ -68,6 +68,11 @@ void Editor::frame_mesh() {
   camera_.frame({s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()}, {s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z()});
 }
 
+void Editor::set_view_up(const ViewBasis& basis) {
+  camera_.set_basis(basis);
+  frame_mesh();
+}
+
 void Editor::set_viewport(int width, int height) {
   width_ = std::max(width, 1);
   height_ = std::max(height, 1);

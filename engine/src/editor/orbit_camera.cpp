@@ -8,16 +8,15 @@ namespace engine {
 void OrbitCamera::frame(const glm::dvec3& lo, const glm::dvec3& hi) {
   box_min_ = lo;
   box_max_ = hi;
-  const Camera c = default_camera(lo, hi);
+  const Camera c = default_camera(lo, hi, basis_);
   target_ = c.target;
   distance_ = glm::length(c.eye - c.target);
-  yaw_ = 0.0;
-  pitch_ = 0.0;
+  angles_ = default_view_angles(lo, hi, basis_);
 }
 
 void OrbitCamera::orbit(double dx, double dy) {
-  yaw_ -= dx * 0.008;
-  pitch_ = std::clamp(pitch_ + dy * 0.008, -1.55, 1.55);
+  angles_.yaw -= dx * 0.008;
+  angles_.pitch = std::clamp(angles_.pitch + dy * 0.008, -1.55, 1.55);
 }
 
 void OrbitCamera::pan(double dx, double dy, int height) {
@@ -34,15 +33,6 @@ void OrbitCamera::zoom(double steps) {
   distance_ = std::clamp(distance_ * std::pow(0.9, steps), 1e-6 * r, 1e9 * r);
 }
 
-Camera OrbitCamera::camera() const {
-  Camera c;
-  c.target = target_;
-  c.eye =
-      target_ + distance_ * glm::dvec3(std::sin(yaw_) * std::cos(pitch_), std::sin(pitch_), std::cos(yaw_) * std::cos(pitch_));
-  c.up = {0, 1, 0};
-  c.fov_y_degrees = 45.0;
-  fit_clip_planes(c, box_min_, box_max_);
-  return c;
-}
+Camera OrbitCamera::camera() const { return orbit_camera(target_, distance_, angles_, basis_, box_min_, box_max_); }
 
 }  // namespace engine

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <glm/gtc/matrix_transform.hpp>
 #include <sstream>
@@ -41,17 +42,69 @@ void fit_clip_planes(Camera& c, const glm::dvec3& lo, const glm::dvec3& hi) {
   c.near_plane = std::max(d - 1.05 * r, c.far_plane * 1e-4);
 }
 
-Camera default_camera(const glm::dvec3& lo, const glm::dvec3& hi) {
+ViewBasis parse_up_axis(const std::string& text) {
+  std::string t = text;
+  double sign = 1.0;
+  if (!t.empty() && (t[0] == '+' || t[0] == '-')) {
+    sign = t[0] == '-' ? -1.0 : 1.0;
+    t.erase(0, 1);
+  }
+  if (t.size() != 1 || std::string("xyzXYZ").find(t[0]) == std::string::npos)
+    throw std::invalid_argument(fmt::format("up axis '{}' is not x, y or z (optionally signed: -z)", text));
+  const int axis = std::tolower(static_cast<unsigned char>(t[0])) - 'x';
+  ViewBasis b;
+  b.up = glm::dvec3(0.0);
+  b.up[axis] = sign;
+  // Front: +Z for an up axis of x or y, and -Y for +z (+Y for -z), so that +X stays to the right where it can.
+  b.front = axis == 2 ? glm::dvec3(0, -sign, 0) : glm::dvec3(0, 0, 1);
+  b.right = glm::cross(b.up, b.front);
+  return b;
+}
+
+std::string up_axis_name(const ViewBasis& b) {
+  for (int k = 0; k < 3; ++k)
+    if (b.up[k] != 0.0) return fmt::format("{}{}", b.up[k] < 0 ? '-' : '+', static_cast<char>('x' + k));
+  return "+y";
+}
+
+glm::dvec3 view_direction(const ViewBasis& b, ViewAngles a) {
+  return std::sin(a.yaw) * std::cos(a.pitch) * b.right + std::sin(a.pitch) * b.up +
+         std::cos(a.yaw) * std::cos(a.pitch) * b.front;
+}
+
+ViewAngles default_view_angles(const glm::dvec3& lo, const glm::dvec3& hi, const ViewBasis& b) {
+  const glm::dvec3 size = glm::abs(hi - lo);
+  const double largest = std::max({size.x, size.y, size.z});
+  if (!(largest > 0) || !std::isfinite(largest)) return {};
+  const glm::dvec3 e = size / largest;  // relative: the units may be anything
+  const double er = std::abs(glm::dot(e, b.right)), eu = std::abs(glm::dot(e, b.up)), ef = std::abs(glm::dot(e, b.front));
+  // The area of the box's silhouette seen along a direction (its faces' areas, each foreshortened).
+  const auto area = [&](ViewAngles a) {
+    const glm::dvec3 d = view_direction(b, a);
+    return er * eu * std::abs(glm::dot(d, b.front)) + eu * ef * std::abs(glm::dot(d, b.right)) +
+           er * ef * std::abs(glm::dot(d, b.up));
+  };
+  const double quarter = glm::radians(45.0);
+  ViewAngles best{};
+  for (const ViewAngles a : {ViewAngles{quarter, 0.0}, ViewAngles{0.0, quarter}, ViewAngles{quarter, std::asin(1.0 / std::sqrt(3.0))}})
+    if (area(a) > area(best)) best = a;
+  return area(ViewAngles{}) < area(best) / 3.0 ? best : ViewAngles{};
+}
+
+Camera orbit_camera(const glm::dvec3& target, double distance, ViewAngles angles, const ViewBasis& basis,
+                    const glm::dvec3& lo, const glm::dvec3& hi) {
   Camera c;
-  const glm::dvec3 centre = 0.5 * (lo + hi);
-  const double r = box_radius(lo, hi);
-  const double d = r / std::sin(glm::radians(22.5));
-  c.target = centre;
-  c.eye = centre + glm::dvec3(0, 0, d);
-  c.up = {0, 1, 0};
+  c.target = target;
+  c.eye = target + distance * view_direction(basis, angles);
+  c.up = basis.up;
   c.fov_y_degrees = 45.0;
   fit_clip_planes(c, lo, hi);
   return c;
+}
+
+Camera default_camera(const glm::dvec3& lo, const glm::dvec3& hi, const ViewBasis& basis) {
+  const double d = box_radius(lo, hi) / std::sin(glm::radians(22.5));
+  return orbit_camera(0.5 * (lo + hi), d, default_view_angles(lo, hi, basis), basis, lo, hi);
 }
 
 namespace {
@@ -103,8 +156,9 @@ Camera parse_camera(const std::string& text, Camera c) {
   return c;
 }
 
-Camera camera_for_box(const std::string& text, const glm::dvec3& box_min, const glm::dvec3& box_max) {
-  Camera camera = default_camera(box_min, box_max);
+Camera camera_for_box(const std::string& text, const glm::dvec3& box_min, const glm::dvec3& box_max,
+                      const ViewBasis& basis) {
+  Camera camera = default_camera(box_min, box_max, basis);
   if (text.empty()) return camera;
   camera = parse_camera(text, camera);
   fit_clip_planes(camera, box_min, box_max);

@@ -487,6 +487,7 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   const glm::dvec3 p00 = far_point(0, 0), p10 = far_point(1, 0), p01 = far_point(0, 1);
   gpu::ShadeConstants pc{};
   pc.eye = glm::vec4(glm::vec3(eye), 1.0f);
+  pc.key_light = glm::vec4(glm::vec3(s.key_light), 0.0f);
   pc.d0 = glm::vec4(glm::vec3(p00 - eye), 0.0f);
   pc.dx = glm::vec4(glm::vec3(p10 - p00), 0.0f);
   pc.dy = glm::vec4(glm::vec3(p01 - p00), 0.0f);
@@ -528,6 +529,7 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   gpu::DrawConstants pc{};
   pc.view_projection = glm::mat4(s.view_projection * frame_.frame_to_world());
   pc.eye = glm::vec4(glm::vec3(frame_.to_frame(s.eye)), 1.0f);
+  pc.key_light = glm::vec4(glm::vec3(s.key_light), 0.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
   const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, fill_pipeline_);

@@ -23,6 +23,7 @@ struct EditOptions {
   std::string screenshot;   // optional: once the solver is idle, write the window image and quit
   int width = 1280, height = 720;
   std::string raster = "auto";  // compute, hardware or auto (engine::choose_raster); the panel switches it
+  std::string up = "y";         // the up axis (engine::parse_up_axis); the panel switches it
   bool validation = false;      // any validation message then fails the run (exit 1)
   // Headless: the same loop on an offscreen image (no window or display; input from the script only,
   // and the run ends when the script has no events left).

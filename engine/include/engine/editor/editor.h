@@ -91,6 +91,9 @@ class Editor {
   bool undo();
   bool redo();
   void frame_mesh();
+  // The axis that appears up and that orbits turn about; the view is framed again from its default.
+  void set_view_up(const ViewBasis& basis);
+  const ViewBasis& view_up() const { return camera_.basis(); }
   void set_constraints(const arap::Constraints& c);  // the file's groups, renumbered 0, 1, ...; throws for bad indices
   arap::Constraints constraints() const;
   // The file the mesh was read from (null: none), so that an export in its format keeps what it holds.

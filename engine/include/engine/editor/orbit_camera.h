@@ -10,8 +10,11 @@ namespace engine {
 
 class OrbitCamera {
  public:
-  // Frames the box the way default_camera() does (from +Z, up +Y).
+  // Frames the box the way default_camera() does (from +Z, up +Y, unless the box is flat or thin that way).
   void frame(const glm::dvec3& box_min, const glm::dvec3& box_max);
+  // The up axis the orbit turns about, and the default view's directions; frame() again to look from them.
+  void set_basis(const ViewBasis& basis) { basis_ = basis; }
+  const ViewBasis& basis() const { return basis_; }
   // Mouse deltas in pixels; `height` scales them to the view.
   void orbit(double dx, double dy);
   void pan(double dx, double dy, int height);
@@ -20,7 +23,9 @@ class OrbitCamera {
 
  private:
   glm::dvec3 target_{0.0}, box_min_{-1.0}, box_max_{1.0};
-  double distance_ = 1.0, yaw_ = 0.0, pitch_ = 0.0;  // radians; yaw 0 pitch 0 looks from +Z
+  double distance_ = 1.0;
+  ViewAngles angles_;  // yaw 0 pitch 0 looks from basis_.front
+  ViewBasis basis_;
 };
 
 }  // namespace engine

@@ -41,6 +41,9 @@ struct DrawSettings {
   // The camera, in world coordinates (the renderer maps it into its RenderFrame).
   glm::dmat4 view_projection{1.0};
   glm::dvec3 eye{0, 0, 1};
+  // The highlight's offset from the eye's direction: up and to the right on the screen, so that the picture
+  // turns with the camera (and a Z-up mesh seen with +Z up is lit as a Y-up one).
+  glm::dvec3 key_light{0.3, 0.6, 0.0};
   glm::vec3 colour{0.78f, 0.80f, 0.84f};
   bool wireframe = false;
   glm::vec3 wire_colour{0.1f, 0.1f, 0.12f};
@@ -48,6 +51,9 @@ struct DrawSettings {
   void look_through(const Camera& camera, double aspect) {
     view_projection = camera.view_projection(aspect);
     eye = camera.eye;
+    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
+    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
+    key_light = 0.3 * right + 0.6 * glm::cross(right, forward);
   }
 };
 
