@@ -314,6 +314,54 @@ TEST(Editor, AFilesGroupsOpenAsHandleGroupsAndThePanelTurnsOne) {
   }
 }
 
+TEST(Editor, ThePanelsUpAxisShowsAZUpMeshUprightAndOpeningAnotherKeepsIt) {
+  // The cactus turned to stand along +Z, (x, y, z) -> (x, -z, y). With +Z up (the panel's "+z") the editor
+  // shows it as it shows the cactus itself, so the same script paints the same vertices and drags the top
+  // the same way: the saved targets and the pose are the untouched cactus' turned. The file is opened again
+  // after the press, and keeps the axis.
+  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  arap::Mesh turned = cactus;
+  turned.positions.col(1) = -cactus.positions.col(2);
+  turned.positions.col(2) = cactus.positions.col(1);
+  const auto turned_path = arap::test::scratch_dir() / "cactus-standing-on-z.obj";
+  arap::save_mesh(turned_path, turned);
+  const auto run_in = [&](const std::string& name, std::vector<Events> first, const std::string& mesh) {
+    const std::string dir = (arap::test::scratch_dir() / name).string();
+    std::filesystem::create_directories(dir);
+    const std::vector<Events> drag = paint_and_drag(cactus, dir);
+    first.insert(first.end(), drag.begin(), drag.end());
+    first.push_back({{"type", "quit"}});
+    EXPECT_EQ(run_editor(first, name, mesh), 0);
+    return dir;
+  };
+  const std::string upright = run_in("up-y", {}, "cactus.obj");
+  // (The screenshot holds the script until a frame has drawn the new view, which the picks read.)
+  const auto shot = arap::test::scratch_dir() / "z-up.png";
+  const std::string z_up = run_in("up-z",
+                                  {{{"type", "press"}, {"label", "+z"}},
+                                   {{"type", "open"}, {"path", turned_path.string()}},
+                                   {{"type", "screenshot"}, {"path", shot.string()}}},
+                                  turned_path.string());
+  const arap::Constraints a = arap::load_constraints(upright + "/constraints.json", cactus.positions);
+  const arap::Constraints b = arap::load_constraints(z_up + "/constraints.json", turned.positions);
+  ASSERT_GT(a.fixed.size(), 5u);
+  ASSERT_GT(a.handles.size(), 0u);
+  EXPECT_EQ(b.fixed, a.fixed);
+  ASSERT_EQ(b.handles.size(), a.handles.size());
+  for (std::size_t k = 0; k < a.handles.size(); ++k) {
+    const Eigen::Vector3d p = a.handles[k].position;
+    EXPECT_EQ(b.handles[k].vertex, a.handles[k].vertex);
+    EXPECT_LT((b.handles[k].position - Eigen::Vector3d(p.x(), -p.z(), p.y())).norm(), 1e-5) << "handle " << a.handles[k].vertex;
+  }
+  const arap::Positions pa = arap::load_mesh(upright + "/after.obj").mesh.positions;
+  const arap::Positions pb = arap::load_mesh(z_up + "/after.obj").mesh.positions;
+  EXPECT_GT((pa - cactus.positions).cwiseAbs().maxCoeff(), 0.1) << "the drag moved the top";
+  double apart = 0;
+  for (int v = 0; v < cactus.vertex_count(); ++v)
+    apart = std::max(apart, (pb.row(v).transpose() - Eigen::Vector3d(pa(v, 0), -pa(v, 2), pa(v, 1))).norm());
+  EXPECT_LT(apart, 1e-4);
+}
+
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
   const std::string dir = (arap::test::scratch_dir() / "undo").string();

@@ -828,6 +828,48 @@ TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {
   EXPECT_EQ(run("edit --width 0").code, 2);
 }
 
+TEST(Cli, RenderUpZShowsAZUpMeshAsTheYUpOneIsShown) {
+  // The cactus turned (x, y, z) -> (x, -z, y), so that it stands along +Z: with --up z the default view looks
+  // along +Y with +Z up, which is the untouched cactus' picture. The same pixel picks the same vertex.
+  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  arap::Mesh turned = cactus;
+  turned.positions.col(1) = -cactus.positions.col(2);
+  turned.positions.col(2) = cactus.positions.col(1);
+  const auto turned_path = arap::test::scratch_dir() / "cactus-z-up.obj";
+  arap::save_mesh(turned_path, turned);
+  const auto upright_png = arap::test::scratch_dir() / "upright.png", z_up_png = arap::test::scratch_dir() / "z-up.png";
+  const std::string size = " --width 160 --height 120 --validation --pick 80,50 --out ";
+  const Result upright = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + size + quoted(upright_png));
+  const Result z_up = run("render " + quoted(turned_path) + " --up z" + size + quoted(z_up_png));
+  ASSERT_EQ(upright.code, 0) << upright.out;
+  ASSERT_EQ(z_up.code, 0) << z_up.out;
+  const auto a = nlohmann::json::parse(upright.out.substr(upright.out.find('{')));
+  const auto b = nlohmann::json::parse(z_up.out.substr(z_up.out.find('{')));
+  ASSERT_EQ(a["hit"], true) << upright.out;
+  EXPECT_EQ(b["vertex"], a["vertex"]);
+  EXPECT_NEAR(b["position"][0].get<double>(), a["position"][0].get<double>(), 1e-5);
+  EXPECT_NEAR(b["position"][1].get<double>(), -a["position"][2].get<double>(), 1e-5);
+  EXPECT_NEAR(b["position"][2].get<double>(), a["position"][1].get<double>(), 1e-5);
+  int w = 0, h = 0, channels = 0, w2 = 0, h2 = 0;
+  unsigned char* first = stbi_load(upright_png.string().c_str(), &w, &h, &channels, 3);
+  unsigned char* second = stbi_load(z_up_png.string().c_str(), &w2, &h2, &channels, 3);
+  ASSERT_TRUE(first && second);
+  ASSERT_EQ(w * h, w2 * h2);
+  int differ = 0, drawn = 0;
+  for (int i = 0; i < 3 * w * h; ++i) {
+    differ += std::abs(int(first[i]) - int(second[i])) > 3;
+    drawn += first[i] != 255;
+  }
+  stbi_image_free(first);
+  stbi_image_free(second);
+  EXPECT_GT(drawn, 3 * w * h / 20);
+  EXPECT_LT(differ, 3 * w * h / 200) << "the same picture, lit alike";
+  const Result bad = run("render " + quoted(turned_path) + " --up w --out x.png");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.out.find("up axis 'w' is not x, y or z"), std::string::npos) << bad.out;
+  EXPECT_EQ(run("edit " + quoted(turned_path) + " --up 2").code, 2);
+}
+
 TEST(Cli, RenderErrors) {
   const std::string cactus = quoted(arap::test::source_dir() / "assets/cactus.obj");
   EXPECT_EQ(run("render " + cactus).code, 2);  // nothing to do
