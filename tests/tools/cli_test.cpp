@@ -1032,4 +1032,20 @@ TEST(Cli, ProfileRefusesWhatItCannotRun) {
   const Result r = run("profile " + quoted(cactus) + " --frames 20 --constraints " + quoted(empty));
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("needs a handle"), std::string::npos) << r.out;
+  // CGAL's pyramid.off: the bench protocol's one handle (the highest in y, the last of two) is the back
+  // corner of the square base at x = -1, behind the front corner from +Z. A press there would orbit, and
+  // the report would measure no drag at all.
+  const auto pyramid = arap::test::write_file("pyramid.off", "OFF\n5 5 0\n-1 -0.5 -0.5\n-1 -0.5 0.5\n-1 0.5 0.5\n-1 0.5 -0.5\n1 0 0\n"
+                                                             "3 1 0 4\n3 2 1 4\n3 3 2 4\n3 0 3 4\n4 0 1 2 3\n");
+  const Result hidden = run("profile " + quoted(pyramid) + " --frames 20");
+  EXPECT_EQ(hidden.code, 1);
+  EXPECT_NE(hidden.out.find("pyramid.off: the default drag needs a handle vertex in view of the default camera"), std::string::npos)
+      << hidden.out;
+  // With the handle in front (the protocol turned upside down by a --constraints file: vertex 2), it drags.
+  const auto front = arap::test::scratch_dir() / "pyramid-front.json";
+  std::ofstream(front) << R"({"fixed": [0], "handles": [{"vertex": 2, "position": [-1, 0.5, 0.5]}]})";
+  const auto report = arap::test::scratch_dir() / "pyramid.json";
+  const Result dragged = run("profile " + quoted(pyramid) + " --frames 40 --constraints " + quoted(front) + " --out " + quoted(report));
+  ASSERT_EQ(dragged.code, 0) << dragged.out;
+  EXPECT_GT(nlohmann::json::parse(arap::test::read_file(report))["solver_latency_ms"]["count"].get<int>(), 10) << dragged.out;
 }

@@ -8,7 +8,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <thread>
 
@@ -33,11 +35,69 @@ void add_event(std::vector<engine::ScriptEvent>& events, int frame, engine::Even
   events.push_back(std::move(e));
 }
 
-// The default drag: press on the handle vertex nearest the default camera in frame `first`, then move it along a
+// The distance along the ray (o, unit d) to the nearest triangle not around vertex `skip`; infinity if none.
+double nearest_hit(const Mesh& mesh, const Eigen::Vector3d& o, const Eigen::Vector3d& d, int skip = -1) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < mesh.triangle_count(); ++f) {
+    const auto corner = [&](int k) { return mesh.triangles(f, k); };
+    if (corner(0) == skip || corner(1) == skip || corner(2) == skip) continue;
+    // Moller-Trumbore.
+    const Eigen::Vector3d a = mesh.positions.row(corner(0)), e1 = mesh.positions.row(corner(1)).transpose() - a,
+                          e2 = mesh.positions.row(corner(2)).transpose() - a, q = d.cross(e2), s = o - a;
+    const double det = e1.dot(q);
+    if (std::abs(det) < 1e-300) continue;
+    const double u = s.dot(q) / det;
+    if (u < 0 || u > 1) continue;
+    const Eigen::Vector3d r = s.cross(e1);
+    const double w = d.dot(r) / det;
+    if (w < 0 || u + w > 1) continue;
+    const double t = e2.dot(r) / det;
+    if (t > 0) nearest = std::min(nearest, t);
+  }
+  return nearest;
+}
+
+// The handle vertex to press on: the nearest the camera of the 64 nearest that the editor will take
+// (Editor::pick_near): on a triangle, and nothing nearer than it by a fiftieth of the mesh on the ray through
+// its pixel's centre, where the press goes, nor, if some vertex allows, on the ray to the vertex itself. A pyramid's one handle at the back of its
+// base, or a half tube's rim seen from the front, is hidden, and a press there would orbit instead of drag.
+int visible_handle(const std::string& name, const Mesh& mesh, const std::vector<int>& handles, const engine::Camera& camera,
+                   int width, int height, const std::function<glm::dvec2(const glm::dvec3&)>& pixel) {
+  const glm::dvec3 toward_eye = camera.eye - camera.target;
+  std::vector<char> used(static_cast<std::size_t>(mesh.vertex_count()), 0);
+  for (int f = 0; f < mesh.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) used[static_cast<std::size_t>(mesh.triangles(f, k))] = 1;
+  std::vector<std::pair<double, int>> nearest;
+  for (int v : handles)
+    if (used[static_cast<std::size_t>(v)])
+      nearest.emplace_back(-glm::dot(glm::dvec3(mesh.positions(v, 0), mesh.positions(v, 1), mesh.positions(v, 2)), toward_eye), v);
+  std::stable_sort(nearest.begin(), nearest.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  const double slack = 0.02 * (mesh.positions.colwise().maxCoeff() - mesh.positions.colwise().minCoeff()).norm();
+  const Eigen::Vector3d eye(camera.eye.x, camera.eye.y, camera.eye.z);
+  int at_its_pixel = -1;  // the first that only the ray through its pixel's centre sees
+  for (std::size_t k = 0; k < std::min<std::size_t>(nearest.size(), 64); ++k) {
+    const int v = nearest[k].second;
+    const Eigen::Vector3d p = mesh.positions.row(v).transpose();
+    const double distance = (p - eye).norm();
+    const glm::dvec2 at = glm::floor(pixel({p.x(), p.y(), p.z()})) + 0.5;
+    if (!(at.x > 0 && at.y > 0 && at.x < width && at.y < height)) continue;
+    const engine::Ray ray = camera.ray(at.x, at.y, width, height);
+    if (nearest_hit(mesh, eye, {ray.direction.x, ray.direction.y, ray.direction.z}) < distance - slack) continue;
+    // The compute raster's pick reads the pixel, the hardware raster's casts the ray to the vertex itself.
+    if (nearest_hit(mesh, eye, (p - eye) / distance, v) >= distance - slack) return v;
+    if (at_its_pixel < 0) at_its_pixel = v;
+  }
+  if (at_its_pixel >= 0) return at_its_pixel;
+  throw Error(fmt::format("{}: the default drag needs a handle vertex in view of the default camera, and the mesh hides "
+                          "them: give --script, or --constraints with another handle",
+                          name));
+}
+
+// The default drag: press on the handle vertex visible_handle chooses in frame `first`, then move it along a
 // circle of radius 0.2 x the bounding-box diagonal in the camera plane, one step per frame, in bursts of 60
 // frames with 30 still frames after each (where the solver may settle), and release it in frame `end - 1`.
-void circle_drag(std::vector<engine::ScriptEvent>& events, const Mesh& mesh, const std::vector<int>& handles, int first,
-                 int end, int width, int height, const engine::ViewBasis& basis) {
+void circle_drag(std::vector<engine::ScriptEvent>& events, const std::string& name, const Mesh& mesh,
+                 const std::vector<int>& handles, int first, int end, int width, int height, const engine::ViewBasis& basis) {
   const MeshStats s = compute_stats(mesh);
   const glm::dvec3 lo(s.bbox_min.x(), s.bbox_min.y(), s.bbox_min.z()), hi(s.bbox_max.x(), s.bbox_max.y(), s.bbox_max.z());
   const engine::Camera camera = engine::default_camera(lo, hi, basis);
@@ -46,13 +106,7 @@ void circle_drag(std::vector<engine::ScriptEvent>& events, const Mesh& mesh, con
     const glm::dvec4 c = vp * glm::dvec4(p, 1.0);
     return glm::dvec2((c.x / c.w * 0.5 + 0.5) * width, (c.y / c.w * 0.5 + 0.5) * height);
   };
-  const glm::dvec3 toward_eye = camera.eye - camera.target;
-  const auto nearness = [&](int v) {
-    return glm::dot(glm::dvec3(mesh.positions(v, 0), mesh.positions(v, 1), mesh.positions(v, 2)), toward_eye);
-  };
-  int grab = handles.front();
-  for (int v : handles)
-    if (nearness(v) > nearness(grab)) grab = v;
+  const int grab = visible_handle(name, mesh, handles, camera, width, height, pixel);
   const glm::dvec3 p(mesh.positions(grab, 0), mesh.positions(grab, 1), mesh.positions(grab, 2));
   const glm::dvec3 right = glm::normalize(glm::cross(camera.target - camera.eye, camera.up));
   const glm::dvec3 up = glm::normalize(glm::cross(right, camera.target - camera.eye));
@@ -99,7 +153,7 @@ std::vector<engine::ScriptEvent> soak_script(const std::vector<std::string>& spe
     const auto file = folder / fmt::format("mesh{}-block{}.json", m, block);
     save_constraints(file, constraints_of(p, meshes[m]));
     add_event(events, first, engine::EventType::load_constraints, 0, 0, file.string());
-    circle_drag(events, meshes[m], p.handles, first + 1, std::min(first + constraints_every, frames), width, height, basis);
+    circle_drag(events, specs[m], meshes[m], p.handles, first + 1, std::min(first + constraints_every, frames), width, height, basis);
   }
   add_event(events, frames, engine::EventType::quit);
   return events;
@@ -214,7 +268,7 @@ void add_profile(CLI::App& app) {
       if (e.constraints_value->handles.empty()) throw Error(fmt::format("{}: the default drag needs a handle", o->constraints));
       e.events.clear();
       add_event(e.events, 2, engine::EventType::wait_solver);
-      circle_drag(e.events, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height, basis);
+      circle_drag(e.events, o->mesh, mesh, e.constraints_value->handle_vertices(), 3, o->frames, o->width, o->height, basis);
       add_event(e.events, o->frames, engine::EventType::quit);
     }
     engine::Profiler profiler(0, !o->trace.empty());  // the solver's spans only for the trace
