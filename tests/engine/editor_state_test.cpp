@@ -7,6 +7,8 @@
 #include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iterator>
 #include <map>
 #include <memory>
 #include <set>
@@ -181,6 +183,72 @@ TEST_F(EditorState, PaintTouchesOnlyTheVerticesUnderTheBrush) {
     }
   EXPECT_GE(inside, 5);
   EXPECT_TRUE(handles().empty());
+}
+
+TEST_F(EditorState, ACtrlDragBoxTakesEveryVertexDrawnInsideItThroughTheMesh) {
+  const test::Pinhole cam = model();
+  // The vertices the test's camera model draws inside the box: `sure` those more than 1e-6 pixels inside,
+  // `maybe` those within 1e-6 of it too (an edge's rounding may go either way).
+  const auto drawn_in = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, double margin) {
+    const Eigen::Vector2d lo = a.cwiseMin(b).array() + margin, hi = a.cwiseMax(b).array() - margin;
+    std::set<int> in;
+    for (int v = 0; v < mesh_.vertex_count(); ++v) {
+      const Eigen::Vector2d px = cam.pixel(mesh_.positions.row(v).transpose());
+      if ((px.array() >= lo.array()).all() && (px.array() <= hi.array()).all()) in.insert(v);
+    }
+    return in;
+  };
+  const auto box = [&](int glfw_key, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    editor_->key(glfw_key, {});
+    Mods ctrl;
+    ctrl.ctrl = true;
+    press(a, MouseButton::left, ctrl);
+    editor_->mouse_move(b.x(), b.y());
+    const auto shown = editor_->selection_box();
+    EXPECT_TRUE(shown && shown->first == glm::dvec2(a.x(), a.y()) && shown->second == glm::dvec2(b.x(), b.y()));
+    editor_->mouse_button(MouseButton::left, false, {});
+    EXPECT_FALSE(editor_->selection_box());
+    editor_->key(GLFW_KEY_0, {});
+  };
+  const auto within = [](const std::set<int>& got, const std::set<int>& sure, const std::set<int>& maybe) {
+    return std::includes(got.begin(), got.end(), sure.begin(), sure.end()) &&
+           std::includes(maybe.begin(), maybe.end(), got.begin(), got.end());
+  };
+  // The bottom of the bar (y up to 0.6), drawn from the front: the box fixes its back face (z = -0.5) too.
+  const Eigen::Vector2d a = cam.pixel({-1, 0.6, 0.5}), b = cam.pixel({1, -0.3, 0.5});
+  box(GLFW_KEY_1, a, b);
+  const std::set<int> bottom = fixed(), sure = drawn_in(a, b, 1e-6);
+  EXPECT_TRUE(within(bottom, sure, drawn_in(a, b, -1e-6)));
+  EXPECT_GT(sure.size(), 40u);
+  EXPECT_TRUE(std::any_of(bottom.begin(), bottom.end(), [&](int v) { return mesh_.positions(v, 2) == -0.5; }))
+      << "the box reaches through the mesh";
+  for (int v : bottom) EXPECT_LT(mesh_.positions(v, 1), 0.6 + 1e-9) << "vertex " << v;
+  // The top as a second handle group: its targets are where the vertices are.
+  editor_->key(GLFW_KEY_N, {});
+  const Eigen::Vector2d c = cam.pixel({-1, 4.5, 0.5}), d = cam.pixel({1, 3.5, 0.5});
+  box(GLFW_KEY_2, c, d);
+  std::set<int> top;
+  for (const auto& h : editor_->constraints().handles) {
+    EXPECT_EQ(h.group, 1);
+    EXPECT_EQ(h.position, mesh_.positions.row(h.vertex).transpose());
+    top.insert(h.vertex);
+  }
+  EXPECT_TRUE(within(top, drawn_in(c, d, 1e-6), drawn_in(c, d, -1e-6)));
+  EXPECT_FALSE(top.empty());
+  // Erasing the bottom's left half frees it alone; undo brings it back.
+  const Eigen::Vector2d e = cam.pixel({-1, 0.6, 0.5}), f = cam.pixel({0.0, -0.3, 0.5});
+  box(GLFW_KEY_3, e, f);
+  const std::set<int> erased = drawn_in(e, f, -1e-6);
+  std::set<int> kept;
+  std::set_difference(bottom.begin(), bottom.end(), erased.begin(), erased.end(), std::inserter(kept, kept.begin()));
+  const std::set<int> after = fixed();
+  EXPECT_LT(after.size(), bottom.size());
+  EXPECT_TRUE(std::includes(after.begin(), after.end(), kept.begin(), kept.end()));
+  editor_->key(GLFW_KEY_Z, Mods{false, true, false});
+  EXPECT_EQ(fixed(), bottom);
+  // A box in empty space changes nothing.
+  box(GLFW_KEY_1, {2, 2}, {30, 30});
+  EXPECT_EQ(fixed(), bottom);
 }
 
 TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {

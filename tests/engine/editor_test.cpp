@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <thread>
+#include <set>
 #include <tuple>
 
 #include <fstream>
@@ -360,6 +361,53 @@ TEST(Editor, ThePanelsUpAxisShowsAZUpMeshUprightAndOpeningAnotherKeepsIt) {
   for (int v = 0; v < cactus.vertex_count(); ++v)
     apart = std::max(apart, (pb.row(v).transpose() - Eigen::Vector3d(pa(v, 0), -pa(v, 2), pa(v, 1))).norm());
   EXPECT_LT(apart, 1e-4);
+}
+
+TEST(Editor, ACtrlDragBoxFixesTheBaseThroughTheMeshAndIsDrawn) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const test::Pinhole cam = test::Pinhole::default_for(m.positions, width, height);
+  // Pressed at the right, clear of the panel, and dragged left over it.
+  const Eigen::Vector2d a = cam.pixel({1.0, -0.6, 0.3}), b = cam.pixel({-1.0, 0.2, 0.3});
+  ASSERT_GT(a.x(), 420);
+  const std::string dir = (arap::test::scratch_dir() / "box").string();
+  std::filesystem::create_directories(dir);
+  const std::vector<Events> events = {key("1"),
+                                      move(a.x(), a.y()),
+                                      {{"type", "mouse_down"}, {"button", "left"}, {"mods", {"ctrl"}}},
+                                      move(b.x(), b.y()),
+                                      {{"type", "screenshot"}, {"path", dir + "/box.png"}},
+                                      // (Again: while the screenshot's frames pass, the window's own cursor
+                                      // events may bring back an older position.)
+                                      move(b.x(), b.y()),
+                                      button("mouse_up"),
+                                      {{"type", "save_constraints"}, {"path", dir + "/box.json"}},
+                                      {{"type", "quit"}}};
+  ASSERT_EQ(run_editor(events, "box"), 0);
+
+  const arap::Constraints c = arap::load_constraints(dir + "/box.json", m.positions);
+  const Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+  std::set<int> sure, maybe, got(c.fixed.begin(), c.fixed.end());
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    const Eigen::Vector2d px = cam.pixel(m.positions.row(v).transpose());
+    // Within a pixel of an edge either way: the window's cursor reports whole pixels.
+    if (((px - lo).array() > 1.0).all() && ((hi - px).array() > 1.0).all()) sure.insert(v);
+    if (((px - lo).array() >= -1.0).all() && ((hi - px).array() >= -1.0).all()) maybe.insert(v);
+  }
+  EXPECT_GT(sure.size(), 30u);
+  EXPECT_TRUE(std::includes(got.begin(), got.end(), sure.begin(), sure.end()));
+  EXPECT_TRUE(std::includes(maybe.begin(), maybe.end(), got.begin(), got.end()));
+  const double back = m.positions.col(2).minCoeff();
+  EXPECT_TRUE(std::any_of(got.begin(), got.end(), [&](int v) { return m.positions(v, 2) < back + 0.05; })) << "through to the back";
+  // The box is drawn while it is dragged: its right edge, off the mesh, is light on the dark background.
+  int w = 0, h = 0, ch = 0;
+  unsigned char* shot = stbi_load((dir + "/box.png").c_str(), &w, &h, &ch, 3);
+  ASSERT_NE(shot, nullptr);
+  const int x = static_cast<int>(std::lround(hi.x())), y = static_cast<int>(0.5 * (lo.y() + hi.y()));
+  int brightest = 0;
+  for (int dx = -1; dx <= 1; ++dx) brightest = std::max<int>(brightest, shot[3 * (y * w + x + dx)]);
+  EXPECT_GT(brightest, 150) << "the box's edge at " << x << ", " << y;
+  EXPECT_EQ(shot[3 * (y * w + x + 6)], 41) << "the background right of it";
+  stbi_image_free(shot);
 }
 
 TEST(Editor, UndoAndRedoRestoreExactPoses) {

@@ -467,6 +467,12 @@ void App::panel() {
   ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::Text("%s", session_.name.c_str());
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
+  if (const auto box = ed.selection_box()) {
+    const glm::dvec2 lo = glm::min(box->first, box->second), hi = glm::max(box->first, box->second);
+    const ImVec2 a(static_cast<float>(lo.x), static_cast<float>(lo.y)), b(static_cast<float>(hi.x), static_cast<float>(hi.y));
+    ImGui::GetBackgroundDrawList()->AddRectFilled(a, b, IM_COL32(255, 255, 255, 30));
+    ImGui::GetBackgroundDrawList()->AddRect(a, b, IM_COL32(255, 255, 255, 200), 0.0f, 0, 1.5f);
+  }
   if (const auto line = ed.axis_line()) {
     // The locked axis through the grabbed point, in the axis's conventional colour.
     static constexpr ImU32 colours[3] = {IM_COL32(230, 70, 70, 255), IM_COL32(90, 200, 90, 255), IM_COL32(80, 130, 240, 255)};
@@ -658,6 +664,7 @@ void App::panel() {
         "X / Y / Z while dragging: move along (rotate about) that world axis; again: free\n"
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
+        "ctrl+left-drag while painting: a box, through the mesh\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
         "P: the profiler\n"
         "drop a mesh file on the window to open it");

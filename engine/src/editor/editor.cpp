@@ -334,6 +334,18 @@ void Editor::set_rigidity_map(bool on) {
   refresh_flags();
 }
 
+int Editor::paint_role() const {
+  return tool_ == Tool::paint_fixed ? role_fixed : tool_ == Tool::paint_handle ? role_handle + group_ : role_free;
+}
+
+bool Editor::assign_role(int v, int role) {
+  int& r = state_.role[static_cast<std::size_t>(v)];
+  if (r == role) return false;
+  r = role;
+  if (role >= role_handle) state_.target.row(v) = exact_.row(v);  // a new handle stays where it is
+  return true;
+}
+
 void Editor::paint_at(double x, double y) {
   const std::optional<PickHit> hit = pick_near(x, y, [](int) { return true; });
   if (!hit) return;
@@ -342,7 +354,7 @@ void Editor::paint_at(double x, double y) {
   const Camera cam = camera();
   const double hit_depth = glm::length(hit->position - cam.eye);
   const double diagonal = diagonal_, slack = 0.1 * diagonal;
-  const int role = tool_ == Tool::paint_fixed ? role_fixed : tool_ == Tool::paint_handle ? role_handle + group_ : role_free;
+  const int role = paint_role();
   bool changed = false;
   for (int v = 0; v < mesh_.vertex_count(); ++v) {
     const glm::dvec3 p(exact_(v, 0), exact_(v, 1), exact_(v, 2));
@@ -350,11 +362,32 @@ void Editor::paint_at(double x, double y) {
                                       : glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius &&
                                             glm::length(p - cam.eye) <= hit_depth + slack;
     if (!inside && v != hit->vertex) continue;  // the vertex under the cursor is painted whatever the radius
-    int& r = state_.role[static_cast<std::size_t>(v)];
-    if (r == role) continue;
-    r = role;
-    if (role >= role_handle) state_.target.row(v) = exact_.row(v);  // a new handle stays where it is
-    changed = true;
+    changed |= assign_role(v, role);
+  }
+  if (changed) {
+    refresh_flags();
+    dirty_ = true;
+  }
+}
+
+std::optional<std::pair<glm::dvec2, glm::dvec2>> Editor::selection_box() const {
+  if (gesture_ != Gesture::box) return std::nullopt;
+  return std::pair(box_from_, glm::dvec2(mouse_x_, mouse_y_));
+}
+
+void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
+  // Through the mesh, unlike the brush: a box round the feet from the front fixes their backs too, which is
+  // what a constraint region wants.
+  const glm::dvec2 lo = glm::min(a, b), hi = glm::max(a, b);
+  const glm::dmat4 view_projection = camera().view_projection(static_cast<double>(width_) / height_);
+  const int role = paint_role();
+  bool changed = false;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    if (corner_of_[static_cast<std::size_t>(v)] < 0) continue;  // unreferenced: not drawn
+    const glm::dvec4 clip = view_projection * glm::dvec4(exact_(v, 0), exact_(v, 1), exact_(v, 2), 1.0);
+    if (!(clip.w > 0.0)) continue;  // behind the eye
+    const glm::dvec2 at = to_pixels(clip, width_, height_);
+    if (at.x >= lo.x && at.x <= hi.x && at.y >= lo.y && at.y <= hi.y) changed |= assign_role(v, role);
   }
   if (changed) {
     refresh_flags();
@@ -370,6 +403,7 @@ void Editor::mouse_move(double x, double y) {
     case Gesture::orbit: camera_.orbit(dx, dy); break;
     case Gesture::pan: camera_.pan(dx, dy, height_); break;
     case Gesture::paint: paint_at(x, y); break;
+    case Gesture::box: break;  // the box is selected on release
     case Gesture::drag:
     case Gesture::rotate: move_group(x, y); break;
     case Gesture::none:
@@ -409,6 +443,7 @@ void Editor::move_group(double x, double y) {
 void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
   if (!pressed) {
     if (gesture_ == Gesture::drag || gesture_ == Gesture::rotate) drag_group_ = -1;
+    if (gesture_ == Gesture::box) box_select(box_from_, {mouse_x_, mouse_y_});
     gesture_ = Gesture::none;
     axis_lock_ = -1;
     refresh_flags();
@@ -417,6 +452,12 @@ void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
   if (ui_wants_mouse || gesture_ != Gesture::none) return;
   if (button == MouseButton::right || button == MouseButton::middle || (button == MouseButton::left && mods.shift)) {
     gesture_ = Gesture::pan;
+    return;
+  }
+  if (tool_ != Tool::drag && button == MouseButton::left && mods.ctrl) {
+    push_undo();
+    gesture_ = Gesture::box;
+    box_from_ = {mouse_x_, mouse_y_};
     return;
   }
   if (tool_ != Tool::drag) {

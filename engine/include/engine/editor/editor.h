@@ -148,6 +148,8 @@ class Editor {
   // The locked axis's line through the grabbed point, as two window points across the viewport (for the
   // panel to draw); nullopt without a lock.
   std::optional<std::pair<glm::dvec2, glm::dvec2>> axis_line() const;
+  // While ctrl + left-drag boxes vertices in a paint tool: the box's corners in pixels (the press, the cursor).
+  std::optional<std::pair<glm::dvec2, glm::dvec2>> selection_box() const;
   int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
   const char* solver_phase() const { return worker_.phase(); }
@@ -181,6 +183,11 @@ class Editor {
   void restore(const Snapshot& s);
   bool step(std::deque<Snapshot>& from, std::deque<Snapshot>& to);
   void paint_at(double x, double y);
+  // Gives vertex v the role (a new handle's target where the vertex is now); false if it had it.
+  bool assign_role(int v, int role);
+  int paint_role() const;  // the role the paint tool gives
+  // Every vertex drawn inside the box of the two pixel corners, in front of the eye, through the mesh.
+  void box_select(const glm::dvec2& a, const glm::dvec2& b);
   void refresh_flags();
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
   glm::dvec2 project(const glm::dvec3& p) const;
@@ -209,7 +216,8 @@ class Editor {
   int hovered_ = -1;
   bool hover_pending_ = false;
   // Gestures.
-  enum class Gesture { none, orbit, pan, paint, drag, rotate } gesture_ = Gesture::none;
+  enum class Gesture { none, orbit, pan, paint, box, drag, rotate } gesture_ = Gesture::none;
+  glm::dvec2 box_from_{0.0};  // where a box selection was pressed
   int drag_group_ = -1;
   int axis_lock_ = -1;  // during a drag or turn: 0, 1, 2 for the world x, y, z axis; -1 for none
   glm::dvec3 grab_point_{0.0}, grab_normal_{0.0}, grab_centroid_{0.0};
