@@ -185,7 +185,7 @@ TEST_F(EditorState, PaintTouchesOnlyTheVerticesUnderTheBrush) {
   EXPECT_TRUE(handles().empty());
 }
 
-TEST_F(EditorState, ACtrlDragBoxTakesEveryVertexDrawnInsideItThroughTheMesh) {
+TEST_F(EditorState, ACtrlDragBoxTakesTheVerticesInViewInsideItOrEveryOneThroughTheMesh) {
   const test::Pinhole cam = model();
   // The vertices the test's camera model draws inside the box: `sure` those more than 1e-6 pixels inside,
   // `maybe` those within 1e-6 of it too (an edge's rounding may go either way).
@@ -214,8 +214,32 @@ TEST_F(EditorState, ACtrlDragBoxTakesEveryVertexDrawnInsideItThroughTheMesh) {
     return std::includes(got.begin(), got.end(), sure.begin(), sure.end()) &&
            std::includes(maybe.begin(), maybe.end(), got.begin(), got.end());
   };
-  // The bottom of the bar (y up to 0.6), drawn from the front: the box fixes its back face (z = -0.5) too.
+  // The bottom of the bar (y up to 0.6), drawn from the front. By default the box takes what is in view:
+  // every vertex the test's ray cast sees plainly, none that the front hides.
   const Eigen::Vector2d a = cam.pixel({-1, 0.6, 0.5}), b = cam.pixel({1, -0.3, 0.5});
+  box(GLFW_KEY_1, a, b);
+  {
+    const std::set<int> in_view = fixed(), inside = drawn_in(a, b, 1e-6);
+    int plain = 0;
+    for (int v : test::visible_vertices(mesh_.positions, mesh_.triangles, cam, 2.0))
+      if (inside.count(v)) {
+        ++plain;
+        EXPECT_TRUE(in_view.count(v)) << "vertex " << v << " in plain view";
+      }
+    EXPECT_GE(plain, 10);
+    const Eigen::Vector3d lo = mesh_.positions.colwise().minCoeff(), hi = mesh_.positions.colwise().maxCoeff();
+    for (int v : in_view) {
+      const Eigen::Vector3d p = mesh_.positions.row(v).transpose();
+      const double distance = (p - cam.eye).norm();
+      const test::RayHit hit = test::cast_ray(mesh_.positions, mesh_.triangles, cam.eye, (p - cam.eye) / distance, v);
+      EXPECT_FALSE(hit.triangle >= 0 && hit.t < distance - 0.02 * (hi - lo).norm()) << "vertex " << v << " is hidden";
+    }
+    EXPECT_TRUE(std::none_of(in_view.begin(), in_view.end(), [&](int v) { return mesh_.positions(v, 2) == -0.5; }));
+  }
+  editor_->key(GLFW_KEY_Z, Mods{false, true, false});
+  ASSERT_TRUE(fixed().empty());
+  // Through the mesh: the box fixes the bottom's back face (z = -0.5) too.
+  editor_->box_through = true;
   box(GLFW_KEY_1, a, b);
   const std::set<int> bottom = fixed(), sure = drawn_in(a, b, 1e-6);
   EXPECT_TRUE(within(bottom, sure, drawn_in(a, b, -1e-6)));

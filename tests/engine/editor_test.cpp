@@ -363,7 +363,7 @@ TEST(Editor, ThePanelsUpAxisShowsAZUpMeshUprightAndOpeningAnotherKeepsIt) {
   EXPECT_LT(apart, 1e-4);
 }
 
-TEST(Editor, ACtrlDragBoxFixesTheBaseThroughTheMeshAndIsDrawn) {
+TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
   const test::Pinhole cam = test::Pinhole::default_for(m.positions, width, height);
   // Pressed at the right, clear of the panel, and dragged left over it.
@@ -371,22 +371,28 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseThroughTheMeshAndIsDrawn) {
   ASSERT_GT(a.x(), 420);
   const std::string dir = (arap::test::scratch_dir() / "box").string();
   std::filesystem::create_directories(dir);
-  const std::vector<Events> events = {key("1"),
-                                      move(a.x(), a.y()),
-                                      {{"type", "mouse_down"}, {"button", "left"}, {"mods", {"ctrl"}}},
-                                      move(b.x(), b.y()),
-                                      {{"type", "screenshot"}, {"path", dir + "/box.png"}},
-                                      // (Again: while the screenshot's frames pass, the window's own cursor
-                                      // events may bring back an older position.)
-                                      move(b.x(), b.y()),
-                                      button("mouse_up"),
-                                      {{"type", "save_constraints"}, {"path", dir + "/box.json"}},
-                                      {{"type", "quit"}}};
+  const auto boxed = [&](const std::string& name) {
+    return std::vector<Events>{move(a.x(), a.y()), {{"type", "mouse_down"}, {"button", "left"}, {"mods", {"ctrl"}}},
+                               move(b.x(), b.y()), {{"type", "screenshot"}, {"path", dir + "/" + name + ".png"}},
+                               // (Again: while the screenshot's frames pass, the window's own cursor events
+                               // may bring back an older position.)
+                               move(b.x(), b.y()), button("mouse_up"),
+                               {{"type", "save_constraints"}, {"path", dir + "/" + name + ".json"}}};
+  };
+  std::vector<Events> events = {key("1")};
+  for (const Events& e : boxed("in-view")) events.push_back(e);
+  events.push_back({{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}});
+  events.push_back({{"type", "press"}, {"label", "box through the mesh"}});
+  for (const Events& e : boxed("through")) events.push_back(e);
+  events.push_back({{"type", "quit"}});
   ASSERT_EQ(run_editor(events, "box"), 0);
-
-  const arap::Constraints c = arap::load_constraints(dir + "/box.json", m.positions);
+  const auto fixed_in = [&](const std::string& name) {
+    const arap::Constraints c = arap::load_constraints(dir + "/" + name + ".json", m.positions);
+    return std::set<int>(c.fixed.begin(), c.fixed.end());
+  };
+  const std::set<int> in_view = fixed_in("in-view"), through = fixed_in("through");
   const Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
-  std::set<int> sure, maybe, got(c.fixed.begin(), c.fixed.end());
+  std::set<int> sure, maybe;
   for (int v = 0; v < m.vertex_count(); ++v) {
     const Eigen::Vector2d px = cam.pixel(m.positions.row(v).transpose());
     // Within a pixel of an edge either way: the window's cursor reports whole pixels.
@@ -394,13 +400,17 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseThroughTheMeshAndIsDrawn) {
     if (((px - lo).array() >= -1.0).all() && ((hi - px).array() >= -1.0).all()) maybe.insert(v);
   }
   EXPECT_GT(sure.size(), 30u);
-  EXPECT_TRUE(std::includes(got.begin(), got.end(), sure.begin(), sure.end()));
-  EXPECT_TRUE(std::includes(maybe.begin(), maybe.end(), got.begin(), got.end()));
+  EXPECT_TRUE(std::includes(through.begin(), through.end(), sure.begin(), sure.end()));
+  EXPECT_TRUE(std::includes(maybe.begin(), maybe.end(), through.begin(), through.end()));
+  EXPECT_TRUE(std::includes(through.begin(), through.end(), in_view.begin(), in_view.end()));
   const double back = m.positions.col(2).minCoeff();
-  EXPECT_TRUE(std::any_of(got.begin(), got.end(), [&](int v) { return m.positions(v, 2) < back + 0.05; })) << "through to the back";
+  const auto at_back = [&](int v) { return m.positions(v, 2) < back + 0.05; };
+  EXPECT_TRUE(std::any_of(through.begin(), through.end(), at_back)) << "through to the back";
+  EXPECT_TRUE(std::none_of(in_view.begin(), in_view.end(), at_back)) << "the back is not in view";
+  EXPECT_GT(in_view.size(), 10u);
   // The box is drawn while it is dragged: its right edge, off the mesh, is light on the dark background.
   int w = 0, h = 0, ch = 0;
-  unsigned char* shot = stbi_load((dir + "/box.png").c_str(), &w, &h, &ch, 3);
+  unsigned char* shot = stbi_load((dir + "/through.png").c_str(), &w, &h, &ch, 3);
   ASSERT_NE(shot, nullptr);
   const int x = static_cast<int>(std::lround(hi.x())), y = static_cast<int>(0.5 * (lo.y() + hi.y()));
   int brightest = 0;

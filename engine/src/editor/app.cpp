@@ -176,6 +176,7 @@ class App {
   // ImGui::Button, which a script's press of the same label clicks as well (in the frame drawn after it).
   bool button(const char* label);
   bool radio(const char* label, bool active);  // ImGui::RadioButton, pressed as button() is
+  bool checkbox(const char* label, bool& value);  // ImGui::Checkbox; a press toggles it
   bool take_press(const char* label, bool clicked);
   std::string press_;  // a script's press that no button has taken yet
   void screenshot_now(const std::string& path);
@@ -453,6 +454,13 @@ bool App::button(const char* label) { return take_press(label, ImGui::Button(lab
 
 bool App::radio(const char* label, bool active) { return take_press(label, ImGui::RadioButton(label, active)); }
 
+bool App::checkbox(const char* label, bool& value) {
+  const bool clicked = ImGui::Checkbox(label, &value);
+  if (clicked || !take_press(label, false)) return clicked;
+  value = !value;
+  return true;
+}
+
 bool App::take_press(const char* label, bool clicked) {
   if (press_ != label) return clicked;  // (no press pending is an empty press_, and no label is empty)
   press_.clear();
@@ -538,6 +546,8 @@ void App::panel() {
     if (ImGui::SliderFloat(ed.surface_brush ? "brush (1/1000 diagonal)" : "brush (px)", &radius, 1.0f, 200.0f))
       ed.brush_radius = radius;
     ImGui::Checkbox("surface distance", &ed.surface_brush);
+    ImGui::SameLine();
+    checkbox("box through the mesh", ed.box_through);
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
     if (button("new group (N)")) ed.new_handle_group();

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <thread>
 
 #include "arap/diagnostics.h"
@@ -375,19 +377,88 @@ std::optional<std::pair<glm::dvec2, glm::dvec2>> Editor::selection_box() const {
   return std::pair(box_from_, glm::dvec2(mouse_x_, mouse_y_));
 }
 
+namespace {
+
+// The nearest surface's depth (clip w) at each pixel centre of a box of the screen, rasterised on the CPU
+// from the triangles that reach it: what a box in view compares its vertices with.
+class BoxDepth {
+ public:
+  BoxDepth(const glm::ivec2& lo, const glm::ivec2& hi) : lo_(lo), size_(glm::max(hi - lo + 1, glm::ivec2(0))) {
+    depth_.assign(static_cast<std::size_t>(size_.x) * static_cast<std::size_t>(size_.y), std::numeric_limits<double>::infinity());
+  }
+  // A triangle of pixel positions with their depths (all in front of the eye).
+  void add(const glm::dvec2 (&p)[3], const glm::dvec3& w) {
+    const auto edge = [](glm::dvec2 a, glm::dvec2 b, glm::dvec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); };
+    const double area = edge(p[0], p[1], p[2]);
+    if (!(std::abs(area) > 0)) return;
+    const glm::dvec2 bmin = glm::min(glm::min(p[0], p[1]), p[2]), bmax = glm::max(glm::max(p[0], p[1]), p[2]);
+    const int x0 = std::max(lo_.x, static_cast<int>(std::floor(bmin.x))), x1 = std::min(lo_.x + size_.x - 1, static_cast<int>(std::ceil(bmax.x)));
+    const int y0 = std::max(lo_.y, static_cast<int>(std::floor(bmin.y))), y1 = std::min(lo_.y + size_.y - 1, static_cast<int>(std::ceil(bmax.y)));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const glm::dvec2 c(x + 0.5, y + 0.5);
+        const double l0 = edge(p[1], p[2], c) / area, l1 = edge(p[2], p[0], c) / area, l2 = 1.0 - l0 - l1;
+        if (l0 < 0 || l1 < 0 || l2 < 0) continue;
+        // 1 / w is affine on the screen.
+        double& d = depth_[index(x, y)];
+        d = std::min(d, 1.0 / (l0 / w.x + l1 / w.y + l2 / w.z));
+      }
+  }
+  // The farthest of the nearest surfaces at the pixels round `at` (a vertex on a silhouette has the
+  // background beside it, and a vertex on an edge the triangles either side).
+  double around(const glm::dvec2& at) const {
+    double out = 0;
+    const int cx = static_cast<int>(std::floor(at.x)), cy = static_cast<int>(std::floor(at.y));
+    for (int y = cy - 1; y <= cy + 1; ++y)
+      for (int x = cx - 1; x <= cx + 1; ++x)
+        out = std::max(out, x < lo_.x || y < lo_.y || x >= lo_.x + size_.x || y >= lo_.y + size_.y
+                                ? std::numeric_limits<double>::infinity()
+                                : depth_[index(x, y)]);
+    return out;
+  }
+
+ private:
+  std::size_t index(int x, int y) const { return static_cast<std::size_t>(y - lo_.y) * static_cast<std::size_t>(size_.x) + static_cast<std::size_t>(x - lo_.x); }
+  glm::ivec2 lo_, size_;
+  std::vector<double> depth_;
+};
+
+}  // namespace
+
 void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
-  // Through the mesh, unlike the brush: a box round the feet from the front fixes their backs too, which is
-  // what a constraint region wants.
   const glm::dvec2 lo = glm::min(a, b), hi = glm::max(a, b);
   const glm::dmat4 view_projection = camera().view_projection(static_cast<double>(width_) / height_);
+  const int n = mesh_.vertex_count();
+  std::vector<glm::dvec2> at(static_cast<std::size_t>(n));
+  std::vector<double> w(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) {
+    const glm::dvec4 clip = view_projection * glm::dvec4(exact_(v, 0), exact_(v, 1), exact_(v, 2), 1.0);
+    w[static_cast<std::size_t>(v)] = clip.w;
+    if (clip.w > 0.0) at[static_cast<std::size_t>(v)] = to_pixels(clip, width_, height_);
+  }
+  // In view: not behind the nearest surface round its pixel by more than a two-hundredth of the mesh. The
+  // box can reach through (box_through): round the feet from the front it fixes their backs too.
+  std::optional<BoxDepth> depth;
+  if (!box_through) {
+    depth.emplace(glm::ivec2(glm::floor(lo)) - 1, glm::ivec2(glm::floor(hi)) + 1);
+    for (int f = 0; f < mesh_.triangle_count(); ++f) {
+      const int i = mesh_.triangles(f, 0), j = mesh_.triangles(f, 1), k = mesh_.triangles(f, 2);
+      const glm::dvec3 ws(w[static_cast<std::size_t>(i)], w[static_cast<std::size_t>(j)], w[static_cast<std::size_t>(k)]);
+      if (!(ws.x > 0 && ws.y > 0 && ws.z > 0)) continue;  // (a triangle across the eye's plane is left out)
+      const glm::dvec2 p[3] = {at[static_cast<std::size_t>(i)], at[static_cast<std::size_t>(j)], at[static_cast<std::size_t>(k)]};
+      depth->add(p, ws);
+    }
+  }
+  const double slack = 0.005 * diagonal_;
   const int role = paint_role();
   bool changed = false;
-  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+  for (int v = 0; v < n; ++v) {
     if (corner_of_[static_cast<std::size_t>(v)] < 0) continue;  // unreferenced: not drawn
-    const glm::dvec4 clip = view_projection * glm::dvec4(exact_(v, 0), exact_(v, 1), exact_(v, 2), 1.0);
-    if (!(clip.w > 0.0)) continue;  // behind the eye
-    const glm::dvec2 at = to_pixels(clip, width_, height_);
-    if (at.x >= lo.x && at.x <= hi.x && at.y >= lo.y && at.y <= hi.y) changed |= assign_role(v, role);
+    const glm::dvec2 p = at[static_cast<std::size_t>(v)];
+    if (!(w[static_cast<std::size_t>(v)] > 0.0)) continue;  // behind the eye
+    if (!(p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y)) continue;
+    if (depth && w[static_cast<std::size_t>(v)] > depth->around(p) + slack) continue;
+    changed |= assign_role(v, role);
   }
   if (changed) {
     refresh_flags();

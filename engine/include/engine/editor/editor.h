@@ -165,6 +165,7 @@ class Editor {
   double pick_radius = 6.0;
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
   bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
+  bool box_through = false;    // a ctrl + drag box takes the vertices behind the surface too
   bool wireframe = false;
   bool ui_wants_mouse = false;  // set by the app from ImGui
   bool ui_wants_keyboard = false;
@@ -186,7 +187,8 @@ class Editor {
   // Gives vertex v the role (a new handle's target where the vertex is now); false if it had it.
   bool assign_role(int v, int role);
   int paint_role() const;  // the role the paint tool gives
-  // Every vertex drawn inside the box of the two pixel corners, in front of the eye, through the mesh.
+  // The vertices drawn inside the box of the two pixel corners, in front of the eye: those in view, or with
+  // box_through every one.
   void box_select(const glm::dvec2& a, const glm::dvec2& b);
   void refresh_flags();
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
