@@ -8,6 +8,9 @@
 #include <fstream>
 #include <string>
 
+#include "arap/mesh.h"
+#include "arap/mesh_io.h"
+
 namespace arap::test {
 
 inline std::filesystem::path source_dir() { return ARAP_SOURCE_DIR; }
@@ -35,6 +38,18 @@ inline std::filesystem::path write_file(const std::string& name, const std::stri
 inline std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The bundled cactus turned to stand along +Z, (x, y, z) -> (x, -z, y): with +Z up its front view (from -Y)
+// is the cactus' own from +Z. Written to the scratch folder as `name`.
+inline std::pair<Mesh, std::filesystem::path> cactus_standing_on_z(const std::string& name) {
+  const Mesh cactus = load_mesh(source_dir() / "assets/cactus.obj").mesh;
+  Mesh turned = cactus;
+  turned.positions.col(1) = -cactus.positions.col(2);
+  turned.positions.col(2) = cactus.positions.col(1);
+  const auto path = scratch_dir() / name;
+  save_mesh(path, turned);
+  return {turned, path};
 }
 
 // A real mesh from assets/external/, which tools/setup (and so tools/test) fetches: missing, the test

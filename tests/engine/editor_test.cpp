@@ -321,11 +321,7 @@ TEST(Editor, ThePanelsUpAxisShowsAZUpMeshUprightAndOpeningAnotherKeepsIt) {
   // the same way: the saved targets and the pose are the untouched cactus' turned. The file is opened again
   // after the press, and keeps the axis.
   const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
-  arap::Mesh turned = cactus;
-  turned.positions.col(1) = -cactus.positions.col(2);
-  turned.positions.col(2) = cactus.positions.col(1);
-  const auto turned_path = arap::test::scratch_dir() / "cactus-standing-on-z.obj";
-  arap::save_mesh(turned_path, turned);
+  const auto [turned, turned_path] = arap::test::cactus_standing_on_z("cactus-standing-on-z.obj");
   const auto run_in = [&](const std::string& name, std::vector<Events> first, const std::string& mesh) {
     const std::string dir = (arap::test::scratch_dir() / name).string();
     std::filesystem::create_directories(dir);

@@ -831,12 +831,7 @@ TEST(Cli, EditRefusesBadInputBeforeAnyWindow) {
 TEST(Cli, RenderUpZShowsAZUpMeshAsTheYUpOneIsShown) {
   // The cactus turned (x, y, z) -> (x, -z, y), so that it stands along +Z: with --up z the default view looks
   // along +Y with +Z up, which is the untouched cactus' picture. The same pixel picks the same vertex.
-  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
-  arap::Mesh turned = cactus;
-  turned.positions.col(1) = -cactus.positions.col(2);
-  turned.positions.col(2) = cactus.positions.col(1);
-  const auto turned_path = arap::test::scratch_dir() / "cactus-z-up.obj";
-  arap::save_mesh(turned_path, turned);
+  const auto turned_path = arap::test::cactus_standing_on_z("cactus-z-up.obj").second;
   const auto upright_png = arap::test::scratch_dir() / "upright.png", z_up_png = arap::test::scratch_dir() / "z-up.png";
   const std::string size = " --width 160 --height 120 --validation --pick 80,50 --out ";
   const Result upright = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + size + quoted(upright_png));
