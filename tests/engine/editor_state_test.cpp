@@ -273,6 +273,13 @@ TEST_F(EditorState, ACtrlDragBoxTakesTheVerticesInViewInsideItOrEveryOneThroughT
   // A box in empty space changes nothing.
   box(GLFW_KEY_1, {2, 2}, {30, 30});
   EXPECT_EQ(fixed(), bottom);
+  // A box far past the window's edges (a drag may run off it, and a script anywhere) takes what is in view,
+  // with a depth buffer of the window, not of the box.
+  editor_->box_through = false;
+  box(GLFW_KEY_1, {-1e9, -1e9}, {1e9, 1e9});
+  const std::set<int> all = fixed();
+  for (int v : test::visible_vertices(mesh_.positions, mesh_.triangles, cam, 2.0)) EXPECT_TRUE(all.count(v)) << "vertex " << v;
+  for (int v : all) EXPECT_TRUE(bottom.count(v) || mesh_.positions(v, 2) > -0.5) << "vertex " << v << " of the back";
 }
 
 TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {

@@ -438,9 +438,13 @@ void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
   }
   // In view: not behind the nearest surface round its pixel by more than a two-hundredth of the mesh. The
   // box can reach through (box_through): round the feet from the front it fixes their backs too.
+  // The depth is needed only where the box meets the window (a drag may run far past its edges, and a script
+  // anywhere): off the window nothing is in view.
+  const glm::dvec2 window(width_, height_);
   std::optional<BoxDepth> depth;
   if (!box_through) {
-    depth.emplace(glm::ivec2(glm::floor(lo)) - 1, glm::ivec2(glm::floor(hi)) + 1);
+    const glm::dvec2 from = glm::clamp(lo, glm::dvec2(0.0), window) - 1.0, to = glm::clamp(hi, glm::dvec2(0.0), window) + 1.0;
+    depth.emplace(glm::ivec2(glm::floor(from)), glm::ivec2(glm::floor(to)));
     for (int f = 0; f < mesh_.triangle_count(); ++f) {
       const int i = mesh_.triangles(f, 0), j = mesh_.triangles(f, 1), k = mesh_.triangles(f, 2);
       const glm::dvec3 ws(w[static_cast<std::size_t>(i)], w[static_cast<std::size_t>(j)], w[static_cast<std::size_t>(k)]);
@@ -457,7 +461,9 @@ void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
     const glm::dvec2 p = at[static_cast<std::size_t>(v)];
     if (!(w[static_cast<std::size_t>(v)] > 0.0)) continue;  // behind the eye
     if (!(p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y)) continue;
-    if (depth && w[static_cast<std::size_t>(v)] > depth->around(p) + slack) continue;
+    if (depth && (!(p.x >= 0 && p.y >= 0 && p.x <= window.x && p.y <= window.y) ||
+                  w[static_cast<std::size_t>(v)] > depth->around(p) + slack))
+      continue;
     changed |= assign_role(v, role);
   }
   if (changed) {
