@@ -59,8 +59,9 @@ double nearest_hit(const Mesh& mesh, const Eigen::Vector3d& o, const Eigen::Vect
 
 // The handle vertex to press on: the nearest the camera of the 64 nearest that the editor will take
 // (Editor::pick_near): on a triangle, and nothing nearer than it by a fiftieth of the mesh on the ray through
-// its pixel's centre, where the press goes, nor, if some vertex allows, on the ray to the vertex itself. A pyramid's one handle at the back of its
-// base, or a half tube's rim seen from the front, is hidden, and a press there would orbit instead of drag.
+// its pixel's centre, where the press goes, nor, if some vertex allows, on the ray to the vertex itself. A
+// pyramid's one handle at the back of its base, or a half tube's rim seen from the front, is hidden, and a
+// press there would orbit instead of drag.
 int visible_handle(const std::string& name, const Mesh& mesh, const std::vector<int>& handles, const engine::Camera& camera,
                    int width, int height, const std::function<glm::dvec2(const glm::dvec3&)>& pixel) {
   const glm::dvec3 toward_eye = camera.eye - camera.target;
@@ -108,8 +109,7 @@ void circle_drag(std::vector<engine::ScriptEvent>& events, const std::string& na
   };
   const int grab = visible_handle(name, mesh, handles, camera, width, height, pixel);
   const glm::dvec3 p(mesh.positions(grab, 0), mesh.positions(grab, 1), mesh.positions(grab, 2));
-  const glm::dvec3 right = glm::normalize(glm::cross(camera.target - camera.eye, camera.up));
-  const glm::dvec3 up = glm::normalize(glm::cross(right, camera.target - camera.eye));
+  const glm::dvec3 right = camera.right(), up = camera.screen_up();
   const double radius = 0.2 * glm::distance(lo, hi);
   // The centre of the vertex's pixel: a ray exactly through a vertex at a silhouette can pass every triangle.
   const glm::dvec2 start = glm::floor(pixel(p)) + 0.5;

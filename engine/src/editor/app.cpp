@@ -455,8 +455,8 @@ bool App::button(const char* label) { return take_press(label, ImGui::Button(lab
 bool App::radio(const char* label, bool active) { return take_press(label, ImGui::RadioButton(label, active)); }
 
 bool App::checkbox(const char* label, bool& value) {
-  const bool clicked = ImGui::Checkbox(label, &value);
-  if (clicked || !take_press(label, false)) return clicked;
+  if (ImGui::Checkbox(label, &value)) return true;
+  if (!take_press(label, false)) return false;
   value = !value;
   return true;
 }
@@ -674,7 +674,7 @@ void App::panel() {
         "X / Y / Z while dragging: move along (rotate about) that world axis; again: free\n"
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
-        "ctrl+left-drag while painting: a box, through the mesh\n"
+        "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
         "P: the profiler\n"
         "drop a mesh file on the window to open it");

@@ -21,9 +21,7 @@ void OrbitCamera::orbit(double dx, double dy) {
 
 void OrbitCamera::pan(double dx, double dy, int height) {
   const Camera c = camera();
-  const glm::dvec3 forward = glm::normalize(c.target - c.eye);
-  const glm::dvec3 right = glm::normalize(glm::cross(forward, c.up));
-  const glm::dvec3 up = glm::cross(right, forward);
+  const glm::dvec3 right = c.right(), up = c.screen_up();
   const double scale = 2.0 * distance_ * std::tan(glm::radians(c.fov_y_degrees) / 2.0) / std::max(height, 1);
   target_ += (-dx * right + dy * up) * scale;
 }

@@ -20,9 +20,7 @@ glm::dmat4 Camera::projection(double aspect) const {
 }
 
 Ray Camera::ray(double x, double y, int width, int height) const {
-  const glm::dvec3 forward = glm::normalize(target - eye);
-  const glm::dvec3 right = glm::normalize(glm::cross(forward, up));
-  const glm::dvec3 true_up = glm::cross(right, forward);
+  const glm::dvec3 forward = this->forward(), right = this->right(), true_up = screen_up();
   const double t = std::tan(glm::radians(fov_y_degrees) / 2.0);
   const double aspect = static_cast<double>(width) / height;
   const double nx = 2.0 * x / width - 1.0, ny = 1.0 - 2.0 * y / height;

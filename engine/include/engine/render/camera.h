@@ -23,6 +23,10 @@ struct Camera {
   glm::dmat4 view_projection(double aspect) const { return projection(aspect) * view(); }
   // The ray through pixel coordinates (x, y) of a width x height image.
   Ray ray(double x, double y, int width, int height) const;
+  // The unit directions of the view: into the screen, to its right, and up it.
+  glm::dvec3 forward() const { return glm::normalize(target - eye); }
+  glm::dvec3 right() const { return glm::normalize(glm::cross(forward(), up)); }
+  glm::dvec3 screen_up() const { return glm::cross(right(), forward()); }
 };
 
 // The directions the default views are taken in: `up` appears up in the image, and the front view looks

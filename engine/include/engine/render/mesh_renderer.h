@@ -51,9 +51,7 @@ struct DrawSettings {
   void look_through(const Camera& camera, double aspect) {
     view_projection = camera.view_projection(aspect);
     eye = camera.eye;
-    const glm::dvec3 forward = glm::normalize(camera.target - camera.eye);
-    const glm::dvec3 right = glm::normalize(glm::cross(forward, camera.up));
-    key_light = 0.3 * right + 0.6 * glm::cross(right, forward);
+    key_light = 0.3 * camera.right() + 0.6 * camera.screen_up();
   }
 };
 
