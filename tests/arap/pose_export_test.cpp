@@ -90,6 +90,14 @@ f 9//-7 10//2 11//2
 )";
 }
 
+// What the file holds beyond positions and faces, counted by what it is (the written file lacks it).
+std::vector<std::pair<std::string, std::size_t>> extras_of(const LoadedMesh& m) {
+  std::vector<std::pair<std::string, std::size_t>> out;
+  for (const FileExtra& e : m.report.extras) out.emplace_back(e.what, e.count);
+  EXPECT_TRUE(m.source == nullptr || m.source->extras.size() == out.size()) << "the source keeps them for the export's message";
+  return out;
+}
+
 // The cube turned by turn_a and moved, the triangle only moved, the unused vertex turned by turn_b.
 Positions rigid_pose(const Mesh& m) {
   Positions p(m.vertex_count(), 3);
@@ -155,6 +163,10 @@ TEST(PoseExport, OffKeepsColoursTextureAndCommentsAndTurnsTheNormals) {
   for (int f = 0; f < ico.triangle_count(); ++f)
     source += fmt::format("3 {} {} {} 255 0 0\n", ico.triangles(f, 0), ico.triangles(f, 1), ico.triangles(f, 2));
   const LoadedMesh loaded = parse_mesh(source, MeshFormat::off, "ico.off");
+  const auto nv = static_cast<std::size_t>(ico.vertex_count()), nf = static_cast<std::size_t>(ico.triangle_count());
+  EXPECT_EQ(extras_of(loaded), (std::vector<std::pair<std::string, std::size_t>>{
+                                   {"vertex colours", nv}, {"normals", nv}, {"texture coordinates", nv}, {"face colours", nf}}));
+  EXPECT_TRUE(extras_of(parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFormat::off, "bare.off")).empty());
   Positions pose = ico.positions * turn_b.transpose();
   pose.col(1).array() += 7.0;
   const auto path = test::scratch_dir() / "posed-ico.off";
@@ -233,6 +245,12 @@ TEST_P(PlyPoseExport, WritesEachRecordInTheFileOwnTypes) {
   ico.positions *= 3.0;
   const std::string source = layout_ply(encoding, ico, ico.positions, normals);
   const LoadedMesh loaded = parse_mesh(source, MeshFormat::ply, "ico.ply");
+  const auto nv = static_cast<std::size_t>(ico.vertex_count()), nf = static_cast<std::size_t>(ico.triangle_count());
+  EXPECT_EQ(extras_of(loaded), (std::vector<std::pair<std::string, std::size_t>>{{"element 'material'", 2},
+                                                                                 {"normals", nv},
+                                                                                 {"vertex colours", nv},
+                                                                                 {"vertex property 'ids'", nv},
+                                                                                 {"face property 'flags'", nf}}));
   Positions pose = loaded.mesh.positions * turn_a.transpose();
   pose.col(0).array() -= 2.5;
   const auto path = test::scratch_dir() / ("posed-" + encoding + ".ply");
@@ -311,6 +329,20 @@ TEST(PoseExport, AnObjWrittenElsewhereStillFindsItsMaterialLibrary) {
 
 TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
   const LoadedMesh loaded = parse_mesh(textured_obj(), MeshFormat::obj, "two.obj");
+  const std::vector<std::pair<std::string, std::size_t>> extras = {
+      {"material libraries", 1}, {"objects", 2},     {"vertex colours", 1},        {"texture coordinates", 4},
+      {"normals", 7},            {"parameter-space vertices", 1}, {"groups", 2}, {"material assignments", 2},
+      {"smoothing groups", 1},   {"lines", 1},       {"polygons of 4 or more corners", 6}};
+  EXPECT_EQ(extras_of(loaded), extras);
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get()),
+            " (positions and triangles: two.obj's material libraries, objects, vertex colours, texture coordinates, normals, "
+            "parameter-space vertices, groups, material assignments, smoothing groups, lines and polygons of 4 or more "
+            "corners are not in it; export as .obj to keep them)");
+  EXPECT_EQ(pose_written_note(PoseWritten::into_source, loaded.source.get()), ": two.obj with the vertices moved");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, nullptr), " (positions and triangles)");
+  const LoadedMesh plain = parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "plain.obj");
+  EXPECT_TRUE(plain.report.extras.empty());
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, plain.source.get()), " (positions and triangles)");
   const Positions pose = rigid_pose(loaded.mesh);
   for (const char* ext : {".ply", ".off"}) {
     const auto path = test::scratch_dir() / (std::string("other") + ext);

@@ -11,6 +11,7 @@
 #include <iterator>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <set>
 
 #include "arap/constraints.h"
@@ -884,6 +885,51 @@ TEST_F(EditorState, TheRecoveryFileRestoresTheWholeSession) {
     FAIL() << "a recovery file without its pose loads";
   } catch (const arap::Error& e) {
     EXPECT_NE(std::string(e.what()).find("session.pose.ply: cannot open"), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(EditorState, AnExportSaysWhetherItKeptTheFileOrWhatItLeftOut) {
+  const auto dir = arap::test::scratch_dir() / "export-note";
+  std::filesystem::create_directories(dir);
+  const arap::LoadedMesh square = arap::parse_mesh(
+      "mtllib paper.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3 4/4\n",
+      arap::MeshFormat::obj, (dir / "square.obj").string());
+  Editor ed(square.mesh, [](double, double) { return std::nullopt; });
+  ed.set_source(square.source);
+  EXPECT_EQ(ed.export_pose((dir / "a.obj").string()), "wrote " + (dir / "a.obj").string() + ": " + square.source->name +
+                                                         " with the vertices moved");
+  const std::string off = ed.export_pose((dir / "a.off").string());
+  EXPECT_EQ(off, "wrote " + (dir / "a.off").string() + " (positions and triangles: " + square.source->name +
+                     "'s material libraries, texture coordinates and polygons of 4 or more corners are not in it; export as "
+                     ".obj to keep them)");
+}
+
+TEST_F(EditorState, TheAutosaveKeepsTheUpAxisAndSavesWhenOnlyItChanges) {
+  const auto path = arap::test::scratch_dir() / "recovery/up.json";
+  Autosave autosave(path, std::chrono::milliseconds(0));
+  autosave.update(*editor_, "/some/mesh.obj");
+  autosave.finish();
+  EXPECT_EQ(load_recovery(path).up, "+y");
+  autosave.update(*editor_, "/some/mesh.obj");
+  autosave.finish();
+  EXPECT_EQ(autosave.saves(), 1) << "nothing changed: no save";
+  editor_->set_view_up(parse_up_axis("-z"));
+  autosave.update(*editor_, "/some/mesh.obj");
+  autosave.finish();
+  EXPECT_EQ(autosave.saves(), 2) << "the up axis alone changed";
+  EXPECT_EQ(load_recovery(path).up, "-z");
+  // A file from before the field reads +y; a bad axis is refused with the field named.
+  nlohmann::json doc = nlohmann::json::parse(arap::test::read_file(path));
+  doc.erase("view");
+  arap::test::write_file("recovery/up.json", doc.dump());
+  EXPECT_EQ(load_recovery(path).up, "+y");
+  doc["view"] = {{"up", "w"}};
+  arap::test::write_file("recovery/up.json", doc.dump());
+  try {
+    load_recovery(path);
+    FAIL() << "an up axis of w loads";
+  } catch (const arap::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("up.json: view.up: up axis 'w'"), std::string::npos) << e.what();
   }
 }
 

@@ -489,18 +489,22 @@ TEST(Editor, AScriptEventThatFailsShutsDownCleanly) {
 // the recovery file, and `arap edit --restore` brings back the mesh, the constraints and the exact pose,
 // then removes the file at its normal exit.
 TEST(Editor, AKilledSessionIsRestoredFromTheRecoveryFile) {
-  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  // The cactus standing on Z, edited with --up z: the same script paints and drags it as it does the cactus
+  // (Editor.ThePanelsUpAxisShowsAZUpMeshUprightAndOpeningAnotherKeepsIt), and the restore must bring the
+  // up axis back, not only the pose.
+  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const auto [m, mesh_path] = arap::test::cactus_standing_on_z("killed-cactus-on-z.obj");
   const auto dir = arap::test::scratch_dir() / "killed";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   const std::string recovery = (dir / "recovery.json").string();
   // Paint and drag as the other tests do, then stay open (the quit is a day of frames away).
-  std::vector<Events> events = paint_and_drag(m, dir.string());
+  std::vector<Events> events = paint_and_drag(cactus, dir.string());
   events.push_back({{"frame", 5'000'000}, {"type", "quit"}});
   const auto script = arap::test::write_file("killed.json", nlohmann::json{{"events", events}}.dump(1));
   const auto log = dir / "first.log";
-  const std::string first = std::string(ARAP_EXECUTABLE) + " edit '" + (arap::test::source_dir() / "assets/cactus.obj").string() +
-                            "' --tolerance 1e-10 --width 800 --height 600 --recovery '" + recovery + "' --script '" +
+  const std::string first = std::string(ARAP_EXECUTABLE) + " edit '" + mesh_path.string() +
+                            "' --up z --tolerance 1e-10 --width 800 --height 600 --recovery '" + recovery + "' --script '" +
                             script.string() + "' > '" + log.string() + "' 2>&1 & echo $! > '" + (dir / "pid").string() + "'";
   ASSERT_EQ(std::system(first.c_str()), 0);
   const int pid = std::stoi(arap::test::read_file(dir / "pid"));
@@ -514,7 +518,7 @@ TEST(Editor, AKilledSessionIsRestoredFromTheRecoveryFile) {
     try {
       const Recovery r = load_recovery(recovery);
       const arap::Positions after = arap::load_mesh(dir / "after.obj").mesh.positions;
-      if ((r.session.pose.array() == after.array()).all()) saved = r.session.pose, ready = true;
+      if ((r.session.pose.array() == after.array()).all() && r.up == "+z") saved = r.session.pose, ready = true;
     } catch (const std::exception&) {  // between the pose and the JSON of one save
     }
   }
@@ -526,10 +530,11 @@ TEST(Editor, AKilledSessionIsRestoredFromTheRecoveryFile) {
 
   // No mesh on the command line: the recovery file names it.
   const auto restore = arap::test::write_file("restore.json", nlohmann::json{{"events", {
+      {{"type", "screenshot"}, {"path", (dir / "restored.png").string()}},
       {{"type", "export"}, {"path", (dir / "restored.obj").string()}},
       {{"type", "save_constraints"}, {"path", (dir / "restored.json").string()}},
       {{"type", "quit"}}}}}.dump(1));
-  const std::string second = std::string(ARAP_EXECUTABLE) + " edit --restore --validation --width 800 --height 600 --recovery '" +
+  const std::string second = std::string(ARAP_EXECUTABLE) + " edit --restore --validation --width 1280 --height 960 --recovery '" +
                              recovery + "' --script '" + restore.string() + "' > '" + (dir / "second.log").string() + "' 2>&1";
   const int status = std::system(second.c_str());
   std::cerr << arap::test::read_file(dir / "second.log");
@@ -540,6 +545,41 @@ TEST(Editor, AKilledSessionIsRestoredFromTheRecoveryFile) {
   EXPECT_EQ(arap::test::read_file(dir / "restored.json"), arap::test::read_file(dir / "constraints.json"));
   EXPECT_FALSE(std::filesystem::exists(recovery)) << "a normal exit removes the recovery file";
   EXPECT_FALSE(std::filesystem::exists(pose_path_of(recovery)));
+  // The restored window frames the pose as `arap render --up z` does, and not as the default +Y would: the
+  // silhouettes agree right of the panel and below it (a larger window than the first, so that the mesh
+  // reaches past the panel's 520 x 500 pixels).
+  const auto mask = [&](const std::filesystem::path& png) {
+    int w = 0, h = 0, ch = 0;
+    unsigned char* image = stbi_load(png.string().c_str(), &w, &h, &ch, 3);
+    EXPECT_TRUE(image != nullptr && w == 1280 && h == 960) << png;
+    std::vector<bool> covered;
+    if (image == nullptr || w != 1280 || h != 960) return covered;
+    const unsigned char* bg = image + 3 * (w * h - 1);  // the bottom-right corner
+    for (int p = 0; p < w * h; ++p)
+      covered.push_back(std::abs(image[3 * p] - bg[0]) + std::abs(image[3 * p + 1] - bg[1]) + std::abs(image[3 * p + 2] - bg[2]) > 6);
+    stbi_image_free(image);
+    return covered;
+  };
+  const auto render = [&](const char* up) {
+    const auto out = dir / (std::string("render-") + up + ".png");
+    const std::string command = std::string(ARAP_EXECUTABLE) + " render '" + (dir / "restored.obj").string() + "' --up " + up +
+                                " --width 1280 --height 960 --validation --out '" + out.string() + "'";
+    EXPECT_EQ(std::system(command.c_str()), 0) << command;
+    return mask(out);
+  };
+  const std::vector<bool> shot = mask(dir / "restored.png"), z = render("z"), y = render("y");
+  ASSERT_FALSE(shot.empty() || z.empty() || y.empty());
+  int differ_z = 0, differ_y = 0, covered = 0;
+  for (int row = 0; row < 960; ++row)
+    for (int x = row < 540 ? 640 : 0; x < 1280; ++x) {
+      const int p = row * 1280 + x;
+      covered += shot[p];
+      differ_z += shot[p] != z[p];
+      differ_y += shot[p] != y[p];
+    }
+  EXPECT_GT(covered, 2000);
+  EXPECT_LT(differ_z, covered / 50) << "the restored view is the Z-up one";
+  EXPECT_GT(differ_y, covered / 5) << "(the +Y view differs)";
 }
 
 TEST(Editor, BadCommandLineInputIsAClearError) {

@@ -200,6 +200,29 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
   const Result off = run("deform " + quoted(strip) + " --constraints " + quoted(constraints) + " --out " + quoted(other));
   ASSERT_EQ(off.code, 0) << off.out;
   EXPECT_EQ(off.out.find("with the vertices moved"), std::string::npos) << off.out;
+  // ... and says what it left out, and how to keep it.
+  EXPECT_NE(off.out.find("strip-posed.off (positions and triangles: " + strip.string() +
+                         "'s material libraries, texture coordinates, material assignments and polygons of 4 or more "
+                         "corners are not in it; export as .obj to keep them)"),
+            std::string::npos)
+      << off.out;
+  // info lists them with their counts, and convert says what it did not write.
+  const Result info = run("info " + quoted(strip));
+  EXPECT_NE(info.out.find("also holds          material libraries 1, texture coordinates 18, material assignments 1, "
+                          "polygons of 4 or more corners 8\n"),
+            std::string::npos)
+      << info.out;
+  const auto extras = nlohmann::json::parse(run("info --json " + quoted(strip)).out)["extras"];
+  ASSERT_EQ(extras.size(), 4u) << extras;
+  EXPECT_EQ(extras[1]["what"], "texture coordinates");
+  EXPECT_EQ(extras[1]["count"], 18);
+  const Result converted = run("convert " + quoted(strip) + " " + quoted(arap::test::scratch_dir() / "strip.ply"));
+  EXPECT_NE(converted.out.find("(18 vertices, 16 triangles; not " + strip.string() + "'s material libraries, texture "
+                               "coordinates, material assignments and polygons of 4 or more corners)"),
+            std::string::npos)
+      << converted.out;
+  const Result plain = run("info " + quoted(arap::test::scratch_dir() / "strip.ply"));
+  EXPECT_NE(plain.out.find("also holds          nothing else\n"), std::string::npos) << plain.out;
 }
 
 TEST(Cli, DeformWritesTheSolvedPose) {

@@ -22,10 +22,14 @@ void add_convert(CLI::App& app) {
       ->check(CLI::Range(0, 4));
   cmd->callback([opts] {
     format_from_path(opts->out);  // a bad output name fails before the input is read
-    Mesh mesh = load_reporting(opts->in).mesh;
+    const LoadedMesh loaded = load_reporting(opts->in);
+    Mesh mesh = loaded.mesh;
     for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh);
     save_mesh(opts->out, mesh);
-    std::cout << fmt::format("wrote {} ({} vertices, {} triangles)\n", opts->out, mesh.vertex_count(), mesh.triangle_count());
+    // A conversion writes positions and triangles only: a user who needs the rest is told what it was.
+    const std::vector<FileExtra>& extras = loaded.report.extras;
+    std::cout << fmt::format("wrote {} ({} vertices, {} triangles{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
+                             extras.empty() ? "" : fmt::format("; not {}'s {}", opts->in, describe_extras(extras, false)));
   });
 }
 

@@ -161,8 +161,8 @@ void add_deform(CLI::App& app) {
                                r.timings.total_ms);
       if (!opts->out.empty()) {
         const std::string out = frame_path(opts->out, k, opts->frames);
-        const bool kept = save_pose(out, loaded.mesh, r.positions, loaded.source.get()) == PoseWritten::into_source;
-        std::cout << fmt::format("wrote {}{}\n", out, kept ? fmt::format(": {} with the vertices moved", opts->mesh) : "");
+        const PoseWritten written = save_pose(out, loaded.mesh, r.positions, loaded.source.get());
+        std::cout << fmt::format("wrote {}{}\n", out, pose_written_note(written, loaded.source.get()));
       }
       reports.push_back(solve_report(loaded.mesh, opts->solver, r));
       if (opts->frames > 1) reports.back()["frame"] = k;

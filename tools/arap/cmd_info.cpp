@@ -18,6 +18,12 @@ struct InfoOptions {
   bool json = false;
 };
 
+nlohmann::json extras_json(const std::vector<FileExtra>& extras) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const FileExtra& e : extras) j.push_back({{"what", e.what}, {"count", e.count}});
+  return j;
+}
+
 nlohmann::json to_json(const std::string& path, const LoadReport& report, const MeshStats& s) {
   auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
   return {{"file", path},
@@ -40,7 +46,8 @@ nlohmann::json to_json(const std::string& path, const LoadReport& report, const 
           {"bbox_min", vec(s.bbox_min)},
           {"bbox_max", vec(s.bbox_max)},
           {"bbox_diagonal", (s.bbox_max - s.bbox_min).norm()},
-          {"mean_edge_length", s.mean_edge_length}};
+          {"mean_edge_length", s.mean_edge_length},
+          {"extras", extras_json(report.extras)}};
 }
 
 void print_text(const std::string& path, const LoadReport& report, const MeshStats& s) {
@@ -59,6 +66,8 @@ void print_text(const std::string& path, const LoadReport& report, const MeshSta
                            (s.bbox_max - s.bbox_min).norm())
             << fmt::format("mean edge length    {:.6g}\n", s.mean_edge_length);
   if (report.welded_vertices > 0) std::cout << fmt::format("welded corners      {}\n", report.welded_vertices);
+  // What an export in the file's own format keeps and one in another format drops.
+  std::cout << fmt::format("also holds          {}\n", report.extras.empty() ? "nothing else" : describe_extras(report.extras, true));
 }
 
 nlohmann::json to_json(const BendStats& b) {

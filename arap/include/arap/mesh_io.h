@@ -21,13 +21,25 @@ std::string lowercase_extension(const std::filesystem::path& path);
 // The format named by the file's extension (case-insensitive); throws arap::Error for any other.
 MeshFormat format_from_path(const std::filesystem::path& path);
 
+// Something a file holds beyond the positions and faces arap reads (texture coordinates, normals, colours,
+// materials, groups, polygons of more than three corners...): a pose written into the file's own format
+// keeps it, one written in another format does not.
+struct FileExtra {
+  std::string what;  // "texture coordinates", "material libraries", "vertex property 'quality'"...
+  std::size_t count = 0;  // records of it: statements, vertices or elements
+};
+
 struct LoadReport {
   std::size_t faces_read = 0;             // polygons in the file, before triangulation
   std::size_t degenerate_dropped = 0;     // triangles with a repeated index or zero area
   std::size_t unreferenced_vertices = 0;  // kept, but no triangle uses them
   std::size_t welded_vertices = 0;        // STL only: corners merged into shared vertices
   std::vector<std::string> warnings;      // one line each, naming the file
+  std::vector<FileExtra> extras;          // each kind once (the polygons last)
 };
+
+// "texture coordinates 1768, normals 1768" (with the counts) or "texture coordinates and normals" (without).
+std::string describe_extras(const std::vector<FileExtra>& extras, bool counts);
 
 // The bytes a mesh was read from (OBJ, OFF and PLY), kept so that a pose can be written into a copy of the
 // file with everything else it holds.
@@ -35,6 +47,7 @@ struct SourceFile {
   MeshFormat format = MeshFormat::obj;
   std::string bytes;
   std::string name;  // the file, for messages
+  std::vector<FileExtra> extras;  // the reader's LoadReport::extras, for the messages of an export
 };
 
 struct LoadedMesh {
@@ -60,6 +73,9 @@ void save_mesh(const std::filesystem::path& path, const Mesh& mesh);
 // Otherwise (another format, or no source) it writes as save_mesh does.
 enum class PoseWritten { into_source, positions_and_triangles };
 PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
+// What a message after save_pose adds to "wrote PATH": ": SOURCE with the vertices moved", or " (positions and
+// triangles)" and, where the source held more, what the written file lacks.
+std::string pose_written_note(PoseWritten written, const SourceFile* source);
 // The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY). Given the `destination`, an OBJ's
 // relative material library paths are rewritten to reach the same files from the destination's folder.
 std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose,

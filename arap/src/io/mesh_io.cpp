@@ -52,6 +52,7 @@ LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string&
 // Parses the source's bytes and keeps them with the mesh.
 LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
   LoadedMesh loaded = parse(source->bytes, source->format, source->name);
+  source->extras = loaded.report.extras;
   if (source->format != MeshFormat::stl) loaded.source = std::move(source);
   return loaded;
 }
@@ -59,7 +60,7 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
 }  // namespace
 
 LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}}));
 }
 
 LoadedMesh load_mesh(const fs::path& path) {
@@ -72,7 +73,7 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}}));
 }
 
 namespace {
@@ -201,6 +202,23 @@ std::string pose_into_source(const SourceFile& source, const Mesh& rest, const P
     case MeshFormat::stl: break;
   }
   throw Error(fmt::format("{}: an STL file keeps no vertex order to write a pose into", source.name));
+}
+
+std::string describe_extras(const std::vector<FileExtra>& extras, bool counts) {
+  std::string out;
+  for (std::size_t k = 0; k < extras.size(); ++k) {
+    if (k > 0) out += counts ? ", " : k + 1 == extras.size() ? " and " : ", ";
+    out += counts ? fmt::format("{} {}", extras[k].what, extras[k].count) : extras[k].what;
+  }
+  return out;
+}
+
+std::string pose_written_note(PoseWritten written, const SourceFile* source) {
+  if (written == PoseWritten::into_source && source != nullptr) return fmt::format(": {} with the vertices moved", source->name);
+  if (source == nullptr || source->extras.empty()) return " (positions and triangles)";
+  const char* keep = source->format == MeshFormat::obj ? ".obj" : source->format == MeshFormat::off ? ".off" : ".ply";
+  return fmt::format(" (positions and triangles: {}'s {} {} not in it; export as {} to keep them)", source->name,
+                     describe_extras(source->extras, false), source->extras.size() == 1 ? "is" : "are", keep);
 }
 
 PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {

@@ -33,6 +33,16 @@ bool degenerate(const RawMesh& raw, int a, int b, int c) {
 
 }  // namespace
 
+void add_extra(std::vector<FileExtra>& extras, std::string_view what, std::size_t count) {
+  if (count == 0) return;
+  for (FileExtra& e : extras)
+    if (e.what == what) {
+      e.count += count;
+      return;
+    }
+  extras.push_back({std::string(what), count});
+}
+
 void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left, std::string_view what,
                   const std::string& where) {
   if (count < 0) throw Error(fmt::format("{}: negative {} count {}", where, what, count));
@@ -69,6 +79,13 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
       tris.insert(tris.end(), {a, b, c});
     }
   }
+  std::size_t polygons = 0;
+  for (std::size_t p = 0; p < raw.polygon_starts.size(); ++p) {
+    const std::size_t end = p + 1 < raw.polygon_starts.size() ? raw.polygon_starts[p + 1] : raw.polygon_indices.size();
+    polygons += end - raw.polygon_starts[p] > 3;
+  }
+  add_extra(raw.extras, "polygons of 4 or more corners", polygons);
+  report.extras = std::move(raw.extras);
   if (tris.empty())
     throw Error(
         fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name, report.faces_read));

@@ -16,10 +16,14 @@ struct RawMesh {
   std::vector<int> polygon_indices;         // all polygons, concatenated
   std::vector<std::size_t> polygon_starts;  // where each polygon begins; size = polygon count
   std::size_t welded_vertices = 0;
+  std::vector<FileExtra> extras;  // what the reader skipped (finish_mesh adds the polygons)
 
   std::size_t vertex_count() const { return xyz.size() / 3; }
   void begin_polygon() { polygon_starts.push_back(polygon_indices.size()); }
 };
+
+// Counts `count` more of `what` (summed with any already counted).
+void add_extra(std::vector<FileExtra>& extras, std::string_view what, std::size_t count);
 
 // Fan-triangulates, drops degenerate triangles (a repeated index, or corners collinear up to rounding),
 // counts unreferenced vertices, and fails when no vertex or no triangle is left.

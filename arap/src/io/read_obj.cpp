@@ -18,23 +18,33 @@ namespace arap::io {
 
 namespace {
 
-// Statements of the OBJ format that carry nothing arap needs; they are accepted and skipped.
-bool ignored_statement(std::string_view key) {
-  static constexpr std::array<std::string_view, 31> keys = {
-      "vt",  "vn",   "vp",   "l",    "p",      "g",      "o",          "s",         "mtllib", "usemtl", "cstype",
-      "deg", "bmat", "step", "curv", "curv2",  "surf",   "parm",       "trim",      "hole",   "scrv",   "sp",
-      "end", "con",  "mg",   "lod",  "usemap", "maplib", "shadow_obj", "trace_obj", "ctech"};
-  static constexpr std::array<std::string_view, 4> more = {"stech", "bevel", "c_interp", "d_interp"};
-  for (std::string_view k : keys)
-    if (k == key) return true;
-  for (std::string_view k : more)
-    if (k == key) return true;
-  return false;
+// Statements of the OBJ format that carry nothing arap needs; they are accepted and skipped, and counted
+// under what they hold (null: not a statement arap knows).
+const char* ignored_statement(std::string_view key) {
+  struct Kind {
+    std::string_view key;
+    const char* what;
+  };
+  static constexpr const char* free_form = "free-form curves and surfaces";
+  static constexpr const char* display = "display and render attributes";
+  static constexpr std::array<Kind, 35> kinds = {{
+      {"vt", "texture coordinates"}, {"vn", "normals"}, {"vp", "parameter-space vertices"}, {"l", "lines"},
+      {"p", "points"}, {"g", "groups"}, {"o", "objects"}, {"s", "smoothing groups"}, {"mtllib", "material libraries"},
+      {"usemtl", "material assignments"}, {"cstype", free_form}, {"deg", free_form}, {"bmat", free_form},
+      {"step", free_form}, {"curv", free_form}, {"curv2", free_form}, {"surf", free_form}, {"parm", free_form},
+      {"trim", free_form}, {"hole", free_form}, {"scrv", free_form}, {"sp", free_form}, {"end", free_form},
+      {"con", free_form}, {"mg", "merging groups"}, {"lod", display}, {"usemap", display}, {"maplib", display},
+      {"shadow_obj", display}, {"trace_obj", display}, {"ctech", display}, {"stech", display}, {"bevel", display},
+      {"c_interp", display}, {"d_interp", display}}};
+  for (const Kind& k : kinds)
+    if (k.key == key) return k.what;
+  return nullptr;
 }
 
 struct StrictPass {
   std::vector<double> xyz;
   std::size_t faces = 0;
+  std::vector<FileExtra> extras;
 };
 
 // Checks every line; returns the exact coordinates and the face count.
@@ -62,6 +72,7 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       if (count != 3 && count != 4 && count != 6 && count != 7)
         in.fail(fmt::format("vertex {} has {} values (expected x y z, x y z w, or x y z r g b)", v + 1, count));
       out.xyz.insert(out.xyz.end(), values, values + 3);
+      if (count >= 6) add_extra(out.extras, "vertex colours", 1);
     } else if (key == "f") {
       const long long nv = static_cast<long long>(out.xyz.size() / 3);
       int corners = 0;
@@ -77,8 +88,8 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       }
       if (corners < 3) in.fail(fmt::format("face with {} corners (a face needs at least 3)", corners));
       ++out.faces;
-    } else if (ignored_statement(key)) {
-      continue;
+    } else if (const char* what = ignored_statement(key)) {
+      add_extra(out.extras, what, 1);
     } else {
       in.fail(fmt::format("unknown statement '{}'", key));
     }
@@ -111,6 +122,7 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
 
   RawMesh raw;
   raw.xyz = std::move(strict.xyz);
+  raw.extras = std::move(strict.extras);
   for (const tinyobj::shape_t& shape : reader.GetShapes()) {
     std::size_t next = 0;
     for (const unsigned int corners : shape.mesh.num_face_vertices) {

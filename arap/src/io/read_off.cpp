@@ -79,7 +79,10 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
     if (values < extra || (!colours && values > extra) || (colours && values > extra + 4))
       in.fail(fmt::format("vertex {} has {} values after x y z; '{}' expects {}{}", v, values, keyword, extra,
                           colours ? " plus 3 or 4 colour values" : ""));
+    if (values > extra) add_extra(raw.extras, "vertex colours", 1);
   }
+  if (normals) add_extra(raw.extras, "normals", static_cast<std::size_t>(nv));
+  if (keyword.starts_with("ST")) add_extra(raw.extras, "texture coordinates", static_cast<std::size_t>(nv));
   for (long long f = 0; f < nf; ++f) {
     if (!in.next_line()) in.fail(fmt::format("unexpected end of file: the header announces {} faces, found {}", nf, f));
     const long long corners = in.expect_integer([&] { return fmt::format("the corner count of face {}", f); });
@@ -92,7 +95,9 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
         in.fail(fmt::format("face {}: vertex index {} is out of range (the file has {} vertices)", f, index, nv));
       raw.polygon_indices.push_back(static_cast<int>(index));
     }
-    while (in.next_token(token)) in.parse_double(token, [&] { return fmt::format("colour value of face {}", f); });
+    bool coloured = false;
+    for (; in.next_token(token); coloured = true) in.parse_double(token, [&] { return fmt::format("colour value of face {}", f); });
+    if (coloured) add_extra(raw.extras, "face colours", 1);
   }
   if (in.next_line())
     in.fail(fmt::format("unexpected data after the last face (the header announces {} vertices and {} faces)", nv, nf));

@@ -314,6 +314,42 @@ std::string encode_value(Scalar t, double v, Encoding enc) {
   return out;
 }
 
+// What the elements hold beyond the vertices' x y z and the faces' indices, by property name.
+std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const Element* face) {
+  const auto in = [](std::string_view name, std::initializer_list<std::string_view> names) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  std::vector<FileExtra> extras;
+  for (const Element& e : h.elements) {
+    const auto count = static_cast<std::size_t>(e.count);
+    if (&e != vertex && &e != face) {
+      add_extra(extras, fmt::format("element '{}'", e.name), count);
+      continue;
+    }
+    std::vector<std::string> seen;  // a category once per element, not once per property
+    for (const Property& p : e.properties) {
+      std::string what;
+      if (&e == vertex) {
+        if (in(p.name, {"x", "y", "z"})) continue;
+        if (in(p.name, {"nx", "ny", "nz"})) what = "normals";
+        else if (in(p.name, {"red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red", "diffuse_green", "diffuse_blue"}))
+          what = "vertex colours";
+        else if (in(p.name, {"u", "v", "s", "t", "texture_u", "texture_v", "texture_s", "texture_t"})) what = "texture coordinates";
+        else what = fmt::format("vertex property '{}'", p.name);
+      } else {
+        if (in(p.name, {"vertex_indices", "vertex_index"})) continue;
+        if (in(p.name, {"texcoord", "texcoords"})) what = "texture coordinates (per corner)";
+        else if (in(p.name, {"red", "green", "blue", "alpha"})) what = "face colours";
+        else what = fmt::format("face property '{}'", p.name);
+      }
+      if (std::find(seen.begin(), seen.end(), what) != seen.end()) continue;
+      seen.push_back(what);
+      add_extra(extras, what, count);
+    }
+  }
+  return extras;
+}
+
 }  // namespace
 
 LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
@@ -345,6 +381,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
   }
 
   RawMesh raw;
+  raw.extras = ply_extras(h, vertex, face);
   const long long nv = vertex->count;
   raw.xyz.resize(static_cast<std::size_t>(nv) * 3);
   for (const Element& e : elements) {

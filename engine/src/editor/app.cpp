@@ -430,13 +430,14 @@ void App::recovery_prompt() {
   ImGui::Begin("restore?", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   const Recovery& r = *offered_;
   ImGui::Text("arap did not close normally while editing %s", r.mesh.empty() ? "the bundled cactus" : r.mesh.c_str());
-  ImGui::Text("(saved %s). Restore its constraints, pose and solver settings?", r.saved.c_str());
+  ImGui::Text("(saved %s). Restore its constraints, pose, solver settings and up axis?", r.saved.c_str());
   if (button("restore")) {
     const Recovery taken = std::move(*offered_);
     offered_.reset();
     if (taken.mesh != (session_.path.empty() ? std::string() : fs::absolute(session_.path).string())) open(taken.mesh);
     try {
       editor().restore_session(taken.session);
+      editor().set_view_up(parse_up_axis(taken.up));
       message_ = fmt::format("restored the session saved at {}", taken.saved);
     } catch (const std::exception& e) {
       error_ = e.what();  // the file no longer fits the mesh: the current edits stay
@@ -796,6 +797,7 @@ void App::setup() {
   if (constraints) session_.editor->set_constraints(*constraints);
   if (restored) {
     session_.editor->restore_session(restored->session);
+    session_.editor->set_view_up(parse_up_axis(restored->up));
     message_ = fmt::format("restored the session saved at {}", restored->saved);
   }
   if (!options_.recovery.empty()) autosave_ = std::make_unique<Autosave>(options_.recovery, std::chrono::seconds(2));

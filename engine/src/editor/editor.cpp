@@ -299,9 +299,7 @@ arap::Constraints Editor::constraints() const {
 }
 
 std::string Editor::export_pose(const std::string& path) const {
-  if (arap::save_pose(path, mesh_, exact_, source_.get()) == arap::PoseWritten::into_source)
-    return fmt::format("wrote {}: {} with the vertices moved", path, source_->name);
-  return fmt::format("wrote {} (positions and triangles)", path);
+  return fmt::format("wrote {}{}", path, arap::pose_written_note(arap::save_pose(path, mesh_, exact_, source_.get()), source_.get()));
 }
 
 void Editor::set_solver_options(const arap::SolverOptions& o) {

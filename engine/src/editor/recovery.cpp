@@ -50,7 +50,7 @@ void save_recovery(const fs::path& path, const Recovery& r, const arap::Triangle
   arap::save_mesh(pose, arap::Mesh{s.pose, triangles});
   json doc = {{"format", "arap-recovery"}, {"version", 1},     {"saved", r.saved},
               {"mesh", r.mesh},            {"vertices", s.pose.rows()}, {"groups", s.groups},
-              {"solver", solver_json(s.options)}, {"pose", pose.filename().string()}};
+              {"solver", solver_json(s.options)}, {"view", {{"up", r.up}}}, {"pose", pose.filename().string()}};
   json fixed = json::array(), handles = json::array();
   for (std::size_t v = 0; v < s.role.size(); ++v) {
     if (s.role[v] == 1) fixed.push_back(v);
@@ -129,6 +129,16 @@ Recovery load_recovery(const fs::path& path) {
   s.options.max_iterations = static_cast<int>(number("max_iterations"));
   s.options.threads = static_cast<int>(number("threads"));
   s.options.smoothness = number("smoothness");
+  if (doc.contains("view")) {
+    const json& view = field("view", json::value_t::object);
+    if (!view.contains("up") || !view["up"].is_string()) fail("view.up is missing");
+    r.up = view["up"].get<std::string>();
+    try {
+      parse_up_axis(r.up);
+    } catch (const std::invalid_argument& e) {
+      fail(fmt::format("view.up: {}", e.what()));
+    }
+  }
   return r;
 }
 
@@ -141,15 +151,18 @@ void remove_recovery(const fs::path& path) {
 void Autosave::update(const Editor& editor, const std::string& mesh_path) {
   const auto now = std::chrono::steady_clock::now();
   const std::uint64_t version = editor.session_version();
-  if (&editor == saved_editor_ && version == saved_version_) return;
+  const std::string up = up_axis_name(editor.view_up());
+  if (&editor == saved_editor_ && version == saved_version_ && up == saved_up_) return;
   if (now - last_ < interval_) return;
   if (writer_.joinable()) finish();  // the last write is long done at this interval; this only joins it
   Recovery r;
   r.mesh = mesh_path.empty() ? std::string() : fs::absolute(mesh_path).string();
   r.saved = fmt::format("{:%Y-%m-%dT%H:%M:%SZ}", fmt::gmtime(std::chrono::system_clock::to_time_t(std::chrono::system_clock::now())));
   r.session = editor.session();
+  r.up = up;
   saved_editor_ = &editor;
   saved_version_ = version;
+  saved_up_ = up;
   last_ = now;
   writer_ = std::thread([this, r = std::move(r), triangles = editor.mesh().triangles] {
     try {

@@ -3,7 +3,7 @@
 // when it closes normally, so a file that is still there after a crash (or a kill) can be restored.
 //   recovery.json: {"format": "arap-recovery", "version": 1, "saved": ISO time, "mesh": absolute path,
 //                   "vertices": N, "groups": G, "fixed": [...], "handles": [{"vertex", "group", "position"}],
-//                   "solver": {...}, "pose": "recovery.pose.ply"}
+//                   "solver": {...}, "view": {"up": "+z"}, "pose": "recovery.pose.ply"}
 //   recovery.pose.ply beside it: the pose as a binary PLY (double coordinates, the mesh's triangles).
 // Both are written atomically, the pose first.
 #include <chrono>
@@ -21,6 +21,7 @@ struct Recovery {
   std::string mesh;  // the mesh file the session edits (absolute), empty for the bundled cactus
   std::string saved;  // when, in UTC (ISO 8601)
   EditSession session;
+  std::string up = "+y";  // the view's up axis (parse_up_axis): a Z-up mesh comes back upright (a file without it: +y)
 };
 
 // $ARAP_RECOVERY, else $XDG_STATE_HOME/arap/recovery.json, else ~/.local/state/arap/recovery.json.
@@ -55,6 +56,7 @@ class Autosave {
   std::chrono::milliseconds interval_;
   std::chrono::steady_clock::time_point last_{};
   std::uint64_t saved_version_ = 0;
+  std::string saved_up_;  // (the up axis is not part of the session's version: switching it saves too)
   const void* saved_editor_ = nullptr;
   std::thread writer_;
   std::string error_, pending_error_;
