@@ -1250,10 +1250,13 @@ SolveResult Solver::solve(const Progress& progress) {
   double energy = m.local_step(m.current.data(), false);
   result.timings.local_ms += ms_since(t);
   if (!std::isfinite(energy)) fail_non_finite(0);
-  const double tiny = 1e-14 * m.cells->rest_sq();  // rigid up to rounding
   // The expanded form (rest + deformed - 2 tr(R S)) rounds by about (vertices x epsilon) of the rest term:
   // the bar held rigid came out at -7e-12 (-7e-14 of it). What lies within that is recorded as 0.
   const double noise = 1e-10 * m.cells->rest_sq();
+  // A minimum of 0 (a rigid motion) gives no relative change to stop on: the solve stops once the energy is
+  // below 1e-3 tolerance of the rest term (the noise band at the default 1e-7; armadillo moved rigidly: 127
+  // iterations, not 230, and 1.2e-4 of the diagonal from the motion), and never below rounding's 1e-14.
+  const double tiny = std::max(1e-14, 1e-3 * m.options.tolerance) * m.cells->rest_sq();
   const auto record = [&](double e) { result.energy.push_back(std::abs(e) <= noise ? 0.0 : e); };
   record(energy);
   const SolverOptions& o = m.options;

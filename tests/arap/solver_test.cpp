@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <map>
 #include <random>
 
 #include "arap/diagnostics.h"
@@ -380,6 +381,41 @@ TEST(Solver, RigidMotionOfAllConstraintsIsReproduced) {
     EXPECT_LE((r.positions - expected).rowwise().norm().maxCoeff(), 1e-6 * diagonal(m)) << to_string(e) << " " << to_string(w);
     EXPECT_LE(std::abs(r.energy.back()), 1e-9 * r.energy.front()) << to_string(e) << " " << to_string(w);
   }
+}
+
+// A rigid motion's minimum is 0, where a relative change gives nothing to stop on. At the default tolerance
+// the solve stops at its first energy in the band recorded as 0 (the stopping floor is 1e-3 tolerance of the
+// rest term); a tight tolerance goes on below it, to rounding.
+TEST(Solver, ARigidMotionStopsOnceItsEnergyIsIndistinguishableFromZero) {
+  Mesh m = make_icosphere(2);
+  for (int v = 0; v < m.vertex_count(); ++v) m.positions(v, 1) *= 1.0 + 0.3 * m.positions(v, 0);
+  const Eigen::Matrix3d rot = Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 2, 2) / 3.0).toRotationMatrix();
+  const Eigen::RowVector3d shift(0.7, -1.3, 2.1);
+  Pinning s;
+  for (int v = 0; v < m.vertex_count(); ++v)
+    if (m.positions(v, 1) > 0.7) s.handles.push_back(v);  // a cap: the rest follows it rigidly
+  s.targets.resize(static_cast<Eigen::Index>(s.handles.size()), 3);
+  for (std::size_t h = 0; h < s.handles.size(); ++h)
+    s.targets.row(static_cast<Eigen::Index>(h)) = m.positions.row(s.handles[h]) * rot.transpose() + shift;
+  const Positions expected = (m.positions * rot.transpose()).rowwise() + shift;
+  std::map<double, SolveResult> runs;
+  for (const double tolerance : {1e-7, 1e-12}) {
+    SolverOptions o;
+    o.tolerance = tolerance;
+    o.max_iterations = 5000;
+    runs[tolerance] = make_solver(m, s, o).solve();
+    ASSERT_TRUE(runs[tolerance].converged) << tolerance;
+  }
+  const std::vector<double>& e = runs[1e-7].energy;
+  ASSERT_GT(e.size(), 3u);
+  EXPECT_EQ(e.back(), 0.0);
+  EXPECT_GT(e[e.size() - 2], 0.0) << "the first energy recorded as 0 ends the solve";
+  EXPECT_LE((runs[1e-7].positions - expected).rowwise().norm().maxCoeff(), 2e-4 * diagonal(m));
+  const SolveResult& tight = runs[1e-12];
+  const auto first_zero = std::find(tight.energy.begin(), tight.energy.end(), 0.0) - tight.energy.begin();
+  EXPECT_EQ(first_zero, static_cast<long>(e.size()) - 1) << "the same iterates up to there";
+  EXPECT_GT(tight.iterations, first_zero + 2) << "a tight tolerance goes on below the band";
+  EXPECT_LE((tight.positions - expected).rowwise().norm().maxCoeff(), 1e-6 * diagonal(m));
 }
 
 // The z -> -z mirror of each bar vertex.
