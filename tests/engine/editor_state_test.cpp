@@ -186,6 +186,84 @@ TEST_F(EditorState, PaintTouchesOnlyTheVerticesUnderTheBrush) {
   EXPECT_TRUE(handles().empty());
 }
 
+TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
+  // The reference: the mesh's edges as neighbour sets, and rings as breadth-first distance from the region.
+  std::vector<std::set<int>> next(static_cast<std::size_t>(mesh_.vertex_count()));
+  for (int f = 0; f < mesh_.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh_.triangles(f, k), b = mesh_.triangles(f, (k + 1) % 3);
+      next[static_cast<std::size_t>(a)].insert(b);
+      next[static_cast<std::size_t>(b)].insert(a);
+    }
+  const auto within = [&](const std::set<int>& from, int rings, const std::set<int>& blocked) {
+    std::set<int> reached = from, front = from;
+    for (int r = 0; r < rings; ++r) {
+      std::set<int> ahead;
+      for (int v : front)
+        for (int w : next[static_cast<std::size_t>(v)])
+          if (!reached.count(w) && !blocked.count(w)) ahead.insert(w);
+      reached.insert(ahead.begin(), ahead.end());
+      front = ahead;
+    }
+    return reached;
+  };
+  const auto keys = [](const std::map<int, Eigen::Vector3d>& m) {
+    std::set<int> out;
+    for (const auto& [v, p] : m) out.insert(v);
+    return out;
+  };
+  drag_painted_bar({80, 0});
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const std::set<int> fixed_before = fixed(), handle_before = keys(handles());
+  ASSERT_FALSE(fixed_before.empty());
+  ASSERT_FALSE(handle_before.empty());
+  const arap::Positions posed = editor_->session().pose;
+  const std::uint64_t version = editor_->session_version();
+  EXPECT_FALSE(editor_->grow_region(1)) << "the drag tool has no region";
+  EXPECT_EQ(editor_->session_version(), version);
+
+  // "+" twice on the handle group: two rings, taken from the free vertices only, each staying where it is.
+  editor_->key(GLFW_KEY_2, {});
+  editor_->key(GLFW_KEY_EQUAL, {});
+  editor_->key(GLFW_KEY_KP_ADD, {});
+  const std::map<int, Eigen::Vector3d> grown = handles();
+  EXPECT_EQ(keys(grown), within(handle_before, 2, fixed_before));
+  EXPECT_GT(grown.size(), handle_before.size() + 10);
+  for (const auto& [v, target] : grown)
+    if (!handle_before.count(v)) {
+      EXPECT_EQ(target, posed.row(v).transpose()) << "new handle " << v << " stays where it is";
+    }
+  EXPECT_EQ(fixed(), fixed_before);
+
+  // "-" frees the vertices with an edge out of the group.
+  editor_->key(GLFW_KEY_MINUS, {});
+  std::set<int> interior;
+  for (const auto& [v, target] : grown)
+    if (std::all_of(next[static_cast<std::size_t>(v)].begin(), next[static_cast<std::size_t>(v)].end(),
+                    [&](int w) { return grown.count(w) > 0; }))
+      interior.insert(v);
+  EXPECT_EQ(keys(handles()), interior);
+
+  // Undo takes back one ring at a time.
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_EQ(keys(handles()), keys(grown));
+  ASSERT_TRUE(editor_->undo());
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_EQ(keys(handles()), handle_before);
+
+  // The fixed region grown as far as it goes takes every free vertex but leaves the handles alone.
+  editor_->key(GLFW_KEY_1, {});
+  EXPECT_TRUE(editor_->grow_region(10'000));
+  std::set<int> all;
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    if (!handle_before.count(v)) all.insert(v);
+  EXPECT_EQ(fixed(), all);
+  EXPECT_EQ(keys(handles()), handle_before);
+  EXPECT_FALSE(editor_->grow_region(1)) << "nothing left to take";
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_EQ(fixed(), fixed_before);
+}
+
 TEST_F(EditorState, ACtrlDragBoxTakesTheVerticesInViewInsideItOrEveryOneThroughTheMesh) {
   const test::Pinhole cam = model();
   // The vertices the test's camera model draws inside the box: `sure` those more than 1e-6 pixels inside,

@@ -380,6 +380,11 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   events.push_back({{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}});
   events.push_back({{"type", "press"}, {"label", "box through the mesh"}});
   for (const Events& e : boxed("through")) events.push_back(e);
+  // Then the panel's "grow (+)" and the "-" key: a ring more, and one less.
+  events.push_back({{"type", "press"}, {"label", "grow (+)"}});
+  events.push_back({{"type", "save_constraints"}, {"path", dir + "/grown.json"}});
+  events.push_back(key("-"));
+  events.push_back({{"type", "save_constraints"}, {"path", dir + "/shrunk.json"}});
   events.push_back({{"type", "quit"}});
   ASSERT_EQ(run_editor(events, "box"), 0);
   const auto fixed_in = [&](const std::string& name) {
@@ -387,6 +392,15 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
     return std::set<int>(c.fixed.begin(), c.fixed.end());
   };
   const std::set<int> in_view = fixed_in("in-view"), through = fixed_in("through");
+  const std::set<int> grown = fixed_in("grown"), shrunk = fixed_in("shrunk");
+  std::set<int> ring = through;
+  for (int f = 0; f < m.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (through.count(m.triangles(f, k))) ring.insert({m.triangles(f, 0), m.triangles(f, 1), m.triangles(f, 2)});
+  EXPECT_EQ(grown, ring) << "the box's region and every vertex sharing a triangle with it";
+  EXPECT_GT(grown.size(), through.size());
+  EXPECT_TRUE(std::includes(shrunk.begin(), shrunk.end(), through.begin(), through.end()));
+  EXPECT_LT(shrunk.size(), grown.size());
   const Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
   std::set<int> sure, maybe;
   for (int v = 0; v < m.vertex_count(); ++v) {

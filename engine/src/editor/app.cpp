@@ -549,6 +549,13 @@ void App::panel() {
     ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::SameLine();
     checkbox("box through the mesh", ed.box_through);
+    if (ed.tool() == Tool::paint_fixed || ed.tool() == Tool::paint_handle) {
+      if (button("grow (+)")) ed.grow_region(1);
+      ImGui::SameLine();
+      if (button("shrink (-)")) ed.grow_region(-1);
+      ImGui::SameLine();
+      ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices by a ring" : "the handle group by a ring");
+    }
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
     if (button("new group (N)")) ed.new_handle_group();
@@ -676,6 +683,7 @@ void App::panel() {
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
         "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
+        "+ / - while painting: grow / shrink the fixed vertices or the handle group by a ring of edges\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
         "P: the profiler\n"
         "drop a mesh file on the window to open it");

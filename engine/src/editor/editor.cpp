@@ -229,6 +229,31 @@ std::optional<std::pair<int, int>> Editor::turn_progress() const {
   return std::pair{turn_steps_->done + 1, turn_steps_->steps};
 }
 
+bool Editor::grow_region(int rings) {
+  if (tool_ != Tool::paint_fixed && tool_ != Tool::paint_handle) return false;
+  const int region = paint_role();
+  std::vector<int> role = state_.role;
+  for (int ring = 0; ring < std::abs(rings); ++ring) {
+    // One ring against the roles before it: every edge between the region and a vertex outside it.
+    std::vector<int> next = role;
+    for (int f = 0; f < mesh_.triangle_count(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        const auto a = static_cast<std::size_t>(mesh_.triangles(f, k)), b = static_cast<std::size_t>(mesh_.triangles(f, (k + 1) % 3));
+        if ((role[a] == region) == (role[b] == region)) continue;
+        const std::size_t in = role[a] == region ? a : b, out = in == a ? b : a;
+        if (rings > 0 && role[out] == role_free) next[out] = region;
+        if (rings < 0) next[in] = role_free;
+      }
+    role = std::move(next);
+  }
+  if (role == state_.role) return false;
+  push_undo();
+  for (int v = 0; v < mesh_.vertex_count(); ++v) assign_role(v, role[static_cast<std::size_t>(v)]);
+  refresh_flags();
+  dirty_ = true;
+  return true;
+}
+
 void Editor::clear_constraints() {
   push_undo();
   std::fill(state_.role.begin(), state_.role.end(), role_free);
@@ -611,6 +636,10 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_H: set_rigidity_map(!rigidity_map_); break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
+    case GLFW_KEY_EQUAL:  // the "+" key of a US layout, unshifted
+    case GLFW_KEY_KP_ADD: grow_region(1); break;
+    case GLFW_KEY_MINUS:
+    case GLFW_KEY_KP_SUBTRACT: grow_region(-1); break;
     default: break;
   }
 }

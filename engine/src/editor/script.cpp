@@ -22,6 +22,8 @@ int key_code(const std::string& name) {
     const char c = static_cast<char>(std::toupper(static_cast<unsigned char>(name[0])));
     if (c >= 'A' && c <= 'Z') return GLFW_KEY_A + (c - 'A');
     if (c >= '0' && c <= '9') return GLFW_KEY_0 + (c - '0');
+    if (c == '+' || c == '=') return GLFW_KEY_EQUAL;  // "+" is shifted "=" on a US layout
+    if (c == '-') return GLFW_KEY_MINUS;
   }
   if (name == "escape" || name == "Escape") return GLFW_KEY_ESCAPE;
   if (name == "space" || name == "Space") return GLFW_KEY_SPACE;

@@ -86,6 +86,11 @@ class Editor {
   static constexpr double max_turn_step_degrees = 30, max_turn_degrees = 3600;
   // A stepped turn in progress: (the step being solved, the steps); nullopt when there is none.
   std::optional<std::pair<int, int>> turn_progress() const;
+  // Grows (`rings` > 0) or shrinks (< 0) the current paint tool's region, the fixed vertices or the current
+  // handle group, by that many rings of the mesh's edges, as one undoable step. A ring grown takes only free
+  // vertices (a new handle stays where it is); a ring shrunk frees the region's vertices that have an edge
+  // out of it. Any other tool changes nothing; false when nothing changed.
+  bool grow_region(int rings);
   void clear_constraints();
   void reset_pose();
   bool undo();
