@@ -244,6 +244,7 @@ bool Editor::grow_region(int rings) {
         if (rings > 0 && role[out] == role_free) next[out] = region;
         if (rings < 0) next[in] = role_free;
       }
+    if (next == role) break;  // nothing left to take or to free
     role = std::move(next);
   }
   if (role == state_.role) return false;
