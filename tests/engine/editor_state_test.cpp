@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -250,6 +251,11 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
   ASSERT_TRUE(editor_->undo());
   ASSERT_TRUE(editor_->undo());
   EXPECT_EQ(keys(handles()), handle_before);
+  // All the rings (the panel's "fill"): every free vertex the group reaches, in one step.
+  ASSERT_TRUE(editor_->grow_region(std::numeric_limits<int>::max()));
+  EXPECT_EQ(keys(handles()), within(handle_before, mesh_.vertex_count(), fixed_before));
+  ASSERT_TRUE(editor_->undo());
+  EXPECT_FALSE(editor_->grow_region(0));
 
   // The fixed region grown as far as it goes takes every free vertex but leaves the handles alone.
   editor_->key(GLFW_KEY_1, {});

@@ -385,6 +385,8 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   events.push_back({{"type", "save_constraints"}, {"path", dir + "/grown.json"}});
   events.push_back(key("-"));
   events.push_back({{"type", "save_constraints"}, {"path", dir + "/shrunk.json"}});
+  events.push_back({{"type", "press"}, {"label", "fill"}});
+  events.push_back({{"type", "save_constraints"}, {"path", dir + "/filled.json"}});
   events.push_back({{"type", "quit"}});
   ASSERT_EQ(run_editor(events, "box"), 0);
   const auto fixed_in = [&](const std::string& name) {
@@ -401,6 +403,7 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   EXPECT_GT(grown.size(), through.size());
   EXPECT_TRUE(std::includes(shrunk.begin(), shrunk.end(), through.begin(), through.end()));
   EXPECT_LT(shrunk.size(), grown.size());
+  EXPECT_EQ(fixed_in("filled").size(), static_cast<std::size_t>(m.vertex_count())) << "the cactus is one part";
   const Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
   std::set<int> sure, maybe;
   for (int v = 0; v < m.vertex_count(); ++v) {

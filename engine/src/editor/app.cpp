@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <future>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -554,7 +555,9 @@ void App::panel() {
       ImGui::SameLine();
       if (button("shrink (-)")) ed.grow_region(-1);
       ImGui::SameLine();
-      ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices by a ring" : "the handle group by a ring");
+      if (button("fill")) ed.grow_region(std::numeric_limits<int>::max());
+      ImGui::SameLine();
+      ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices (fill: their free part)" : "the handle group (fill: its free part)");
     }
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();

@@ -231,25 +231,43 @@ std::optional<std::pair<int, int>> Editor::turn_progress() const {
 
 bool Editor::grow_region(int rings) {
   if (tool_ != Tool::paint_fixed && tool_ != Tool::paint_handle) return false;
-  const int region = paint_role();
-  std::vector<int> role = state_.role;
-  for (int ring = 0; ring < std::abs(rings); ++ring) {
-    // One ring against the roles before it: every edge between the region and a vertex outside it.
-    std::vector<int> next = role;
-    for (int f = 0; f < mesh_.triangle_count(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        const auto a = static_cast<std::size_t>(mesh_.triangles(f, k)), b = static_cast<std::size_t>(mesh_.triangles(f, (k + 1) % 3));
-        if ((role[a] == region) == (role[b] == region)) continue;
-        const std::size_t in = role[a] == region ? a : b, out = in == a ? b : a;
-        if (rings > 0 && role[out] == role_free) next[out] = region;
-        if (rings < 0) next[in] = role_free;
+  const int region = paint_role(), n = mesh_.vertex_count();
+  const bool grow = rings > 0;
+  const long long limit = std::abs(static_cast<long long>(rings));
+  // The edges as neighbour lists (an interior edge listed twice, which the search does not mind).
+  std::vector<int> start(static_cast<std::size_t>(n) + 1, 0), next(6 * static_cast<std::size_t>(mesh_.triangle_count()));
+  for (int f = 0; f < mesh_.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) start[static_cast<std::size_t>(mesh_.triangles(f, k)) + 1] += 2;
+  for (int v = 0; v < n; ++v) start[static_cast<std::size_t>(v) + 1] += start[static_cast<std::size_t>(v)];
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int f = 0; f < mesh_.triangle_count(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = mesh_.triangles(f, k), b = mesh_.triangles(f, (k + 1) % 3);
+      next[static_cast<std::size_t>(fill[static_cast<std::size_t>(a)]++)] = b;
+      next[static_cast<std::size_t>(fill[static_cast<std::size_t>(b)]++)] = a;
+    }
+  // Breadth first, a ring at a time: grown, from the region into free vertices; shrunk, from outside the
+  // region into it. Linear in the mesh whatever the rings (the panel's "fill" asks for all of them).
+  const std::vector<int>& was = state_.role;
+  std::vector<int> role = was, front;
+  std::vector<char> reached(static_cast<std::size_t>(n), 0);
+  for (int v = 0; v < n; ++v)
+    if ((was[static_cast<std::size_t>(v)] == region) == grow) reached[static_cast<std::size_t>(v)] = 1, front.push_back(v);
+  for (long long ring = 1; ring <= limit && !front.empty(); ++ring) {
+    std::vector<int> ahead;
+    for (const int v : front)
+      for (int e = start[static_cast<std::size_t>(v)]; e < start[static_cast<std::size_t>(v) + 1]; ++e) {
+        const auto w = static_cast<std::size_t>(next[static_cast<std::size_t>(e)]);
+        if (reached[w] || was[w] != (grow ? role_free : region)) continue;
+        reached[w] = 1;
+        role[w] = grow ? region : role_free;
+        ahead.push_back(static_cast<int>(w));
       }
-    if (next == role) break;  // nothing left to take or to free
-    role = std::move(next);
+    front = std::move(ahead);
   }
-  if (role == state_.role) return false;
+  if (role == was) return false;
   push_undo();
-  for (int v = 0; v < mesh_.vertex_count(); ++v) assign_role(v, role[static_cast<std::size_t>(v)]);
+  for (int v = 0; v < n; ++v) assign_role(v, role[static_cast<std::size_t>(v)]);
   refresh_flags();
   dirty_ = true;
   return true;

@@ -89,7 +89,8 @@ class Editor {
   // Grows (`rings` > 0) or shrinks (< 0) the current paint tool's region, the fixed vertices or the current
   // handle group, by that many rings of the mesh's edges, as one undoable step. A ring grown takes only free
   // vertices (a new handle stays where it is); a ring shrunk frees the region's vertices that have an edge
-  // out of it. Any other tool changes nothing; false when nothing changed.
+  // out of it. Linear in the mesh for any number of rings (INT_MAX fills the free part the region touches).
+  // Any other tool changes nothing; false when nothing changed.
   bool grow_region(int rings);
   void clear_constraints();
   void reset_pose();
