@@ -557,7 +557,7 @@ void App::panel() {
       ImGui::SameLine();
       if (button("fill")) ed.grow_region(std::numeric_limits<int>::max());
       ImGui::SameLine();
-      ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices (fill: their free part)" : "the handle group (fill: its free part)");
+      ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices" : "the handle group");
     }
     ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
     ImGui::SameLine();
