@@ -379,7 +379,9 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   for (const Events& e : boxed("in-view")) events.push_back(e);
   events.push_back({{"type", "key"}, {"key", "Z"}, {"mods", {"ctrl"}}});
   events.push_back({{"type", "press"}, {"label", "box through the mesh"}});
+  events.push_back(key("Tab"));  // the box is drawn with the panel hidden too (its screenshot is checked below)
   for (const Events& e : boxed("through")) events.push_back(e);
+  events.push_back(key("Tab"));
   // Then the panel's "grow (+)" and the "-" key: a ring more, and one less.
   events.push_back({{"type", "press"}, {"label", "grow (+)"}});
   events.push_back({{"type", "save_constraints"}, {"path", dir + "/grown.json"}});
@@ -607,30 +609,46 @@ TEST(Editor, BadCommandLineInputIsAClearError) {
   EXPECT_EQ(run_editor({{{"type", "teleport"}}}, "unknown"), 1);
 }
 
-TEST(Editor, PShowsTheProfilerPanel) {
-  // The panel opens at the top right (where the scene's background is otherwise): the screenshot with P
-  // pressed is dark there with the panel, and without P it is not.
+TEST(Editor, PShowsTheProfilerPanelAndTabHidesThePanels) {
+  // The profiler opens at the top right (where the scene's background is otherwise): the screenshot with P
+  // pressed is dark there with the panel, and without P it is not. Tab then hides it and the main panel (top
+  // left) too, and leaves the mesh drawn.
   const std::string dir = arap::test::scratch_dir().string();
-  std::vector<double> dark_share;
-  for (bool press : {false, true}) {
+  struct Shares {
+    double profiler, panel, mesh;
+  };
+  std::vector<Shares> shares;
+  for (int keys = 0; keys <= 2; ++keys) {
     std::vector<Events> events;
-    if (press) events.push_back({{"frame", 3}, {"type", "key"}, {"key", "P"}});
+    if (keys >= 1) events.push_back({{"frame", 3}, {"type", "key"}, {"key", "P"}});
+    if (keys >= 2) events.push_back({{"frame", 4}, {"type", "key"}, {"key", "Tab"}});
     events.push_back({{"frame", 30}, {"type", "screenshot"}, {"path", dir + "/profiler.png"}});
     events.push_back({{"frame", 32}, {"type", "quit"}});
-    ASSERT_EQ(run_editor(events, press ? "profiler-on" : "profiler-off"), 0);
+    ASSERT_EQ(run_editor(events, "profiler-" + std::to_string(keys)), 0);
     int w = 0, h = 0, ch = 0;
     unsigned char* shot = stbi_load((dir + "/profiler.png").c_str(), &w, &h, &ch, 3);
     ASSERT_NE(shot, nullptr);
     // ImGui's window background is darker than the scene's (0.16, 0.17, 0.20). The main panel, at the top
     // left, grows with its text (a GPU pass over 10 ms on a busy machine widens it past x = 500).
-    int dark = 0, area = 0;
-    for (int y = 40; y < 150; ++y)
-      for (int x = w - 240; x < w - 20; ++x, ++area) dark += shot[3 * (y * w + x) + 2] < 40;
+    const auto dark = [&](int x0, int x1, int y0, int y1) {
+      int count = 0, area = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x, ++area) count += shot[3 * (y * w + x) + 2] < 40;
+      return static_cast<double>(count) / area;
+    };
+    // The mesh: light grey, brighter than either background, round the middle (under the panel while it shows).
+    int lit = 0;
+    for (int y = h / 2 - 20; y < h / 2 + 20; ++y)
+      for (int x = w / 2 - 20; x < w / 2 + 20; ++x) lit += shot[3 * (y * w + x)] > 120;
+    shares.push_back({dark(w - 240, w - 20, 40, 150), dark(20, 300, 40, 150), lit / 1600.0});
     stbi_image_free(shot);
-    dark_share.push_back(static_cast<double>(dark) / area);
   }
-  EXPECT_LT(dark_share[0], 0.05) << "no panel without P";
-  EXPECT_GT(dark_share[1], 0.5) << "the profiler panel with P";
+  EXPECT_LT(shares[0].profiler, 0.05) << "no profiler without P";
+  EXPECT_GT(shares[1].profiler, 0.5) << "the profiler panel with P";
+  EXPECT_GT(shares[0].panel, 0.5) << "the main panel";
+  EXPECT_LT(shares[2].profiler, 0.05) << "Tab hides the profiler";
+  EXPECT_LT(shares[2].panel, 0.05) << "... and the main panel";
+  EXPECT_GT(shares[2].mesh, 0.5) << "the mesh is drawn where the panel was";
 }
 
 TEST(Editor, ProfileRunsInAWindowToo) {

@@ -172,6 +172,7 @@ class App {
   std::optional<PickHit> pick(double x, double y);
   Editor& editor() { return *session_.editor; }
   void panel();
+  void overlays();
   void rigidity_legend(Editor& ed);
   bool run_script();  // false when the script asked to quit
   // ImGui::Button, which a script's press of the same label clicks as well (in the frame drawn after it).
@@ -236,6 +237,7 @@ class App {
   bool clock_calibrated_ = false;    // the device's timestamps against steady_clock (Context::device_clock_offset)
   double clock_offset_ns_ = 0;
   bool show_profiler_ = false;
+  bool show_panel_ = true;  // Tab hides it (and the profiler's), for a picture of the pose alone
   std::string trace_message_;
   void profiler_panel();
   void key(int glfw_key, Mods mods);  // P toggles the profiler panel; the rest goes to the editor
@@ -368,6 +370,10 @@ void App::key(int glfw_key, Mods mods) {
     show_profiler_ = !show_profiler_;
     return;
   }
+  if (glfw_key == GLFW_KEY_TAB && !mods.ctrl && !mods.alt && !session_.editor->ui_wants_keyboard) {
+    show_panel_ = !show_panel_;
+    return;
+  }
   session_.editor->key(glfw_key, mods);
 }
 
@@ -469,14 +475,9 @@ bool App::take_press(const char* label, bool clicked) {
   return true;
 }
 
-void App::panel() {
-  if (offered_) recovery_prompt();
-  Editor& ed = *session_.editor;
-  ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
-  ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
-  ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
-  ImGui::Text("%s", session_.name.c_str());
-  ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
+// What the editor draws over the mesh, with or without the panel: the selection box and the locked axis.
+void App::overlays() {
+  const Editor& ed = *session_.editor;
   if (const auto box = ed.selection_box()) {
     const glm::dvec2 lo = glm::min(box->first, box->second), hi = glm::max(box->first, box->second);
     const ImVec2 a(static_cast<float>(lo.x), static_cast<float>(lo.y)), b(static_cast<float>(hi.x), static_cast<float>(hi.y));
@@ -489,8 +490,21 @@ void App::panel() {
     ImGui::GetBackgroundDrawList()->AddLine(ImVec2(static_cast<float>(line->first.x), static_cast<float>(line->first.y)),
                                             ImVec2(static_cast<float>(line->second.x), static_cast<float>(line->second.y)),
                                             colours[ed.axis_lock()], 2.0f);
-    ImGui::Text("locked to the %c axis (%c again frees it)", "xyz"[ed.axis_lock()], "XYZ"[ed.axis_lock()]);
   }
+}
+
+void App::panel() {
+  if (offered_) recovery_prompt();
+  Editor& ed = *session_.editor;
+  overlays();
+  if (!show_panel_) return;  // (Tab: a picture of the pose alone)
+  ImGui::SetNextWindowPos(ImVec2(10, 10), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(380, 0), ImGuiCond_FirstUseEver);
+  ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
+  ImGui::Text("%s", session_.name.c_str());
+  ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
+  if (const auto line = ed.axis_line())
+    ImGui::Text("locked to the %c axis (%c again frees it)", "xyz"[ed.axis_lock()], "XYZ"[ed.axis_lock()]);
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
   const PassTimes gpu = session_.renderer->pass_times(last_frame_);
   if (raster_ == Raster::compute)
@@ -688,7 +702,7 @@ void App::panel() {
         "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
         "+ / - while painting: grow / shrink the fixed vertices or the handle group by a ring of edges\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
-        "P: the profiler\n"
+        "P: the profiler; Tab: hide / show the panels\n"
         "drop a mesh file on the window to open it");
   }
   if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());
@@ -982,7 +996,7 @@ void App::loop() {
     }
     ImGui::NewFrame();
     panel();
-    if (show_profiler_) profiler_panel();
+    if (show_profiler_ && show_panel_) profiler_panel();
     ImGui::Render();
     if (!press_.empty())  // (after Render, which closes ImGui's frame)
       throw std::runtime_error(fmt::format("script: the panel shows no button '{}' (a collapsed section's are hidden)",

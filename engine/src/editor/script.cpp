@@ -27,6 +27,7 @@ int key_code(const std::string& name) {
   }
   if (name == "escape" || name == "Escape") return GLFW_KEY_ESCAPE;
   if (name == "space" || name == "Space") return GLFW_KEY_SPACE;
+  if (name == "tab" || name == "Tab") return GLFW_KEY_TAB;
   return -1;
 }
 
