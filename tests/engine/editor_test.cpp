@@ -609,7 +609,7 @@ TEST(Editor, BadCommandLineInputIsAClearError) {
   EXPECT_EQ(run_editor({{{"type", "teleport"}}}, "unknown"), 1);
 }
 
-TEST(Editor, PShowsTheProfilerPanelAndTabHidesThePanels) {
+TEST(Editor, PShowsTheProfilerPanelAndTabOrAScreenshotWithoutThePanelsLeavesThemOut) {
   // The profiler opens at the top right (where the scene's background is otherwise): the screenshot with P
   // pressed is dark there with the panel, and without P it is not. Tab then hides it and the main panel (top
   // left) too, and leaves the mesh drawn.
@@ -618,10 +618,15 @@ TEST(Editor, PShowsTheProfilerPanelAndTabHidesThePanels) {
     double profiler, panel, mesh;
   };
   std::vector<Shares> shares;
-  for (int keys = 0; keys <= 2; ++keys) {
+  // 3: the panels shown, and the screenshot taken "without the panels" (Files).
+  for (int keys = 0; keys <= 3; ++keys) {
     std::vector<Events> events;
     if (keys >= 1) events.push_back({{"frame", 3}, {"type", "key"}, {"key", "P"}});
-    if (keys >= 2) events.push_back({{"frame", 4}, {"type", "key"}, {"key", "Tab"}});
+    if (keys == 2) events.push_back({{"frame", 4}, {"type", "key"}, {"key", "Tab"}});
+    if (keys == 3) {
+      events.push_back({{"frame", 4}, {"type", "press"}, {"label", "Files"}});  // (collapsed until pressed)
+      events.push_back({{"type", "press"}, {"label", "without the panels"}});
+    }
     events.push_back({{"frame", 30}, {"type", "screenshot"}, {"path", dir + "/profiler.png"}});
     events.push_back({{"frame", 32}, {"type", "quit"}});
     ASSERT_EQ(run_editor(events, "profiler-" + std::to_string(keys)), 0);
@@ -649,6 +654,9 @@ TEST(Editor, PShowsTheProfilerPanelAndTabHidesThePanels) {
   EXPECT_LT(shares[2].profiler, 0.05) << "Tab hides the profiler";
   EXPECT_LT(shares[2].panel, 0.05) << "... and the main panel";
   EXPECT_GT(shares[2].mesh, 0.5) << "the mesh is drawn where the panel was";
+  EXPECT_LT(shares[3].profiler, 0.05) << "a screenshot without the panels";
+  EXPECT_LT(shares[3].panel, 0.05);
+  EXPECT_GT(shares[3].mesh, 0.5);
 }
 
 TEST(Editor, ProfileRunsInAWindowToo) {

@@ -179,6 +179,7 @@ class App {
   bool button(const char* label);
   bool radio(const char* label, bool active);  // ImGui::RadioButton, pressed as button() is
   bool checkbox(const char* label, bool& value);  // ImGui::Checkbox; a press toggles it
+  bool section(const char* label, ImGuiTreeNodeFlags flags = 0);  // ImGui::CollapsingHeader; a press opens it
   bool take_press(const char* label, bool clicked);
   std::string press_;  // a script's press that no button has taken yet
   void screenshot_now(const std::string& path);
@@ -238,6 +239,7 @@ class App {
   double clock_offset_ns_ = 0;
   bool show_profiler_ = false;
   bool show_panel_ = true;  // Tab hides it (and the profiler's), for a picture of the pose alone
+  bool shot_bare_ = false;   // the panel's screenshots leave the panels out
   std::string trace_message_;
   void profiler_panel();
   void key(int glfw_key, Mods mods);  // P toggles the profiler panel; the rest goes to the editor
@@ -458,6 +460,11 @@ void App::recovery_prompt() {
   ImGui::End();
 }
 
+bool App::section(const char* label, ImGuiTreeNodeFlags flags) {
+  if (take_press(label, false)) ImGui::SetNextItemOpen(true);  // a script's press opens a collapsed section
+  return ImGui::CollapsingHeader(label, flags);
+}
+
 bool App::button(const char* label) { return take_press(label, ImGui::Button(label)); }
 
 bool App::radio(const char* label, bool active) { return take_press(label, ImGui::RadioButton(label, active)); }
@@ -548,7 +555,7 @@ void App::panel() {
     ImGui::TextDisabled("(Solver > energy)");
   }
 
-  if (ImGui::CollapsingHeader("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
+  if (section("Tools", ImGuiTreeNodeFlags_DefaultOpen)) {
     int tool = static_cast<int>(ed.tool());
     ImGui::RadioButton("drag (0)", &tool, 0);
     ImGui::SameLine();
@@ -622,7 +629,7 @@ void App::panel() {
     ImGui::RadioButton("hardware", &raster, static_cast<int>(Raster::hardware));
     if (target_->can_fill()) raster_ = static_cast<Raster>(raster);
   }
-  if (ImGui::CollapsingHeader("Solver")) {
+  if (section("Solver")) {
     arap::SolverOptions o = ed.solver_options();
     const auto position = [](const auto& values, auto value) {
       return static_cast<int>(std::find(std::begin(values), std::end(values), value) - std::begin(values));
@@ -658,7 +665,7 @@ void App::panel() {
       ed.set_solver_options(o);
     }
   }
-  if (ImGui::CollapsingHeader("Files")) {
+  if (section("Files")) {
     browser_.draw({".obj", ".off", ".ply", ".stl", ".json"});
     if (!browser_.typed.empty()) {
       std::snprintf(path_, sizeof path_, "%s", browser_.typed.c_str());
@@ -692,8 +699,10 @@ void App::panel() {
         error_ = e.what();
       }
     }
+    ImGui::SameLine();
+    checkbox("without the panels", shot_bare_);
   }
-  if (ImGui::CollapsingHeader("Bindings")) {
+  if (section("Bindings")) {
     ImGui::TextWrapped(
         "left-drag: orbit, or drag a handle group (alt: rotate it about its centre)\n"
         "X / Y / Z while dragging: move along (rotate about) that world axis; again: free\n"
@@ -1039,7 +1048,8 @@ void App::loop() {
       const auto r0 = Clock::now();
       session_.renderer->record_draw(c, f, draw);
       session_.renderer->record_overlay_begin(c, f);
-      ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), c);
+      // A screenshot "without the panels" leaves ImGui out of the frame it reads (the button was built in it).
+      if (!(shot_bare_ && !screenshot_path_.empty())) ImGui_ImplVulkan_RenderDrawData(ImGui::GetDrawData(), c);
       session_.renderer->record_overlay_end(c, f);
       record_ms += since(r0);
     };
