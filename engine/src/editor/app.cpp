@@ -510,7 +510,7 @@ void App::panel() {
   ImGui::Begin("arap", nullptr, ImGuiWindowFlags_AlwaysAutoResize);
   ImGui::Text("%s", session_.name.c_str());
   ImGui::Text("%d vertices, %d triangles", ed.mesh().vertex_count(), ed.mesh().triangle_count());
-  if (const auto line = ed.axis_line())
+  if (ed.axis_line())
     ImGui::Text("locked to the %c axis (%c again frees it)", "xyz"[ed.axis_lock()], "XYZ"[ed.axis_lock()]);
   ImGui::Text("frame %.1f ms, solver %.0f iterations/s", frame_ms_, ed.solver_iterations_per_second());
   const PassTimes gpu = session_.renderer->pass_times(last_frame_);
