@@ -229,6 +229,9 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
   editor_->key(GLFW_KEY_KP_ADD, {});
   const std::map<int, Eigen::Vector3d> grown = handles();
   EXPECT_EQ(keys(grown), within(handle_before, 2, fixed_before));
+  // The panel's counts follow.
+  EXPECT_EQ(editor_->group_size(0), static_cast<int>(grown.size()));
+  EXPECT_EQ(editor_->fixed_count(), static_cast<int>(fixed_before.size()));
   EXPECT_GT(grown.size(), handle_before.size() + 10);
   for (const auto& [v, target] : grown)
     if (!handle_before.count(v)) {
@@ -265,6 +268,10 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
     if (!handle_before.count(v)) all.insert(v);
   EXPECT_EQ(fixed(), all);
   EXPECT_EQ(keys(handles()), handle_before);
+  EXPECT_EQ(editor_->fixed_count(), static_cast<int>(all.size()));
+  EXPECT_EQ(editor_->group_size(0), static_cast<int>(handle_before.size()));
+  editor_->new_handle_group();
+  EXPECT_EQ(editor_->group_size(1), 0);
   EXPECT_FALSE(editor_->grow_region(1)) << "nothing left to take";
   ASSERT_TRUE(editor_->undo());
   EXPECT_EQ(fixed(), fixed_before);

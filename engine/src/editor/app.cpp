@@ -580,7 +580,8 @@ void App::panel() {
       ImGui::SameLine();
       ImGui::TextDisabled(ed.tool() == Tool::paint_fixed ? "the fixed vertices" : "the handle group");
     }
-    ImGui::Text("handle group %d of %d", ed.current_group() + 1, ed.handle_groups());
+    ImGui::Text("handle group %d of %d (%d vertices), %d fixed", ed.current_group() + 1, ed.handle_groups(),
+                ed.group_size(ed.current_group()), ed.fixed_count());
     ImGui::SameLine();
     if (button("new group (N)")) ed.new_handle_group();
     if (const std::optional<Eigen::Vector3d> offset = ed.group_offset(ed.current_group())) {

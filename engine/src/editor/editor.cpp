@@ -352,8 +352,12 @@ void Editor::set_solver_options(const arap::SolverOptions& o) {
 }
 
 void Editor::refresh_flags() {
+  fixed_count_ = 0;
+  group_sizes_.assign(static_cast<std::size_t>(state_.groups), 0);
   for (std::size_t v = 0; v < flags_.size(); ++v) {
     const int r = state_.role[v];
+    if (r == role_fixed) ++fixed_count_;
+    if (r >= role_handle && r - role_handle < state_.groups) ++group_sizes_[static_cast<std::size_t>(r - role_handle)];
     uint32_t f = r == role_fixed ? VERTEX_FIXED : r >= role_handle ? VERTEX_HANDLE : 0u;
     if (static_cast<int>(v) == hovered_) f |= VERTEX_HOVERED;
     if (r >= role_handle && r - role_handle == drag_group_ && gesture_ != Gesture::none) f |= VERTEX_SELECTED;

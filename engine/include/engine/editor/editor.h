@@ -158,6 +158,11 @@ class Editor {
   std::optional<std::pair<glm::dvec2, glm::dvec2>> selection_box() const;
   int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
+  // The painted regions' sizes, as the panel shows them (counted whenever the roles change).
+  int fixed_count() const { return fixed_count_; }
+  int group_size(int group) const {
+    return group >= 0 && group < static_cast<int>(group_sizes_.size()) ? group_sizes_[static_cast<std::size_t>(group)] : 0;
+  }
   const char* solver_phase() const { return worker_.phase(); }
   // The rigidity heat map (key H): free vertices coloured by E_i / A_i from 0 (rigid) to the scale.
   void set_rigidity_map(bool on);
@@ -197,6 +202,8 @@ class Editor {
   // box_through every one.
   void box_select(const glm::dvec2& a, const glm::dvec2& b);
   void refresh_flags();
+  int fixed_count_ = 0;
+  std::vector<int> group_sizes_;
   void post(bool reset, const std::optional<arap::Positions>& start, bool hold);
   glm::dvec2 project(const glm::dvec3& p) const;
   // The dragged group's targets for the cursor at (x, y): moved or turned from where the press grabbed it.
