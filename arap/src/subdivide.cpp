@@ -6,16 +6,15 @@
 
 namespace arap {
 
-Mesh subdivide_midpoint(const Mesh& mesh) {
+Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours) {
   const int n = mesh.vertex_count();
   std::unordered_map<std::uint64_t, int> midpoint;
   midpoint.reserve(static_cast<std::size_t>(mesh.triangle_count()) * 2);
-  std::vector<double> extra;
+  std::vector<std::pair<int, int>> ends;  // of each midpoint's edge
   auto mid = [&](int a, int b) {
     const auto key = (static_cast<std::uint64_t>(std::min(a, b)) << 32) | static_cast<std::uint32_t>(std::max(a, b));
-    const auto [it, inserted] = midpoint.try_emplace(key, n + static_cast<int>(extra.size() / 3));
-    if (inserted)
-      for (int k = 0; k < 3; ++k) extra.push_back(0.5 * (mesh.positions(a, k) + mesh.positions(b, k)));
+    const auto [it, inserted] = midpoint.try_emplace(key, n + static_cast<int>(ends.size()));
+    if (inserted) ends.emplace_back(a, b);
     return it->second;
   };
   Mesh out;
@@ -28,10 +27,17 @@ Mesh subdivide_midpoint(const Mesh& mesh) {
     out.triangles.row(4 * f + 2) << ca, bc, c;
     out.triangles.row(4 * f + 3) << ab, bc, ca;
   }
-  out.positions.resize(n + static_cast<Eigen::Index>(extra.size() / 3), 3);
+  const auto m = static_cast<Eigen::Index>(ends.size());
+  out.positions.resize(n + m, 3);
   out.positions.topRows(n) = mesh.positions;
-  out.positions.bottomRows(static_cast<Eigen::Index>(extra.size() / 3)) =
-      Eigen::Map<const Positions>(extra.data(), static_cast<Eigen::Index>(extra.size() / 3), 3);
+  for (Eigen::Index e = 0; e < m; ++e)
+    out.positions.row(n + e) = 0.5 * (mesh.positions.row(ends[e].first) + mesh.positions.row(ends[e].second));
+  if (colours != nullptr && colours->rows() == n) {
+    Colours c(n + m, 3);
+    c.topRows(n) = *colours;
+    for (Eigen::Index e = 0; e < m; ++e) c.row(n + e) = 0.5f * (colours->row(ends[e].first) + colours->row(ends[e].second));
+    *colours = std::move(c);
+  }
   return out;
 }
 

@@ -165,7 +165,10 @@ TEST(PoseExport, OffKeepsColoursTextureAndCommentsAndTurnsTheNormals) {
   const LoadedMesh loaded = parse_mesh(source, MeshFormat::off, "ico.off");
   const auto nv = static_cast<std::size_t>(ico.vertex_count()), nf = static_cast<std::size_t>(ico.triangle_count());
   EXPECT_EQ(extras_of(loaded), (std::vector<std::pair<std::string, std::size_t>>{
-                                   {"vertex colours", nv}, {"normals", nv}, {"texture coordinates", nv}, {"face colours", nf}}));
+                                   {"normals", nv}, {"texture coordinates", nv}, {"face colours", nf}}));
+  // The colour is read from between the normal and the texture coordinates.
+  ASSERT_EQ(loaded.colours.rows(), ico.vertex_count());
+  EXPECT_EQ(loaded.colours.row(7), Eigen::RowVector3f(0.1f, 0.2f, 0.3f));
   EXPECT_TRUE(extras_of(parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", MeshFormat::off, "bare.off")).empty());
   Positions pose = ico.positions * turn_b.transpose();
   pose.col(1).array() += 7.0;
@@ -330,12 +333,12 @@ TEST(PoseExport, AnObjWrittenElsewhereStillFindsItsMaterialLibrary) {
 TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
   const LoadedMesh loaded = parse_mesh(textured_obj(), MeshFormat::obj, "two.obj");
   const std::vector<std::pair<std::string, std::size_t>> extras = {
-      {"material libraries", 1}, {"objects", 2},     {"vertex colours", 1},        {"texture coordinates", 4},
+      {"material libraries", 1}, {"objects", 2},     {"texture coordinates", 4},
       {"normals", 7},            {"parameter-space vertices", 1}, {"groups", 2}, {"material assignments", 2},
       {"smoothing groups", 1},   {"lines", 1},       {"polygons of 4 or more corners", 6}};
   EXPECT_EQ(extras_of(loaded), extras);
   EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get()),
-            " (positions and triangles: two.obj's material libraries, objects, vertex colours, texture coordinates, normals, "
+            " (positions, triangles and vertex colours: two.obj's material libraries, objects, texture coordinates, normals, "
             "parameter-space vertices, groups, material assignments, smoothing groups, lines and polygons of 4 or more "
             "corners are not in it; export as .obj to keep them)");
   EXPECT_EQ(pose_written_note(PoseWritten::into_source, loaded.source.get()), ": two.obj with the vertices moved");

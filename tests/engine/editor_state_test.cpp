@@ -491,6 +491,68 @@ TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
   for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
 }
 
+TEST_F(EditorState, TheFileVertexColoursShowOnFreeVerticesUntilVOrTheHeatMapTakesTheirPlace) {
+  // The bar written with a colour that varies with the height, read back as the editor's source.
+  arap::Colours colours(mesh_.vertex_count(), 3);
+  for (int v = 0; v < mesh_.vertex_count(); ++v)
+    colours.row(v) = Eigen::RowVector3f(static_cast<float>(mesh_.positions(v, 1) / 4.0), 0.5f, 1.0f - static_cast<float>(mesh_.positions(v, 1) / 4.0));
+  const auto path = arap::test::scratch_dir() / "bar-rgb.ply";
+  arap::save_mesh(path, mesh_, colours);
+  const arap::LoadedMesh loaded = arap::load_mesh(path);
+  EXPECT_FALSE(editor_->has_file_colours());
+  editor_->key(GLFW_KEY_V, {});
+  EXPECT_FALSE(editor_->file_colours()) << "no colours to show";
+  editor_->set_source(loaded.source);
+  ASSERT_TRUE(editor_->has_file_colours());
+  EXPECT_TRUE(editor_->file_colours()) << "shown from the start";
+  // Free vertices carry the file's colour (at 8 bits a channel), constrained and hovered ones their state's.
+  const auto expect_file_colours = [&](const char* when) {
+    const std::set<int> fixed_set = fixed();
+    const std::map<int, Eigen::Vector3d> handle_set = handles();
+    int coloured = 0;
+    for (int v = 0; v < mesh_.vertex_count(); ++v) {
+      const std::uint32_t f = editor_->flags()[static_cast<std::size_t>(v)];
+      if (fixed_set.count(v) || handle_set.count(v) || (f & VERTEX_HOVERED) != 0) {
+        EXPECT_EQ(f & VERTEX_COLOURED, 0u) << when << ": vertex " << v;
+        continue;
+      }
+      EXPECT_EQ(f, coloured_flags({colours(v, 0), colours(v, 1), colours(v, 2)})) << when << ": vertex " << v;
+      ++coloured;
+    }
+    EXPECT_GT(coloured, mesh_.vertex_count() / 2) << when;
+  };
+  expect_file_colours("loaded");
+  editor_->key(GLFW_KEY_V, {});
+  EXPECT_FALSE(editor_->file_colours());
+  for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
+  editor_->key(GLFW_KEY_V, {});
+  EXPECT_TRUE(editor_->file_colours());
+  drag_painted_bar({150, 0});
+  ASSERT_TRUE(editor_->wait_solver(60));
+  expect_file_colours("painted and dragged");
+  // The heat map takes the free vertices while it is on; the file's colours come back after it.
+  editor_->key(GLFW_KEY_H, {});
+  ASSERT_TRUE(editor_->wait_solver(60));
+  const PublishedPose* p = editor_->last_pose();
+  ASSERT_NE(p, nullptr);
+  ASSERT_EQ(p->rigidity.size(), static_cast<std::size_t>(mesh_.vertex_count()));
+  int heat = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const std::uint32_t f = editor_->flags()[static_cast<std::size_t>(v)];
+    if ((f & VERTEX_COLOURED) == 0) continue;
+    EXPECT_EQ(f, coloured_flags(viridis(p->rigidity[static_cast<std::size_t>(v)] / editor_->rigidity_scale()))) << "vertex " << v;
+    ++heat;
+  }
+  EXPECT_GT(heat, mesh_.vertex_count() / 2);
+  editor_->key(GLFW_KEY_H, {});
+  expect_file_colours("after the heat map");
+  // A source without colours (another file opened into this editor) has none to show.
+  editor_->set_source(arap::parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", arap::MeshFormat::obj, "plain.obj").source);
+  EXPECT_FALSE(editor_->has_file_colours());
+  EXPECT_FALSE(editor_->file_colours());
+  for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
+}
+
 TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {
   const int top = paint_bar();
   const std::map<int, Eigen::Vector3d> before = handles();

@@ -438,6 +438,71 @@ TEST(Cli, RenderColoursRigidityWithALegend) {
   EXPECT_NE(run("render " + quoted(cactus) + " --colour heat --out x.png").code, 0);
 }
 
+TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
+  // The cactus, red left of its box's centre and blue right of it: the default view (from +Z, framing the
+  // box) puts the centre at the image's middle column, so the colours' sides are the image's.
+  const auto cactus_path = arap::test::source_dir() / "assets/cactus.obj";
+  const arap::Mesh cactus = arap::load_mesh(cactus_path).mesh;
+  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
+  arap::Colours colours(cactus.vertex_count(), 3);
+  for (int v = 0; v < cactus.vertex_count(); ++v)
+    colours.row(v) = cactus.positions(v, 0) < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
+  const auto coloured = arap::test::scratch_dir() / "cactus-rgb.obj";
+  arap::save_mesh(coloured, cactus, colours);
+  const auto png = arap::test::scratch_dir() / "cactus-rgb.png";
+  // The medians over the mesh's pixels of red / blue left of the middle and of blue / red right of it.
+  const auto sides = [&](const std::string& args) {
+    const Result r = run("render " + args + " --width 320 --height 240 --background 0,0,0 --validation --out " + quoted(png));
+    EXPECT_EQ(r.code, 0) << r.out;
+    int iw = 0, ih = 0, channels = 0;
+    unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
+    if (image == nullptr) return std::pair{0.0, 0.0};
+    std::vector<double> left, right;
+    for (int y = 0; y < ih; ++y)
+      for (int x = 0; x < iw; ++x) {
+        const unsigned char* p = image + 3 * (y * iw + x);
+        if (p[0] + p[1] + p[2] < 60) continue;  // the background
+        if (x < iw / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
+        if (x > iw / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
+      }
+    stbi_image_free(image);
+    EXPECT_GT(left.size(), 300u) << args;
+    EXPECT_GT(right.size(), 300u) << args;
+    const auto median = [](std::vector<double>& v) {
+      if (v.empty()) return 0.0;
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    return std::pair{median(left), median(right)};
+  };
+  for (const char* raster : {" --raster compute", " --raster hardware"}) {
+    for (const char* colour : {"", " --colour file"}) {
+      const auto [left, right] = sides(quoted(coloured) + raster + colour);
+      EXPECT_GT(left, 3.0) << raster << colour << ": red on the left";
+      EXPECT_GT(right, 3.0) << raster << colour << ": blue on the right";
+    }
+    const auto [left, right] = sides(quoted(coloured) + raster + " --colour state");
+    EXPECT_NEAR(left, 1.0, 0.3) << raster << ": one surface colour, a grey";
+    EXPECT_NEAR(right, 1.0, 0.3) << raster;
+  }
+  const Result none = run("render " + quoted(cactus_path) + " --colour file --out " + quoted(png));
+  EXPECT_NE(none.code, 0);
+  EXPECT_NE(none.out.find("has no vertex colours: use --colour state"), std::string::npos) << none.out;
+
+  EXPECT_NE(run("info " + quoted(coloured)).out.find("vertex colours      2 distinct\n"), std::string::npos);
+  EXPECT_NE(run("info " + quoted(cactus_path)).out.find("vertex colours      none\n"), std::string::npos);
+  EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(coloured)).out)["distinct_vertex_colours"], 2);
+  // convert keeps them, and a subdivision's midpoints on the middle mix the two.
+  const auto converted = arap::test::scratch_dir() / "cactus-rgb.ply";
+  const Result convert = run("convert " + quoted(coloured) + " " + quoted(converted) + " --subdivide 1");
+  ASSERT_EQ(convert.code, 0) << convert.out;
+  EXPECT_NE(convert.out.find(", vertex colours)"), std::string::npos) << convert.out;
+  const arap::LoadedMesh back = arap::load_mesh(converted);
+  ASSERT_EQ(back.colours.rows(), back.mesh.vertex_count());
+  EXPECT_TRUE(back.colours.topRows(cactus.vertex_count()).isApprox(colours, 1e-2f));
+  EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(converted)).out)["distinct_vertex_colours"], 3);
+}
+
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
   // Deform the bar, then draw the posed mesh with its constraints: the fixed vertices show blue and the
   // handles orange at the pixels where the test's own camera model puts their posed positions.

@@ -15,7 +15,7 @@ void add_convert(CLI::App& app) {
     int subdivide = 0;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply)");
+  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply, keeping vertex colours)");
   cmd->add_option("in", opts->in, "Input mesh (.obj, .off, .ply, .stl)")->required();
   cmd->add_option("out", opts->out, "Output mesh (.obj, .off, .ply)")->required();
   cmd->add_option("--subdivide", opts->subdivide, "Midpoint-subdivide K times first (each: 4x the triangles)")
@@ -24,11 +24,13 @@ void add_convert(CLI::App& app) {
     format_from_path(opts->out);  // a bad output name fails before the input is read
     const LoadedMesh loaded = load_reporting(opts->in);
     Mesh mesh = loaded.mesh;
-    for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh);
-    save_mesh(opts->out, mesh);
-    // A conversion writes positions and triangles only: a user who needs the rest is told what it was.
+    Colours colours = loaded.colours;
+    for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh, &colours);
+    save_mesh(opts->out, mesh, colours);
+    // A conversion writes positions, triangles and colours only: a user who needs the rest is told what it was.
     const std::vector<FileExtra>& extras = loaded.report.extras;
-    std::cout << fmt::format("wrote {} ({} vertices, {} triangles{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
+    std::cout << fmt::format("wrote {} ({} vertices, {} triangles{}{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
+                             colours.rows() > 0 ? ", vertex colours" : "",
                              extras.empty() ? "" : fmt::format("; not {}'s {}", opts->in, describe_extras(extras, false)));
   });
 }

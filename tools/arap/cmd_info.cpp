@@ -1,7 +1,10 @@
 // `arap info MESH [--pose POSED] [--json]`: counts, topology and geometry of a mesh file; how a pose bends it.
 #include <fmt/format.h>
 
+#include <cmath>
+#include <cstdint>
 #include <iostream>
+#include <unordered_set>
 #include <optional>
 #include <nlohmann/json.hpp>
 
@@ -24,7 +27,19 @@ nlohmann::json extras_json(const std::vector<FileExtra>& extras) {
   return j;
 }
 
-nlohmann::json to_json(const std::string& path, const LoadReport& report, const MeshStats& s) {
+// How many different colours the vertices have, at 8 bits a channel (a scan's thousands, or one grey); 0 for none.
+std::size_t distinct_colours(const Colours& colours) {
+  std::unordered_set<std::uint32_t> seen;
+  for (Eigen::Index v = 0; v < colours.rows(); ++v) {
+    std::uint32_t key = 0;
+    for (int k = 0; k < 3; ++k) key = key << 8 | static_cast<std::uint32_t>(std::lround(colours(v, k) * 255.0f));
+    seen.insert(key);
+  }
+  return seen.size();
+}
+
+nlohmann::json to_json(const std::string& path, const LoadedMesh& loaded, const MeshStats& s) {
+  const LoadReport& report = loaded.report;
   auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
   return {{"file", path},
           {"vertices", s.vertices},
@@ -47,10 +62,12 @@ nlohmann::json to_json(const std::string& path, const LoadReport& report, const 
           {"bbox_max", vec(s.bbox_max)},
           {"bbox_diagonal", (s.bbox_max - s.bbox_min).norm()},
           {"mean_edge_length", s.mean_edge_length},
+          {"distinct_vertex_colours", distinct_colours(loaded.colours)},
           {"extras", extras_json(report.extras)}};
 }
 
-void print_text(const std::string& path, const LoadReport& report, const MeshStats& s) {
+void print_text(const std::string& path, const LoadedMesh& loaded, const MeshStats& s) {
+  const LoadReport& report = loaded.report;
   auto v3 = [](const Eigen::Vector3d& v) { return fmt::format("({:.6g}, {:.6g}, {:.6g})", v.x(), v.y(), v.z()); };
   std::cout << fmt::format("mesh                {}\n", path)
             << fmt::format("vertices            {} ({} unreferenced)\n", s.vertices, s.unreferenced_vertices)
@@ -66,6 +83,8 @@ void print_text(const std::string& path, const LoadReport& report, const MeshSta
                            (s.bbox_max - s.bbox_min).norm())
             << fmt::format("mean edge length    {:.6g}\n", s.mean_edge_length);
   if (report.welded_vertices > 0) std::cout << fmt::format("welded corners      {}\n", report.welded_vertices);
+  std::cout << fmt::format("vertex colours      {}\n", loaded.colours.rows() == 0 ? std::string("none")
+                                                    : fmt::format("{} distinct", distinct_colours(loaded.colours)));
   // What an export in the file's own format keeps and one in another format drops.
   std::cout << fmt::format("also holds          {}\n", report.extras.empty() ? "nothing else" : describe_extras(report.extras, true));
 }
@@ -101,11 +120,11 @@ void add_info(CLI::App& app) {
     std::optional<BendStats> bend;
     if (!opts->pose.empty()) bend = bend_stats(loaded.mesh, load_pose_reporting(opts->pose, loaded.mesh, opts->mesh));
     if (opts->json) {
-      nlohmann::json j = to_json(opts->mesh, loaded.report, stats);
+      nlohmann::json j = to_json(opts->mesh, loaded, stats);
       if (bend) j["bend"] = to_json(*bend);
       std::cout << j.dump(2) << '\n';
     } else {
-      print_text(opts->mesh, loaded.report, stats);
+      print_text(opts->mesh, loaded, stats);
       if (bend) print_text(*bend);
     }
   });

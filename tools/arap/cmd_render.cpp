@@ -69,7 +69,7 @@ engine::Camera camera_option(const std::string& text, const Mesh& mesh, const st
 
 void add_render(CLI::App& app) {
   struct Options {
-    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "state",
+    std::string mesh, positions, constraints, camera, background = "255,255,255", out, raster = "auto", colour = "auto",
                 up = "y";
     double colour_max = 0;
     std::vector<std::string> picks;
@@ -88,9 +88,10 @@ void add_render(CLI::App& app) {
   add_up_option(*cmd, opts->up);
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
   cmd->add_option("--colour", opts->colour,
-                  "state (fixed and handle colours) or rigidity: each vertex's share of the ARAP energy of the --positions "
-                  "pose per rest area, in viridis from 0 (rigid), with a legend")
-      ->check(CLI::IsMember({"state", "rigidity"}));
+                  "state (one surface colour, and the fixed and handle colours), file (the mesh file's vertex colours under "
+                  "those), auto (file where the file has colours, else state) or rigidity: each vertex's share of the ARAP "
+                  "energy of the --positions pose per rest area, in viridis from 0 (rigid), with a legend")
+      ->check(CLI::IsMember({"auto", "state", "file", "rigidity"}));
   cmd->add_option("--colour-max", opts->colour_max, "The rigidity at the top of the colour scale (default: the 99th percentile)")
       ->check(finite_number(true));
   add_raster_option(*cmd, opts->raster);
@@ -131,6 +132,9 @@ void add_render(CLI::App& app) {
     }
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
+    if (opts->colour == "file" && loaded.colours.rows() == 0)
+      throw CLI::ValidationError("--colour", fmt::format("{} has no vertex colours: use --colour state", opts->mesh));
+    const bool file_colours = opts->colour == "file" || (opts->colour == "auto" && loaded.colours.rows() > 0);
     Mesh mesh = loaded.mesh;
     const auto pose_of = [&](int k) { return load_pose_reporting(pose_path(k), mesh, opts->mesh); };
     if (!opts->positions.empty()) mesh.positions = pose_of(1);
@@ -177,6 +181,7 @@ void add_render(CLI::App& app) {
     std::vector<uint32_t> state(static_cast<std::size_t>(mesh.vertex_count()), 0);
     for (int v : constraints.fixed) state[static_cast<std::size_t>(v)] = VERTEX_FIXED;
     for (const HandleTarget& h : constraints.handles) state[static_cast<std::size_t>(h.vertex)] = VERTEX_HANDLE;
+    if (file_colours) engine::colour_vertices(loaded.colours, state);
 
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);

@@ -7,6 +7,8 @@ namespace arap {
 
 using Positions = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using Triangles = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+// Per-vertex RGB in [0, 1] (#V by 3) as files store them (sRGB); no rows for a mesh without colours.
+using Colours = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct Mesh {
   Positions positions;

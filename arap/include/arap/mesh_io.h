@@ -2,6 +2,8 @@
 // Reading and writing meshes: positions and triangles, in the file's vertex order (constraint files index
 // it), and poses written into a copy of the file they came from. Readers are strict: anything malformed throws arap::Error naming the file, the line or byte
 // offset, and the problem. Degenerate faces are dropped and counted; unreferenced vertices are kept.
+// Vertex colours are read too (OBJ "v x y z r g b", OFF's C, PLY's red green blue), shown by the renderer
+// and written by every writer.
 #include <cstddef>
 #include <filesystem>
 #include <memory>
@@ -21,7 +23,7 @@ std::string lowercase_extension(const std::filesystem::path& path);
 // The format named by the file's extension (case-insensitive); throws arap::Error for any other.
 MeshFormat format_from_path(const std::filesystem::path& path);
 
-// Something a file holds beyond the positions and faces arap reads (texture coordinates, normals, colours,
+// Something a file holds beyond the positions, faces and vertex colours arap reads (texture coordinates, normals, colours,
 // materials, groups, polygons of more than three corners...): a pose written into the file's own format
 // keeps it, one written in another format does not.
 struct FileExtra {
@@ -48,12 +50,16 @@ struct SourceFile {
   std::string bytes;
   std::string name;  // the file, for messages
   std::vector<FileExtra> extras;  // the reader's LoadReport::extras, for the messages of an export
+  Colours colours;                // the mesh's vertex colours, which a pose written in another format keeps
 };
 
 struct LoadedMesh {
   Mesh mesh;
   LoadReport report;
   std::shared_ptr<const SourceFile> source;  // null for STL, whose corners are welded into other vertices
+  // No rows where the file has none. PLY's integer types are read on their range (uchar: 0..255); OBJ's and
+  // OFF's numbers, and PLY's floats, on 0..255 where any exceeds 1, else on 0..1. A vertex without one is white.
+  Colours colours;
 };
 
 LoadedMesh load_mesh(const std::filesystem::path& path);
@@ -62,19 +68,21 @@ LoadedMesh load_mesh(const std::filesystem::path& path);
 LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name);
 
 // Writes OBJ, OFF or PLY (binary little-endian, double coordinates) by the extension, atomically: a
-// temporary file beside the target, then a rename. Coordinates round-trip exactly.
-void save_mesh(const std::filesystem::path& path, const Mesh& mesh);
+// temporary file beside the target, then a rename. Coordinates round-trip exactly; colours (where given, one
+// row a vertex) are written as OBJ's "v x y z r g b", OFF's COFF bytes or PLY's uchar red green blue.
+void save_mesh(const std::filesystem::path& path, const Mesh& mesh, const Colours& colours = {});
 
 // Writes `pose` (#V by 3) of the mesh `rest` that was read from `source`, atomically. Where `path` has the
 // source's format, it writes the source file with the vertices moved: their coordinates replaced (in the
 // file's own number type in binary PLY) and the normals turned with the rotations that fit the pose
 // (vertex_rotations); texture coordinates, colours, materials, groups, polygons, comments and every other
 // property stay as they were (an OBJ's material library paths are rewritten to resolve from `path`'s folder).
-// Otherwise (another format, or no source) it writes as save_mesh does.
+// Otherwise (another format, or no source) it writes as save_mesh does, with the source's vertex colours.
 enum class PoseWritten { into_source, positions_and_triangles };
 PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
 // What a message after save_pose adds to "wrote PATH": ": SOURCE with the vertices moved", or " (positions and
-// triangles)" and, where the source held more, what the written file lacks.
+// triangles)" (and vertex colours, where the source has them) and, where the source held more, what the
+// written file lacks.
 std::string pose_written_note(PoseWritten written, const SourceFile* source);
 // The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY). Given the `destination`, an OBJ's
 // relative material library paths are rewritten to reach the same files from the destination's folder.

@@ -5,6 +5,7 @@
 
 namespace arap {
 
-Mesh subdivide_midpoint(const Mesh& mesh);
+// `colours`, where given with a row a vertex, gain their midpoints' (the mean of the edge's ends).
+Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours = nullptr);
 
 }  // namespace arap

@@ -4,7 +4,9 @@
 #include <fmt/format.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -53,6 +55,7 @@ LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string&
 LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
   LoadedMesh loaded = parse(source->bytes, source->format, source->name);
   source->extras = loaded.report.extras;
+  source->colours = loaded.colours;
   if (source->format != MeshFormat::stl) loaded.source = std::move(source);
   return loaded;
 }
@@ -60,7 +63,7 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
 }  // namespace
 
 LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}, {}}));
 }
 
 LoadedMesh load_mesh(const fs::path& path) {
@@ -73,7 +76,7 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}}));
 }
 
 namespace {
@@ -84,13 +87,23 @@ void put_int(std::string& out, long long v) {
   out.append(buf.data(), r.ptr);
 }
 
-void put_vertices(std::string& out, const Mesh& mesh, std::string_view prefix) {
+// A colour channel on 0..255, as OFF and PLY store them.
+int colour_byte(float c) { return static_cast<int>(std::lround(std::clamp(c, 0.0f, 1.0f) * 255.0f)); }
+
+// x y z, then the colour where there is one: OBJ's r g b on [0, 1], or OFF's r g b a bytes.
+void put_vertices(std::string& out, const Mesh& mesh, const Colours& colours, std::string_view prefix, bool colour_bytes) {
   for (int v = 0; v < mesh.vertex_count(); ++v) {
     out += prefix;
     for (int k = 0; k < 3; ++k) {
       if (k > 0) out += ' ';
       io::put_shortest(out, mesh.positions(v, k));
     }
+    for (int k = 0; k < colours.cols() && v < colours.rows(); ++k) {
+      out += ' ';
+      if (colour_bytes) put_int(out, colour_byte(colours(v, k)));
+      else io::put_shortest(out, colours(v, k));  // a float's shortest digits: 0.5019608, not 0.501960813999176
+    }
+    if (colour_bytes && v < colours.rows()) out += " 255";
     out += '\n';
   }
 }
@@ -106,16 +119,16 @@ void put_triangles(std::string& out, const Mesh& mesh, std::string_view prefix, 
   }
 }
 
-std::string encode_obj(const Mesh& mesh) {
+std::string encode_obj(const Mesh& mesh, const Colours& colours) {
   std::string out = "# written by arap\n";
-  put_vertices(out, mesh, "v ");
+  put_vertices(out, mesh, colours, "v ", false);
   put_triangles(out, mesh, "f ", 1);
   return out;
 }
 
-std::string encode_off(const Mesh& mesh) {
-  std::string out = fmt::format("OFF\n{} {} 0\n", mesh.vertex_count(), mesh.triangle_count());
-  put_vertices(out, mesh, "");
+std::string encode_off(const Mesh& mesh, const Colours& colours) {
+  std::string out = fmt::format("{}OFF\n{} {} 0\n", colours.rows() > 0 ? "C" : "", mesh.vertex_count(), mesh.triangle_count());
+  put_vertices(out, mesh, colours, "", true);
   put_triangles(out, mesh, "3 ", 0);
   return out;
 }
@@ -128,15 +141,20 @@ void put_le(std::string& out, T v) {
   out.append(b, sizeof(T));
 }
 
-std::string encode_ply(const Mesh& mesh) {
+std::string encode_ply(const Mesh& mesh, const Colours& colours) {
+  const bool coloured = colours.rows() > 0;
   std::string out = fmt::format(
       "ply\nformat binary_little_endian 1.0\ncomment written by arap\nelement vertex {}\nproperty double x\n"
-      "property double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      mesh.vertex_count(), mesh.triangle_count());
-  out.reserve(out.size() + static_cast<std::size_t>(mesh.vertex_count()) * 24 +
+      "property double y\nproperty double z\n{}element face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      mesh.vertex_count(), coloured ? "property uchar red\nproperty uchar green\nproperty uchar blue\n" : "",
+      mesh.triangle_count());
+  out.reserve(out.size() + static_cast<std::size_t>(mesh.vertex_count()) * (coloured ? 27 : 24) +
               static_cast<std::size_t>(mesh.triangle_count()) * 13);
-  for (int v = 0; v < mesh.vertex_count(); ++v)
+  for (int v = 0; v < mesh.vertex_count(); ++v) {
     for (int k = 0; k < 3; ++k) put_le(out, mesh.positions(v, k));
+    if (coloured)
+      for (int k = 0; k < 3; ++k) put_le(out, static_cast<unsigned char>(colour_byte(colours(v, k))));
+  }
   for (int f = 0; f < mesh.triangle_count(); ++f) {
     put_le(out, static_cast<unsigned char>(3));
     for (int k = 0; k < 3; ++k) put_le(out, static_cast<std::int32_t>(mesh.triangles(f, k)));
@@ -146,11 +164,13 @@ std::string encode_ply(const Mesh& mesh) {
 
 }  // namespace
 
-void save_mesh(const fs::path& path, const Mesh& mesh) {
+void save_mesh(const fs::path& path, const Mesh& mesh, const Colours& colours) {
+  if (colours.rows() != 0 && colours.rows() != mesh.vertex_count())
+    throw Error(fmt::format("{}: {} vertex colours for {} vertices", path.string(), colours.rows(), mesh.vertex_count()));
   switch (format_from_path(path)) {
-    case MeshFormat::obj: return write_atomically(path, encode_obj(mesh));
-    case MeshFormat::off: return write_atomically(path, encode_off(mesh));
-    case MeshFormat::ply: return write_atomically(path, encode_ply(mesh));
+    case MeshFormat::obj: return write_atomically(path, encode_obj(mesh, colours));
+    case MeshFormat::off: return write_atomically(path, encode_off(mesh, colours));
+    case MeshFormat::ply: return write_atomically(path, encode_ply(mesh, colours));
     case MeshFormat::stl:
       throw Error(
           fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply", path.string()));
@@ -215,9 +235,10 @@ std::string describe_extras(const std::vector<FileExtra>& extras, bool counts) {
 
 std::string pose_written_note(PoseWritten written, const SourceFile* source) {
   if (written == PoseWritten::into_source && source != nullptr) return fmt::format(": {} with the vertices moved", source->name);
-  if (source == nullptr || source->extras.empty()) return " (positions and triangles)";
+  const char* what = source != nullptr && source->colours.rows() > 0 ? "positions, triangles and vertex colours" : "positions and triangles";
+  if (source == nullptr || source->extras.empty()) return fmt::format(" ({})", what);
   const char* keep = source->format == MeshFormat::obj ? ".obj" : source->format == MeshFormat::off ? ".off" : ".ply";
-  return fmt::format(" (positions and triangles: {}'s {} {} not in it; export as {} to keep them)", source->name,
+  return fmt::format(" ({}: {}'s {} {} not in it; export as {} to keep them)", what, source->name,
                      describe_extras(source->extras, false), source->extras.size() == 1 ? "is" : "are", keep);
 }
 
@@ -229,7 +250,7 @@ PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& p
   if (source == nullptr || source->format != format_from_path(path) || source->format == MeshFormat::stl) {
     if (pose.rows() != rest.vertex_count())  // pose_into_source checks its own
       throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
-    save_mesh(path, Mesh{pose, rest.triangles});
+    save_mesh(path, Mesh{pose, rest.triangles}, source != nullptr ? source->colours : Colours());
     return PoseWritten::positions_and_triangles;
   }
   write_atomically(path, pose_into_source(*source, rest, pose, path));

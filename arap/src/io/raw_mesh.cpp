@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "arap/error.h"
 
@@ -29,6 +31,36 @@ bool degenerate(const RawMesh& raw, int a, int b, int c) {
   const double longest2 = std::max({len2(u), len2(v), len2(w)});
   // Zero area up to rounding: |u x v| is below 1e-14 of the longest edge squared.
   return area2 <= 1e-28 * longest2 * longest2;
+}
+
+}  // namespace
+
+void add_colour(std::vector<float>& rgb, std::size_t vertex, const double* colour) {
+  constexpr float none = std::numeric_limits<float>::quiet_NaN();
+  if (colour == nullptr && rgb.empty()) return;
+  rgb.resize(3 * vertex, none);  // the vertices before the first coloured one have none
+  for (int k = 0; k < 3; ++k) rgb.push_back(colour != nullptr ? static_cast<float>(colour[k]) : none);
+}
+
+namespace {
+
+// rgb on [0, 1], white where a vertex has none (tinyobjloader's and MeshLab's choice).
+Colours finish_colours(const RawMesh& raw, std::size_t n) {
+  Colours out;
+  if (raw.rgb.empty()) return out;
+  float range = raw.colour_range;
+  if (range == 0) {
+    float most = 0;
+    for (float c : raw.rgb)
+      if (c > most) most = c;
+    range = most > 1 ? 255.0f : 1.0f;
+  }
+  out.resize(static_cast<Eigen::Index>(n), 3);
+  for (std::size_t i = 0; i < 3 * n; ++i) {
+    const float c = i < raw.rgb.size() ? raw.rgb[i] : std::numeric_limits<float>::quiet_NaN();
+    out.data()[i] = std::isnan(c) ? 1.0f : std::clamp(c / range, 0.0f, 1.0f);
+  }
+  return out;
 }
 
 }  // namespace
@@ -90,6 +122,7 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
     throw Error(
         fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name, report.faces_read));
 
+  out.colours = finish_colours(raw, n);
   Mesh& mesh = out.mesh;
   mesh.positions = Eigen::Map<const Positions>(raw.xyz.data(), static_cast<Eigen::Index>(n), 3);
   mesh.triangles = Eigen::Map<const Triangles>(tris.data(), static_cast<Eigen::Index>(tris.size() / 3), 3);

@@ -15,12 +15,19 @@ struct RawMesh {
   std::vector<double> xyz;                  // 3 per vertex, finite
   std::vector<int> polygon_indices;         // all polygons, concatenated
   std::vector<std::size_t> polygon_starts;  // where each polygon begins; size = polygon count
+  // Vertex colours as the file gives them, 3 a vertex, or none; NaN for a vertex the file gives none.
+  // finish_mesh divides them by `colour_range` or, where that is 0, by 255 if any exceeds 1 (else by 1).
+  std::vector<float> rgb;
+  float colour_range = 0;
   std::size_t welded_vertices = 0;
   std::vector<FileExtra> extras;  // what the reader skipped (finish_mesh adds the polygons)
 
   std::size_t vertex_count() const { return xyz.size() / 3; }
   void begin_polygon() { polygon_starts.push_back(polygon_indices.size()); }
 };
+
+// Appends vertex `vertex`'s colour (null: it has none) to RawMesh::rgb, which starts at the first vertex that has one.
+void add_colour(std::vector<float>& rgb, std::size_t vertex, const double* colour);
 
 // Counts `count` more of `what` (summed with any already counted).
 void add_extra(std::vector<FileExtra>& extras, std::string_view what, std::size_t count);

@@ -43,6 +43,7 @@ const char* ignored_statement(std::string_view key) {
 
 struct StrictPass {
   std::vector<double> xyz;
+  std::vector<float> rgb;  // RawMesh::rgb
   std::size_t faces = 0;
   std::vector<FileExtra> extras;
 };
@@ -72,7 +73,7 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       if (count != 3 && count != 4 && count != 6 && count != 7)
         in.fail(fmt::format("vertex {} has {} values (expected x y z, x y z w, or x y z r g b)", v + 1, count));
       out.xyz.insert(out.xyz.end(), values, values + 3);
-      if (count >= 6) add_extra(out.extras, "vertex colours", 1);
+      add_colour(out.rgb, static_cast<std::size_t>(v), count >= 6 ? values + 3 : nullptr);
     } else if (key == "f") {
       const long long nv = static_cast<long long>(out.xyz.size() / 3);
       int corners = 0;
@@ -123,6 +124,7 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
   RawMesh raw;
   raw.xyz = std::move(strict.xyz);
   raw.extras = std::move(strict.extras);
+  raw.rgb = std::move(strict.rgb);
   for (const tinyobj::shape_t& shape : reader.GetShapes()) {
     std::size_t next = 0;
     for (const unsigned int corners : shape.mesh.num_face_vertices) {

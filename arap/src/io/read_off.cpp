@@ -1,5 +1,5 @@
 // OFF (Geomview): "[ST][C][N]OFF" header, counts on the header line or the next, vertex lines with
-// optional colour or normal values after x y z, polygon faces with an optional colour after the indices.
+// optional normal, colour and texture values after x y z, polygon faces with an optional colour after the indices.
 // rewrite_off writes a pose into a copy of the file (splice.h).
 #include <fmt/format.h>
 
@@ -70,16 +70,21 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
     if (!in.next_line()) in.fail(fmt::format("unexpected end of file: the header announces {} vertices, found {}", nv, v));
     for (int k = 0; k < 3; ++k)
       raw.xyz.push_back(in.expect_double([&] { return fmt::format("coordinate {} of vertex {}", "xyz"[k], v); }));
-    // Normals, texture coordinates and colours may follow; they must still be numbers.
+    // Normals, a colour and texture coordinates may follow, in that order; they must still be numbers.
+    double after[9];
     int values = 0;
     while (in.next_token(token)) {
-      in.parse_double(token, [&] { return fmt::format("value {} after the coordinates of vertex {}", values + 4, v); });
+      const double x = in.parse_double(token, [&] { return fmt::format("value {} after the coordinates of vertex {}", values + 4, v); });
+      if (values < 9) after[values] = x;
       ++values;
     }
     if (values < extra || (!colours && values > extra) || (colours && values > extra + 4))
       in.fail(fmt::format("vertex {} has {} values after x y z; '{}' expects {}{}", v, values, keyword, extra,
                           colours ? " plus 3 or 4 colour values" : ""));
-    if (values > extra) add_extra(raw.extras, "vertex colours", 1);
+    // 3 or 4 values are RGB(A); 1 or 2 index Geomview's colour map, which the file does not hold.
+    const int colour_values = values - extra;
+    if (colour_values == 1 || colour_values == 2) add_extra(raw.extras, "vertex colour map indices", 1);
+    if (colours) add_colour(raw.rgb, static_cast<std::size_t>(v), colour_values >= 3 ? after + (normals ? 3 : 0) : nullptr);
   }
   if (normals) add_extra(raw.extras, "normals", static_cast<std::size_t>(nv));
   if (keyword.starts_with("ST")) add_extra(raw.extras, "texture coordinates", static_cast<std::size_t>(nv));

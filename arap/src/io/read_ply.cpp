@@ -1,10 +1,11 @@
 // PLY, ASCII and binary (either endian): a text header of elements and properties, then the body.
-// Reads x, y, z of "vertex" (any scalar type) and "vertex_indices" (or "vertex_index") of "face" (any list
-// type); every other element and property is parsed and skipped. rewrite_ply writes a pose into a copy of
-// the file (splice.h).
+// Reads x, y, z of "vertex" (any scalar type), its red, green, blue where it has them, and "vertex_indices"
+// (or "vertex_index") of "face" (any list type); every other element and property is parsed and skipped.
+// rewrite_ply writes a pose into a copy of the file (splice.h).
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cctype>
 #include <cmath>
@@ -248,7 +249,24 @@ struct VertexLayout {
   const Element* vertex = nullptr;
   int xyz[3] = {-1, -1, -1};
   int normal[3] = {-1, -1, -1};  // nx, ny, nz where all three are scalars
+  int colour[3] = {-1, -1, -1};  // red, green, blue (or diffuse_red..., or r, g, b) where all three are scalars
+  float colour_range = 0;        // the largest value of the colours' type where it is an integer (uchar: 255)
 };
+
+// The largest value of an integer type (0 for the floats: their range is the data's).
+float integer_range(Scalar t) {
+  switch (t) {
+    case Scalar::i8: return 127.0f;
+    case Scalar::u8: return 255.0f;
+    case Scalar::i16: return 32767.0f;
+    case Scalar::u16: return 65535.0f;
+    case Scalar::i32: return 2147483647.0f;
+    case Scalar::u32: return 4294967295.0f;
+    case Scalar::f32:
+    case Scalar::f64: return 0.0f;
+  }
+  return 0.0f;
+}
 
 VertexLayout vertex_layout(const Header& h, const std::string& name) {
   VertexLayout l;
@@ -263,8 +281,13 @@ VertexLayout vertex_layout(const Header& h, const std::string& name) {
         l.xyz[k] = static_cast<int>(i);
       }
       if (p.name == std::string("n") + "xyz"[k] && !p.list) l.normal[k] = static_cast<int>(i);
+      for (const char* prefix : {"", "diffuse_"})
+        if (p.name == std::string(prefix) + std::array{"red", "green", "blue"}[k] && !p.list) l.colour[k] = static_cast<int>(i);
+      if (p.name == std::string(1, "rgb"[k]) && !p.list) l.colour[k] = static_cast<int>(i);
     }
   }
+  if (l.colour[0] < 0 || l.colour[1] < 0 || l.colour[2] < 0) l.colour[0] = l.colour[1] = l.colour[2] = -1;
+  else l.colour_range = integer_range(l.vertex->properties[static_cast<std::size_t>(l.colour[0])].type);
   for (int k = 0; k < 3; ++k)
     if (l.xyz[k] < 0) throw Error(fmt::format("{}: the vertex element has no '{}' property", name, "xyz"[k]));
   if (l.normal[0] < 0 || l.normal[1] < 0 || l.normal[2] < 0) l.normal[0] = l.normal[1] = l.normal[2] = -1;
@@ -315,7 +338,7 @@ std::string encode_value(Scalar t, double v, Encoding enc) {
 }
 
 // What the elements hold beyond the vertices' x y z and the faces' indices, by property name.
-std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const Element* face) {
+std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const Element* face, bool colours_read) {
   const auto in = [](std::string_view name, std::initializer_list<std::string_view> names) {
     return std::find(names.begin(), names.end(), name) != names.end();
   };
@@ -332,8 +355,10 @@ std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const 
       if (&e == vertex) {
         if (in(p.name, {"x", "y", "z"})) continue;
         if (in(p.name, {"nx", "ny", "nz"})) what = "normals";
-        else if (in(p.name, {"red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red", "diffuse_green", "diffuse_blue"}))
+        else if (in(p.name, {"red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red", "diffuse_green", "diffuse_blue"})) {
+          if (colours_read) continue;
           what = "vertex colours";
+        }
         else if (in(p.name, {"u", "v", "s", "t", "texture_u", "texture_v", "texture_s", "texture_t"})) what = "texture coordinates";
         else what = fmt::format("vertex property '{}'", p.name);
       } else {
@@ -381,9 +406,11 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
   }
 
   RawMesh raw;
-  raw.extras = ply_extras(h, vertex, face);
+  const bool colours = layout.colour[0] >= 0;
+  raw.extras = ply_extras(h, vertex, face, colours);
   const long long nv = vertex->count;
   raw.xyz.resize(static_cast<std::size_t>(nv) * 3);
+  if (colours) raw.rgb.resize(static_cast<std::size_t>(nv) * 3), raw.colour_range = layout.colour_range;
   for (const Element& e : elements) {
     const bool is_vertex = &e == vertex, is_face = &e == face;
     for (long long i = 0; i < e.count; ++i) {
@@ -394,8 +421,10 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
         if (!p.list) {
           const double v = in.value(p.type, [&] { return fmt::format("property '{}' of {}", p.name, record()); });
           if (is_vertex)
-            for (int k = 0; k < 3; ++k)
+            for (int k = 0; k < 3; ++k) {
               if (xyz_slot[k] == static_cast<int>(pi)) raw.xyz[static_cast<std::size_t>(i) * 3 + k] = v;
+              if (layout.colour[k] == static_cast<int>(pi)) raw.rgb[static_cast<std::size_t>(i) * 3 + k] = static_cast<float>(v);
+            }
           continue;
         }
         const double count =

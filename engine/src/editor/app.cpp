@@ -301,7 +301,8 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     // heap back to the system rather than keep the resident memory of the largest mesh opened so far.
     malloc_trim(0);
 #endif
-    message_ = fmt::format("opened {} ({} vertices, {} triangles)", name, mesh.vertex_count(), mesh.triangle_count());
+    message_ = fmt::format("opened {} ({} vertices, {} triangles{})", name, mesh.vertex_count(), mesh.triangle_count(),
+                           session_.editor->has_file_colours() ? ", vertex colours" : "");
     error_.clear();
   }
 }
@@ -616,6 +617,10 @@ void App::panel() {
     bool heat = ed.rigidity_map();
     if (ImGui::Checkbox("rigidity heat map (H)", &heat)) ed.set_rigidity_map(heat);
     if (ed.rigidity_map()) rigidity_legend(ed);
+    if (ed.has_file_colours()) {
+      bool colours = ed.file_colours();
+      if (ImGui::Checkbox("the file's vertex colours (V)", &colours)) ed.set_file_colours(colours);
+    }
     // A Z-up file (CAD, scanners, Blender) stands upright with +z, and the orbit turns about its up axis.
     ImGui::Text("up:");
     for (const char* axis : {"+y", "+z", "+x", "-y", "-z", "-x"}) {
@@ -712,7 +717,7 @@ void App::panel() {
         "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
         "+ / - while painting: grow / shrink the fixed vertices or the handle group by a ring of edges\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
-        "P: the profiler; Tab: hide / show the panels\n"
+        "V: the file's vertex colours; P: the profiler; Tab: hide / show the panels\n"
         "drop a mesh file on the window to open it");
   }
   if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());

@@ -363,9 +363,22 @@ void Editor::refresh_flags() {
     if (r >= role_handle && r - role_handle == drag_group_ && gesture_ != Gesture::none) f |= VERTEX_SELECTED;
     flags_[v] = f;
   }
-  if (rigidity_map_ && rigidity_.size() == flags_.size()) {
-    colour_vertices(rigidity_, rigidity_scale(), flags_);
+  if (rigidity_map_) {
+    if (rigidity_.size() == flags_.size()) colour_vertices(rigidity_, rigidity_scale(), flags_);
+  } else if (file_colours_ && has_file_colours()) {
+    colour_vertices(source_->colours, flags_);
   }
+}
+
+void Editor::set_source(std::shared_ptr<const arap::SourceFile> source) {
+  source_ = std::move(source);
+  file_colours_ = has_file_colours();
+  refresh_flags();
+}
+
+void Editor::set_file_colours(bool on) {
+  file_colours_ = on && has_file_colours();
+  refresh_flags();
 }
 
 void Editor::set_rigidity_scale(double top) {
@@ -657,6 +670,7 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_F: frame_mesh(); break;
     case GLFW_KEY_W: wireframe = !wireframe; break;
     case GLFW_KEY_H: set_rigidity_map(!rigidity_map_); break;
+    case GLFW_KEY_V: set_file_colours(!file_colours_); break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
     case GLFW_KEY_EQUAL:  // the "+" key of a US layout, unshifted

@@ -47,11 +47,27 @@ double auto_scale(const std::vector<double>& values) {
   return std::isfinite(*k) && *k > 1e-12 ? *k : 1e-12;
 }
 
-void colour_vertices(const std::vector<double>& values, double scale, std::vector<std::uint32_t>& flags) {
-  const std::size_t n = std::min(values.size(), flags.size());
+namespace {
+
+// flags[v] |= coloured_flags(colour(v)) for the first n vertices that have no state bit.
+template <class Colour>
+void colour_free(std::size_t n, std::vector<std::uint32_t>& flags, const Colour& colour) {
+  n = std::min(n, flags.size());
   for (std::size_t v = 0; v < n; ++v)
-    if ((flags[v] & (VERTEX_FIXED | VERTEX_HANDLE | VERTEX_HOVERED | VERTEX_SELECTED)) == 0)
-      flags[v] |= coloured_flags(viridis(values[v] / scale));
+    if ((flags[v] & (VERTEX_FIXED | VERTEX_HANDLE | VERTEX_HOVERED | VERTEX_SELECTED)) == 0) flags[v] |= coloured_flags(colour(v));
+}
+
+}  // namespace
+
+void colour_vertices(const std::vector<double>& values, double scale, std::vector<std::uint32_t>& flags) {
+  colour_free(values.size(), flags, [&](std::size_t v) { return viridis(values[v] / scale); });
+}
+
+void colour_vertices(const arap::Colours& colours, std::vector<std::uint32_t>& flags) {
+  colour_free(static_cast<std::size_t>(colours.rows()), flags, [&](std::size_t v) {
+    const auto r = static_cast<Eigen::Index>(v);
+    return std::array<float, 3>{colours(r, 0), colours(r, 1), colours(r, 2)};
+  });
 }
 
 void draw_text(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, int x, int y, int zoom,

@@ -102,8 +102,9 @@ class Editor {
   const ViewBasis& view_up() const { return camera_.basis(); }
   void set_constraints(const arap::Constraints& c);  // the file's groups, renumbered 0, 1, ...; throws for bad indices
   arap::Constraints constraints() const;
-  // The file the mesh was read from (null: none), so that an export in its format keeps what it holds.
-  void set_source(std::shared_ptr<const arap::SourceFile> source) { source_ = std::move(source); }
+  // The file the mesh was read from (null: none), so that an export in its format keeps what it holds, and
+  // its vertex colours are shown.
+  void set_source(std::shared_ptr<const arap::SourceFile> source);
   // OBJ, OFF or PLY by extension (arap::save_pose); says how it was written, for the status line.
   std::string export_pose(const std::string& path) const;
   void set_solver_options(const arap::SolverOptions& o);
@@ -171,6 +172,11 @@ class Editor {
   // A fixed top of the colour scale, or 0 for the 99th percentile of the shown pose.
   void set_rigidity_scale(double top);
   double rigidity_scale_fixed() const { return rigidity_fixed_; }
+  // The file's vertex colours (key V) on the free vertices; on from the start where the file has them. The
+  // heat map, while on, takes their place.
+  bool has_file_colours() const { return source_ != nullptr && source_->colours.rows() == mesh_.vertex_count(); }
+  void set_file_colours(bool on);
+  bool file_colours() const { return file_colours_; }
   // A press, a hover or a brush within this many pixels of a visible vertex takes it where the ray
   // under the cursor misses (a thin tip, whose triangles the ray passes by) or finds no handle.
   double pick_radius = 6.0;
@@ -259,6 +265,7 @@ class Editor {
   std::string error_;
   double iterations_per_second_ = 0;
   bool rigidity_map_ = false;
+  bool file_colours_ = false;
   std::vector<double> rigidity_;  // of the shown pose, while the map is on
   double rigidity_auto_ = 0;   // the 99th percentile of rigidity_, computed when a pose arrives
   double rigidity_fixed_ = 0;

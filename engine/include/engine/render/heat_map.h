@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "arap/mesh.h"
+
 namespace engine {
 
 // viridis(t) for t in [0, 1] (clamped; NaN gives 0), linear between the nine stops of matplotlib's map.
@@ -22,6 +24,8 @@ double auto_scale(const std::vector<double>& values);
 
 // Sets flags[v] |= coloured_flags(viridis(value[v] / scale)) for every vertex without a state bit.
 void colour_vertices(const std::vector<double>& values, double scale, std::vector<std::uint32_t>& flags);
+// The same with a file's vertex colours (one row a vertex; none: nothing changes).
+void colour_vertices(const arap::Colours& colours, std::vector<std::uint32_t>& flags);
 
 // White text (stb_easy_font) with its top left at (x, y), `zoom` pixels per font unit.
 void draw_text(std::vector<std::uint8_t>& rgba, std::uint32_t width, std::uint32_t height, int x, int y, int zoom,
