@@ -225,8 +225,8 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
 
   // "+" twice on the handle group: two rings, taken from the free vertices only, each staying where it is.
   editor_->key(GLFW_KEY_2, {});
-  editor_->key(GLFW_KEY_EQUAL, {});
-  editor_->key(GLFW_KEY_KP_ADD, {});
+  editor_->character('+');
+  editor_->character('=');
   const std::map<int, Eigen::Vector3d> grown = handles();
   EXPECT_EQ(keys(grown), within(handle_before, 2, fixed_before));
   // The panel's counts follow.
@@ -240,12 +240,18 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
   EXPECT_EQ(fixed(), fixed_before);
 
   // "-" frees the vertices with an edge out of the group.
-  editor_->key(GLFW_KEY_MINUS, {});
+  editor_->character('-');
   std::set<int> interior;
   for (const auto& [v, target] : grown)
     if (std::all_of(next[static_cast<std::size_t>(v)].begin(), next[static_cast<std::size_t>(v)].end(),
                     [&](int w) { return grown.count(w) > 0; }))
       interior.insert(v);
+  EXPECT_EQ(keys(handles()), interior);
+  // A "+" typed into one of the panel's fields, and any other character, leave the region as it is.
+  editor_->ui_wants_keyboard = true;
+  editor_->character('+');
+  editor_->ui_wants_keyboard = false;
+  editor_->character('*');
   EXPECT_EQ(keys(handles()), interior);
 
   // Undo takes back one ring at a time.

@@ -743,7 +743,10 @@ bool App::run_script() {
         note_button(e.button, e.type == EventType::mouse_down);
         ed.mouse_button(e.button, e.type == EventType::mouse_down, e.mods);
         break;
-      case EventType::key: key(e.key, e.mods); break;
+      case EventType::key:
+        if (e.key < 0) ed.character(e.character);
+        else key(e.key, e.mods);
+        break;
       case EventType::scroll: ed.scroll(e.dy); break;
       case EventType::wait_solver:
         if (!ed.wait_solver(600.0)) throw std::runtime_error("script: the solver did not finish within 600 s");
@@ -888,6 +891,10 @@ void App::install_callbacks() {
   glfwSetKeyCallback(window_->handle(), [](GLFWwindow* w, int key, int, int action, int mods) {
     App* app = input_to(w);  // releases too: ImGui's text fields follow them
     if (action == GLFW_PRESS) app->key(key, mods_of(mods));
+  });
+  glfwSetCharCallback(window_->handle(), [](GLFWwindow* w, unsigned int codepoint) {
+    App* app = input_to(w);
+    app->session_.editor->character(codepoint);
   });
   glfwSetDropCallback(window_->handle(), [](GLFWwindow* w, int count, const char** paths) {
     App* app = input_to(w);

@@ -673,12 +673,14 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_V: set_file_colours(!file_colours_); break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
-    case GLFW_KEY_EQUAL:  // the "+" key of a US layout, unshifted
-    case GLFW_KEY_KP_ADD: grow_region(1); break;
-    case GLFW_KEY_MINUS:
-    case GLFW_KEY_KP_SUBTRACT: grow_region(-1); break;
     default: break;
   }
+}
+
+void Editor::character(unsigned int codepoint) {
+  if (ui_wants_keyboard) return;  // a '-' typed into a number field
+  if (codepoint == '+' || codepoint == '=') grow_region(1);
+  else if (codepoint == '-') grow_region(-1);
 }
 
 void Editor::post(bool reset, const std::optional<arap::Positions>& start, bool hold) {

@@ -22,8 +22,6 @@ int key_code(const std::string& name) {
     const char c = static_cast<char>(std::toupper(static_cast<unsigned char>(name[0])));
     if (c >= 'A' && c <= 'Z') return GLFW_KEY_A + (c - 'A');
     if (c >= '0' && c <= '9') return GLFW_KEY_0 + (c - '0');
-    if (c == '+' || c == '=') return GLFW_KEY_EQUAL;  // "+" is shifted "=" on a US layout
-    if (c == '-') return GLFW_KEY_MINUS;
   }
   if (name == "escape" || name == "Escape") return GLFW_KEY_ESCAPE;
   if (name == "space" || name == "Space") return GLFW_KEY_SPACE;
@@ -125,8 +123,14 @@ std::vector<ScriptEvent> parse_script(const std::string& text, const std::string
       else throw std::runtime_error(fmt::format("{}: unknown button '{}'", where, b));
     } else if (ev.type == EventType::key) {
       const std::string k = text("key");
-      ev.key = key_code(k);
-      if (ev.key < 0) throw std::runtime_error(fmt::format("{}: unknown key '{}' (A-Z, 0-9, escape, space)", where, k));
+      if (k == "+" || k == "=" || k == "-") {
+        ev.key = -1;
+        ev.character = static_cast<unsigned char>(k[0]);
+      } else {
+        ev.key = key_code(k);
+        if (ev.key < 0)
+          throw std::runtime_error(fmt::format("{}: unknown key '{}' (A-Z, 0-9, +, =, -, escape, space, tab)", where, k));
+      }
     } else if (ev.type == EventType::scroll) {
       ev.dy = number("dy");
     } else if (takes_path(ev.type)) {

@@ -60,6 +60,9 @@ class Editor {
   void mouse_button(MouseButton button, bool pressed, Mods mods);
   void scroll(double dy);
   void key(int glfw_key, Mods mods);
+  // A character typed (GLFW's char callback: the user's keyboard layout, the keypad's too): "+" (or "=",
+  // unshifted on a US layout) grows the painted region, "-" shrinks it.
+  void character(unsigned int codepoint);
   void set_viewport(int width, int height);
 
   // Once per frame: takes the worker's newest pose and posts changed constraints.

@@ -2,7 +2,7 @@
 // Input scripts for exact, repeatable sessions (tests and demos):
 //   {"events": [{"frame": N, "type": "mouse_move", "x": X, "y": Y},
 //               {"type": "mouse_down" | "mouse_up", "button": "left" | "right" | "middle", "mods": ["shift", "ctrl", "alt"]},
-//               {"type": "key", "key": "F", "mods": []}, {"type": "scroll", "dy": D},
+//               {"type": "key", "key": "F" | "+" | "-" | ..., "mods": []}, {"type": "scroll", "dy": D},
 //               {"type": "wait_solver"}, {"type": "wait_settled"},
 //               {"type": "screenshot", "path": P}, {"type": "export", "path": P},
 //               {"type": "save_constraints", "path": P}, {"type": "quit"},
@@ -52,7 +52,8 @@ struct ScriptEvent {
   double x = 0, y = 0, dy = 0;
   MouseButton button = MouseButton::left;
   Mods mods;
-  int key = 0;  // a GLFW key code
+  int key = 0;  // a GLFW key code, or -1 for a character
+  unsigned int character = 0;  // "+", "=" and "-": typed characters (Editor::character), whatever the layout
   std::string path;
   std::string label;  // press: the button's label
 };
