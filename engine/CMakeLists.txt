@@ -13,6 +13,7 @@ add_library(arap_engine
   src/vk/resources.cpp
   src/editor/app.cpp
   src/editor/editor.cpp
+  src/editor/mirror.cpp
   src/editor/orbit_camera.cpp
   src/editor/profiler.cpp
   src/editor/recovery.cpp

@@ -20,6 +20,7 @@
 #include "arap/mesh_io.h"
 #include "arap/solver.h"
 #include "engine/editor/editor.h"
+#include "engine/editor/mirror.h"
 #include "engine/editor/recovery.h"
 #include "engine/render/heat_map.h"
 #include "shared.h"
@@ -142,6 +143,11 @@ class EditorState : public ::testing::Test {
     const arap::Constraints c = editor_->constraints();
     return {c.fixed.begin(), c.fixed.end()};
   }
+  static std::set<int> keys(const std::map<int, Eigen::Vector3d>& m) {
+    std::set<int> out;
+    for (const auto& [v, p] : m) out.insert(v);
+    return out;
+  }
   std::map<int, Eigen::Vector3d> handles() const {
     std::map<int, Eigen::Vector3d> out;
     for (const auto& h : editor_->constraints().handles) out[h.vertex] = h.position;
@@ -207,11 +213,6 @@ TEST_F(EditorState, PlusAndMinusGrowAndShrinkThePaintedRegionByRingsOfEdges) {
       front = ahead;
     }
     return reached;
-  };
-  const auto keys = [](const std::map<int, Eigen::Vector3d>& m) {
-    std::set<int> out;
-    for (const auto& [v, p] : m) out.insert(v);
-    return out;
   };
   drag_painted_bar({80, 0});
   ASSERT_TRUE(editor_->wait_solver(60));
@@ -557,6 +558,131 @@ TEST_F(EditorState, TheFileVertexColoursShowOnFreeVerticesUntilVOrTheHeatMapTake
   EXPECT_FALSE(editor_->has_file_colours());
   EXPECT_FALSE(editor_->file_colours());
   for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
+}
+
+// Three points left of x = 0, five right of it, one far off: the right side's extra points pair with their
+// nearest reflected left point, so a left point's images are all the right points near its reflection.
+TEST(MirrorMap, PairsEachVertexWithTheNearestToItsReflectionAndTheDenserSideBack) {
+  arap::Positions p(9, 3);
+  p << -1, 0, 0, -1, 0.5, 0, -1, 1, 0,                            // 0-2: left
+      1, 0, 0, 1, 0.2, 0, 1, 0.5, 0, 1, 0.7, 0, 1, 1, 0,          // 3-7: right
+      3, 0, 0;                                                    // 8: nothing near its image
+  const MirrorMap m(p, Eigen::Vector3d(2, 0, 0), 0.0, 0.35);  // two left points within reach of 4's and 6's images
+  EXPECT_EQ(m.axis(), Eigen::Vector3d::UnitX()) << "normalised";
+  const std::vector<int> partner = {3, 5, 7, 0, 0, 1, 1, 2, -1};
+  for (int v = 0; v < 9; ++v) EXPECT_EQ(m.partner(v), partner[static_cast<std::size_t>(v)]) << "vertex " << v;
+  EXPECT_DOUBLE_EQ(m.matched(), 8.0 / 9.0);
+  const auto images = [&](int v) {
+    std::vector<int> out;
+    m.for_each_image(v, [&](int w) { out.push_back(w); });
+    return out;
+  };
+  EXPECT_EQ(images(0), (std::vector<int>{3, 4}));
+  EXPECT_EQ(images(1), (std::vector<int>{5, 6}));
+  EXPECT_EQ(images(2), (std::vector<int>{7}));
+  EXPECT_EQ(images(4), (std::vector<int>{0}));
+  EXPECT_TRUE(images(8).empty());
+  // The plane need not pass through the origin.
+  const MirrorMap shifted(p, Eigen::Vector3d::UnitX(), 1.0, 0.35);
+  EXPECT_EQ(shifted.partner(8), 0) << "(3, 0, 0) reflects to (-1, 0, 0) across x = 1";
+  EXPECT_EQ(shifted.reflect(Eigen::Vector3d(3, 2, 1)), Eigen::Vector3d(-1, 2, 1));
+  EXPECT_DOUBLE_EQ(shifted.side(Eigen::Vector3d(0.5, 7, 7)), -0.5);
+}
+
+TEST_F(EditorState, MirrorPaintsBothSidesAndADragMovesTheFarSideByTheMirrorImage) {
+  // The bar is exactly symmetric across x = 0: each vertex's image is the vertex at (-x, y, z), found here
+  // by its coordinates.
+  const auto image_of = [&](int v) {
+    for (int w = 0; w < mesh_.vertex_count(); ++w)
+      if (mesh_.positions(w, 0) == -mesh_.positions(v, 0) && mesh_.positions(w, 1) == mesh_.positions(v, 1) &&
+          mesh_.positions(w, 2) == mesh_.positions(v, 2))
+        return w;
+    return -1;
+  };
+  const auto front_at = [&](double x, double y) {
+    const double front = mesh_.positions.col(2).maxCoeff();
+    int best = -1;
+    for (int v = 0; v < mesh_.vertex_count(); ++v)
+      if (mesh_.positions(v, 2) == front &&
+          (best < 0 || std::hypot(mesh_.positions(v, 0) - x, mesh_.positions(v, 1) - y) <
+                           std::hypot(mesh_.positions(best, 0) - x, mesh_.positions(best, 1) - y)))
+        best = v;
+    return best;
+  };
+  // Without the mirror, a stroke right of the plane paints that side only.
+  stroke(GLFW_KEY_1, line_through(front_at(0.33, 0.2), 6, 2));
+  ASSERT_FALSE(fixed().empty());
+  for (int v : fixed()) EXPECT_GT(mesh_.positions(v, 0), 0.0) << "vertex " << v;
+  editor_->undo();
+  ASSERT_TRUE(fixed().empty());
+
+  editor_->key(GLFW_KEY_M, {});
+  ASSERT_TRUE(editor_->mirror());
+  EXPECT_EQ(editor_->mirror_map().matched(), 1.0);
+  for (int v = 0; v < mesh_.vertex_count(); ++v) ASSERT_EQ(editor_->mirror_map().partner(v), image_of(v)) << "vertex " << v;
+  const auto expect_symmetric = [&](const std::set<int>& region, const char* what) {
+    int left = 0, right = 0;
+    for (int v : region) {
+      EXPECT_TRUE(region.count(image_of(v))) << what << ": vertex " << v << "'s image";
+      left += mesh_.positions(v, 0) < 0, right += mesh_.positions(v, 0) > 0;
+    }
+    EXPECT_GT(right, 0) << what;
+    EXPECT_EQ(left, right) << what;
+  };
+  stroke(GLFW_KEY_1, line_through(front_at(0.33, 0.2), 6, 2));
+  expect_symmetric(fixed(), "fixed");
+  const int grab = front_at(0.33, 3.8);
+  stroke(GLFW_KEY_2, line_through(front_at(0.17, 3.8), 6, 2));
+  const std::map<int, Eigen::Vector3d> painted = handles();
+  expect_symmetric(keys(painted), "handles");
+  EXPECT_TRUE(std::any_of(painted.begin(), painted.end(), [&](const auto& h) { return mesh_.positions(h.first, 0) == 0.0; }))
+      << "the stroke reaches the plane";
+  EXPECT_TRUE(painted.count(grab));
+  ASSERT_TRUE(editor_->wait_solver(60));
+
+  // A drag of the right side right and up: that side follows the cursor, the left side moves by the mirror
+  // image (left and up), and the plane's vertices only up.
+  const Eigen::Vector2d start = pixel_of(grab);
+  press(start);
+  drag_to(start, start + Eigen::Vector2d(60, -40));
+  const std::map<int, Eigen::Vector3d> moved = handles();
+  const Eigen::Vector3d d = moved.at(grab) - painted.at(grab);
+  EXPECT_GT(d.x(), 0.1);
+  EXPECT_GT(d.y(), 0.1);
+  for (const auto& [v, target] : moved) {
+    const double x = mesh_.positions(v, 0);
+    const Eigen::Vector3d expected = x > 0 ? d : x < 0 ? Eigen::Vector3d(-d.x(), d.y(), d.z()) : Eigen::Vector3d(0, d.y(), d.z());
+    EXPECT_LT((target - painted.at(v) - expected).norm(), 1e-9) << "vertex " << v << " at x = " << x;
+  }
+  // An alt-drag turns the far side by the mirror image of the turn: the targets stay symmetric.
+  const TurnGrip g = turn_grip(moved);
+  const Eigen::Vector2d from = g.centre + g.offset;
+  press(from, MouseButton::left, Mods{false, false, true});
+  drag_to(from, g.centre + Eigen::Vector2d(-g.offset.y(), g.offset.x()));
+  const std::map<int, Eigen::Vector3d> turned = handles();
+  double turned_by = 0;
+  for (const auto& [v, target] : turned) {
+    const Eigen::Vector3d image = turned.at(image_of(v));
+    EXPECT_LT((target - Eigen::Vector3d(-image.x(), image.y(), image.z())).norm(), 1e-9) << "vertex " << v;
+    turned_by = std::max(turned_by, (target - moved.at(v)).norm());
+  }
+  EXPECT_GT(turned_by, 0.1) << "the group turned";
+  // The plane is normal to the view's right axis, whatever the up axis.
+  editor_->set_view_up(parse_up_axis("+x"));
+  const glm::dvec3 right = editor_->view_up().right;
+  EXPECT_EQ(editor_->mirror_map().axis(), Eigen::Vector3d(right.x, right.y, right.z));
+  EXPECT_NE(std::abs(right.x), 1.0);
+  editor_->set_view_up(parse_up_axis("+y"));
+  EXPECT_EQ(editor_->mirror_map().axis(), Eigen::Vector3d::UnitX());
+  // With the mirror off again, a drag moves the whole group by one offset.
+  editor_->key(GLFW_KEY_M, {});
+  EXPECT_FALSE(editor_->mirror());
+  press(pixel_of(grab));
+  drag_to(pixel_of(grab), pixel_of(grab) + Eigen::Vector2d(0, 30));
+  const std::map<int, Eigen::Vector3d> rigid = handles();
+  const Eigen::Vector3d shift = rigid.at(grab) - turned.at(grab);
+  EXPECT_GT(shift.norm(), 0.05);
+  for (const auto& [v, target] : rigid) EXPECT_LT((target - turned.at(v) - shift).norm(), 1e-9) << "vertex " << v;
 }
 
 TEST_F(EditorState, AltDragTurnsTheGroupByTheCursorsAngle) {

@@ -572,6 +572,15 @@ void App::panel() {
     ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::SameLine();
     checkbox("box through the mesh", ed.box_through);
+    bool mirror = ed.mirror();
+    if (checkbox("mirror (M)", mirror)) ed.set_mirror(mirror);
+    if (ed.mirror()) {
+      const Eigen::Vector3d& a = ed.mirror_map().axis();
+      const int axis = std::abs(a.x()) >= std::abs(a.y()) && std::abs(a.x()) >= std::abs(a.z()) ? 0 : std::abs(a.y()) >= std::abs(a.z()) ? 1 : 2;
+      ImGui::SameLine();
+      ImGui::TextDisabled("across %c = %.4g: %.0f%% of the vertices paired", "xyz"[axis], ed.mirror_map().offset() * a[axis],
+                          100.0 * ed.mirror_map().matched());
+    }
     if (ed.tool() == Tool::paint_fixed || ed.tool() == Tool::paint_handle) {
       if (button("grow (+)")) ed.grow_region(1);
       ImGui::SameLine();
@@ -715,6 +724,7 @@ void App::panel() {
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
         "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
+        "M: mirror: paint both sides, and drag a group's far side by the mirror image of the motion\n"
         "+ / - while painting: grow / shrink the fixed vertices or the handle group by a ring of edges\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
         "V: the file's vertex colours; P: the profiler; Tab: hide / show the panels\n"

@@ -72,6 +72,7 @@ void Editor::frame_mesh() {
 
 void Editor::set_view_up(const ViewBasis& basis) {
   camera_.set_basis(basis);
+  if (mirror_) build_mirror_map();  // the plane is normal to the view's right axis
   frame_mesh();
 }
 
@@ -407,6 +408,26 @@ bool Editor::assign_role(int v, int role) {
   return true;
 }
 
+bool Editor::paint_vertex(int v, int role) {
+  bool changed = assign_role(v, role);
+  if (mirror_) mirror_map_.for_each_image(v, [&](int w) { changed |= assign_role(w, role); });
+  return changed;
+}
+
+void Editor::build_mirror_map() {
+  const Eigen::Vector3d axis(camera_.basis().right.x, camera_.basis().right.y, camera_.basis().right.z);
+  if (!mirror_map_.empty() && mirror_map_.axis() == axis) return;
+  const Eigen::RowVector3d centre = 0.5 * (mesh_.positions.colwise().maxCoeff() + mesh_.positions.colwise().minCoeff());
+  // A reach of 3% of the diagonal: a scan's sides differ by a few edges (armadillo: 89% of its vertices pair,
+  // 64% within two edges); an exactly symmetric mesh pairs every vertex with its image at any reach.
+  mirror_map_ = MirrorMap(mesh_.positions, axis, axis.dot(centre.transpose()), 0.03 * diagonal_);
+}
+
+void Editor::set_mirror(bool on) {
+  mirror_ = on;
+  if (on) build_mirror_map();
+}
+
 void Editor::paint_at(double x, double y) {
   const std::optional<PickHit> hit = pick_near(x, y, [](int) { return true; });
   if (!hit) return;
@@ -423,7 +444,7 @@ void Editor::paint_at(double x, double y) {
                                       : glm::length(project(p) - glm::dvec2(x, y)) <= brush_radius &&
                                             glm::length(p - cam.eye) <= hit_depth + slack;
     if (!inside && v != hit->vertex) continue;  // the vertex under the cursor is painted whatever the radius
-    changed |= assign_role(v, role);
+    changed |= paint_vertex(v, role);
   }
   if (changed) {
     refresh_flags();
@@ -523,7 +544,7 @@ void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
     if (depth && (!(p.x >= 0 && p.y >= 0 && p.x <= window.x && p.y <= window.y) ||
                   w[static_cast<std::size_t>(v)] > depth->around(p) + slack))
       continue;
-    changed |= assign_role(v, role);
+    changed |= paint_vertex(v, role);
   }
   if (changed) {
     refresh_flags();
@@ -553,6 +574,17 @@ void Editor::move_group(double x, double y) {
     for (int v = 0; v < mesh_.vertex_count(); ++v)
       if (state_.role[static_cast<std::size_t>(v)] == role_handle + drag_group_) f(v);
   };
+  // Vertex v's target under the motion `move` of the grabbed side: beyond the plane, the mirror image of the
+  // motion of its own image (M move(M q)); on the plane the mean of both, which keeps it there.
+  const double grab_side = mirror_ ? mirror_map_.side({grab_point_.x, grab_point_.y, grab_point_.z}) : 0.0;
+  const double on_plane = 1e-9 * diagonal_;
+  const auto mirrored = [&](int v, const auto& move) -> Eigen::RowVector3d {
+    const Eigen::Vector3d q = grab_targets_.row(v).transpose();
+    const double side = mirror_map_.side(q);
+    if (std::abs(grab_side) <= on_plane || (side * grab_side > 0 && std::abs(side) > on_plane)) return move(q).transpose();
+    const Eigen::Vector3d image = mirror_map_.reflect(move(mirror_map_.reflect(q)));
+    return (std::abs(side) > on_plane ? image : Eigen::Vector3d(0.5 * (image + move(q)))).transpose();
+  };
   if (gesture_ == Gesture::drag) {
     // In the plane facing the camera, or along the locked world axis.
     const Ray ray = camera().ray(x, y, width_, height_);
@@ -560,7 +592,8 @@ void Editor::move_group(double x, double y) {
         axis_lock_ < 0 ? intersect(ray, grab_point_, grab_normal_) : nearest_on_line(ray, grab_point_, world_axis(axis_lock_));
     if (!p) return;
     const glm::dvec3 delta = *p - grab_point_;
-    each_dragged([&](int v) { state_.target.row(v) = grab_targets_.row(v) + Eigen::RowVector3d(delta.x, delta.y, delta.z); });
+    const Eigen::Vector3d d(delta.x, delta.y, delta.z);
+    each_dragged([&](int v) { state_.target.row(v) = mirrored(v, [&](const Eigen::Vector3d& q) { return Eigen::Vector3d(q + d); }); });
     dirty_ = true;
     return;
   }
@@ -572,7 +605,9 @@ void Editor::move_group(double x, double y) {
   if (axis_lock_ >= 0) about = world_axis(axis_lock_) * (glm::dot(world_axis(axis_lock_), grab_normal_) < 0 ? -1.0 : 1.0);
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(angle, Eigen::Vector3d(about.x, about.y, about.z)).toRotationMatrix();
   const Eigen::RowVector3d centre(grab_centroid_.x, grab_centroid_.y, grab_centroid_.z);
-  each_dragged([&](int v) { state_.target.row(v) = (rot * (grab_targets_.row(v) - centre).transpose()).transpose() + centre; });
+  each_dragged([&](int v) {
+    state_.target.row(v) = mirrored(v, [&](const Eigen::Vector3d& q) { return Eigen::Vector3d(rot * (q - centre.transpose()) + centre.transpose()); });
+  });
   dirty_ = true;
 }
 
@@ -671,6 +706,7 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_W: wireframe = !wireframe; break;
     case GLFW_KEY_H: set_rigidity_map(!rigidity_map_); break;
     case GLFW_KEY_V: set_file_colours(!file_colours_); break;
+    case GLFW_KEY_M: set_mirror(!mirror_); break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
     default: break;

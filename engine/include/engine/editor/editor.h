@@ -15,6 +15,7 @@
 #include "arap/mesh.h"
 #include "arap/mesh_io.h"
 #include "engine/editor/orbit_camera.h"
+#include "engine/editor/mirror.h"
 #include "engine/editor/solver_worker.h"
 
 namespace engine {
@@ -180,6 +181,12 @@ class Editor {
   bool has_file_colours() const { return source_ != nullptr && source_->colours.rows() == mesh_.vertex_count(); }
   void set_file_colours(bool on);
   bool file_colours() const { return file_colours_; }
+  // Symmetric editing (key M): painting also paints each vertex's mirror images across the plane through the
+  // rest mesh's centre, normal to the view's right axis (x for a Y-up or Z-up file), and a mouse drag or turn
+  // of a group moves its vertices beyond the plane from the grab by the mirror image of the motion.
+  void set_mirror(bool on);
+  bool mirror() const { return mirror_; }
+  const MirrorMap& mirror_map() const { return mirror_map_; }  // built when symmetric editing is first turned on
   // A press, a hover or a brush within this many pixels of a visible vertex takes it where the ray
   // under the cursor misses (a thin tip, whose triangles the ray passes by) or finds no handle.
   double pick_radius = 6.0;
@@ -206,6 +213,9 @@ class Editor {
   void paint_at(double x, double y);
   // Gives vertex v the role (a new handle's target where the vertex is now); false if it had it.
   bool assign_role(int v, int role);
+  // assign_role for v and, with symmetric editing, for its mirror images.
+  bool paint_vertex(int v, int role);
+  void build_mirror_map();
   int paint_role() const;  // the role the paint tool gives
   // The vertices drawn inside the box of the two pixel corners, in front of the eye: those in view, or with
   // box_through every one.
@@ -269,6 +279,8 @@ class Editor {
   double iterations_per_second_ = 0;
   bool rigidity_map_ = false;
   bool file_colours_ = false;
+  bool mirror_ = false;
+  MirrorMap mirror_map_;
   std::vector<double> rigidity_;  // of the shown pose, while the map is on
   double rigidity_auto_ = 0;   // the 99th percentile of rigidity_, computed when a pose arrives
   double rigidity_fixed_ = 0;
