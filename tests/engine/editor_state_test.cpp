@@ -589,6 +589,19 @@ TEST(MirrorMap, PairsEachVertexWithTheNearestToItsReflectionAndTheDenserSideBack
   EXPECT_DOUBLE_EQ(shifted.side(Eigen::Vector3d(0.5, 7, 7)), -0.5);
 }
 
+// The cactus's arms stand at different heights left and right, and its front and back are alike: the plane
+// is the one across z, which pairs more vertices than the view's right axis (x) does.
+TEST(MirrorMap, TheEditorMirrorsAcrossTheAxisThatPairsTheMostVertices) {
+  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  Editor editor(cactus, [](double, double) { return std::optional<PickHit>(); });
+  editor.set_mirror(true);
+  EXPECT_EQ(editor.mirror_map().axis(), Eigen::Vector3d::UnitZ());
+  const Eigen::RowVector3d centre = 0.5 * (cactus.positions.colwise().maxCoeff() + cactus.positions.colwise().minCoeff());
+  const MirrorMap across_x(cactus.positions, Eigen::Vector3d::UnitX(), centre.x(), 0.03 * editor.diagonal());
+  EXPECT_GT(editor.mirror_map().matched(), across_x.matched() + 0.05);  // 100% against 88%
+  EXPECT_DOUBLE_EQ(editor.mirror_map().offset(), centre.z());
+}
+
 TEST_F(EditorState, MirrorPaintsBothSidesAndADragMovesTheFarSideByTheMirrorImage) {
   // The bar is exactly symmetric across x = 0: each vertex's image is the vertex at (-x, y, z), found here
   // by its coordinates.

@@ -415,12 +415,24 @@ bool Editor::paint_vertex(int v, int role) {
 }
 
 void Editor::build_mirror_map() {
-  const Eigen::Vector3d axis(camera_.basis().right.x, camera_.basis().right.y, camera_.basis().right.z);
-  if (!mirror_map_.empty() && mirror_map_.axis() == axis) return;
+  // The plane through the box's centre, normal to the world axis across which the most vertices pair: the
+  // view's right axis first (a figure facing the camera), then the others (a cow seen from its side).
+  const Eigen::Vector3d right(camera_.basis().right.x, camera_.basis().right.y, camera_.basis().right.z);
+  if (!mirror_map_.empty() && mirror_basis_ == right) return;
+  mirror_basis_ = right;
   const Eigen::RowVector3d centre = 0.5 * (mesh_.positions.colwise().maxCoeff() + mesh_.positions.colwise().minCoeff());
   // A reach of 3% of the diagonal: a scan's sides differ by a few edges (armadillo: 89% of its vertices pair,
   // 64% within two edges); an exactly symmetric mesh pairs every vertex with its image at any reach.
-  mirror_map_ = MirrorMap(mesh_.positions, axis, axis.dot(centre.transpose()), 0.03 * diagonal_);
+  const auto across = [&](const Eigen::Vector3d& axis) {
+    return MirrorMap(mesh_.positions, axis, axis.dot(centre.transpose()), 0.03 * diagonal_);
+  };
+  mirror_map_ = across(right);
+  for (int k = 0; k < 3; ++k) {
+    const Eigen::Vector3d axis = Eigen::Vector3d::Unit(k);
+    if (std::abs(axis.dot(right)) > 0.5 || mirror_map_.matched() == 1.0) continue;
+    MirrorMap other = across(axis);
+    if (other.matched() > mirror_map_.matched()) mirror_map_ = std::move(other);
+  }
 }
 
 void Editor::set_mirror(bool on) {

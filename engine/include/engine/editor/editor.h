@@ -182,8 +182,9 @@ class Editor {
   void set_file_colours(bool on);
   bool file_colours() const { return file_colours_; }
   // Symmetric editing (key M): painting also paints each vertex's mirror images across the plane through the
-  // rest mesh's centre, normal to the view's right axis (x for a Y-up or Z-up file), and a mouse drag or turn
-  // of a group moves its vertices beyond the plane from the grab by the mirror image of the motion.
+  // rest mesh's centre normal to the world axis across which it is most symmetric (the view's right axis where
+  // that pairs every vertex), and a mouse drag or turn of a group moves its vertices beyond the plane from the
+  // grab by the mirror image of the motion.
   void set_mirror(bool on);
   bool mirror() const { return mirror_; }
   const MirrorMap& mirror_map() const { return mirror_map_; }  // built when symmetric editing is first turned on
@@ -281,6 +282,7 @@ class Editor {
   bool file_colours_ = false;
   bool mirror_ = false;
   MirrorMap mirror_map_;
+  Eigen::Vector3d mirror_basis_ = Eigen::Vector3d::Zero();  // the view's right axis the map was chosen for
   std::vector<double> rigidity_;  // of the shown pose, while the map is on
   double rigidity_auto_ = 0;   // the 99th percentile of rigidity_, computed when a pose arrives
   double rigidity_fixed_ = 0;
