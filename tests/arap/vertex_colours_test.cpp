@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 #include <fmt/format.h>
 
+#include <cmath>
+#include <iterator>
 #include <random>
+#include <sstream>
 
 #include "arap/generate.h"
 #include "arap/mesh_io.h"
@@ -158,6 +161,17 @@ TEST_P(ColourRoundTrip, EveryWriterKeepsTheColours) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(back.colours(v, k), colours(v, k), 1e-6f) << "vertex " << v;
   EXPECT_TRUE((back.mesh.positions.array() == mesh.positions.array()).all());
   EXPECT_TRUE(back.report.extras.empty());
+  if (std::string(GetParam()) == "off") {
+    // OFF's colours are bytes, as CGAL and MeshLab write and read them: "x y z r g b a" with integers.
+    std::istringstream text(test::read_file(path));
+    std::string line;
+    for (int k = 0; k < 4; ++k) std::getline(text, line);  // COFF, the counts, vertex 0, vertex 1
+    std::istringstream tokens(line);
+    std::vector<std::string> t(std::istream_iterator<std::string>{tokens}, {});
+    ASSERT_EQ(t.size(), 7u) << line;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(t[3 + k], std::to_string(std::lround(colours(1, k) * 255.0f))) << line;
+    EXPECT_EQ(t[6], "255") << line;
+  }
 
   const auto plain = test::scratch_dir() / (std::string("plain.") + GetParam());
   save_mesh(plain, mesh);
