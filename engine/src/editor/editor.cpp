@@ -423,16 +423,10 @@ void Editor::build_mirror_map() {
   const Eigen::RowVector3d centre = 0.5 * (mesh_.positions.colwise().maxCoeff() + mesh_.positions.colwise().minCoeff());
   // A reach of 3% of the diagonal: a scan's sides differ by a few edges (armadillo: 89% of its vertices pair,
   // 64% within two edges); an exactly symmetric mesh pairs every vertex with its image at any reach.
-  const auto across = [&](const Eigen::Vector3d& axis) {
-    return MirrorMap(mesh_.positions, axis, axis.dot(centre.transpose()), 0.03 * diagonal_);
-  };
-  mirror_map_ = across(right);
-  for (int k = 0; k < 3; ++k) {
-    const Eigen::Vector3d axis = Eigen::Vector3d::Unit(k);
-    if (std::abs(axis.dot(right)) > 0.5 || mirror_map_.matched() == 1.0) continue;
-    MirrorMap other = across(axis);
-    if (other.matched() > mirror_map_.matched()) mirror_map_ = std::move(other);
-  }
+  std::vector<MirrorMap::Plane> planes = {{right, right.dot(centre.transpose())}};
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(Eigen::Vector3d::Unit(k).dot(right)) < 0.5) planes.push_back({Eigen::Vector3d::Unit(k), centre(k)});
+  mirror_map_ = MirrorMap::across_best(mesh_.positions, planes, 0.03 * diagonal_);
 }
 
 void Editor::set_mirror(bool on) {

@@ -15,6 +15,13 @@ class MirrorMap {
   MirrorMap() = default;
   // The plane: the points p with axis . p = offset (axis a unit vector).
   MirrorMap(const arap::Positions& rest, const Eigen::Vector3d& axis, double offset, double reach);
+  struct Plane {
+    Eigen::Vector3d axis;
+    double offset = 0;
+  };
+  // The map across whichever candidate pairs the most of a sample of 4096 vertices (the first on a tie):
+  // one k-d tree serves them all, and only the chosen one pairs every vertex.
+  static MirrorMap across_best(const arap::Positions& rest, const std::vector<Plane>& candidates, double reach);
 
   bool empty() const { return partner_.empty(); }
   const Eigen::Vector3d& axis() const { return axis_; }
@@ -39,6 +46,9 @@ class MirrorMap {
   double matched_ = 0;
   std::vector<int> partner_;
   std::vector<int> starts_, reverse_;  // the vertices whose partner each vertex is, in CSR form
+
+  class Tree;
+  MirrorMap(const arap::Positions& rest, const Tree& tree, const Plane& plane, double reach);
 };
 
 }  // namespace engine
