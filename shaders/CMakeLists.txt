@@ -18,6 +18,16 @@ foreach(shader ${ARAP_SHADERS})
     VERBATIM)
   list(APPEND ARAP_SHADER_HEADERS ${header})
 endforeach()
+# mesh.frag again with the face colours, which read gl_PrimitiveID (only where the device allows it).
+set(header ${CMAKE_CURRENT_BINARY_DIR}/mesh_faces_frag.spv.h)
+add_custom_command(
+  OUTPUT ${header}
+  COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 --quiet --vn mesh_faces_frag_spv -DFACE_COLOURS
+          -I${CMAKE_CURRENT_SOURCE_DIR} -o ${header} ${CMAKE_CURRENT_SOURCE_DIR}/mesh.frag
+  DEPENDS mesh.frag shared.h shading.glsl
+  COMMENT "glslangValidator mesh.frag -DFACE_COLOURS"
+  VERBATIM)
+list(APPEND ARAP_SHADER_HEADERS ${header})
 add_custom_target(arap_shaders DEPENDS ${ARAP_SHADER_HEADERS})
 
 # Consumers include "normals_comp.spv.h" and "shared.h".

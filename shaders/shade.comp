@@ -1,8 +1,8 @@
 #version 450
 // The compute raster's shade pass, one invocation per pixel: the visibility buffer's triangle, its
 // perspective-correct barycentrics from the pixel's ray (ray_triangle.glsl), the interpolated normal,
-// position and state colour, the headlight, and the wireframe from the distance in pixels to the
-// triangle's edges. Only the tiles a triangle touched are shaded (tiles.comp); the rest of the image is
+// position and state colour (over the triangle's face colour where there are some), the headlight, and
+// the wireframe from the distance in pixels to the triangle's edges. Only the tiles a triangle touched are shaded (tiles.comp); the rest of the image is
 // filled with the background beforehand, which the pixels here that no triangle won keep. The result is
 // packed in the target's byte order and copied into its image. (A full-screen fragment pass doing the same cost 4x more on lavapipe:
 // docs/PERFORMANCE.md.)
@@ -19,6 +19,7 @@ layout(binding = SHADE_BINDING_FLAGS) uniform usamplerBuffer flags;            /
 layout(binding = SHADE_BINDING_COLOUR, r32ui) uniform writeonly uimageBuffer colour_out;
 layout(binding = SHADE_BINDING_TILE_LIST) uniform usamplerBuffer tile_list;    // r32ui
 layout(std430, binding = SHADE_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
+layout(binding = SHADE_BINDING_FACE_COLOURS) uniform samplerBuffer face_colours;  // rgba8, by triangle
 layout(local_size_x = SHADE_TILE, local_size_y = SHADE_TILE) in;
 layout(push_constant) uniform Constants { ShadeConstants pc; };
 // A pipeline each: llvmpipe runs a branch's code even where every lane skips it.
@@ -45,8 +46,8 @@ void shade(uvec2 pixel) {
   vec3 u = plane_u(h, direction);
   float s = u.x + u.y + u.z;
   vec3 w = u / s;
-  vec3 colour = w.x * state_colour(flag(i0), pc.base_colour.rgb) + w.y * state_colour(flag(i1), pc.base_colour.rgb) +
-                w.z * state_colour(flag(i2), pc.base_colour.rgb);
+  vec3 base = pc.face_colours != 0u ? texelFetch(face_colours, int(key.x)).rgb : pc.base_colour.rgb;
+  vec3 colour = w.x * state_colour(flag(i0), base) + w.y * state_colour(flag(i1), base) + w.z * state_colour(flag(i2), base);
   vec3 normal = w.x * normal_of(i0) + w.y * normal_of(i1) + w.z * normal_of(i2);
   colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz, pc.key_light.xyz);
   if (WIREFRAME) {

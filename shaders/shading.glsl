@@ -1,6 +1,11 @@
-// The surface colour both rasters share: per-vertex state colours (or a heat map's, packed in the flags),
+// The surface colour both rasters share: per-vertex state colours (or a heat map's, packed in the flags)
+// over the surface's colour (one colour, or the triangle's own),
 // and a two-sided headlight (the normal is turned towards the eye, so any mesh reads well whatever its
 // orientation).
+bool has_state_colour(uint flags) {
+  return (flags & (VERTEX_HOVERED | VERTEX_SELECTED | VERTEX_HANDLE | VERTEX_FIXED | VERTEX_COLOURED)) != 0u;
+}
+
 vec3 state_colour(uint flags, vec3 base) {
   if ((flags & VERTEX_HOVERED) != 0u) return vec3(1.0, 0.9, 0.2);
   if ((flags & VERTEX_SELECTED) != 0u) return vec3(0.3, 0.9, 0.4);

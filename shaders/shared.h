@@ -63,7 +63,11 @@ using uint = std::uint32_t;
 #define SHADE_BINDING_COLOUR 5
 #define SHADE_BINDING_TILE_LIST 6
 #define SHADE_BINDING_DISPATCH 7
-#define SHADE_BINDINGS 8
+#define SHADE_BINDING_FACE_COLOURS 8
+#define SHADE_BINDINGS 9
+// The hardware raster's one set: the face colours, which the fragment shader reads by gl_PrimitiveID.
+#define DRAW_BINDING_FACE_COLOURS 0
+#define DRAW_BINDINGS 1
 
 // Vertex inputs of mesh.vert: one vertex buffer binding per location.
 #define MESH_INPUT_POSITION 0
@@ -113,6 +117,8 @@ struct DrawConstants {
   vec4 eye;          // xyz: camera position (for the headlight)
   vec4 key_light;    // xyz: the highlight's offset from the eye's direction (headlight in shading.glsl)
   vec4 base_colour;  // rgb of the surface; a: 1 shaded, 0 flat colour (the wireframe)
+  uint face_colours;  // 1: the surface takes each triangle's colour (rgba8, by triangle) instead of rgb
+  uint pad0, pad1, pad2;
 };
 
 // project.comp, raster.comp and raster_large.comp.
@@ -132,7 +138,7 @@ struct ShadeConstants {
   vec4 wire_colour;  // rgb
   uint width, height;
   uint bgra;  // 1: the target's bytes are B, G, R, A
-  uint pad0;
+  uint face_colours;  // as DrawConstants
 };
 
 // An indirect dispatch and the count of the list it covers: raster.comp appends the triangles it leaves

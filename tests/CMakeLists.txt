@@ -17,6 +17,7 @@ arap_test(arap_mesh_tests
   arap/mesh_errors_test.cpp
   arap/pose_export_test.cpp
   arap/vertex_colours_test.cpp
+  arap/face_colours_test.cpp
   arap/diagnostics_test.cpp
   arap/generate_test.cpp
   arap/real_meshes_test.cpp

@@ -6,7 +6,7 @@
 
 namespace arap {
 
-Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours) {
+Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours, Colours* face_colours) {
   const int n = mesh.vertex_count();
   std::unordered_map<std::uint64_t, int> midpoint;
   midpoint.reserve(static_cast<std::size_t>(mesh.triangle_count()) * 2);
@@ -37,6 +37,11 @@ Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours) {
     c.topRows(n) = *colours;
     for (Eigen::Index e = 0; e < m; ++e) c.row(n + e) = 0.5f * (colours->row(ends[e].first) + colours->row(ends[e].second));
     *colours = std::move(c);
+  }
+  if (face_colours != nullptr && face_colours->rows() == mesh.triangle_count()) {
+    Colours c(4 * mesh.triangle_count(), 3);
+    for (int f = 0; f < 4 * mesh.triangle_count(); ++f) c.row(f) = face_colours->row(f / 4);  // the four take their parent's
+    *face_colours = std::move(c);
   }
   return out;
 }

@@ -164,8 +164,9 @@ TEST(PoseExport, OffKeepsColoursTextureAndCommentsAndTurnsTheNormals) {
     source += fmt::format("3 {} {} {} 255 0 0\n", ico.triangles(f, 0), ico.triangles(f, 1), ico.triangles(f, 2));
   const LoadedMesh loaded = parse_mesh(source, MeshFormat::off, "ico.off");
   const auto nv = static_cast<std::size_t>(ico.vertex_count()), nf = static_cast<std::size_t>(ico.triangle_count());
-  EXPECT_EQ(extras_of(loaded), (std::vector<std::pair<std::string, std::size_t>>{
-                                   {"normals", nv}, {"texture coordinates", nv}, {"face colours", nf}}));
+  EXPECT_EQ(extras_of(loaded), (std::vector<std::pair<std::string, std::size_t>>{{"normals", nv}, {"texture coordinates", nv}}));
+  ASSERT_EQ(loaded.face_colours.rows(), static_cast<Eigen::Index>(nf));  // read, so not listed
+  EXPECT_EQ(loaded.face_colours.row(9), Eigen::RowVector3f(1, 0, 0));
   // The colour is read from between the normal and the texture coordinates.
   ASSERT_EQ(loaded.colours.rows(), ico.vertex_count());
   EXPECT_EQ(loaded.colours.row(7), Eigen::RowVector3f(0.1f, 0.2f, 0.3f));
@@ -337,15 +338,15 @@ TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
       {"normals", 7},            {"parameter-space vertices", 1}, {"groups", 2}, {"material assignments", 2},
       {"smoothing groups", 1},   {"lines", 1},       {"polygons of 4 or more corners", 6}};
   EXPECT_EQ(extras_of(loaded), extras);
-  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get()),
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get(), "x.ply"),
             " (positions, triangles and vertex colours: two.obj's material libraries, objects, texture coordinates, normals, "
             "parameter-space vertices, groups, material assignments, smoothing groups, lines and polygons of 4 or more "
             "corners are not in it; export as .obj to keep them)");
-  EXPECT_EQ(pose_written_note(PoseWritten::into_source, loaded.source.get()), ": two.obj with the vertices moved");
-  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, nullptr), " (positions and triangles)");
+  EXPECT_EQ(pose_written_note(PoseWritten::into_source, loaded.source.get(), "x.obj"), ": two.obj with the vertices moved");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, nullptr, "x.ply"), " (positions and triangles)");
   const LoadedMesh plain = parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "plain.obj");
   EXPECT_TRUE(plain.report.extras.empty());
-  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, plain.source.get()), " (positions and triangles)");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, plain.source.get(), "x.off"), " (positions and triangles)");
   const Positions pose = rigid_pose(loaded.mesh);
   for (const char* ext : {".ply", ".off"}) {
     const auto path = test::scratch_dir() / (std::string("other") + ext);

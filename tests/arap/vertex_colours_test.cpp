@@ -208,7 +208,7 @@ TEST(VertexColours, APoseWrittenInAnotherFormatKeepsTheSourceColours) {
     ASSERT_EQ(back.colours.rows(), ico.vertex_count()) << ext;
     for (int v = 0; v < ico.vertex_count(); ++v) EXPECT_EQ(back.colours.row(v), bytes(v, 2 * v, 255 - v)) << ext << " vertex " << v;
   }
-  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get()), " (positions, triangles and vertex colours)");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get(), "ico-pose.obj"), " (positions, triangles and vertex colours)");
 }
 
 // A midpoint's colour is the mean of its edge's ends, found here by the midpoint's position.

@@ -498,6 +498,31 @@ TEST_F(EditorState, TheHeatMapColoursFreeVerticesByTheirRigidity) {
   for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u);
 }
 
+TEST_F(EditorState, TheFileFaceColoursShowUnderTheStatesUntilVOrTheHeatMapTakesTheirPlace) {
+  arap::Colours faces(mesh_.triangle_count(), 3);
+  for (int f = 0; f < mesh_.triangle_count(); ++f) faces.row(f) = Eigen::RowVector3f(f % 2, 0.5f, 1 - f % 2);
+  const auto path = arap::test::scratch_dir() / "bar-faces.off";
+  arap::save_mesh(path, mesh_, {}, faces);
+  editor_->set_source(arap::load_mesh(path).source);
+  ASSERT_TRUE(editor_->has_face_colours());
+  EXPECT_FALSE(editor_->has_vertex_colours());
+  EXPECT_TRUE(editor_->has_file_colours());
+  EXPECT_TRUE(editor_->face_colours_shown()) << "shown from the start";
+  for (std::uint32_t f : editor_->flags()) EXPECT_EQ(f & VERTEX_COLOURED, 0u) << "the surface's, not the vertices'";
+  editor_->key(GLFW_KEY_V, {});
+  EXPECT_FALSE(editor_->face_colours_shown());
+  editor_->key(GLFW_KEY_V, {});
+  EXPECT_TRUE(editor_->face_colours_shown());
+  editor_->key(GLFW_KEY_H, {});
+  EXPECT_FALSE(editor_->face_colours_shown()) << "the heat map takes their place";
+  editor_->key(GLFW_KEY_H, {});
+  EXPECT_TRUE(editor_->face_colours_shown());
+  // Another mesh's colours (a row count other than the triangles') are not this mesh's.
+  editor_->set_source(arap::parse_mesh("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2 255 0 0\n", arap::MeshFormat::off, "one.off").source);
+  EXPECT_FALSE(editor_->has_face_colours());
+  EXPECT_FALSE(editor_->face_colours_shown());
+}
+
 TEST_F(EditorState, TheFileVertexColoursShowOnFreeVerticesUntilVOrTheHeatMapTakesTheirPlace) {
   // The bar written with a colour that varies with the height, read back as the editor's source.
   arap::Colours colours(mesh_.vertex_count(), 3);

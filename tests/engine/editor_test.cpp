@@ -659,6 +659,56 @@ TEST(Editor, PShowsTheProfilerPanelAndTabOrAScreenshotWithoutThePanelsLeavesThem
   EXPECT_GT(shares[3].mesh, 0.5);
 }
 
+TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
+  // The cactus with a colour a triangle, red left of its box's centre and blue right of it: the editor's
+  // first view (render's default) puts the centre at the image's middle column.
+  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
+  arap::Colours faces(cactus.triangle_count(), 3);
+  for (int f = 0; f < cactus.triangle_count(); ++f) {
+    double x = 0;
+    for (int k = 0; k < 3; ++k) x += cactus.positions(cactus.triangles(f, k), 0) / 3;
+    faces.row(f) = x < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
+  }
+  const auto mesh = arap::test::scratch_dir() / "editor-faces.off";
+  arap::save_mesh(mesh, cactus, {}, faces);
+  const std::string dir = arap::test::scratch_dir().string();
+  const std::vector<Events> events = {{{"frame", 3}, {"type", "key"}, {"key", "Tab"}},
+                                      {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/faces-on.png"}},
+                                      {{"frame", 8}, {"type", "key"}, {"key", "V"}},
+                                      {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/faces-off.png"}},
+                                      {{"frame", 13}, {"type", "quit"}}};
+  ASSERT_EQ(run_editor(events, "editor-faces", mesh.string()), 0);
+  // The medians over the mesh's pixels (brighter than the background) of red / blue left of the middle
+  // column and blue / red right of it.
+  const auto sides = [&](const std::string& png) {
+    int w = 0, h = 0, ch = 0;
+    unsigned char* shot = stbi_load(png.c_str(), &w, &h, &ch, 3);
+    EXPECT_NE(shot, nullptr) << png;
+    if (shot == nullptr) return std::pair{0.0, 0.0};
+    std::vector<double> left, right;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const unsigned char* p = shot + 3 * (y * w + x);
+        if (std::max({p[0], p[1], p[2]}) < 90) continue;
+        if (x < w / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
+        if (x > w / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
+      }
+    stbi_image_free(shot);
+    EXPECT_GT(left.size(), 300u) << png;
+    EXPECT_GT(right.size(), 300u) << png;
+    for (auto* v : {&left, &right})
+      if (!v->empty()) std::nth_element(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2), v->end());
+    return std::pair{left.empty() ? 0.0 : left[left.size() / 2], right.empty() ? 0.0 : right[right.size() / 2]};
+  };
+  const auto [left, right] = sides(dir + "/faces-on.png");
+  EXPECT_GT(left, 3.0) << "red on the left";
+  EXPECT_GT(right, 3.0) << "blue on the right";
+  const auto [grey_left, grey_right] = sides(dir + "/faces-off.png");
+  EXPECT_NEAR(grey_left, 1.0, 0.3) << "V: the surface's grey";
+  EXPECT_NEAR(grey_right, 1.0, 0.3);
+}
+
 TEST(Editor, ProfileRunsInAWindowToo) {
   const auto report = arap::test::scratch_dir() / "profile-window.json";
   const std::string command = std::string(ARAP_EXECUTABLE) + " profile '" + (arap::test::source_dir() / "assets/cactus.obj").string() +

@@ -438,6 +438,33 @@ TEST(Cli, RenderColoursRigidityWithALegend) {
   EXPECT_NE(run("render " + quoted(cactus) + " --colour heat --out x.png").code, 0);
 }
 
+// `arap render ARGS` at 320x240 on black into `png`: the medians, over the mesh's pixels, of red / blue left
+// of the image's middle column and of blue / red right of it.
+std::pair<double, double> red_blue_sides(const std::string& args, const std::filesystem::path& png) {
+  const Result r = run("render " + args + " --width 320 --height 240 --background 0,0,0 --validation --out " + quoted(png));
+  EXPECT_EQ(r.code, 0) << r.out;
+  int iw = 0, ih = 0, channels = 0;
+  unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
+  if (image == nullptr) return std::pair{0.0, 0.0};
+  std::vector<double> left, right;
+  for (int y = 0; y < ih; ++y)
+    for (int x = 0; x < iw; ++x) {
+      const unsigned char* p = image + 3 * (y * iw + x);
+      if (p[0] + p[1] + p[2] < 60) continue;  // the background
+      if (x < iw / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
+      if (x > iw / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
+    }
+  stbi_image_free(image);
+  EXPECT_GT(left.size(), 300u) << args;
+  EXPECT_GT(right.size(), 300u) << args;
+  const auto median = [](std::vector<double>& v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  return std::pair{median(left), median(right)};
+}
+
 TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
   // The cactus, red left of its box's centre and blue right of it: the default view (from +Z, framing the
   // box) puts the centre at the image's middle column, so the colours' sides are the image's.
@@ -450,31 +477,7 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
   const auto coloured = arap::test::scratch_dir() / "cactus-rgb.obj";
   arap::save_mesh(coloured, cactus, colours);
   const auto png = arap::test::scratch_dir() / "cactus-rgb.png";
-  // The medians over the mesh's pixels of red / blue left of the middle and of blue / red right of it.
-  const auto sides = [&](const std::string& args) {
-    const Result r = run("render " + args + " --width 320 --height 240 --background 0,0,0 --validation --out " + quoted(png));
-    EXPECT_EQ(r.code, 0) << r.out;
-    int iw = 0, ih = 0, channels = 0;
-    unsigned char* image = stbi_load(png.string().c_str(), &iw, &ih, &channels, 3);
-    if (image == nullptr) return std::pair{0.0, 0.0};
-    std::vector<double> left, right;
-    for (int y = 0; y < ih; ++y)
-      for (int x = 0; x < iw; ++x) {
-        const unsigned char* p = image + 3 * (y * iw + x);
-        if (p[0] + p[1] + p[2] < 60) continue;  // the background
-        if (x < iw / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
-        if (x > iw / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
-      }
-    stbi_image_free(image);
-    EXPECT_GT(left.size(), 300u) << args;
-    EXPECT_GT(right.size(), 300u) << args;
-    const auto median = [](std::vector<double>& v) {
-      if (v.empty()) return 0.0;
-      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-      return v[v.size() / 2];
-    };
-    return std::pair{median(left), median(right)};
-  };
+  const auto sides = [&](const std::string& args) { return red_blue_sides(args, png); };
   for (const char* raster : {" --raster compute", " --raster hardware"}) {
     for (const char* colour : {"", " --colour file"}) {
       const auto [left, right] = sides(quoted(coloured) + raster + colour);
@@ -487,7 +490,7 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
   }
   const Result none = run("render " + quoted(cactus_path) + " --colour file --out " + quoted(png));
   EXPECT_NE(none.code, 0);
-  EXPECT_NE(none.out.find("has no vertex colours: use --colour state"), std::string::npos) << none.out;
+  EXPECT_NE(none.out.find("has no vertex or face colours: use --colour state"), std::string::npos) << none.out;
 
   EXPECT_NE(run("info " + quoted(coloured)).out.find("vertex colours      2 distinct\n"), std::string::npos);
   EXPECT_NE(run("info " + quoted(cactus_path)).out.find("vertex colours      none\n"), std::string::npos);
@@ -501,6 +504,64 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
   ASSERT_EQ(back.colours.rows(), back.mesh.vertex_count());
   EXPECT_TRUE(back.colours.topRows(cactus.vertex_count()).isApprox(colours, 1e-2f));
   EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(converted)).out)["distinct_vertex_colours"], 3);
+}
+
+// As above with a colour a triangle, red where its centroid is left of the box's centre, blue right of it,
+// in an OFF (which holds face colours) and a PLY converted from it.
+TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
+  const auto cactus_path = arap::test::source_dir() / "assets/cactus.obj";
+  const arap::Mesh cactus = arap::load_mesh(cactus_path).mesh;
+  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
+  arap::Colours faces(cactus.triangle_count(), 3);
+  for (int f = 0; f < cactus.triangle_count(); ++f) {
+    double x = 0;
+    for (int k = 0; k < 3; ++k) x += cactus.positions(cactus.triangles(f, k), 0) / 3;
+    faces.row(f) = x < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
+  }
+  const auto coloured = arap::test::scratch_dir() / "cactus-faces.off";
+  arap::save_mesh(coloured, cactus, {}, faces);
+  const auto png = arap::test::scratch_dir() / "cactus-faces.png";
+  for (const char* raster : {" --raster compute", " --raster hardware"}) {
+    for (const char* colour : {"", " --colour file"}) {
+      const auto [left, right] = red_blue_sides(quoted(coloured) + raster + colour, png);
+      EXPECT_GT(left, 3.0) << raster << colour << ": red on the left";
+      EXPECT_GT(right, 3.0) << raster << colour << ": blue on the right";
+    }
+    const auto [left, right] = red_blue_sides(quoted(coloured) + raster + " --colour state", png);
+    EXPECT_NEAR(left, 1.0, 0.3) << raster << ": one surface colour, a grey";
+    EXPECT_NEAR(right, 1.0, 0.3) << raster;
+  }
+  // With green vertex colours as well: file draws them over the faces', face the faces' alone.
+  const auto both = arap::test::scratch_dir() / "cactus-both.ply";
+  arap::save_mesh(both, cactus, arap::Colours(arap::Colours::Constant(cactus.vertex_count(), 3, 0.0f).rowwise() + Eigen::RowVector3f(0.1f, 1, 0.1f)), faces);
+  for (const char* raster : {" --raster compute", " --raster hardware"}) {
+    const auto [left, right] = red_blue_sides(quoted(both) + raster + " --colour file", png);
+    EXPECT_NEAR(left, 1.0, 0.3) << raster << ": green, neither red nor blue";
+    EXPECT_NEAR(right, 1.0, 0.3) << raster;
+    const auto [face_left, face_right] = red_blue_sides(quoted(both) + raster + " --colour face", png);
+    EXPECT_GT(face_left, 3.0) << raster;
+    EXPECT_GT(face_right, 3.0) << raster;
+  }
+  const Result no_faces = run("render " + quoted(cactus_path) + " --colour face --out " + quoted(png));
+  EXPECT_NE(no_faces.code, 0);
+  EXPECT_NE(no_faces.out.find("has no face colours: use --colour state"), std::string::npos) << no_faces.out;
+  const Result info = run("info " + quoted(coloured));
+  EXPECT_NE(info.out.find("vertex colours      none\nface colours        2 distinct\n"), std::string::npos) << info.out;
+  EXPECT_NE(run("info " + quoted(cactus_path)).out.find("face colours        none\n"), std::string::npos);
+  EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(coloured)).out)["distinct_face_colours"], 2);
+  // convert keeps them in a PLY, each subdivided triangle with its parent's; an OBJ cannot hold them, and says so.
+  const auto converted = arap::test::scratch_dir() / "cactus-faces.ply";
+  const Result convert = run("convert " + quoted(coloured) + " " + quoted(converted) + " --subdivide 1");
+  ASSERT_EQ(convert.code, 0) << convert.out;
+  EXPECT_NE(convert.out.find(" triangles, face colours)"), std::string::npos) << convert.out;
+  const arap::LoadedMesh back = arap::load_mesh(converted);
+  ASSERT_EQ(back.face_colours.rows(), 4 * cactus.triangle_count());
+  EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(converted)).out)["distinct_face_colours"], 2);
+  const auto obj = arap::test::scratch_dir() / "cactus-faces.obj";
+  const Result to_obj = run("convert " + quoted(coloured) + " " + quoted(obj));
+  ASSERT_EQ(to_obj.code, 0) << to_obj.out;
+  EXPECT_NE(to_obj.out.find(fmt::format(" triangles; not {}'s face colours)", coloured.string())), std::string::npos) << to_obj.out;
+  EXPECT_EQ(arap::load_mesh(obj).face_colours.rows(), 0);
 }
 
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {

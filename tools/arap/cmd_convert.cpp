@@ -15,7 +15,7 @@ void add_convert(CLI::App& app) {
     int subdivide = 0;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply, keeping vertex colours)");
+  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply, keeping vertex colours, and face colours in .off and .ply)");
   cmd->add_option("in", opts->in, "Input mesh (.obj, .off, .ply, .stl)")->required();
   cmd->add_option("out", opts->out, "Output mesh (.obj, .off, .ply)")->required();
   cmd->add_option("--subdivide", opts->subdivide, "Midpoint-subdivide K times first (each: 4x the triangles)")
@@ -24,13 +24,17 @@ void add_convert(CLI::App& app) {
     format_from_path(opts->out);  // a bad output name fails before the input is read
     const LoadedMesh loaded = load_reporting(opts->in);
     Mesh mesh = loaded.mesh;
-    Colours colours = loaded.colours;
-    for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh, &colours);
-    save_mesh(opts->out, mesh, colours);
+    Colours colours = loaded.colours, face_colours = loaded.face_colours;
+    for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh, &colours, &face_colours);
     // A conversion writes positions, triangles and colours only: a user who needs the rest is told what it was.
-    const std::vector<FileExtra>& extras = loaded.report.extras;
-    std::cout << fmt::format("wrote {} ({} vertices, {} triangles{}{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
-                             colours.rows() > 0 ? ", vertex colours" : "",
+    std::vector<FileExtra> extras = loaded.report.extras;
+    if (face_colours.rows() > 0 && !holds_face_colours(format_from_path(opts->out))) {
+      extras.insert(extras.begin(), FileExtra{"face colours", static_cast<std::size_t>(face_colours.rows())});
+      face_colours.resize(0, 3);
+    }
+    save_mesh(opts->out, mesh, colours, face_colours);
+    std::cout << fmt::format("wrote {} ({} vertices, {} triangles{}{}{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
+                             colours.rows() > 0 ? ", vertex colours" : "", face_colours.rows() > 0 ? ", face colours" : "",
                              extras.empty() ? "" : fmt::format("; not {}'s {}", opts->in, describe_extras(extras, false)));
   });
 }

@@ -162,7 +162,7 @@ void add_deform(CLI::App& app) {
       if (!opts->out.empty()) {
         const std::string out = frame_path(opts->out, k, opts->frames);
         const PoseWritten written = save_pose(out, loaded.mesh, r.positions, loaded.source.get());
-        std::cout << fmt::format("wrote {}{}\n", out, pose_written_note(written, loaded.source.get()));
+        std::cout << fmt::format("wrote {}{}\n", out, pose_written_note(written, loaded.source.get(), out));
       }
       reports.push_back(solve_report(loaded.mesh, opts->solver, r));
       if (opts->frames > 1) reports.back()["frame"] = k;

@@ -63,6 +63,7 @@ nlohmann::json to_json(const std::string& path, const LoadedMesh& loaded, const 
           {"bbox_diagonal", (s.bbox_max - s.bbox_min).norm()},
           {"mean_edge_length", s.mean_edge_length},
           {"distinct_vertex_colours", distinct_colours(loaded.colours)},
+          {"distinct_face_colours", distinct_colours(loaded.face_colours)},
           {"extras", extras_json(report.extras)}};
 }
 
@@ -84,7 +85,10 @@ void print_text(const std::string& path, const LoadedMesh& loaded, const MeshSta
             << fmt::format("mean edge length    {:.6g}\n", s.mean_edge_length);
   if (report.welded_vertices > 0) std::cout << fmt::format("welded corners      {}\n", report.welded_vertices);
   std::cout << fmt::format("vertex colours      {}\n", loaded.colours.rows() == 0 ? std::string("none")
-                                                    : fmt::format("{} distinct", distinct_colours(loaded.colours)));
+                                                    : fmt::format("{} distinct", distinct_colours(loaded.colours)))
+            << fmt::format("face colours        {}\n", loaded.face_colours.rows() == 0
+                                                    ? std::string("none")
+                                                    : fmt::format("{} distinct", distinct_colours(loaded.face_colours)));
   // What an export in the file's own format keeps and one in another format drops.
   std::cout << fmt::format("also holds          {}\n", report.extras.empty() ? "nothing else" : describe_extras(report.extras, true));
 }

@@ -88,10 +88,10 @@ void add_render(CLI::App& app) {
   add_up_option(*cmd, opts->up);
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
   cmd->add_option("--colour", opts->colour,
-                  "state (one surface colour, and the fixed and handle colours), file (the mesh file's vertex colours under "
-                  "those), auto (file where the file has colours, else state) or rigidity: each vertex's share of the ARAP "
+                  "state (one surface colour, and the fixed and handle colours), file (the mesh file's vertex or face colours "
+                  "under those; vertex colours over face colours), face (the face colours alone), auto (file where the file has colours, else state) or rigidity: each vertex's share of the ARAP "
                   "energy of the --positions pose per rest area, in viridis from 0 (rigid), with a legend")
-      ->check(CLI::IsMember({"auto", "state", "file", "rigidity"}));
+      ->check(CLI::IsMember({"auto", "state", "file", "face", "rigidity"}));
   cmd->add_option("--colour-max", opts->colour_max, "The rigidity at the top of the colour scale (default: the 99th percentile)")
       ->check(finite_number(true));
   add_raster_option(*cmd, opts->raster);
@@ -132,9 +132,12 @@ void add_render(CLI::App& app) {
     }
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
-    if (opts->colour == "file" && loaded.colours.rows() == 0)
-      throw CLI::ValidationError("--colour", fmt::format("{} has no vertex colours: use --colour state", opts->mesh));
-    const bool file_colours = opts->colour == "file" || (opts->colour == "auto" && loaded.colours.rows() > 0);
+    const bool has_colours = loaded.colours.rows() > 0 || loaded.face_colours.rows() > 0;
+    if (opts->colour == "file" && !has_colours)
+      throw CLI::ValidationError("--colour", fmt::format("{} has no vertex or face colours: use --colour state", opts->mesh));
+    if (opts->colour == "face" && loaded.face_colours.rows() == 0)
+      throw CLI::ValidationError("--colour", fmt::format("{} has no face colours: use --colour state", opts->mesh));
+    const bool file_colours = opts->colour == "file" || (opts->colour == "auto" && has_colours);
     Mesh mesh = loaded.mesh;
     const auto pose_of = [&](int k) { return load_pose_reporting(pose_path(k), mesh, opts->mesh); };
     if (!opts->positions.empty()) mesh.positions = pose_of(1);
@@ -182,12 +185,17 @@ void add_render(CLI::App& app) {
     for (int v : constraints.fixed) state[static_cast<std::size_t>(v)] = VERTEX_FIXED;
     for (const HandleTarget& h : constraints.handles) state[static_cast<std::size_t>(h.vertex)] = VERTEX_HANDLE;
     if (file_colours) engine::colour_vertices(loaded.colours, state);
+    renderer.set_face_colours(loaded.face_colours);
 
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);
     draw.extent = target.extent();
     draw.look_through(camera, static_cast<double>(opts->width) / opts->height);
     draw.wireframe = opts->wireframe;
+    draw.face_colours = file_colours || opts->colour == "face";
+    if (draw.face_colours && draw.raster == engine::Raster::hardware && loaded.face_colours.rows() > 0 && !ctx.fragment_primitive_id())
+      std::cerr << fmt::format("arap: {} has no geometryShader feature (gl_PrimitiveID): the hardware raster draws no face "
+                               "colours; use --raster compute\n", ctx.properties().deviceName);
     const std::array<float, 3> background = {rgb[0] / 255.0f, rgb[1] / 255.0f, rgb[2] / 255.0f};
     for (int k = 1; k <= frames; ++k) {
       const Positions pose = k == 1 ? mesh.positions : pose_of(k);

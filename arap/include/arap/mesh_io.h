@@ -3,7 +3,8 @@
 // it), and poses written into a copy of the file they came from. Readers are strict: anything malformed throws arap::Error naming the file, the line or byte
 // offset, and the problem. Degenerate faces are dropped and counted; unreferenced vertices are kept.
 // Vertex colours are read too (OBJ "v x y z r g b", OFF's C, PLY's red green blue), shown by the renderer
-// and written by every writer.
+// and written by every writer; so are face colours (OFF's after a face's indices, PLY's face red green blue),
+// which OFF and PLY write and OBJ cannot hold.
 #include <cstddef>
 #include <filesystem>
 #include <memory>
@@ -51,6 +52,7 @@ struct SourceFile {
   std::string name;  // the file, for messages
   std::vector<FileExtra> extras;  // the reader's LoadReport::extras, for the messages of an export
   Colours colours;                // the mesh's vertex colours, which a pose written in another format keeps
+  Colours face_colours;           // and its face colours (a row a triangle), where that format holds them
 };
 
 struct LoadedMesh {
@@ -60,6 +62,9 @@ struct LoadedMesh {
   // No rows where the file has none. PLY's integer types are read on their range (uchar: 0..255); OBJ's and
   // OFF's numbers, and PLY's floats, on 0..255 where any exceeds 1, else on 0..1. A vertex without one is white.
   Colours colours;
+  // A row a triangle (each of a polygon's triangles takes its colour), read on the same scales; no rows where
+  // the file has none.
+  Colours face_colours;
 };
 
 LoadedMesh load_mesh(const std::filesystem::path& path);
@@ -69,21 +74,24 @@ LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::st
 
 // Writes OBJ, OFF or PLY (binary little-endian, double coordinates) by the extension, atomically: a
 // temporary file beside the target, then a rename. Coordinates round-trip exactly; colours (where given, one
-// row a vertex) are written as OBJ's "v x y z r g b", OFF's COFF bytes or PLY's uchar red green blue.
-void save_mesh(const std::filesystem::path& path, const Mesh& mesh, const Colours& colours = {});
+// row a vertex) are written as OBJ's "v x y z r g b", OFF's COFF bytes or PLY's uchar red green blue; face
+// colours (one row a triangle) as bytes after OFF's indices or PLY's face uchar red green blue (OBJ has none).
+void save_mesh(const std::filesystem::path& path, const Mesh& mesh, const Colours& colours = {}, const Colours& face_colours = {});
+// Whether a file written in `format` holds face colours (OFF, PLY).
+bool holds_face_colours(MeshFormat format);
 
 // Writes `pose` (#V by 3) of the mesh `rest` that was read from `source`, atomically. Where `path` has the
 // source's format, it writes the source file with the vertices moved: their coordinates replaced (in the
 // file's own number type in binary PLY) and the normals turned with the rotations that fit the pose
 // (vertex_rotations); texture coordinates, colours, materials, groups, polygons, comments and every other
 // property stay as they were (an OBJ's material library paths are rewritten to resolve from `path`'s folder).
-// Otherwise (another format, or no source) it writes as save_mesh does, with the source's vertex colours.
+// Otherwise (another format, or no source) it writes as save_mesh does, with the source's vertex and face colours.
 enum class PoseWritten { into_source, positions_and_triangles };
 PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
 // What a message after save_pose adds to "wrote PATH": ": SOURCE with the vertices moved", or " (positions and
-// triangles)" (and vertex colours, where the source has them) and, where the source held more, what the
-// written file lacks.
-std::string pose_written_note(PoseWritten written, const SourceFile* source);
+// triangles)" (and vertex and face colours, where the source has them and `written_to`'s format holds them)
+// and, where the source held more, what the written file lacks.
+std::string pose_written_note(PoseWritten written, const SourceFile* source, const std::filesystem::path& written_to);
 // The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY). Given the `destination`, an OBJ's
 // relative material library paths are rewritten to reach the same files from the destination's folder.
 std::string pose_into_source(const SourceFile& source, const Mesh& rest, const Positions& pose,

@@ -5,7 +5,8 @@
 
 namespace arap {
 
-// `colours`, where given with a row a vertex, gain their midpoints' (the mean of the edge's ends).
-Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours = nullptr);
+// `colours`, where given with a row a vertex, gain their midpoints' (the mean of the edge's ends);
+// `face_colours`, with a row a triangle, give each triangle's colour to its four.
+Mesh subdivide_midpoint(const Mesh& mesh, Colours* colours = nullptr, Colours* face_colours = nullptr);
 
 }  // namespace arap

@@ -56,6 +56,7 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
   LoadedMesh loaded = parse(source->bytes, source->format, source->name);
   source->extras = loaded.report.extras;
   source->colours = loaded.colours;
+  source->face_colours = loaded.face_colours;
   if (source->format != MeshFormat::stl) loaded.source = std::move(source);
   return loaded;
 }
@@ -63,7 +64,7 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
 }  // namespace
 
 LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}, {}, {}}));
 }
 
 LoadedMesh load_mesh(const fs::path& path) {
@@ -76,7 +77,7 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}));
 }
 
 namespace {
@@ -108,12 +109,17 @@ void put_vertices(std::string& out, const Mesh& mesh, const Colours& colours, st
   }
 }
 
-void put_triangles(std::string& out, const Mesh& mesh, std::string_view prefix, int base) {
+// The corners (from `base`), then OFF's face colour as r g b a bytes where there is one.
+void put_triangles(std::string& out, const Mesh& mesh, const Colours& face_colours, std::string_view prefix, int base) {
   for (int f = 0; f < mesh.triangle_count(); ++f) {
     out += prefix;
     for (int k = 0; k < 3; ++k) {
       if (k > 0) out += ' ';
       put_int(out, mesh.triangles(f, k) + base);
+    }
+    if (f < face_colours.rows()) {
+      for (int k = 0; k < 3; ++k) out += ' ', put_int(out, colour_byte(face_colours(f, k)));
+      out += " 255";
     }
     out += '\n';
   }
@@ -122,14 +128,14 @@ void put_triangles(std::string& out, const Mesh& mesh, std::string_view prefix, 
 std::string encode_obj(const Mesh& mesh, const Colours& colours) {
   std::string out = "# written by arap\n";
   put_vertices(out, mesh, colours, "v ", false);
-  put_triangles(out, mesh, "f ", 1);
+  put_triangles(out, mesh, {}, "f ", 1);
   return out;
 }
 
-std::string encode_off(const Mesh& mesh, const Colours& colours) {
+std::string encode_off(const Mesh& mesh, const Colours& colours, const Colours& face_colours) {
   std::string out = fmt::format("{}OFF\n{} {} 0\n", colours.rows() > 0 ? "C" : "", mesh.vertex_count(), mesh.triangle_count());
   put_vertices(out, mesh, colours, "", true);
-  put_triangles(out, mesh, "3 ", 0);
+  put_triangles(out, mesh, face_colours, "3 ", 0);
   return out;
 }
 
@@ -141,15 +147,15 @@ void put_le(std::string& out, T v) {
   out.append(b, sizeof(T));
 }
 
-std::string encode_ply(const Mesh& mesh, const Colours& colours) {
-  const bool coloured = colours.rows() > 0;
+std::string encode_ply(const Mesh& mesh, const Colours& colours, const Colours& face_colours) {
+  const bool coloured = colours.rows() > 0, faces_coloured = face_colours.rows() > 0;
+  const char* rgb = "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   std::string out = fmt::format(
       "ply\nformat binary_little_endian 1.0\ncomment written by arap\nelement vertex {}\nproperty double x\n"
-      "property double y\nproperty double z\n{}element face {}\nproperty list uchar int vertex_indices\nend_header\n",
-      mesh.vertex_count(), coloured ? "property uchar red\nproperty uchar green\nproperty uchar blue\n" : "",
-      mesh.triangle_count());
+      "property double y\nproperty double z\n{}element face {}\nproperty list uchar int vertex_indices\n{}end_header\n",
+      mesh.vertex_count(), coloured ? rgb : "", mesh.triangle_count(), faces_coloured ? rgb : "");
   out.reserve(out.size() + static_cast<std::size_t>(mesh.vertex_count()) * (coloured ? 27 : 24) +
-              static_cast<std::size_t>(mesh.triangle_count()) * 13);
+              static_cast<std::size_t>(mesh.triangle_count()) * (faces_coloured ? 16 : 13));
   for (int v = 0; v < mesh.vertex_count(); ++v) {
     for (int k = 0; k < 3; ++k) put_le(out, mesh.positions(v, k));
     if (coloured)
@@ -158,19 +164,25 @@ std::string encode_ply(const Mesh& mesh, const Colours& colours) {
   for (int f = 0; f < mesh.triangle_count(); ++f) {
     put_le(out, static_cast<unsigned char>(3));
     for (int k = 0; k < 3; ++k) put_le(out, static_cast<std::int32_t>(mesh.triangles(f, k)));
+    if (faces_coloured)
+      for (int k = 0; k < 3; ++k) put_le(out, static_cast<unsigned char>(colour_byte(face_colours(f, k))));
   }
   return out;
 }
 
 }  // namespace
 
-void save_mesh(const fs::path& path, const Mesh& mesh, const Colours& colours) {
+bool holds_face_colours(MeshFormat format) { return format == MeshFormat::off || format == MeshFormat::ply; }
+
+void save_mesh(const fs::path& path, const Mesh& mesh, const Colours& colours, const Colours& face_colours) {
   if (colours.rows() != 0 && colours.rows() != mesh.vertex_count())
     throw Error(fmt::format("{}: {} vertex colours for {} vertices", path.string(), colours.rows(), mesh.vertex_count()));
+  if (face_colours.rows() != 0 && face_colours.rows() != mesh.triangle_count())
+    throw Error(fmt::format("{}: {} face colours for {} triangles", path.string(), face_colours.rows(), mesh.triangle_count()));
   switch (format_from_path(path)) {
     case MeshFormat::obj: return write_atomically(path, encode_obj(mesh, colours));
-    case MeshFormat::off: return write_atomically(path, encode_off(mesh, colours));
-    case MeshFormat::ply: return write_atomically(path, encode_ply(mesh, colours));
+    case MeshFormat::off: return write_atomically(path, encode_off(mesh, colours, face_colours));
+    case MeshFormat::ply: return write_atomically(path, encode_ply(mesh, colours, face_colours));
     case MeshFormat::stl:
       throw Error(
           fmt::format("{}: writing STL is not supported (STL loses the shared vertices); use .obj, .off or .ply", path.string()));
@@ -233,13 +245,22 @@ std::string describe_extras(const std::vector<FileExtra>& extras, bool counts) {
   return out;
 }
 
-std::string pose_written_note(PoseWritten written, const SourceFile* source) {
+std::string pose_written_note(PoseWritten written, const SourceFile* source, const fs::path& written_to) {
   if (written == PoseWritten::into_source && source != nullptr) return fmt::format(": {} with the vertices moved", source->name);
-  const char* what = source != nullptr && source->colours.rows() > 0 ? "positions, triangles and vertex colours" : "positions and triangles";
-  if (source == nullptr || source->extras.empty()) return fmt::format(" ({})", what);
+  std::vector<std::string> kept = {"positions", "triangles"};
+  std::vector<FileExtra> lost = source != nullptr ? source->extras : std::vector<FileExtra>{};
+  if (source != nullptr && source->colours.rows() > 0) kept.emplace_back("vertex colours");
+  if (source != nullptr && source->face_colours.rows() > 0) {
+    // An OBJ cannot hold them: they are named with what it lacks, first.
+    if (holds_face_colours(format_from_path(written_to))) kept.emplace_back("face colours");
+    else lost.insert(lost.begin(), FileExtra{"face colours", static_cast<std::size_t>(source->face_colours.rows())});
+  }
+  std::string what;
+  for (std::size_t k = 0; k < kept.size(); ++k) what += (k == 0 ? "" : k + 1 == kept.size() ? " and " : ", ") + kept[k];
+  if (lost.empty()) return fmt::format(" ({})", what);
   const char* keep = source->format == MeshFormat::obj ? ".obj" : source->format == MeshFormat::off ? ".off" : ".ply";
-  return fmt::format(" ({}: {}'s {} {} not in it; export as {} to keep them)", what, source->name,
-                     describe_extras(source->extras, false), source->extras.size() == 1 ? "is" : "are", keep);
+  return fmt::format(" ({}: {}'s {} {} not in it; export as {} to keep them)", what, source->name, describe_extras(lost, false),
+                     lost.size() == 1 ? "is" : "are", keep);
 }
 
 PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {
@@ -250,7 +271,8 @@ PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& p
   if (source == nullptr || source->format != format_from_path(path) || source->format == MeshFormat::stl) {
     if (pose.rows() != rest.vertex_count())  // pose_into_source checks its own
       throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
-    save_mesh(path, Mesh{pose, rest.triangles}, source != nullptr ? source->colours : Colours());
+    save_mesh(path, Mesh{pose, rest.triangles}, source != nullptr ? source->colours : Colours(),
+              source != nullptr && holds_face_colours(format_from_path(path)) ? source->face_colours : Colours());
     return PoseWritten::positions_and_triangles;
   }
   write_atomically(path, pose_into_source(*source, rest, pose, path));

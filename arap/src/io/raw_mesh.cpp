@@ -35,29 +35,28 @@ bool degenerate(const RawMesh& raw, int a, int b, int c) {
 
 }  // namespace
 
-void add_colour(std::vector<float>& rgb, std::size_t vertex, const double* colour) {
+void add_colour(std::vector<float>& rgb, std::size_t index, const double* colour) {
   constexpr float none = std::numeric_limits<float>::quiet_NaN();
   if (colour == nullptr && rgb.empty()) return;
-  rgb.resize(3 * vertex, none);  // the vertices before the first coloured one have none
+  rgb.resize(3 * index, none);  // the elements before the first coloured one have none
   for (int k = 0; k < 3; ++k) rgb.push_back(colour != nullptr ? static_cast<float>(colour[k]) : none);
 }
 
 namespace {
 
-// rgb on [0, 1], white where a vertex has none (tinyobjloader's and MeshLab's choice).
-Colours finish_colours(const RawMesh& raw, std::size_t n) {
+// `rgb` (of n elements) on [0, 1], white where an element has none (tinyobjloader's and MeshLab's choice).
+Colours finish_colours(const std::vector<float>& rgb, float range, std::size_t n) {
   Colours out;
-  if (raw.rgb.empty()) return out;
-  float range = raw.colour_range;
+  if (rgb.empty()) return out;
   if (range == 0) {
     float most = 0;
-    for (float c : raw.rgb)
+    for (float c : rgb)
       if (c > most) most = c;
     range = most > 1 ? 255.0f : 1.0f;
   }
   out.resize(static_cast<Eigen::Index>(n), 3);
   for (std::size_t i = 0; i < 3 * n; ++i) {
-    const float c = i < raw.rgb.size() ? raw.rgb[i] : std::numeric_limits<float>::quiet_NaN();
+    const float c = i < rgb.size() ? rgb[i] : std::numeric_limits<float>::quiet_NaN();
     out.data()[i] = std::isnan(c) ? 1.0f : std::clamp(c / range, 0.0f, 1.0f);
   }
   return out;
@@ -98,6 +97,7 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
   if (raw.polygon_starts.empty()) throw Error(fmt::format("{}: the file has no faces (no triangles to deform)", name));
 
   std::vector<int> tris;
+  std::vector<std::size_t> polygon_of;  // each triangle's polygon, for its colour
   tris.reserve(raw.polygon_indices.size() * 3);
   for (std::size_t p = 0; p < raw.polygon_starts.size(); ++p) {
     const std::size_t begin = raw.polygon_starts[p];
@@ -109,6 +109,7 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
         continue;
       }
       tris.insert(tris.end(), {a, b, c});
+      polygon_of.push_back(p);
     }
   }
   std::size_t polygons = 0;
@@ -122,7 +123,13 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
     throw Error(
         fmt::format("{}: no triangles left: all {} faces are degenerate (repeated index or zero area)", name, report.faces_read));
 
-  out.colours = finish_colours(raw, n);
+  out.colours = finish_colours(raw.rgb, raw.colour_range, n);
+  const Colours polygon_colours = finish_colours(raw.face_rgb, raw.face_colour_range, raw.polygon_starts.size());
+  if (polygon_colours.rows() > 0) {
+    out.face_colours.resize(static_cast<Eigen::Index>(polygon_of.size()), 3);
+    for (std::size_t t = 0; t < polygon_of.size(); ++t)
+      out.face_colours.row(static_cast<Eigen::Index>(t)) = polygon_colours.row(static_cast<Eigen::Index>(polygon_of[t]));
+  }
   Mesh& mesh = out.mesh;
   mesh.positions = Eigen::Map<const Positions>(raw.xyz.data(), static_cast<Eigen::Index>(n), 3);
   mesh.triangles = Eigen::Map<const Triangles>(tris.data(), static_cast<Eigen::Index>(tris.size() / 3), 3);

@@ -19,6 +19,9 @@ struct RawMesh {
   // finish_mesh divides them by `colour_range` or, where that is 0, by 255 if any exceeds 1 (else by 1).
   std::vector<float> rgb;
   float colour_range = 0;
+  // Face colours the same way, 3 a polygon (each of its triangles takes them), with their own range.
+  std::vector<float> face_rgb;
+  float face_colour_range = 0;
   std::size_t welded_vertices = 0;
   std::vector<FileExtra> extras;  // what the reader skipped (finish_mesh adds the polygons)
 
@@ -26,8 +29,9 @@ struct RawMesh {
   void begin_polygon() { polygon_starts.push_back(polygon_indices.size()); }
 };
 
-// Appends vertex `vertex`'s colour (null: it has none) to RawMesh::rgb, which starts at the first vertex that has one.
-void add_colour(std::vector<float>& rgb, std::size_t vertex, const double* colour);
+// Appends element `index`'s colour (null: it has none) to RawMesh::rgb or face_rgb, which start at the first
+// element that has one.
+void add_colour(std::vector<float>& rgb, std::size_t index, const double* colour);
 
 // Counts `count` more of `what` (summed with any already counted).
 void add_extra(std::vector<FileExtra>& extras, std::string_view what, std::size_t count);

@@ -100,9 +100,15 @@ LoadedMesh read_off(const std::string& bytes, const std::string& name) {
         in.fail(fmt::format("face {}: vertex index {} is out of range (the file has {} vertices)", f, index, nv));
       raw.polygon_indices.push_back(static_cast<int>(index));
     }
-    bool coloured = false;
-    for (; in.next_token(token); coloured = true) in.parse_double(token, [&] { return fmt::format("colour value of face {}", f); });
-    if (coloured) add_extra(raw.extras, "face colours", 1);
+    // 3 or 4 values are RGB(A) (more are read as RGBA and the rest ignored); 1 or 2 index the colour map.
+    double colour[4];
+    int values = 0;
+    for (; in.next_token(token); ++values) {
+      const double x = in.parse_double(token, [&] { return fmt::format("colour value of face {}", f); });
+      if (values < 4) colour[values] = x;
+    }
+    if (values == 1 || values == 2) add_extra(raw.extras, "face colour map indices", 1);
+    add_colour(raw.face_rgb, static_cast<std::size_t>(f), values >= 3 ? colour : nullptr);
   }
   if (in.next_line())
     in.fail(fmt::format("unexpected data after the last face (the header announces {} vertices and {} faces)", nv, nf));

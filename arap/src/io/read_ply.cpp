@@ -268,6 +268,25 @@ float integer_range(Scalar t) {
   return 0.0f;
 }
 
+// The slots of an element's red, green and blue (or diffuse_red..., or r, g, b) where all three are
+// scalars, else -1; returns their integer range (integer_range).
+float colour_slots(const Element& e, int (&slot)[3]) {
+  slot[0] = slot[1] = slot[2] = -1;
+  for (std::size_t i = 0; i < e.properties.size(); ++i) {
+    const Property& p = e.properties[i];
+    for (int k = 0; k < 3 && !p.list; ++k) {
+      for (const char* prefix : {"", "diffuse_"})
+        if (p.name == std::string(prefix) + std::array{"red", "green", "blue"}[k]) slot[k] = static_cast<int>(i);
+      if (p.name == std::string(1, "rgb"[k])) slot[k] = static_cast<int>(i);
+    }
+  }
+  if (slot[0] < 0 || slot[1] < 0 || slot[2] < 0) {
+    slot[0] = slot[1] = slot[2] = -1;
+    return 0;
+  }
+  return integer_range(e.properties[static_cast<std::size_t>(slot[0])].type);
+}
+
 VertexLayout vertex_layout(const Header& h, const std::string& name) {
   VertexLayout l;
   for (const Element& e : h.elements)
@@ -281,13 +300,9 @@ VertexLayout vertex_layout(const Header& h, const std::string& name) {
         l.xyz[k] = static_cast<int>(i);
       }
       if (p.name == std::string("n") + "xyz"[k] && !p.list) l.normal[k] = static_cast<int>(i);
-      for (const char* prefix : {"", "diffuse_"})
-        if (p.name == std::string(prefix) + std::array{"red", "green", "blue"}[k] && !p.list) l.colour[k] = static_cast<int>(i);
-      if (p.name == std::string(1, "rgb"[k]) && !p.list) l.colour[k] = static_cast<int>(i);
     }
   }
-  if (l.colour[0] < 0 || l.colour[1] < 0 || l.colour[2] < 0) l.colour[0] = l.colour[1] = l.colour[2] = -1;
-  else l.colour_range = integer_range(l.vertex->properties[static_cast<std::size_t>(l.colour[0])].type);
+  l.colour_range = colour_slots(*l.vertex, l.colour);
   for (int k = 0; k < 3; ++k)
     if (l.xyz[k] < 0) throw Error(fmt::format("{}: the vertex element has no '{}' property", name, "xyz"[k]));
   if (l.normal[0] < 0 || l.normal[1] < 0 || l.normal[2] < 0) l.normal[0] = l.normal[1] = l.normal[2] = -1;
@@ -338,7 +353,8 @@ std::string encode_value(Scalar t, double v, Encoding enc) {
 }
 
 // What the elements hold beyond the vertices' x y z and the faces' indices, by property name.
-std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const Element* face, bool colours_read) {
+std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const Element* face, bool colours_read,
+                                  bool face_colours_read) {
   const auto in = [](std::string_view name, std::initializer_list<std::string_view> names) {
     return std::find(names.begin(), names.end(), name) != names.end();
   };
@@ -364,7 +380,10 @@ std::vector<FileExtra> ply_extras(const Header& h, const Element* vertex, const 
       } else {
         if (in(p.name, {"vertex_indices", "vertex_index"})) continue;
         if (in(p.name, {"texcoord", "texcoords"})) what = "texture coordinates (per corner)";
-        else if (in(p.name, {"red", "green", "blue", "alpha"})) what = "face colours";
+        else if (in(p.name, {"red", "green", "blue", "alpha", "r", "g", "b", "a", "diffuse_red", "diffuse_green", "diffuse_blue"})) {
+          if (face_colours_read) continue;
+          what = "face colours";
+        }
         else what = fmt::format("face property '{}'", p.name);
       }
       if (std::find(seen.begin(), seen.end(), what) != seen.end()) continue;
@@ -407,7 +426,10 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
 
   RawMesh raw;
   const bool colours = layout.colour[0] >= 0;
-  raw.extras = ply_extras(h, vertex, face, colours);
+  int face_colour[3] = {-1, -1, -1};
+  if (face != nullptr) raw.face_colour_range = colour_slots(*face, face_colour);
+  raw.extras = ply_extras(h, vertex, face, colours, face_colour[0] >= 0);
+  if (face_colour[0] >= 0) raw.face_rgb.reserve(static_cast<std::size_t>(face->count) * 3);
   const long long nv = vertex->count;
   raw.xyz.resize(static_cast<std::size_t>(nv) * 3);
   if (colours) raw.rgb.resize(static_cast<std::size_t>(nv) * 3), raw.colour_range = layout.colour_range;
@@ -416,6 +438,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
     for (long long i = 0; i < e.count; ++i) {
       const auto record = [&] { return fmt::format("{} {}", e.name, i); };
       in.begin(record);
+      double face_rgb[3] = {0, 0, 0};
       for (std::size_t pi = 0; pi < e.properties.size(); ++pi) {
         const Property& p = e.properties[pi];
         if (!p.list) {
@@ -425,6 +448,9 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
               if (xyz_slot[k] == static_cast<int>(pi)) raw.xyz[static_cast<std::size_t>(i) * 3 + k] = v;
               if (layout.colour[k] == static_cast<int>(pi)) raw.rgb[static_cast<std::size_t>(i) * 3 + k] = static_cast<float>(v);
             }
+          if (is_face)
+            for (int k = 0; k < 3; ++k)
+              if (face_colour[k] == static_cast<int>(pi)) face_rgb[k] = v;
           continue;
         }
         const double count =
@@ -445,6 +471,7 @@ LoadedMesh read_ply(const std::string& bytes, const std::string& name) {
           raw.polygon_indices.push_back(static_cast<int>(v));
         }
       }
+      if (is_face && face_colour[0] >= 0) raw.face_rgb.insert(raw.face_rgb.end(), face_rgb, face_rgb + 3);
       in.end(record);
     }
   }

@@ -288,6 +288,7 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     next.name = name;
     next.path = path;
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
+    next.renderer->set_face_colours(loaded.face_colours);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_source(loaded.source);
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
@@ -301,8 +302,12 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     // heap back to the system rather than keep the resident memory of the largest mesh opened so far.
     malloc_trim(0);
 #endif
+    const Editor& ed = *session_.editor;
     message_ = fmt::format("opened {} ({} vertices, {} triangles{})", name, mesh.vertex_count(), mesh.triangle_count(),
-                           session_.editor->has_file_colours() ? ", vertex colours" : "");
+                           ed.has_vertex_colours() && ed.has_face_colours() ? ", vertex and face colours"
+                           : ed.has_vertex_colours()                        ? ", vertex colours"
+                           : ed.has_face_colours()                          ? ", face colours"
+                                                                            : "");
     error_.clear();
   }
 }
@@ -628,7 +633,7 @@ void App::panel() {
     if (ed.rigidity_map()) rigidity_legend(ed);
     if (ed.has_file_colours()) {
       bool colours = ed.file_colours();
-      if (ImGui::Checkbox("the file's vertex colours (V)", &colours)) ed.set_file_colours(colours);
+      if (ImGui::Checkbox("the file's colours (V)", &colours)) ed.set_file_colours(colours);
     }
     // A Z-up file (CAD, scanners, Blender) stands upright with +z, and the orbit turns about its up axis.
     ImGui::Text("up:");
@@ -1041,6 +1046,7 @@ void App::loop() {
     DrawSettings draw;
     draw.raster = raster_;
     draw.wireframe = ed.wireframe;
+    draw.face_colours = ed.face_colours_shown();
     double record_ms = 0;  // the recorder's callbacks; the rest of draw_frame is submit, wait and present
     FrameRecorder recorder;
     recorder.before_pass = [&](VkCommandBuffer c, int f) {

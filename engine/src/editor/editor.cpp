@@ -344,7 +344,7 @@ arap::Constraints Editor::constraints() const {
 }
 
 std::string Editor::export_pose(const std::string& path) const {
-  return fmt::format("wrote {}{}", path, arap::pose_written_note(arap::save_pose(path, mesh_, exact_, source_.get()), source_.get()));
+  return fmt::format("wrote {}{}", path, arap::pose_written_note(arap::save_pose(path, mesh_, exact_, source_.get()), source_.get(), path));
 }
 
 void Editor::set_solver_options(const arap::SolverOptions& o) {
@@ -366,7 +366,7 @@ void Editor::refresh_flags() {
   }
   if (rigidity_map_) {
     if (rigidity_.size() == flags_.size()) colour_vertices(rigidity_, rigidity_scale(), flags_);
-  } else if (file_colours_ && has_file_colours()) {
+  } else if (file_colours_ && has_vertex_colours()) {
     colour_vertices(source_->colours, flags_);
   }
 }

@@ -14,6 +14,7 @@
 #include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
+#include "mesh_faces_frag.spv.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
 #include "normals_comp.spv.h"
@@ -41,8 +42,9 @@ constexpr std::array<VkDescriptorType, RESOLVE_BINDINGS> resolve_types{storage, 
 constexpr std::array<VkDescriptorType, PROJECT_BINDINGS> project_types{texels, image, image};
 constexpr std::array<VkDescriptorType, RASTER_BINDINGS> raster_types{texels,  texels,  texels,  storage, storage,
                                                                      storage, storage, storage, texels};
-constexpr std::array<VkDescriptorType, SHADE_BINDINGS> shade_types{texels, texels, texels, texels,
-                                                                   texels, image,  texels, storage};
+constexpr std::array<VkDescriptorType, SHADE_BINDINGS> shade_types{texels, texels, texels,  texels, texels,
+                                                                   image,  texels, storage, texels};
+constexpr std::array<VkDescriptorType, DRAW_BINDINGS> draw_types{texels};
 
 // One descriptor: a buffer for a storage-buffer binding, a view for a texel-buffer one.
 struct Binding {
@@ -163,12 +165,14 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   project_layout_ = vk::make_layout(device, project_types, VK_SHADER_STAGE_COMPUTE_BIT);
   raster_layout_ = vk::make_layout(device, raster_types, VK_SHADER_STAGE_COMPUTE_BIT);
   shade_layout_ = vk::make_layout(device, shade_types, VK_SHADER_STAGE_COMPUTE_BIT);
+  draw_set_layout_ = vk::make_layout(device, draw_types, VK_SHADER_STAGE_FRAGMENT_BIT);
   pool_ = make_pool(device, {{normals_types, frames_in_flight},
                              {pick_types, frames_in_flight},
                              {resolve_types, frames_in_flight},
                              {project_types, frames_in_flight},
                              {shade_types, frames_in_flight},
-                             {raster_types, 1}});
+                             {raster_types, 1},
+                             {draw_types, 1}});
   screen_ = vk::Buffer(ctx, n * 16, read_write, false);
   clip_ = vk::Buffer(ctx, n * 16, read_write, false);
   // Large entries (at most two halves per triangle) from the front, thin ones (one) from the back.
@@ -178,6 +182,12 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   dispatch_ = vk::Buffer(ctx, sizeof(gpu::RasterDispatch), dispatch_usage, false);
   shade_dispatch_ = vk::Buffer(ctx, sizeof(gpu::DispatchArgs), dispatch_usage, false);
   raster_set_ = allocate_set(device, pool_, raster_layout_);
+  // Each triangle's colour (none until set_face_colours), read by both rasters' shading.
+  face_colours_ = vk::Buffer(ctx, std::max<std::size_t>(m, 1) * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+  std::fill_n(face_colours_.as<uint32_t>(), std::max<std::size_t>(m, 1), 0u);
+  face_texels_ = view(views_, face_colours_.handle(), VK_FORMAT_R8G8B8A8_UNORM);
+  draw_set_ = allocate_set(device, pool_, draw_set_layout_);
+  write_set(device, draw_set_, draw_types, {{DRAW_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
   const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
                      screen_texels = view(views_, screen_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
                      clip_texels = view(views_, clip_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -232,10 +242,12 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   resolve_pipeline_ =
       vk::make_compute_pipeline(device, resolve_pipeline_layout_, pick_resolve_comp_spv, sizeof pick_resolve_comp_spv);
 
-  draw_layout_ = vk::make_pipeline_layout(device, VK_NULL_HANDLE, sizeof(gpu::DrawConstants),
+  draw_layout_ = vk::make_pipeline_layout(device, draw_set_layout_, sizeof(gpu::DrawConstants),
                                           VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
   const vk::ShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
-  const vk::ShaderModule frag = vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
+  // A device without gl_PrimitiveID in fragment shaders draws the hardware raster without face colours.
+  const vk::ShaderModule frag = ctx.fragment_primitive_id() ? vk::make_shader(device, mesh_faces_frag_spv, sizeof mesh_faces_frag_spv)
+                                                            : vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
   vk::GraphicsPipelineDesc desc;
   desc.render_pass = render_pass;
   desc.layout = draw_layout_;
@@ -312,7 +324,8 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
                {SHADE_BINDING_FLAGS, fr.flags.handle(), fr.flags_texels},
                {SHADE_BINDING_COLOUR, colour_.handle(), colour_texels},
                {SHADE_BINDING_TILE_LIST, tile_list_.handle(), tile_texels},
-               {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()}});
+               {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()},
+               {SHADE_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
 }
 
 VkBufferView MeshRenderer::view(std::vector<vk::BufferView>& owner, VkBuffer buffer, VkFormat format) const {
@@ -323,6 +336,16 @@ VkBufferView MeshRenderer::view(std::vector<vk::BufferView>& owner, VkBuffer buf
 MeshRenderer::~MeshRenderer() { vkDeviceWaitIdle(ctx_.device()); }  // the owners release the rest
 
 void MeshRenderer::set_positions(int f, const arap::Positions& p) const { frame_.write(p, positions(f)); }
+
+bool MeshRenderer::set_face_colours(const arap::Colours& colours) {
+  if (colours.rows() != 0 && colours.rows() != triangle_count_) return false;
+  vkDeviceWaitIdle(ctx_.device());  // rare (a mesh opened): a frame in flight may be reading them
+  auto* packed = face_colours_.as<uint32_t>();
+  for (Eigen::Index f = 0; f < colours.rows(); ++f)
+    packed[f] = glm::packUnorm4x8(glm::vec4(colours(f, 0), colours(f, 1), colours(f, 2), 1.0f));
+  has_face_colours_ = colours.rows() > 0;
+  return true;
+}
 
 PickResult MeshRenderer::pick_result(int f) const {
   const gpu::PickResult& r = *frames_[static_cast<std::size_t>(f)].pick_result.as<gpu::PickResult>();
@@ -496,6 +519,7 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.width = e.width;
   pc.height = e.height;
   pc.bgra = image.format == VK_FORMAT_B8G8R8A8_UNORM ? 1u : 0u;
+  pc.face_colours = s.face_colours && has_face_colours_ ? 1u : 0u;
   // The background everywhere first: shade.comp visits only the tiles a triangle touched.
   const glm::vec3 bg(image.background[0], image.background[1], image.background[2]);
   vkCmdFillBuffer(cmd, colour_.handle(), 0, VK_WHOLE_SIZE,
@@ -531,8 +555,10 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.eye = glm::vec4(glm::vec3(frame_.to_frame(s.eye)), 1.0f);
   pc.key_light = glm::vec4(glm::vec3(s.key_light), 0.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
+  pc.face_colours = s.face_colours && has_face_colours_ && ctx_.fragment_primitive_id() ? 1u : 0u;
   const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, fill_pipeline_);
+  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, draw_layout_, 0, 1, &draw_set_, 0, nullptr);
   vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
   vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
   if (s.wireframe) {

@@ -209,6 +209,12 @@ void Context::choose_device(bool swapchain) {
   features.pNext = &f12;
   features.features.shaderInt64 = VK_TRUE;
   features.features.fillModeNonSolid = VK_TRUE;
+  // Optional: the hardware raster's face colours read gl_PrimitiveID in the fragment shader, which SPIR-V
+  // ties to the Geometry capability.
+  VkPhysicalDeviceFeatures available{};
+  vkGetPhysicalDeviceFeatures(physical_, &available);
+  primitive_id_ = available.geometryShader == VK_TRUE;
+  features.features.geometryShader = available.geometryShader;
   std::vector<const char*> device_extensions;
   if (swapchain) device_extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);
   // Optional: VK_EXT_calibrated_timestamps with both the device's and the monotonic clock, for the

@@ -47,6 +47,9 @@ struct DrawSettings {
   glm::vec3 colour{0.78f, 0.80f, 0.84f};
   bool wireframe = false;
   glm::vec3 wire_colour{0.1f, 0.1f, 0.12f};
+  // The surface takes each triangle's colour (MeshRenderer::set_face_colours) instead of `colour`; the
+  // vertices' state colours still draw over it. The hardware raster needs fragment_primitive_id().
+  bool face_colours = false;
 
   void look_through(const Camera& camera, double aspect) {
     view_projection = camera.view_projection(aspect);
@@ -90,6 +93,10 @@ class MeshRenderer {
   float* positions(int f) const { return frames_[static_cast<std::size_t>(f)].positions.as<float>(); }
   uint32_t* flags(int f) const { return frames_[static_cast<std::size_t>(f)].flags.as<uint32_t>(); }
   void set_positions(int f, const arap::Positions& p) const;
+  // The triangles' colours (a row a triangle, RGB on 0..1), or none (no rows); false, changing nothing, for
+  // another count. Waits for the device.
+  bool set_face_colours(const arap::Colours& colours);
+  bool has_face_colours() const { return has_face_colours_; }
   const vk::Buffer& normals(int f) const { return frames_[static_cast<std::size_t>(f)].normals; }
 
   // Outside a render pass: normals from frame f's positions and, for the compute raster, the visibility
@@ -140,6 +147,7 @@ class MeshRenderer {
   RenderFrame frame_;
   int vertex_count_, triangle_count_;
   vk::Buffer triangles_, offsets_, fans_;
+  vk::Buffer face_colours_;  // rgba8 a triangle, host-visible (set_face_colours)
   std::array<Frame, frames_in_flight> frames_;
   // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
   // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
@@ -150,10 +158,13 @@ class MeshRenderer {
   VkBufferView triangle_texels_ = VK_NULL_HANDLE, screen_texels_ = VK_NULL_HANDLE, clip_texels_ = VK_NULL_HANDLE;
   VkExtent2D visibility_extent_{0, 0};
   uint32_t large_threshold_ = 1024;  // measured: docs/PERFORMANCE.md
-  VkDescriptorSet raster_set_ = VK_NULL_HANDLE;
+  VkDescriptorSet raster_set_ = VK_NULL_HANDLE, draw_set_ = VK_NULL_HANDLE;
+  VkBufferView face_texels_ = VK_NULL_HANDLE;
+  bool has_face_colours_ = false;
   // Declared in creation order: members are destroyed in reverse, pipelines before their layouts.
   vk::DescriptorPool pool_;
-  vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_;
+  vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_,
+      draw_set_layout_;
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
   vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,

@@ -55,6 +55,8 @@ class Context {
   VkSurfaceKHR surface() const { return surface_; }
   VkCommandPool command_pool() const { return pool_; }
   const VkPhysicalDeviceProperties& properties() const { return properties_; }
+  // Whether fragment shaders may read gl_PrimitiveID (the geometryShader feature, enabled where present).
+  bool fragment_primitive_id() const { return primitive_id_; }
   const std::vector<DeviceReport>& device_reports() const { return reports_; }
 
   // The device's timestamp clock against CLOCK_MONOTONIC (steady_clock's, on Linux), by
@@ -88,6 +90,7 @@ class Context {
   VkSurfaceKHR surface_ = VK_NULL_HANDLE;
   VkPhysicalDevice physical_ = VK_NULL_HANDLE;
   VkPhysicalDeviceProperties properties_{};
+  bool primitive_id_ = false;
   VkPhysicalDeviceMemoryProperties memory_{};
   VkDevice device_ = VK_NULL_HANDLE;
   VkQueue queue_ = VK_NULL_HANDLE;
