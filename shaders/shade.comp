@@ -24,6 +24,7 @@ layout(local_size_x = SHADE_TILE, local_size_y = SHADE_TILE) in;
 layout(push_constant) uniform Constants { ShadeConstants pc; };
 // A pipeline each: llvmpipe runs a branch's code even where every lane skips it.
 layout(constant_id = 0) const bool WIREFRAME = false;
+layout(constant_id = 1) const bool FACE_COLOURS = false;
 
 vec3 position(uint v) { return texelFetch(positions, int(v)).xyz; }
 uint flag(uint v) { return texelFetch(flags, int(v)).x; }
@@ -46,7 +47,7 @@ void shade(uvec2 pixel) {
   vec3 u = plane_u(h, direction);
   float s = u.x + u.y + u.z;
   vec3 w = u / s;
-  vec3 base = pc.face_colours != 0u ? texelFetch(face_colours, int(key.x)).rgb : pc.base_colour.rgb;
+  vec3 base = FACE_COLOURS ? texelFetch(face_colours, int(key.x)).rgb : pc.base_colour.rgb;
   vec3 colour = w.x * state_colour(flag(i0), base) + w.y * state_colour(flag(i1), base) + w.z * state_colour(flag(i2), base);
   vec3 normal = w.x * normal_of(i0) + w.y * normal_of(i1) + w.z * normal_of(i2);
   colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz, pc.key_light.xyz);

@@ -138,7 +138,7 @@ struct ShadeConstants {
   vec4 wire_colour;  // rgb
   uint width, height;
   uint bgra;  // 1: the target's bytes are B, G, R, A
-  uint face_colours;  // as DrawConstants
+  uint pad0;
 };
 
 // An indirect dispatch and the count of the list it covers: raster.comp appends the triangles it leaves

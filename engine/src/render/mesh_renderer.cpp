@@ -276,8 +276,8 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
       vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_large_comp_spv, sizeof raster_large_comp_spv);
   thin_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_thin_comp_spv, sizeof raster_thin_comp_spv);
   tiles_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, tiles_comp_spv, sizeof tiles_comp_spv);
-  shade_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {0});
-  shade_wire_pipeline_ = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {1});
+  shade_pipelines_[0] = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {0, 0});
+  shade_pipelines_[1] = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {1, 0});
   queries_ = vk::make_timestamp_pool(device, QUERIES_PER_FRAME * frames_in_flight);
 }
 
@@ -344,6 +344,11 @@ bool MeshRenderer::set_face_colours(const arap::Colours& colours) {
   for (Eigen::Index f = 0; f < colours.rows(); ++f)
     packed[f] = glm::packUnorm4x8(glm::vec4(colours(f, 0), colours(f, 1), colours(f, 2), 1.0f));
   has_face_colours_ = colours.rows() > 0;
+  // The shade passes that read them, made the first time a mesh has some (each costs a compile on lavapipe).
+  for (uint32_t wire = 0; wire < 2 && has_face_colours_; ++wire)
+    if (!shade_pipelines_[2 + wire])
+      shade_pipelines_[2 + wire] =
+          vk::make_compute_pipeline(ctx_.device(), shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {wire, 1});
   return true;
 }
 
@@ -519,14 +524,14 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.width = e.width;
   pc.height = e.height;
   pc.bgra = image.format == VK_FORMAT_B8G8R8A8_UNORM ? 1u : 0u;
-  pc.face_colours = s.face_colours && has_face_colours_ ? 1u : 0u;
   // The background everywhere first: shade.comp visits only the tiles a triangle touched.
   const glm::vec3 bg(image.background[0], image.background[1], image.background[2]);
   vkCmdFillBuffer(cmd, colour_.handle(), 0, VK_WHOLE_SIZE,
                   glm::packUnorm4x8(glm::vec4(pc.bgra ? glm::vec3(bg.b, bg.g, bg.r) : bg, 1.0f)));
   vk::buffer_barrier(cmd, colour_.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT});
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, s.wireframe ? shade_wire_pipeline_ : shade_pipeline_);
+  const bool faces = s.face_colours && has_face_colours_;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, shade_pipelines_[(s.wireframe ? 1 : 0) + (faces ? 2 : 0)]);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, shade_pipeline_layout_, 0, 1, &fr.shade_set, 0, nullptr);
   vkCmdPushConstants(cmd, shade_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatchIndirect(cmd, shade_dispatch_.handle(), 0);

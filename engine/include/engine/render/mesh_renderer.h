@@ -168,7 +168,9 @@ class MeshRenderer {
   vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
   vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
-      project_pipeline_, raster_pipeline_, large_pipeline_, thin_pipeline_, tiles_pipeline_, shade_pipeline_, shade_wire_pipeline_;
+      project_pipeline_, raster_pipeline_, large_pipeline_, thin_pipeline_, tiles_pipeline_;
+  // shade.comp's specialisations: [wireframe + 2 face colours] (the last two made by set_face_colours).
+  std::array<vk::Pipeline, 4> shade_pipelines_;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
 
