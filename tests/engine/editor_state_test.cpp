@@ -381,6 +381,109 @@ TEST_F(EditorState, ACtrlDragBoxTakesTheVerticesInViewInsideItOrEveryOneThroughT
   for (int v : all) EXPECT_TRUE(bottom.count(v) || mesh_.positions(v, 2) > -0.5) << "vertex " << v << " of the back";
 }
 
+// A lasso (L) is a free outline: a "C" round the bar's lower half, whose notch from the right leaves the
+// vertices in it alone, as a box round the same points would not.
+TEST_F(EditorState, ALassoTakesTheVerticesInsideItsOutlineAndNotThoseInItsNotch) {
+  const test::Pinhole cam = model();
+  std::vector<Eigen::Vector2d> outline;
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+           {-0.8, -0.3}, {0.8, -0.3}, {0.8, 0.95}, {-0.1, 0.95}, {-0.1, 1.55}, {0.8, 1.55}, {0.8, 2.3}, {-0.8, 2.3}})
+    outline.push_back(cam.pixel({x, y, 0.5}));
+  // The test's reference: the winding number about the outline, and the distance to its nearest edge.
+  const auto winding = [&](const Eigen::Vector2d& p) {
+    double turn = 0;
+    for (std::size_t k = 0; k < outline.size(); ++k) {
+      const Eigen::Vector2d a = outline[k] - p, b = outline[(k + 1) % outline.size()] - p;
+      turn += std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    }
+    return std::lround(turn / (2 * EIGEN_PI));
+  };
+  const auto edge_distance = [&](const Eigen::Vector2d& p) {
+    double best = 1e300;
+    for (std::size_t k = 0; k < outline.size(); ++k) {
+      const Eigen::Vector2d a = outline[k], d = outline[(k + 1) % outline.size()] - a;
+      const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (a + t * d - p).norm());
+    }
+    return best;
+  };
+  std::set<int> sure, maybe, notch;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const Eigen::Vector2d px = cam.pixel(mesh_.positions.row(v).transpose());
+    const bool in = winding(px) != 0, near = edge_distance(px) < 1e-6;
+    if (in && !near) sure.insert(v);
+    if (in || near) maybe.insert(v);
+    const Eigen::RowVector3d q = mesh_.positions.row(v);
+    if (q.z() == 0.5 && q.x() > 0.05 && q.y() > 1.05 && q.y() < 1.45) notch.insert(v);
+  }
+  ASSERT_GT(sure.size(), 100u);
+  ASSERT_GT(notch.size(), 3u);
+  const auto lasso = [&] {
+    Mods ctrl;
+    ctrl.ctrl = true;
+    editor_->key(GLFW_KEY_1, {});
+    press(outline[0], MouseButton::left, ctrl);
+    EXPECT_FALSE(editor_->selection_box()) << "a lasso, not a box";
+    for (std::size_t k = 1; k <= outline.size(); ++k)
+      for (int step = 1; step <= 10; ++step) {
+        const Eigen::Vector2d p = outline[k - 1] + (outline[k % outline.size()] - outline[k - 1]) * (step / 10.0);
+        editor_->mouse_move(p.x(), p.y());
+      }
+    const std::vector<glm::dvec2> shown = editor_->selection_lasso();
+    EXPECT_GT(shown.size(), 40u) << "the outline so far, drawn while the button is held";
+    EXPECT_EQ(shown.front(), glm::dvec2(outline[0].x(), outline[0].y()));
+    editor_->mouse_button(MouseButton::left, false, {});
+    EXPECT_TRUE(editor_->selection_lasso().empty());
+    editor_->key(GLFW_KEY_0, {});
+  };
+  EXPECT_FALSE(editor_->lasso);
+  editor_->key(GLFW_KEY_L, {});
+  ASSERT_TRUE(editor_->lasso);
+  editor_->box_through = true;
+  lasso();
+  const std::set<int> got = fixed();
+  EXPECT_TRUE(std::includes(got.begin(), got.end(), sure.begin(), sure.end()));
+  EXPECT_TRUE(std::includes(maybe.begin(), maybe.end(), got.begin(), got.end()));
+  for (int v : notch) EXPECT_FALSE(got.count(v)) << "vertex " << v << " in the notch";
+  // In view (the default): the front's vertices inside, none of the back's.
+  editor_->key(GLFW_KEY_Z, Mods{false, true, false});
+  ASSERT_TRUE(fixed().empty());
+  editor_->box_through = false;
+  lasso();
+  const std::set<int> front = fixed();
+  EXPECT_GT(front.size(), 40u);
+  for (int v : front) {
+    EXPECT_TRUE(maybe.count(v)) << "vertex " << v;
+    EXPECT_NE(mesh_.positions(v, 2), -0.5) << "vertex " << v << " is on the back";
+  }
+  // A drag far past the window (as a script may send): a triangle with a corner 1e12 pixels down, which takes
+  // the bar's vertices right of the line from (0, 0) to that corner.
+  editor_->key(GLFW_KEY_Z, Mods{false, true, false});
+  ASSERT_TRUE(fixed().empty());
+  editor_->box_through = true;
+  Mods ctrl;
+  ctrl.ctrl = true;
+  editor_->key(GLFW_KEY_1, {});
+  const Eigen::Vector2d top_left = cam.pixel({0.0, 4.5, 0.5}), top_right = cam.pixel({3.0, 4.5, 0.5});
+  press(top_left, MouseButton::left, ctrl);
+  editor_->mouse_move(top_right.x(), top_right.y());
+  editor_->mouse_move(top_left.x(), 1e12);
+  editor_->mouse_button(MouseButton::left, false, {});
+  const std::set<int> far = fixed();
+  int right = 0;
+  for (int v = 0; v < mesh_.vertex_count(); ++v) {
+    const Eigen::Vector2d px = cam.pixel(mesh_.positions.row(v).transpose());
+    if (std::abs(px.x() - top_left.x()) < 1e-3 || px.y() < top_left.y()) continue;
+    EXPECT_EQ(far.count(v) == 1, px.x() > top_left.x()) << "vertex " << v;
+    right += px.x() > top_left.x();
+  }
+  EXPECT_GT(right, 100);
+  editor_->key(GLFW_KEY_0, {});
+  // L again: ctrl + drag boxes.
+  editor_->key(GLFW_KEY_L, {});
+  EXPECT_FALSE(editor_->lasso);
+}
+
 TEST_F(EditorState, DragMovesTheHandleWithTheCursor) {
   const int top = paint_bar();
   const std::set<int> fixed_set = fixed();

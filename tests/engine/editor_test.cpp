@@ -435,6 +435,70 @@ TEST(Editor, ACtrlDragBoxFixesTheBaseInViewOrThroughTheMeshAndIsDrawn) {
   stbi_image_free(shot);
 }
 
+// L, then ctrl + drag: a "C" round the trunk's base, pressed at the right clear of the panel, whose notch
+// from the right keeps the vertices in it free; the outline is drawn while it is dragged.
+TEST(Editor, ALassoFixesTheVerticesInsideItsOutlineAndIsDrawn) {
+  const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
+  const test::Pinhole cam = test::Pinhole::default_for(m.positions, width, height);
+  std::vector<Eigen::Vector2d> outline;
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+           {1.0, -0.7}, {1.0, 0.0}, {0.0, 0.0}, {0.0, 0.5}, {1.0, 0.5}, {1.0, 1.2}, {-1.0, 1.2}, {-1.0, -0.7}})
+    outline.push_back(cam.pixel({x, y, 0.3}));
+  ASSERT_GT(outline[0].x(), 560);
+  const std::string dir = (arap::test::scratch_dir() / "lasso").string();
+  std::filesystem::create_directories(dir);
+  std::vector<Events> events = {key("L"), key("1"), {{"type", "press"}, {"label", "box through the mesh"}},
+                                move(outline[0].x(), outline[0].y()), {{"type", "mouse_down"}, {"button", "left"}, {"mods", {"ctrl"}}}};
+  for (std::size_t k = 1; k <= outline.size(); ++k)
+    for (int step = 1; step <= 8; ++step) {
+      const Eigen::Vector2d p = outline[k - 1] + (outline[k % outline.size()] - outline[k - 1]) * (step / 8.0);
+      events.push_back(move(p.x(), p.y()));
+    }
+  events.push_back({{"type", "screenshot"}, {"path", dir + "/drawn.png"}});
+  events.push_back(button("mouse_up"));
+  events.push_back({{"type", "save_constraints"}, {"path", dir + "/lasso.json"}});
+  events.push_back({{"type", "quit"}});
+  ASSERT_EQ(run_editor(events, "lasso"), 0);
+  const arap::Constraints c = arap::load_constraints(dir + "/lasso.json", m.positions);
+  const std::set<int> got(c.fixed.begin(), c.fixed.end());
+  // The test's reference: the winding number about the outline, a pixel's margin either way.
+  const auto winding = [&](const Eigen::Vector2d& p) {
+    double turn = 0;
+    for (std::size_t k = 0; k < outline.size(); ++k) {
+      const Eigen::Vector2d a = outline[k] - p, b = outline[(k + 1) % outline.size()] - p;
+      turn += std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b));
+    }
+    return std::lround(turn / (2 * EIGEN_PI)) != 0;
+  };
+  const auto edge_distance = [&](const Eigen::Vector2d& p) {
+    double best = 1e300;
+    for (std::size_t k = 0; k < outline.size(); ++k) {
+      const Eigen::Vector2d a = outline[k], d = outline[(k + 1) % outline.size()] - a;
+      best = std::min(best, (a + std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0) * d - p).norm());
+    }
+    return best;
+  };
+  int sure = 0, notch = 0;
+  for (int v = 0; v < m.vertex_count(); ++v) {
+    const Eigen::Vector2d px = cam.pixel(m.positions.row(v).transpose());
+    if (edge_distance(px) < 1.0) continue;
+    EXPECT_EQ(got.count(v) == 1, winding(px)) << "vertex " << v;
+    sure += winding(px);
+    if (m.positions(v, 0) > 0.1 && m.positions(v, 1) > 0.1 && m.positions(v, 1) < 0.4) ++notch;
+  }
+  EXPECT_GT(sure, 100);
+  EXPECT_GT(notch, 5) << "vertices in the notch, left free";
+  // The outline's first edge (the right side, below the notch), off the mesh, is light on the dark background.
+  int w = 0, h = 0, ch = 0;
+  unsigned char* shot = stbi_load((dir + "/drawn.png").c_str(), &w, &h, &ch, 3);
+  ASSERT_NE(shot, nullptr);
+  const int x = static_cast<int>(std::lround(outline[0].x())), y = static_cast<int>(0.5 * (outline[0].y() + outline[1].y()));
+  int brightest = 0;
+  for (int dx = -1; dx <= 1; ++dx) brightest = std::max<int>(brightest, shot[3 * (y * w + x + dx)]);
+  EXPECT_GT(brightest, 150) << "the outline at " << x << ", " << y;
+  stbi_image_free(shot);
+}
+
 TEST(Editor, UndoAndRedoRestoreExactPoses) {
   const arap::Mesh m = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
   const std::string dir = (arap::test::scratch_dir() / "undo").string();

@@ -488,9 +488,15 @@ bool App::take_press(const char* label, bool clicked) {
   return true;
 }
 
-// What the editor draws over the mesh, with or without the panel: the selection box and the locked axis.
+// What the editor draws over the mesh, with or without the panel: the selection box or lasso and the locked axis.
 void App::overlays() {
   const Editor& ed = *session_.editor;
+  if (const std::vector<glm::dvec2> lasso = ed.selection_lasso(); lasso.size() >= 2) {
+    std::vector<ImVec2> points;
+    for (const glm::dvec2& p : lasso) points.emplace_back(static_cast<float>(p.x), static_cast<float>(p.y));
+    ImGui::GetBackgroundDrawList()->AddPolyline(points.data(), static_cast<int>(points.size()), IM_COL32(255, 255, 255, 200),
+                                                ImDrawFlags_Closed, 1.5f);
+  }
   if (const auto box = ed.selection_box()) {
     const glm::dvec2 lo = glm::min(box->first, box->second), hi = glm::max(box->first, box->second);
     const ImVec2 a(static_cast<float>(lo.x), static_cast<float>(lo.y)), b(static_cast<float>(hi.x), static_cast<float>(hi.y));
@@ -577,6 +583,8 @@ void App::panel() {
     ImGui::Checkbox("surface distance", &ed.surface_brush);
     ImGui::SameLine();
     checkbox("box through the mesh", ed.box_through);
+    ImGui::SameLine();
+    checkbox("lasso (L)", ed.lasso);
     bool mirror = ed.mirror();
     if (checkbox("mirror (M)", mirror)) ed.set_mirror(mirror);
     if (ed.mirror()) {
@@ -729,10 +737,11 @@ void App::panel() {
         "right-drag or shift+left-drag: pan; wheel: zoom; F: frame the mesh\n"
         "1 / 2 / 3: paint fixed / handle / erase, 0 or Esc: drag; N: new handle group\n"
         "ctrl+left-drag while painting: a box of the vertices in view (all of them: box through the mesh)\n"
+        "L: ctrl+left-drag draws a lasso, a free outline, instead of the box\n"
         "M: mirror: paint both sides, and drag a group's far side by the mirror image of the motion\n"
         "+ / - while painting: grow / shrink the fixed vertices or the handle group by a ring of edges\n"
         "ctrl+Z / ctrl+Y: undo / redo; R: reset pose; C: clear; W: wireframe; H: rigidity heat map\n"
-        "V: the file's vertex colours; P: the profiler; Tab: hide / show the panels\n"
+        "V: the file's colours; P: the profiler; Tab: hide / show the panels\n"
         "drop a mesh file on the window to open it");
   }
   if (!message_.empty()) ImGui::TextWrapped("%s", message_.c_str());
@@ -889,7 +898,9 @@ void App::install_callbacks() {
   glfwSetWindowUserPointer(window_->handle(), this);
   glfwSetCursorPosCallback(window_->handle(), [](GLFWwindow* w, double x, double y) {
     App* app = input_to(w);
-    app->session_.editor->mouse_move(x, y);
+    // A script sets the cursor itself (for ImGui's polling) and tells the editor: the echo, which can come
+    // a frame late, would put an older position between two of the script's (a lasso would double back).
+    if (app->script_.empty()) app->session_.editor->mouse_move(x, y);
   });
   glfwSetMouseButtonCallback(window_->handle(), [](GLFWwindow* w, int button, int action, int mods) {
     const MouseButton b = button == GLFW_MOUSE_BUTTON_RIGHT    ? MouseButton::right

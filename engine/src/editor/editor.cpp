@@ -459,8 +459,15 @@ void Editor::paint_at(double x, double y) {
 }
 
 std::optional<std::pair<glm::dvec2, glm::dvec2>> Editor::selection_box() const {
-  if (gesture_ != Gesture::box) return std::nullopt;
+  if (gesture_ != Gesture::box || !lasso_.empty()) return std::nullopt;
   return std::pair(box_from_, glm::dvec2(mouse_x_, mouse_y_));
+}
+
+std::vector<glm::dvec2> Editor::selection_lasso() const {
+  if (gesture_ != Gesture::box || lasso_.empty()) return {};
+  std::vector<glm::dvec2> out = lasso_;
+  out.emplace_back(mouse_x_, mouse_y_);
+  return out;
 }
 
 namespace {
@@ -509,10 +516,66 @@ class BoxDepth {
   std::vector<double> depth_;
 };
 
+// Whether a point is inside a closed outline of pixels, even-odd (a lasso that crosses itself leaves the
+// doubly enclosed part out, as drawing programs do). The edges are listed by the rows of pixels they span,
+// so a point tests only the few that cross its row.
+class LassoTest {
+ public:
+  LassoTest(const std::vector<glm::dvec2>& outline, double lo_y, double hi_y) : points_(outline) {
+    row0_ = std::floor(lo_y);
+    const double span = std::floor(hi_y) - row0_ + 1;
+    if (!(span <= 1 << 16)) {  // a drag far past the window (or a script's): every edge for every point
+      all_.resize(points_.size());
+      for (std::size_t e = 0; e < points_.size(); ++e) all_[e] = static_cast<int>(e);
+      return;
+    }
+    rows_.resize(static_cast<std::size_t>(span));
+    for (std::size_t e = 0; e < points_.size(); ++e) {
+      const glm::dvec2 a = points_[e], b = points_[(e + 1) % points_.size()];
+      const auto first = static_cast<std::size_t>(std::floor(std::min(a.y, b.y)) - row0_);
+      const auto last = static_cast<std::size_t>(std::floor(std::max(a.y, b.y)) - row0_);
+      for (std::size_t r = first; r <= last; ++r) rows_[r].push_back(static_cast<int>(e));
+    }
+  }
+  bool contains(const glm::dvec2& p) const {
+    const double r = std::floor(p.y) - row0_;
+    const std::vector<int>* edges = &all_;
+    if (!rows_.empty()) {
+      if (!(r >= 0 && r < static_cast<double>(rows_.size()))) return false;
+      edges = &rows_[static_cast<std::size_t>(r)];
+    }
+    bool in = false;
+    for (const int e : *edges) {
+      const glm::dvec2 a = points_[static_cast<std::size_t>(e)], b = points_[(static_cast<std::size_t>(e) + 1) % points_.size()];
+      if ((a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y)) in = !in;
+    }
+    return in;
+  }
+
+ private:
+  std::vector<glm::dvec2> points_;
+  double row0_ = 0;
+  std::vector<std::vector<int>> rows_;
+  std::vector<int> all_;
+};
+
 }  // namespace
 
 void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
   const glm::dvec2 lo = glm::min(a, b), hi = glm::max(a, b);
+  select_inside(lo, hi, [&](const glm::dvec2& p) { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; });
+}
+
+void Editor::lasso_select(const std::vector<glm::dvec2>& outline) {
+  if (outline.size() < 3) return;
+  glm::dvec2 lo = outline[0], hi = outline[0];
+  for (const glm::dvec2& p : outline) lo = glm::min(lo, p), hi = glm::max(hi, p);
+  const LassoTest test(outline, lo.y, hi.y);
+  select_inside(lo, hi, [&](const glm::dvec2& p) { return test.contains(p); });
+}
+
+template <class Inside>
+void Editor::select_inside(const glm::dvec2& lo, const glm::dvec2& hi, const Inside& inside) {
   const glm::dmat4 view_projection = camera().view_projection(static_cast<double>(width_) / height_);
   const int n = mesh_.vertex_count();
   std::vector<glm::dvec2> at(static_cast<std::size_t>(n));
@@ -546,7 +609,7 @@ void Editor::box_select(const glm::dvec2& a, const glm::dvec2& b) {
     if (corner_of_[static_cast<std::size_t>(v)] < 0) continue;  // unreferenced: not drawn
     const glm::dvec2 p = at[static_cast<std::size_t>(v)];
     if (!(w[static_cast<std::size_t>(v)] > 0.0)) continue;  // behind the eye
-    if (!(p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y)) continue;
+    if (!inside(p)) continue;
     if (depth && (!(p.x >= 0 && p.y >= 0 && p.x <= window.x && p.y <= window.y) ||
                   w[static_cast<std::size_t>(v)] > depth->around(p) + slack))
       continue;
@@ -566,7 +629,9 @@ void Editor::mouse_move(double x, double y) {
     case Gesture::orbit: camera_.orbit(dx, dy); break;
     case Gesture::pan: camera_.pan(dx, dy, height_); break;
     case Gesture::paint: paint_at(x, y); break;
-    case Gesture::box: break;  // the box is selected on release
+    case Gesture::box:  // the box is selected on release; a lasso's outline grows by steps of 2 pixels
+      if (!lasso_.empty() && glm::length(glm::dvec2(x, y) - lasso_.back()) >= 2.0) lasso_.emplace_back(x, y);
+      break;
     case Gesture::drag:
     case Gesture::rotate: move_group(x, y); break;
     case Gesture::none:
@@ -620,7 +685,12 @@ void Editor::move_group(double x, double y) {
 void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
   if (!pressed) {
     if (gesture_ == Gesture::drag || gesture_ == Gesture::rotate) drag_group_ = -1;
-    if (gesture_ == Gesture::box) box_select(box_from_, {mouse_x_, mouse_y_});
+    if (gesture_ == Gesture::box && lasso_.empty()) box_select(box_from_, {mouse_x_, mouse_y_});
+    if (gesture_ == Gesture::box && !lasso_.empty()) {
+      lasso_.emplace_back(mouse_x_, mouse_y_);
+      lasso_select(lasso_);
+      lasso_.clear();
+    }
     gesture_ = Gesture::none;
     axis_lock_ = -1;
     refresh_flags();
@@ -635,6 +705,7 @@ void Editor::mouse_button(MouseButton button, bool pressed, Mods mods) {
     push_undo();
     gesture_ = Gesture::box;
     box_from_ = {mouse_x_, mouse_y_};
+    if (lasso) lasso_ = {box_from_};
     return;
   }
   if (tool_ != Tool::drag) {
@@ -713,6 +784,7 @@ void Editor::key(int k, Mods mods) {
     case GLFW_KEY_H: set_rigidity_map(!rigidity_map_); break;
     case GLFW_KEY_V: set_file_colours(!file_colours_); break;
     case GLFW_KEY_M: set_mirror(!mirror_); break;
+    case GLFW_KEY_L: lasso = !lasso; break;
     case GLFW_KEY_R: reset_pose(); break;
     case GLFW_KEY_C: clear_constraints(); break;
     default: break;

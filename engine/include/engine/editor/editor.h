@@ -161,6 +161,8 @@ class Editor {
   std::optional<std::pair<glm::dvec2, glm::dvec2>> axis_line() const;
   // While ctrl + left-drag boxes vertices in a paint tool: the box's corners in pixels (the press, the cursor).
   std::optional<std::pair<glm::dvec2, glm::dvec2>> selection_box() const;
+  // While it draws a lasso instead (`lasso`): the outline so far, from the press to the cursor; else empty.
+  std::vector<glm::dvec2> selection_lasso() const;
   int handle_groups() const { return state_.groups; }
   int current_group() const { return group_; }
   // The painted regions' sizes, as the panel shows them (counted whenever the roles change).
@@ -198,6 +200,7 @@ class Editor {
   double brush_radius = 24.0;  // pixels, or with surface_brush a fraction of the bounding-box diagonal x 1000
   bool surface_brush = false;  // select by distance on the surface (3D) instead of on the screen
   bool box_through = false;    // a ctrl + drag box takes the vertices behind the surface too
+  bool lasso = false;          // a ctrl + drag draws a free outline (key L) instead of a box
   bool wireframe = false;
   bool ui_wants_mouse = false;  // set by the app from ImGui
   bool ui_wants_keyboard = false;
@@ -222,9 +225,12 @@ class Editor {
   bool paint_vertex(int v, int role);
   void build_mirror_map();
   int paint_role() const;  // the role the paint tool gives
-  // The vertices drawn inside the box of the two pixel corners, in front of the eye: those in view, or with
-  // box_through every one.
+  // The vertices drawn inside the box of the two pixel corners, or inside the closed outline (even-odd),
+  // in front of the eye: those in view, or with box_through every one.
   void box_select(const glm::dvec2& a, const glm::dvec2& b);
+  void lasso_select(const std::vector<glm::dvec2>& outline);
+  template <class Inside>
+  void select_inside(const glm::dvec2& lo, const glm::dvec2& hi, const Inside& inside);
   void refresh_flags();
   int fixed_count_ = 0;
   std::vector<int> group_sizes_;
@@ -257,6 +263,7 @@ class Editor {
   // Gestures.
   enum class Gesture { none, orbit, pan, paint, box, drag, rotate } gesture_ = Gesture::none;
   glm::dvec2 box_from_{0.0};  // where a box selection was pressed
+  std::vector<glm::dvec2> lasso_;  // a lasso's outline while it is drawn
   int drag_group_ = -1;
   int axis_lock_ = -1;  // during a drag or turn: 0, 1, 2 for the world x, y, z axis; -1 for none
   glm::dvec3 grab_point_{0.0}, grab_normal_{0.0}, grab_centroid_{0.0};
