@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -24,6 +25,9 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
+  // A file's face colours are drawn (their cost is the shade pass's own specialisation's).
+  const Colours faces = std::filesystem::exists(spec) ? load_mesh(spec).face_colours : Colours();
+  renderer.set_face_colours(faces);
   // The rasters take turns frame by frame, so that the machine's noise (shared, and it drifts by 2x within
   // minutes) falls on all of them alike.
   struct Run {
@@ -37,6 +41,7 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
     r.draw.extent = target.extent();
     r.draw.look_through(camera, static_cast<double>(width) / height);
     r.draw.wireframe = wireframe;
+    r.draw.face_colours = faces.rows() > 0;
     runs.push_back(r);
   }
   for (int frame = -5; frame < frames; ++frame)  // five warm-up frames
@@ -72,6 +77,7 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
                     {"frames", frames},
                     {"raster", engine::to_string(r.draw.raster)},
                     {"wireframe", wireframe},
+                    {"face_colours", faces.rows() > 0},
                     {"camera", camera_text.empty() ? "default" : camera_text},
                     {"device", ctx.properties().deviceName},
                     {"frame_ms", {{"p50", wall.p50}, {"p95", wall.p95}}},
