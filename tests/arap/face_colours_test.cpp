@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -72,6 +74,45 @@ TEST(FaceColours, AnOffColourMapIndexIsNotAColourAndIsListedAsLeftOut) {
   ASSERT_EQ(m.report.extras.size(), 1u);
   EXPECT_EQ(m.report.extras[0].what, "face colour map indices");
   EXPECT_EQ(m.report.extras[0].count, 2u);
+}
+
+// An OBJ's faces take the diffuse colour (Kd) of their material (usemtl) from its libraries (mtllib), when it
+// is read from a file; a face without a material, or whose material has no Kd, is white.
+TEST(FaceColours, ObjFacesTakeTheirMaterialsDiffuseColourFromTheLibraries) {
+  const auto dir = test::scratch_dir() / "materials";
+  std::filesystem::create_directories(dir / "lib");
+  test::write_file("materials/lib/one.mtl", "newmtl red\nKd 1 0 0\nnewmtl plain\nNs 10\n");
+  test::write_file("materials/two.mtl", "# two\nnewmtl blue paint\n  Ka 0 0 0\n  Kd 0.1 0.2 0.9\nnewmtl odd\nKd spectral x.rfl\n");
+  const std::string obj =
+      "mtllib lib/one.mtl two.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\n"
+      "f 1 2 3\nusemtl red\nf 1 3 4 2\nusemtl blue paint\nf 2 5 3\nusemtl plain\nf 1 2 4\nusemtl odd\nf 2 3 5\n"
+      "usemtl red\nf 3 4 5\n";
+  const auto path = test::write_file("materials/model.obj", obj);
+  const LoadedMesh m = load_mesh(path);
+  EXPECT_TRUE(m.report.warnings.empty()) << m.report.warnings.front();
+  ASSERT_EQ(m.mesh.triangle_count(), 7);
+  ASSERT_EQ(m.face_colours.rows(), 7);
+  const Rgb white(1, 1, 1), red(1, 0, 0), blue(0.1f, 0.2f, 0.9f);
+  const std::vector<Rgb> expected = {white, red, red, blue, white, white, red};  // the quad's two triangles red
+  for (int f = 0; f < 7; ++f) EXPECT_EQ(m.face_colours.row(f), expected[static_cast<std::size_t>(f)]) << "triangle " << f;
+  EXPECT_EQ(m.source->face_colours, m.face_colours);
+  // The materials stay listed: a PLY written from it keeps the colours, not the libraries.
+  const std::vector<std::string> extras = extra_names(m);
+  EXPECT_NE(std::find(extras.begin(), extras.end(), "material libraries"), extras.end());
+  const auto ply = dir / "model.ply";
+  EXPECT_EQ(save_pose(ply, m.mesh, m.mesh.positions, m.source.get()), PoseWritten::positions_and_triangles);
+  const Colours kept = load_mesh(ply).face_colours;
+  ASSERT_EQ(kept.rows(), 7);
+  EXPECT_LE((kept - m.face_colours).cwiseAbs().maxCoeff(), 0.51f / 255) << "as bytes";
+  // From bytes alone there is no folder to find the libraries in.
+  EXPECT_EQ(parse_mesh(obj, MeshFormat::obj, path.string()).face_colours.rows(), 0);
+  // A library that is not there is a warning, and the mesh loads without the colours.
+  const auto lost = test::write_file("materials/lost.obj", "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n");
+  const LoadedMesh l = load_mesh(lost);
+  EXPECT_EQ(l.face_colours.rows(), 0);
+  ASSERT_EQ(l.report.warnings.size(), 1u);
+  EXPECT_EQ(l.report.warnings[0],
+            lost.string() + ": material library nowhere.mtl cannot be read (missing): the faces have no material colours");
 }
 
 TEST(FaceColours, PlyReadsTheFaceElementsRedGreenBlueOnTheRangeOfTheirType) {

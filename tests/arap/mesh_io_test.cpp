@@ -308,6 +308,11 @@ TEST(MeshIo, OtherWritersQuirksOpen) {
       ASSERT_EQ(loaded.report.warnings.size(), 1u) << c.file;
       EXPECT_EQ(loaded.report.warnings[0], path.string() + ": " + c.warning) << c.file;
     }
+    // The OBJ files' faces take their material's diffuse colour from a.mtl (Blender's, with CR LF).
+    if (path.extension() == ".obj") {
+      ASSERT_EQ(loaded.face_colours.rows(), c.triangles) << c.file;
+      for (int f = 0; f < c.triangles; ++f) EXPECT_EQ(loaded.face_colours.row(f), Eigen::RowVector3f(0.8f, 0.2f, 0.1f)) << c.file;
+    }
   }
 }
 

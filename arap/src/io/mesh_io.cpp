@@ -41,9 +41,10 @@ MeshFormat format_from_path(const fs::path& path) {
 
 namespace {
 
-LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string& name) {
+LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string& name,
+                 const io::MaterialColours* materials = nullptr) {
   switch (format) {
-    case MeshFormat::obj: return io::read_obj(bytes, name);
+    case MeshFormat::obj: return io::read_obj(bytes, name, materials);
     case MeshFormat::off: return io::read_off(bytes, name);
     case MeshFormat::ply: return io::read_ply(bytes, name);
     case MeshFormat::stl: return io::read_stl(bytes, name);
@@ -51,9 +52,42 @@ LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string&
   throw Error(fmt::format("{}: unknown mesh format", name));
 }
 
-// Parses the source's bytes and keeps them with the mesh.
-LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source) {
-  LoadedMesh loaded = parse(source->bytes, source->format, source->name);
+// The colours of the materials in an OBJ's libraries (mtllib, beside the file or where the paths say), for
+// its faces; a library that cannot be read is a warning, not an error (the mesh loads without them).
+io::MaterialColours obj_material_colours(const std::string& bytes, const fs::path& path, std::vector<std::string>& warnings) {
+  io::MaterialColours out;
+  std::string_view text = bytes;
+  while (!text.empty()) {
+    const std::size_t end = std::min(text.find('\n'), text.size());
+    std::string_view line = text.substr(0, end);
+    text.remove_prefix(std::min(end + 1, text.size()));
+    if (!line.starts_with("mtllib ") && !line.starts_with("mtllib\t")) continue;
+    std::istringstream names{std::string(line.substr(7))};
+    for (std::string library; names >> library;) {
+      const fs::path file = path.parent_path() / library;
+      std::ifstream in(file, std::ios::binary);
+      std::error_code ec;
+      if (!in || fs::is_directory(file, ec)) {
+        warnings.push_back(fmt::format("{}: material library {} cannot be read ({}): the faces have no material colours",
+                                       path.string(), library, fs::exists(file, ec) ? "not a readable file" : "missing"));
+        continue;
+      }
+      std::ostringstream mtl;
+      mtl << in.rdbuf();
+      io::read_material_colours(mtl.str(), out);
+    }
+  }
+  return out;
+}
+
+// Parses the source's bytes and keeps them with the mesh; `path`, where the bytes came from a file, finds an
+// OBJ's material libraries.
+LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source, const fs::path& path = {}) {
+  std::vector<std::string> warnings;
+  io::MaterialColours materials;
+  if (source->format == MeshFormat::obj && !path.empty()) materials = obj_material_colours(source->bytes, path, warnings);
+  LoadedMesh loaded = parse(source->bytes, source->format, source->name, materials.empty() ? nullptr : &materials);
+  loaded.report.warnings.insert(loaded.report.warnings.end(), warnings.begin(), warnings.end());
   source->extras = loaded.report.extras;
   source->colours = loaded.colours;
   source->face_colours = loaded.face_colours;
@@ -77,7 +111,7 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}), path);
 }
 
 namespace {

@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <sstream>
@@ -46,7 +47,15 @@ struct StrictPass {
   std::vector<float> rgb;  // RawMesh::rgb
   std::size_t faces = 0;
   std::vector<FileExtra> extras;
+  std::vector<std::string> materials;  // the names usemtl gives, in order of first use
+  std::vector<int> face_material;      // of each face, an index into `materials`, or -1 for none
 };
+
+// A statement's argument, the rest of its line without the surrounding blanks (a name may hold spaces).
+std::string_view argument(std::string_view rest) {
+  const std::size_t first = rest.find_first_not_of(" \t"), last = rest.find_last_not_of(" \t\r");
+  return first == std::string_view::npos ? std::string_view() : rest.substr(first, last - first + 1);
+}
 
 // Checks every line; returns the exact coordinates and the face count.
 StrictPass check_obj(const std::string& bytes, const std::string& name) {
@@ -59,6 +68,7 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
   };
   std::vector<Pending> forward;  // positive indices beyond the vertices read so far (checked at the end)
   std::string_view token;
+  int material = -1;
   while (in.next_line()) {
     const std::string_view key = in.expect_token("a statement");
     if (key == "v") {
@@ -89,7 +99,14 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       }
       if (corners < 3) in.fail(fmt::format("face with {} corners (a face needs at least 3)", corners));
       ++out.faces;
+      out.face_material.push_back(material);
     } else if (const char* what = ignored_statement(key)) {
+      if (key == "usemtl") {
+        const std::string_view named = argument(in.rest_of_line());
+        const auto known = std::find(out.materials.begin(), out.materials.end(), named);
+        material = static_cast<int>(known - out.materials.begin());
+        if (known == out.materials.end()) out.materials.emplace_back(named);
+      }
       add_extra(out.extras, what, 1);
     } else {
       in.fail(fmt::format("unknown statement '{}'", key));
@@ -106,7 +123,35 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
 
 }  // namespace
 
-LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
+void read_material_colours(std::string_view mtl, MaterialColours& out) {
+  std::string current;
+  bool named = false;
+  while (!mtl.empty()) {
+    const std::size_t end = std::min(mtl.find('\n'), mtl.size());
+    std::string_view line = argument(mtl.substr(0, end));
+    mtl.remove_prefix(std::min(end + 1, mtl.size()));
+    if (line.starts_with("newmtl") && (line.size() == 6 || line[6] == ' ' || line[6] == '\t')) {
+      current = std::string(argument(line.substr(6)));
+      named = true;
+    } else if (named && line.starts_with("Kd") && line.size() > 2 && (line[2] == ' ' || line[2] == '\t')) {
+      // Three numbers on 0..1 (a spectral or CIE XYZ Kd is not a colour arap reads).
+      std::array<double, 3> kd{};
+      std::string_view rest = line.substr(2);
+      int read = 0;
+      for (; read < 3; ++read) {
+        rest = argument(rest);
+        const std::size_t blank = std::min(rest.find_first_of(" \t"), rest.size());
+        if (TextLines::to_double(rest.substr(0, blank), kd[static_cast<std::size_t>(read)]) != TextLines::Parse::ok ||
+            !std::isfinite(kd[static_cast<std::size_t>(read)]))
+          break;
+        rest.remove_prefix(blank);
+      }
+      if (read == 3) out[current] = kd;
+    }
+  }
+}
+
+LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialColours* materials) {
   if (bytes.empty()) throw Error(fmt::format("{}: the file is empty", name));
   StrictPass strict = check_obj(bytes, name);
 
@@ -140,6 +185,18 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name) {
   if (raw.polygon_starts.size() != strict.faces)
     throw Error(
         fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(), strict.faces));
+  // The faces' material colours, where a library gave any of the materials used one.
+  std::vector<const std::array<double, 3>*> kd(strict.materials.size(), nullptr);
+  bool coloured = false;
+  for (std::size_t m = 0; m < kd.size() && materials != nullptr; ++m)
+    if (const auto it = materials->find(strict.materials[m]); it != materials->end()) kd[m] = &it->second, coloured = true;
+  if (coloured) {
+    raw.face_colour_range = 1;
+    for (std::size_t f = 0; f < strict.face_material.size(); ++f) {
+      const int m = strict.face_material[f];
+      add_colour(raw.face_rgb, f, m >= 0 && kd[static_cast<std::size_t>(m)] != nullptr ? kd[static_cast<std::size_t>(m)]->data() : nullptr);
+    }
+  }
   return finish_mesh(std::move(raw), name);
 }
 
