@@ -182,6 +182,7 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
   for (int k = 0; k < 8; ++k)
     obj += fmt::format("f {0}/{0} {1}/{1} {2}/{2} {3}/{3}\n", 2 * k + 1, 2 * k + 2, 2 * k + 4, 2 * k + 3);
   const auto strip = arap::test::write_file("strip.obj", obj);
+  arap::test::write_file("strip.mtl", "newmtl cloth\nKd 0.2 0.4 0.6\nmap_Kd cloth.png\n");
   const auto constraints = arap::test::write_file(
       "strip.json", R"({"fixed": [0, 1, 2, 3], "handles": [{"vertex": 16, "position": [0, 7, 2]}, {"vertex": 17, "position": [1, 7, 2]}]})");
   const auto out = arap::test::scratch_dir() / "strip-posed.obj";
@@ -201,7 +202,7 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
   ASSERT_EQ(off.code, 0) << off.out;
   EXPECT_EQ(off.out.find("with the vertices moved"), std::string::npos) << off.out;
   // ... and says what it left out, and how to keep it.
-  EXPECT_NE(off.out.find("strip-posed.off (positions and triangles: " + strip.string() +
+  EXPECT_NE(off.out.find("strip-posed.off (positions, triangles and face colours: " + strip.string() +
                          "'s material libraries, texture coordinates, material assignments and polygons of 4 or more "
                          "corners are not in it; export as .obj to keep them)"),
             std::string::npos)
@@ -217,12 +218,13 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
   EXPECT_EQ(extras[1]["what"], "texture coordinates");
   EXPECT_EQ(extras[1]["count"], 18);
   const Result converted = run("convert " + quoted(strip) + " " + quoted(arap::test::scratch_dir() / "strip.ply"));
-  EXPECT_NE(converted.out.find("(18 vertices, 16 triangles; not " + strip.string() + "'s material libraries, texture "
+  EXPECT_NE(converted.out.find("(18 vertices, 16 triangles, face colours; not " + strip.string() + "'s material libraries, texture "
                                "coordinates, material assignments and polygons of 4 or more corners)"),
             std::string::npos)
       << converted.out;
   const Result plain = run("info " + quoted(arap::test::scratch_dir() / "strip.ply"));
   EXPECT_NE(plain.out.find("also holds          nothing else\n"), std::string::npos) << plain.out;
+  EXPECT_NE(plain.out.find("face colours        1 distinct\n"), std::string::npos) << "the cloth's Kd: " << plain.out;
 }
 
 TEST(Cli, DeformWritesTheSolvedPose) {
