@@ -244,25 +244,9 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
 
   draw_layout_ = vk::make_pipeline_layout(device, draw_set_layout_, sizeof(gpu::DrawConstants),
                                           VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
-  const vk::ShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
-  // A device without gl_PrimitiveID in fragment shaders draws the hardware raster without face colours.
-  const vk::ShaderModule frag = ctx.fragment_primitive_id() ? vk::make_shader(device, mesh_faces_frag_spv, sizeof mesh_faces_frag_spv)
-                                                            : vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
-  vk::GraphicsPipelineDesc desc;
-  desc.render_pass = render_pass;
-  desc.layout = draw_layout_;
-  desc.vertex = vert;
-  desc.fragment = frag;
-  desc.bindings.resize(3);
-  desc.bindings[MESH_INPUT_POSITION] = {12, VK_FORMAT_R32G32B32_SFLOAT};
-  desc.bindings[MESH_INPUT_NORMAL] = {16, VK_FORMAT_R32G32B32A32_SFLOAT};
-  desc.bindings[MESH_INPUT_FLAGS] = {4, VK_FORMAT_R32_UINT};
-  desc.depth_bias = true;
-  fill_pipeline_ = vk::make_graphics_pipeline(device, desc);
-  desc.polygon_mode = VK_POLYGON_MODE_LINE;
-  desc.depth_bias = false;
-  desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
-  wire_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  render_pass_ = render_pass;
+  fill_pipeline_ = make_draw_pipeline(false, false);
+  wire_pipeline_ = make_draw_pipeline(true, false);
 
   project_pipeline_layout_ =
       vk::make_pipeline_layout(device, project_layout_, sizeof(gpu::RasterConstants), VK_SHADER_STAGE_COMPUTE_BIT);
@@ -328,6 +312,25 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
                {SHADE_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
 }
 
+vk::Pipeline MeshRenderer::make_draw_pipeline(bool wire, bool faces) const {
+  VkDevice device = ctx_.device();
+  const vk::ShaderModule vert = vk::make_shader(device, mesh_vert_spv, sizeof mesh_vert_spv);
+  const vk::ShaderModule frag = faces ? vk::make_shader(device, mesh_faces_frag_spv, sizeof mesh_faces_frag_spv)
+                                      : vk::make_shader(device, mesh_frag_spv, sizeof mesh_frag_spv);
+  vk::GraphicsPipelineDesc desc;
+  desc.render_pass = render_pass_;
+  desc.layout = draw_layout_;
+  desc.vertex = vert;
+  desc.fragment = frag;
+  desc.bindings.resize(3);
+  desc.bindings[MESH_INPUT_POSITION] = {12, VK_FORMAT_R32G32B32_SFLOAT};
+  desc.bindings[MESH_INPUT_NORMAL] = {16, VK_FORMAT_R32G32B32A32_SFLOAT};
+  desc.bindings[MESH_INPUT_FLAGS] = {4, VK_FORMAT_R32_UINT};
+  desc.depth_bias = !wire;  // pushes the filled triangles back, so that the lines drawn over them win
+  if (wire) desc.polygon_mode = VK_POLYGON_MODE_LINE, desc.depth_compare = VK_COMPARE_OP_LESS_OR_EQUAL;
+  return vk::make_graphics_pipeline(device, desc);
+}
+
 VkBufferView MeshRenderer::view(std::vector<vk::BufferView>& owner, VkBuffer buffer, VkFormat format) const {
   owner.push_back(vk::make_buffer_view(ctx_.device(), buffer, format));
   return owner.back();
@@ -344,11 +347,14 @@ bool MeshRenderer::set_face_colours(const arap::Colours& colours) {
   for (Eigen::Index f = 0; f < colours.rows(); ++f)
     packed[f] = glm::packUnorm4x8(glm::vec4(colours(f, 0), colours(f, 1), colours(f, 2), 1.0f));
   has_face_colours_ = colours.rows() > 0;
-  // The shade passes that read them, made the first time a mesh has some (each costs a compile on lavapipe).
+  // The passes that read them, made the first time a mesh has some (each costs a compile on lavapipe). The
+  // hardware raster's needs gl_PrimitiveID, which makes llvmpipe's draw half as fast again: a mesh without
+  // face colours never uses it (docs/PERFORMANCE.md, session 34).
   for (uint32_t wire = 0; wire < 2 && has_face_colours_; ++wire)
     if (!shade_pipelines_[2 + wire])
       shade_pipelines_[2 + wire] =
           vk::make_compute_pipeline(ctx_.device(), shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {wire, 1});
+  if (has_face_colours_ && ctx_.fragment_primitive_id() && !fill_faces_pipeline_) fill_faces_pipeline_ = make_draw_pipeline(false, true);
   return true;
 }
 
@@ -560,9 +566,10 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   pc.eye = glm::vec4(glm::vec3(frame_.to_frame(s.eye)), 1.0f);
   pc.key_light = glm::vec4(glm::vec3(s.key_light), 0.0f);
   pc.base_colour = glm::vec4(s.colour, 1.0f);
-  pc.face_colours = s.face_colours && has_face_colours_ && ctx_.fragment_primitive_id() ? 1u : 0u;
+  const bool faces = s.face_colours && has_face_colours_ && fill_faces_pipeline_;
+  pc.face_colours = faces ? 1u : 0u;
   const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, fill_pipeline_);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, faces ? fill_faces_pipeline_ : fill_pipeline_);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, draw_layout_, 0, 1, &draw_set_, 0, nullptr);
   vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
   vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);

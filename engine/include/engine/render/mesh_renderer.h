@@ -142,6 +142,8 @@ class MeshRenderer {
   VkBufferView view(std::vector<vk::BufferView>& owner, VkBuffer buffer, VkFormat format) const;
   void record_raster(VkCommandBuffer cmd, const DrawSettings& settings) const;
   void record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const;
+  // The hardware raster's pipeline: filled or the wireframe's lines; with the face colours (mesh_faces.frag).
+  vk::Pipeline make_draw_pipeline(bool wire, bool faces) const;
 
   const vk::Context& ctx_;
   RenderFrame frame_;
@@ -171,6 +173,8 @@ class MeshRenderer {
       project_pipeline_, raster_pipeline_, large_pipeline_, thin_pipeline_, tiles_pipeline_;
   // shade.comp's specialisations: [wireframe + 2 face colours] (the last two made by set_face_colours).
   std::array<vk::Pipeline, 4> shade_pipelines_;
+  vk::Pipeline fill_faces_pipeline_;  // made by set_face_colours where the device allows it
+  VkRenderPass render_pass_ = VK_NULL_HANDLE;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };
 
