@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "arap/mesh.h"
 #include "arap/mesh_io.h"
@@ -50,6 +51,35 @@ inline std::pair<Mesh, std::filesystem::path> cactus_standing_on_z(const std::st
   const auto path = scratch_dir() / name;
   save_mesh(path, turned);
   return {turned, path};
+}
+
+// The cactus with a colour a triangle, red where its centroid is left of the box's centre and blue right of
+// it, written to the scratch folder as `name` (an .off or .ply, which hold face colours). The default view
+// (from +Z, framing the box) puts the centre at the image's middle column.
+inline std::filesystem::path cactus_red_left_blue_right(const std::string& name, const Colours& vertex_colours = {}) {
+  const Mesh cactus = load_mesh(source_dir() / "assets/cactus.obj").mesh;
+  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
+  Colours faces(cactus.triangle_count(), 3);
+  for (int f = 0; f < cactus.triangle_count(); ++f) {
+    double x = 0;
+    for (int k = 0; k < 3; ++k) x += cactus.positions(cactus.triangles(f, k), 0) / 3;
+    faces.row(f) = x < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
+  }
+  const auto path = scratch_dir() / name;
+  save_mesh(path, cactus, vertex_colours, faces);
+  return path;
+}
+
+// A colour written as bytes, read back on 0..1.
+inline Eigen::RowVector3f colour_bytes(int r, int g, int b) {
+  return Eigen::RowVector3f(static_cast<float>(r), static_cast<float>(g), static_cast<float>(b)) / 255.0f;
+}
+
+// What a loaded file lists as left out, by name.
+inline std::vector<std::string> extra_names(const LoadedMesh& m) {
+  std::vector<std::string> out;
+  for (const FileExtra& e : m.report.extras) out.push_back(e.what);
+  return out;
 }
 
 // A real mesh from assets/external/, which tools/setup (and so tools/test) fetches: missing, the test

@@ -18,14 +18,9 @@ namespace {
 
 using Rgb = Eigen::RowVector3f;
 
-// A colour the test writes as bytes, read back on 0..1.
-Rgb bytes(int r, int g, int b) { return Rgb(static_cast<float>(r) / 255.0f, static_cast<float>(g) / 255.0f, static_cast<float>(b) / 255.0f); }
+Rgb bytes(int r, int g, int b) { return test::colour_bytes(r, g, b); }
 
-std::vector<std::string> extra_names(const LoadedMesh& m) {
-  std::vector<std::string> out;
-  for (const FileExtra& e : m.report.extras) out.push_back(e.what);
-  return out;
-}
+using test::extra_names;
 
 const char* const triangle_faces = "f 1 2 3\n";
 

@@ -724,18 +724,8 @@ TEST(Editor, PShowsTheProfilerPanelAndTabOrAScreenshotWithoutThePanelsLeavesThem
 }
 
 TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
-  // The cactus with a colour a triangle, red left of its box's centre and blue right of it: the editor's
-  // first view (render's default) puts the centre at the image's middle column.
-  const arap::Mesh cactus = arap::load_mesh(arap::test::source_dir() / "assets/cactus.obj").mesh;
-  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
-  arap::Colours faces(cactus.triangle_count(), 3);
-  for (int f = 0; f < cactus.triangle_count(); ++f) {
-    double x = 0;
-    for (int k = 0; k < 3; ++k) x += cactus.positions(cactus.triangles(f, k), 0) / 3;
-    faces.row(f) = x < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
-  }
-  const auto mesh = arap::test::scratch_dir() / "editor-faces.off";
-  arap::save_mesh(mesh, cactus, {}, faces);
+  // The editor's first view is render's default, which puts the box's centre at the middle column.
+  const auto mesh = arap::test::cactus_red_left_blue_right("editor-faces.off");
   const std::string dir = arap::test::scratch_dir().string();
   const std::vector<Events> events = {{{"frame", 3}, {"type", "key"}, {"key", "Tab"}},
                                       {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/faces-on.png"}},

@@ -513,15 +513,7 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
 TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
   const auto cactus_path = arap::test::source_dir() / "assets/cactus.obj";
   const arap::Mesh cactus = arap::load_mesh(cactus_path).mesh;
-  const double middle = 0.5 * (cactus.positions.col(0).minCoeff() + cactus.positions.col(0).maxCoeff());
-  arap::Colours faces(cactus.triangle_count(), 3);
-  for (int f = 0; f < cactus.triangle_count(); ++f) {
-    double x = 0;
-    for (int k = 0; k < 3; ++k) x += cactus.positions(cactus.triangles(f, k), 0) / 3;
-    faces.row(f) = x < middle ? Eigen::RowVector3f(1, 0.1f, 0.1f) : Eigen::RowVector3f(0.1f, 0.2f, 1);
-  }
-  const auto coloured = arap::test::scratch_dir() / "cactus-faces.off";
-  arap::save_mesh(coloured, cactus, {}, faces);
+  const auto coloured = arap::test::cactus_red_left_blue_right("cactus-faces.off");
   const auto png = arap::test::scratch_dir() / "cactus-faces.png";
   for (const char* raster : {" --raster compute", " --raster hardware"}) {
     for (const char* colour : {"", " --colour file"}) {
@@ -534,8 +526,9 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
     EXPECT_NEAR(right, 1.0, 0.3) << raster;
   }
   // With green vertex colours as well: file draws them over the faces', face the faces' alone.
-  const auto both = arap::test::scratch_dir() / "cactus-both.ply";
-  arap::save_mesh(both, cactus, arap::Colours(arap::Colours::Constant(cactus.vertex_count(), 3, 0.0f).rowwise() + Eigen::RowVector3f(0.1f, 1, 0.1f)), faces);
+  arap::Colours green(cactus.vertex_count(), 3);
+  green.rowwise() = Eigen::RowVector3f(0.1f, 1, 0.1f);
+  const auto both = arap::test::cactus_red_left_blue_right("cactus-both.ply", green);
   for (const char* raster : {" --raster compute", " --raster hardware"}) {
     const auto [left, right] = red_blue_sides(quoted(both) + raster + " --colour file", png);
     EXPECT_NEAR(left, 1.0, 0.3) << raster << ": green, neither red nor blue";
