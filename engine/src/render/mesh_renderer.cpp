@@ -348,7 +348,7 @@ bool MeshRenderer::set_face_colours(const arap::Colours& colours) {
     packed[f] = glm::packUnorm4x8(glm::vec4(colours(f, 0), colours(f, 1), colours(f, 2), 1.0f));
   has_face_colours_ = colours.rows() > 0;
   // The passes that read them, made the first time a mesh has some (each costs a compile on lavapipe). The
-  // hardware raster's needs gl_PrimitiveID, which makes llvmpipe's draw half as fast again: a mesh without
+  // hardware raster's needs gl_PrimitiveID, which made llvmpipe's draw about 1.5 times slower: a mesh without
   // face colours never uses it (docs/PERFORMANCE.md, session 34).
   for (uint32_t wire = 0; wire < 2 && has_face_colours_; ++wire)
     if (!shade_pipelines_[2 + wire])
