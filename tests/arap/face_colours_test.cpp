@@ -145,7 +145,7 @@ TEST(FaceColours, PlyReadsTheFaceElementsRedGreenBlueOnTheRangeOfTheirType) {
 }
 
 // The icosphere with a colour a triangle, written and read back by every writer.
-TEST(FaceColours, OffAndPlyKeepThemAsBytesAndObjCannot) {
+TEST(FaceColours, EveryWriterKeepsThemAsBytesAndObjAsMaterials) {
   Mesh ico = make_icosphere(1);
   Colours faces(ico.triangle_count(), 3);
   for (int f = 0; f < ico.triangle_count(); ++f) faces.row(f) = bytes(3 * f, 255 - f, f % 7 * 30);
@@ -156,12 +156,7 @@ TEST(FaceColours, OffAndPlyKeepThemAsBytesAndObjCannot) {
     EXPECT_TRUE((back.mesh.triangles.array() == ico.triangles.array()).all()) << ext;
     EXPECT_TRUE((back.mesh.positions.array() == ico.positions.array()).all()) << ext;
     EXPECT_EQ(back.colours.rows(), 0) << ext;
-    if (std::string(ext) == "obj") {
-      EXPECT_EQ(back.face_colours.rows(), 0);
-      EXPECT_FALSE(holds_face_colours(MeshFormat::obj));
-      continue;
-    }
-    EXPECT_TRUE(holds_face_colours(format_from_path(path)));
+    EXPECT_TRUE(back.report.warnings.empty()) << ext;
     ASSERT_EQ(back.face_colours.rows(), ico.triangle_count()) << ext;
     EXPECT_EQ(back.face_colours, faces) << ext;
   }
@@ -172,6 +167,35 @@ TEST(FaceColours, OffAndPlyKeepThemAsBytesAndObjCannot) {
   ASSERT_EQ(lines.size(), 2 + static_cast<std::size_t>(ico.vertex_count() + ico.triangle_count()));
   EXPECT_EQ(lines[2 + static_cast<std::size_t>(ico.vertex_count()) + 2],
             fmt::format("3 {} {} {} 6 253 60 255", ico.triangles(2, 0), ico.triangles(2, 1), ico.triangles(2, 2)));
+  // The OBJ's materials are one per distinct colour, named by its bytes, assigned where the colour changes.
+  const std::string obj = test::read_file(test::scratch_dir() / "faces.obj");
+  EXPECT_TRUE(obj.starts_with("# written by arap\nmtllib faces.mtl\nv ")) << obj.substr(0, 80);
+  EXPECT_NE(obj.find(fmt::format("usemtl colour_06fd3c\nf {} {} {}\n", ico.triangles(2, 0) + 1, ico.triangles(2, 1) + 1,
+                                 ico.triangles(2, 2) + 1)),
+            std::string::npos);
+  const std::string mtl = test::read_file(test::scratch_dir() / "faces.mtl");
+  EXPECT_NE(mtl.find("\nnewmtl colour_06fd3c\nKd 0.023529411764705882 0.9921568627450981 0.23529411764705882\n"),
+            std::string::npos) << mtl;
+  // Two triangles of one colour share a material, and a run of them one usemtl.
+  Colours two_tone(ico.triangle_count(), 3);
+  for (int f = 0; f < ico.triangle_count(); ++f) two_tone.row(f) = f < 30 ? bytes(255, 0, 0) : bytes(0, 0, 255);
+  const auto tones = test::scratch_dir() / "two tones.obj";
+  save_mesh(tones, ico, {}, two_tone);
+  EXPECT_EQ(material_library_for(tones), test::scratch_dir() / "two_tones.mtl");
+  EXPECT_EQ(test::read_file(test::scratch_dir() / "two_tones.mtl"),
+            "# written by arap: the face colours of the mesh beside it\nnewmtl colour_ff0000\nKd 1 0 0\n"
+            "newmtl colour_0000ff\nKd 0 0 1\n");
+  const std::string toned = test::read_file(tones);
+  EXPECT_NE(toned.find("mtllib two_tones.mtl\n"), std::string::npos);
+  std::size_t uses = 0;
+  for (std::size_t at = toned.find("usemtl"); at != std::string::npos; at = toned.find("usemtl", at + 1)) ++uses;
+  EXPECT_EQ(uses, 2u);
+  EXPECT_EQ(load_mesh(tones).face_colours, two_tone);
+  // Without face colours an OBJ names no library, and none is written.
+  const auto plain = test::scratch_dir() / "plain-faces.obj";
+  save_mesh(plain, ico);
+  EXPECT_EQ(test::read_file(plain).find("mtllib"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(material_library_for(plain)));
   // With vertex colours as well, both are kept.
   Colours vertex(ico.vertex_count(), 3);
   vertex.setConstant(0.2f);
@@ -202,14 +226,16 @@ TEST(FaceColours, APoseInAnotherFormatKeepsThemWhereItCanAndSaysWhereItCannot) {
   EXPECT_EQ(save_pose(ply, loaded.mesh, pose, loaded.source.get()), PoseWritten::positions_and_triangles);
   EXPECT_EQ(load_mesh(ply).face_colours, loaded.face_colours);
   EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get(), ply),
-            " (positions, triangles and face colours: square.off's polygons of 4 or more corners is not in it; export as "
+            " (positions, triangles and face colours: square.off's polygons of 4 or more corners are not in it; export as "
             ".off to keep them)");
   const auto obj = test::scratch_dir() / "square-pose.obj";
   EXPECT_EQ(save_pose(obj, loaded.mesh, pose, loaded.source.get()), PoseWritten::positions_and_triangles);
-  EXPECT_EQ(load_mesh(obj).mesh.triangle_count(), 5);
+  const LoadedMesh back = load_mesh(obj);
+  EXPECT_EQ(back.mesh.triangle_count(), 5);
+  EXPECT_EQ(back.face_colours, loaded.face_colours);
   EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, loaded.source.get(), obj),
-            " (positions and triangles: square.off's face colours and polygons of 4 or more corners are not in it; "
-            "export as .off to keep them)");
+            " (positions, triangles and face colours as materials in square-pose.mtl: square.off's polygons of 4 or more "
+            "corners are not in it; export as .off to keep them)");
 }
 
 TEST(FaceColours, SubdivisionGivesEachTriangleItsParentsColour) {

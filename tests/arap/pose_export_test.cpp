@@ -347,6 +347,17 @@ TEST(PoseExport, AnotherFormatOrNoSourceWritesPositionsAndTriangles) {
   const LoadedMesh plain = parse_mesh("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", MeshFormat::obj, "plain.obj");
   EXPECT_TRUE(plain.report.extras.empty());
   EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, plain.source.get(), "x.off"), " (positions and triangles)");
+  // One thing lost is named in the singular, one kind of thing in the plural.
+  constexpr std::string_view ply_header = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                 "{}element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0 {}\n1 0 0 {}\n"
+                                 "0 1 0 {}\n3 0 1 2\n";
+  const LoadedMesh one = parse_mesh(fmt::format(ply_header, "property float quality\n", 1, 2, 3), MeshFormat::ply, "one.ply");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, one.source.get(), "x.off"),
+            " (positions and triangles: one.ply's vertex property 'quality' is not in it; export as .ply to keep them)");
+  const LoadedMesh kind = parse_mesh(fmt::format(ply_header, "property float nx\nproperty float ny\nproperty float nz\n",
+                                                 "0 0 1", "0 0 1", "0 0 1"), MeshFormat::ply, "kind.ply");
+  EXPECT_EQ(pose_written_note(PoseWritten::positions_and_triangles, kind.source.get(), "x.off"),
+            " (positions and triangles: kind.ply's normals are not in it; export as .ply to keep them)");
   const Positions pose = rigid_pose(loaded.mesh);
   for (const char* ext : {".ply", ".off"}) {
     const auto path = test::scratch_dir() / (std::string("other") + ext);

@@ -544,7 +544,7 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
   EXPECT_NE(info.out.find("vertex colours      none\nface colours        2 distinct\n"), std::string::npos) << info.out;
   EXPECT_NE(run("info " + quoted(cactus_path)).out.find("face colours        none\n"), std::string::npos);
   EXPECT_EQ(nlohmann::json::parse(run("info --json " + quoted(coloured)).out)["distinct_face_colours"], 2);
-  // convert keeps them in a PLY, each subdivided triangle with its parent's; an OBJ cannot hold them, and says so.
+  // convert keeps them in a PLY, each subdivided triangle with its parent's, and in an OBJ as materials.
   const auto converted = arap::test::scratch_dir() / "cactus-faces.ply";
   const Result convert = run("convert " + quoted(coloured) + " " + quoted(converted) + " --subdivide 1");
   ASSERT_EQ(convert.code, 0) << convert.out;
@@ -555,8 +555,11 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
   const auto obj = arap::test::scratch_dir() / "cactus-faces.obj";
   const Result to_obj = run("convert " + quoted(coloured) + " " + quoted(obj));
   ASSERT_EQ(to_obj.code, 0) << to_obj.out;
-  EXPECT_NE(to_obj.out.find(fmt::format(" triangles; not {}'s face colours)", coloured.string())), std::string::npos) << to_obj.out;
-  EXPECT_EQ(arap::load_mesh(obj).face_colours.rows(), 0);
+  const auto library = arap::test::scratch_dir() / "cactus-faces.mtl";
+  EXPECT_NE(to_obj.out.find(fmt::format(" triangles, face colours as materials in {})", library.string())), std::string::npos)
+      << to_obj.out;
+  EXPECT_EQ(arap::load_mesh(obj).face_colours, arap::load_mesh(coloured).face_colours);
+  EXPECT_NE(run("info " + quoted(obj)).out.find("face colours        2 distinct\n"), std::string::npos);
 }
 
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {

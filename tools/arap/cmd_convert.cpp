@@ -15,7 +15,7 @@ void add_convert(CLI::App& app) {
     int subdivide = 0;
   };
   auto opts = std::make_shared<Options>();
-  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply, keeping vertex colours, and face colours in .off and .ply)");
+  CLI::App* cmd = app.add_subcommand("convert", "Convert a mesh between formats (writes .obj, .off, .ply, keeping vertex and face colours)");
   cmd->add_option("in", opts->in, "Input mesh (.obj, .off, .ply, .stl)")->required();
   cmd->add_option("out", opts->out, "Output mesh (.obj, .off, .ply)")->required();
   cmd->add_option("--subdivide", opts->subdivide, "Midpoint-subdivide K times first (each: 4x the triangles)")
@@ -27,14 +27,15 @@ void add_convert(CLI::App& app) {
     Colours colours = loaded.colours, face_colours = loaded.face_colours;
     for (int k = 0; k < opts->subdivide; ++k) mesh = subdivide_midpoint(mesh, &colours, &face_colours);
     // A conversion writes positions, triangles and colours only: a user who needs the rest is told what it was.
-    std::vector<FileExtra> extras = loaded.report.extras;
-    if (face_colours.rows() > 0 && !holds_face_colours(format_from_path(opts->out))) {
-      extras.insert(extras.begin(), FileExtra{"face colours", static_cast<std::size_t>(face_colours.rows())});
-      face_colours.resize(0, 3);
-    }
+    const std::vector<FileExtra>& extras = loaded.report.extras;
     save_mesh(opts->out, mesh, colours, face_colours);
+    std::string faces;
+    if (face_colours.rows() > 0)
+      faces = format_from_path(opts->out) != MeshFormat::obj
+                  ? ", face colours"
+                  : fmt::format(", face colours as materials in {}", material_library_for(opts->out).string());
     std::cout << fmt::format("wrote {} ({} vertices, {} triangles{}{}{})\n", opts->out, mesh.vertex_count(), mesh.triangle_count(),
-                             colours.rows() > 0 ? ", vertex colours" : "", face_colours.rows() > 0 ? ", face colours" : "",
+                             colours.rows() > 0 ? ", vertex colours" : "", faces,
                              extras.empty() ? "" : fmt::format("; not {}'s {}", opts->in, describe_extras(extras, false)));
   });
 }

@@ -75,10 +75,12 @@ LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::st
 // Writes OBJ, OFF or PLY (binary little-endian, double coordinates) by the extension, atomically: a
 // temporary file beside the target, then a rename. Coordinates round-trip exactly; colours (where given, one
 // row a vertex) are written as OBJ's "v x y z r g b", OFF's COFF bytes or PLY's uchar red green blue; face
-// colours (one row a triangle) as bytes after OFF's indices or PLY's face uchar red green blue (OBJ has none).
+// colours (one row a triangle) as bytes after OFF's indices, PLY's face uchar red green blue, or an OBJ's
+// materials: one per distinct colour (Kd), in a library beside it (material_library_for), written first.
 void save_mesh(const std::filesystem::path& path, const Mesh& mesh, const Colours& colours = {}, const Colours& face_colours = {});
-// Whether a file written in `format` holds face colours (OFF, PLY).
-bool holds_face_colours(MeshFormat format);
+// The material library save_mesh writes beside an OBJ for its face colours: NAME.mtl for NAME.obj (a blank
+// in the name becomes _, since mtllib splits at blanks).
+std::filesystem::path material_library_for(const std::filesystem::path& obj);
 
 // Writes `pose` (#V by 3) of the mesh `rest` that was read from `source`, atomically. Where `path` has the
 // source's format, it writes the source file with the vertices moved: their coordinates replaced (in the
@@ -89,7 +91,7 @@ bool holds_face_colours(MeshFormat format);
 enum class PoseWritten { into_source, positions_and_triangles };
 PoseWritten save_pose(const std::filesystem::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source);
 // What a message after save_pose adds to "wrote PATH": ": SOURCE with the vertices moved", or " (positions and
-// triangles)" (and vertex and face colours, where the source has them and `written_to`'s format holds them)
+// triangles)" (and the source's vertex and face colours, where it has them, with an OBJ's material library)
 // and, where the source held more, what the written file lacks.
 std::string pose_written_note(PoseWritten written, const SourceFile* source, const std::filesystem::path& written_to);
 // The bytes save_pose writes into a copy of `source` (an OBJ, OFF or PLY). Given the `destination`, an OBJ's

@@ -9,9 +9,12 @@
 #include <cmath>
 #include <cerrno>
 #include <charconv>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
+#include <unordered_set>
 
 #include "arap/atomic_write.h"
 #include "arap/error.h"
@@ -42,9 +45,9 @@ MeshFormat format_from_path(const fs::path& path) {
 namespace {
 
 LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string& name,
-                 const io::MaterialColours* materials = nullptr) {
+                 const io::MaterialLibraryReader& libraries = {}) {
   switch (format) {
-    case MeshFormat::obj: return io::read_obj(bytes, name, materials);
+    case MeshFormat::obj: return io::read_obj(bytes, name, libraries);
     case MeshFormat::off: return io::read_off(bytes, name);
     case MeshFormat::ply: return io::read_ply(bytes, name);
     case MeshFormat::stl: return io::read_stl(bytes, name);
@@ -52,41 +55,31 @@ LoadedMesh parse(const std::string& bytes, MeshFormat format, const std::string&
   throw Error(fmt::format("{}: unknown mesh format", name));
 }
 
-// The colours of the materials in an OBJ's libraries (mtllib, beside the file or where the paths say), for
-// its faces; a library that cannot be read is a warning, not an error (the mesh loads without them).
-io::MaterialColours obj_material_colours(const std::string& bytes, const fs::path& path, std::vector<std::string>& warnings) {
-  io::MaterialColours out;
-  std::string_view text = bytes;
-  while (!text.empty()) {
-    const std::size_t end = std::min(text.find('\n'), text.size());
-    std::string_view line = text.substr(0, end);
-    text.remove_prefix(std::min(end + 1, text.size()));
-    if (!line.starts_with("mtllib ") && !line.starts_with("mtllib\t")) continue;
-    std::istringstream names{std::string(line.substr(7))};
-    for (std::string library; names >> library;) {
-      const fs::path file = path.parent_path() / library;
-      std::ifstream in(file, std::ios::binary);
-      std::error_code ec;
-      if (!in || fs::is_directory(file, ec)) {
-        warnings.push_back(fmt::format("{}: material library {} cannot be read ({}): the faces have no material colours",
-                                       path.string(), library, fs::exists(file, ec) ? "not a readable file" : "missing"));
-        continue;
-      }
-      std::ostringstream mtl;
-      mtl << in.rdbuf();
-      io::read_material_colours(mtl.str(), out);
+// Reads an OBJ's material libraries beside the file (or where their paths say); one that cannot be read is a
+// warning, not an error (the mesh loads without its colours).
+io::MaterialLibraryReader material_libraries(const fs::path& path, std::vector<std::string>& warnings) {
+  return [&path, &warnings](const std::string& library) -> std::optional<std::string> {
+    const fs::path file = path.parent_path() / library;
+    std::ifstream in(file, std::ios::binary);
+    std::error_code ec;
+    if (!in || fs::is_directory(file, ec)) {
+      warnings.push_back(fmt::format("{}: material library {} cannot be read ({}): the faces have no material colours",
+                                     path.string(), library, fs::exists(file, ec) ? "not a readable file" : "missing"));
+      return std::nullopt;
     }
-  }
-  return out;
+    std::ostringstream mtl;
+    mtl << in.rdbuf();
+    return std::move(mtl).str();
+  };
 }
 
 // Parses the source's bytes and keeps them with the mesh; `path`, where the bytes came from a file, finds an
 // OBJ's material libraries.
 LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source, const fs::path& path = {}) {
   std::vector<std::string> warnings;
-  io::MaterialColours materials;
-  if (source->format == MeshFormat::obj && !path.empty()) materials = obj_material_colours(source->bytes, path, warnings);
-  LoadedMesh loaded = parse(source->bytes, source->format, source->name, materials.empty() ? nullptr : &materials);
+  io::MaterialLibraryReader libraries;
+  if (source->format == MeshFormat::obj && !path.empty()) libraries = material_libraries(path, warnings);
+  LoadedMesh loaded = parse(source->bytes, source->format, source->name, libraries);
   loaded.report.warnings.insert(loaded.report.warnings.end(), warnings.begin(), warnings.end());
   source->extras = loaded.report.extras;
   source->colours = loaded.colours;
@@ -143,33 +136,62 @@ void put_vertices(std::string& out, const Mesh& mesh, const Colours& colours, st
   }
 }
 
-// The corners (from `base`), then OFF's face colour as r g b a bytes where there is one.
-void put_triangles(std::string& out, const Mesh& mesh, const Colours& face_colours, std::string_view prefix, int base) {
-  for (int f = 0; f < mesh.triangle_count(); ++f) {
-    out += prefix;
-    for (int k = 0; k < 3; ++k) {
-      if (k > 0) out += ' ';
-      put_int(out, mesh.triangles(f, k) + base);
-    }
-    if (f < face_colours.rows()) {
-      for (int k = 0; k < 3; ++k) out += ' ', put_int(out, colour_byte(face_colours(f, k)));
-      out += " 255";
-    }
-    out += '\n';
+// A triangle's corners (from `base`), then OFF's face colour as r g b a bytes where there is one.
+void put_triangle(std::string& out, const Mesh& mesh, int f, const Colours& face_colours, std::string_view prefix, int base) {
+  out += prefix;
+  for (int k = 0; k < 3; ++k) {
+    if (k > 0) out += ' ';
+    put_int(out, mesh.triangles(f, k) + base);
   }
+  if (f < face_colours.rows()) {
+    for (int k = 0; k < 3; ++k) out += ' ', put_int(out, colour_byte(face_colours(f, k)));
+    out += " 255";
+  }
+  out += '\n';
 }
 
-std::string encode_obj(const Mesh& mesh, const Colours& colours) {
+// A face colour as OBJ's material stores it: its bytes, which name the material.
+std::uint32_t colour_key(const Colours& face_colours, int f) {
+  return static_cast<std::uint32_t>(colour_byte(face_colours(f, 0)) << 16 | colour_byte(face_colours(f, 1)) << 8 |
+                                    colour_byte(face_colours(f, 2)));
+}
+
+std::string material_name(std::uint32_t key) { return fmt::format("colour_{:06x}", key); }
+
+// `library`: where there are face colours, the MTL file (encode_mtl) whose materials give them.
+std::string encode_obj(const Mesh& mesh, const Colours& colours, const Colours& face_colours, const std::string& library) {
   std::string out = "# written by arap\n";
+  if (face_colours.rows() > 0) out += fmt::format("mtllib {}\n", library);
   put_vertices(out, mesh, colours, "v ", false);
-  put_triangles(out, mesh, {}, "f ", 1);
+  std::optional<std::uint32_t> material;
+  for (int f = 0; f < mesh.triangle_count(); ++f) {
+    if (f < face_colours.rows() && colour_key(face_colours, f) != material) {
+      material = colour_key(face_colours, f);
+      out += fmt::format("usemtl {}\n", material_name(*material));
+    }
+    put_triangle(out, mesh, f, {}, "f ", 1);
+  }
+  return out;
+}
+
+// A material for each distinct face colour, in the order of first use, its diffuse colour the colour's bytes.
+std::string encode_mtl(const Colours& face_colours) {
+  std::string out = "# written by arap: the face colours of the mesh beside it\n";
+  std::unordered_set<std::uint32_t> seen;
+  for (int f = 0; f < face_colours.rows(); ++f) {
+    const std::uint32_t key = colour_key(face_colours, f);
+    if (!seen.insert(key).second) continue;
+    out += fmt::format("newmtl {}\nKd", material_name(key));
+    for (int k = 2; k >= 0; --k) out += ' ', io::put_shortest(out, static_cast<double>(key >> (8 * k) & 0xff) / 255.0);
+    out += '\n';
+  }
   return out;
 }
 
 std::string encode_off(const Mesh& mesh, const Colours& colours, const Colours& face_colours) {
   std::string out = fmt::format("{}OFF\n{} {} 0\n", colours.rows() > 0 ? "C" : "", mesh.vertex_count(), mesh.triangle_count());
   put_vertices(out, mesh, colours, "", true);
-  put_triangles(out, mesh, face_colours, "3 ", 0);
+  for (int f = 0; f < mesh.triangle_count(); ++f) put_triangle(out, mesh, f, face_colours, "3 ", 0);
   return out;
 }
 
@@ -206,7 +228,11 @@ std::string encode_ply(const Mesh& mesh, const Colours& colours, const Colours& 
 
 }  // namespace
 
-bool holds_face_colours(MeshFormat format) { return format == MeshFormat::off || format == MeshFormat::ply; }
+fs::path material_library_for(const fs::path& obj) {
+  std::string name = fs::path(obj.filename()).replace_extension(".mtl").string();
+  std::replace_if(name.begin(), name.end(), [](char c) { return c == ' ' || c == '\t'; }, '_');  // mtllib splits at blanks
+  return obj.parent_path() / name;
+}
 
 void save_mesh(const fs::path& path, const Mesh& mesh, const Colours& colours, const Colours& face_colours) {
   if (colours.rows() != 0 && colours.rows() != mesh.vertex_count())
@@ -214,7 +240,11 @@ void save_mesh(const fs::path& path, const Mesh& mesh, const Colours& colours, c
   if (face_colours.rows() != 0 && face_colours.rows() != mesh.triangle_count())
     throw Error(fmt::format("{}: {} face colours for {} triangles", path.string(), face_colours.rows(), mesh.triangle_count()));
   switch (format_from_path(path)) {
-    case MeshFormat::obj: return write_atomically(path, encode_obj(mesh, colours));
+    case MeshFormat::obj: {
+      const fs::path library = material_library_for(path);
+      if (face_colours.rows() > 0) write_atomically(library, encode_mtl(face_colours));
+      return write_atomically(path, encode_obj(mesh, colours, face_colours, library.filename().string()));
+    }
     case MeshFormat::off: return write_atomically(path, encode_off(mesh, colours, face_colours));
     case MeshFormat::ply: return write_atomically(path, encode_ply(mesh, colours, face_colours));
     case MeshFormat::stl:
@@ -282,19 +312,18 @@ std::string describe_extras(const std::vector<FileExtra>& extras, bool counts) {
 std::string pose_written_note(PoseWritten written, const SourceFile* source, const fs::path& written_to) {
   if (written == PoseWritten::into_source && source != nullptr) return fmt::format(": {} with the vertices moved", source->name);
   std::vector<std::string> kept = {"positions", "triangles"};
-  std::vector<FileExtra> lost = source != nullptr ? source->extras : std::vector<FileExtra>{};
+  const std::vector<FileExtra> lost = source != nullptr ? source->extras : std::vector<FileExtra>{};
   if (source != nullptr && source->colours.rows() > 0) kept.emplace_back("vertex colours");
-  if (source != nullptr && source->face_colours.rows() > 0) {
-    // An OBJ cannot hold them: they are named with what it lacks, first.
-    if (holds_face_colours(format_from_path(written_to))) kept.emplace_back("face colours");
-    else lost.insert(lost.begin(), FileExtra{"face colours", static_cast<std::size_t>(source->face_colours.rows())});
-  }
+  if (source != nullptr && source->face_colours.rows() > 0)
+    kept.emplace_back(format_from_path(written_to) == MeshFormat::obj
+                          ? fmt::format("face colours as materials in {}", material_library_for(written_to).filename().string())
+                          : "face colours");
   std::string what;
   for (std::size_t k = 0; k < kept.size(); ++k) what += (k == 0 ? "" : k + 1 == kept.size() ? " and " : ", ") + kept[k];
   if (lost.empty()) return fmt::format(" ({})", what);
   const char* keep = source->format == MeshFormat::obj ? ".obj" : source->format == MeshFormat::off ? ".off" : ".ply";
   return fmt::format(" ({}: {}'s {} {} not in it; export as {} to keep them)", what, source->name, describe_extras(lost, false),
-                     lost.size() == 1 ? "is" : "are", keep);
+                     lost.size() == 1 && lost[0].what.ends_with('\'') ? "is" : "are", keep);  // "element 'x'" is one thing
 }
 
 PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& pose, const SourceFile* source) {
@@ -306,7 +335,7 @@ PoseWritten save_pose(const fs::path& path, const Mesh& rest, const Positions& p
     if (pose.rows() != rest.vertex_count())  // pose_into_source checks its own
       throw Error(fmt::format("{}: the pose has {} vertices, the mesh {}", path.string(), pose.rows(), rest.vertex_count()));
     save_mesh(path, Mesh{pose, rest.triangles}, source != nullptr ? source->colours : Colours(),
-              source != nullptr && holds_face_colours(format_from_path(path)) ? source->face_colours : Colours());
+              source != nullptr ? source->face_colours : Colours());
     return PoseWritten::positions_and_triangles;
   }
   write_atomically(path, pose_into_source(*source, rest, pose, path));

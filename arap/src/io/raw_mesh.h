@@ -3,7 +3,8 @@
 // already checked against the vertex count.
 #include <array>
 #include <cstddef>
-#include <map>
+#include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -49,12 +50,10 @@ inline constexpr long long max_element_count = (1LL << 31) - 1;
 void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left, std::string_view what,
                   const std::string& where);
 
-// The diffuse colour (Kd, on 0..1) of each material of an OBJ's material libraries, by name.
-using MaterialColours = std::map<std::string, std::array<double, 3>, std::less<>>;
-// `materials`: where given, each face's material's colour (usemtl) is its face colour.
-LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialColours* materials = nullptr);
-// The colours of the materials an MTL file defines (newmtl, then Kd r g b); everything else is skipped.
-void read_material_colours(std::string_view mtl, MaterialColours& out);
+// The bytes of an OBJ's material library (a name of its mtllib statements), or none where it cannot be read.
+using MaterialLibraryReader = std::function<std::optional<std::string>(const std::string& library)>;
+// `libraries`: where given, each face takes the diffuse colour (Kd) of its material (usemtl) as its face colour.
+LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialLibraryReader& libraries = {});
 LoadedMesh read_off(const std::string& bytes, const std::string& name);
 LoadedMesh read_ply(const std::string& bytes, const std::string& name);
 LoadedMesh read_stl(const std::string& bytes, const std::string& name);

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
+#include <optional>
 #include <sstream>
 
 #include "raw_mesh.h"
@@ -47,6 +49,7 @@ struct StrictPass {
   std::vector<float> rgb;  // RawMesh::rgb
   std::size_t faces = 0;
   std::vector<FileExtra> extras;
+  std::vector<std::string> libraries;  // the names mtllib gives
   std::vector<std::string> materials;  // the names usemtl gives, in order of first use
   std::vector<int> face_material;      // of each face, an index into `materials`, or -1 for none
 };
@@ -101,7 +104,9 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       ++out.faces;
       out.face_material.push_back(material);
     } else if (const char* what = ignored_statement(key)) {
-      if (key == "usemtl") {
+      if (key == "mtllib") {
+        while (in.next_token(token)) out.libraries.emplace_back(token);
+      } else if (key == "usemtl") {
         const std::string_view named = argument(in.rest_of_line());
         const auto known = std::find(out.materials.begin(), out.materials.end(), named);
         material = static_cast<int>(known - out.materials.begin());
@@ -123,6 +128,12 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
 
 }  // namespace
 
+namespace {
+
+// The diffuse colour (Kd, on 0..1) of each material of an OBJ's material libraries, by name.
+using MaterialColours = std::map<std::string, std::array<double, 3>, std::less<>>;
+
+// The colours of the materials an MTL file defines (newmtl, then Kd r g b); everything else is skipped.
 void read_material_colours(std::string_view mtl, MaterialColours& out) {
   std::string current;
   bool named = false;
@@ -151,7 +162,9 @@ void read_material_colours(std::string_view mtl, MaterialColours& out) {
   }
 }
 
-LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialColours* materials) {
+}  // namespace
+
+LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialLibraryReader& libraries) {
   if (bytes.empty()) throw Error(fmt::format("{}: the file is empty", name));
   StrictPass strict = check_obj(bytes, name);
 
@@ -186,10 +199,13 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name, const Mat
     throw Error(
         fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(), strict.faces));
   // The faces' material colours, where a library gave any of the materials used one.
+  MaterialColours materials;
+  for (const std::string& library : strict.libraries)
+    if (const std::optional<std::string> mtl = libraries ? libraries(library) : std::nullopt) read_material_colours(*mtl, materials);
   std::vector<const std::array<double, 3>*> kd(strict.materials.size(), nullptr);
   bool coloured = false;
-  for (std::size_t m = 0; m < kd.size() && materials != nullptr; ++m)
-    if (const auto it = materials->find(strict.materials[m]); it != materials->end()) kd[m] = &it->second, coloured = true;
+  for (std::size_t m = 0; m < kd.size(); ++m)
+    if (const auto it = materials.find(strict.materials[m]); it != materials.end()) kd[m] = &it->second, coloured = true;
   if (coloured) {
     raw.face_colour_range = 1;
     for (std::size_t f = 0; f < strict.face_material.size(); ++f) {
