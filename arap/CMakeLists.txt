@@ -1,5 +1,5 @@
 # The mathematics: mesh, mesh I/O, diagnostics, generators, constraints files and the ARAP solver. Eigen
-# and nlohmann/json (json_text.h) in its public interface; tinyobjloader, fmt and METIS privately.
+# and nlohmann/json (json_text.h) in its public interface; tinyobjloader, fmt, METIS and stb_image privately.
 add_library(arap_core
   src/diagnostics.cpp
   src/generate.cpp
@@ -13,6 +13,7 @@ add_library(arap_core
   src/io/read_ply.cpp
   src/io/read_stl.cpp
   src/io/text_lines.cpp
+  src/io/texture_image.cpp
   src/json_text.cpp
   src/cells.cpp
   src/coarse.cpp
@@ -32,7 +33,9 @@ target_include_directories(arap_core PUBLIC include PRIVATE src)
 # GCC's note that AVX changes how such values are passed does not apply.
 target_compile_options(arap_core PRIVATE -Wno-psabi)
 find_package(Threads REQUIRED)
-target_link_libraries(arap_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt Threads::Threads)
+find_library(STB_LIBRARY stb REQUIRED)
+target_include_directories(arap_core PRIVATE /usr/include/stb)
+target_link_libraries(arap_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE metis tinyobjloader::tinyobjloader_double fmt::fmt Threads::Threads ${STB_LIBRARY})
 # The kernels (simd.h): loops over lanes for the vectoriser, fused multiply-adds allowed. Targets that
 # compile these sources again (the ThreadSanitizer tests) take ARAP_KERNEL_OPTIONS.
 set(arap_kernel_options -fopenmp-simd -fno-math-errno -ffp-contract=fast)

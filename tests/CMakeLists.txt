@@ -18,6 +18,7 @@ arap_test(arap_mesh_tests
   arap/pose_export_test.cpp
   arap/vertex_colours_test.cpp
   arap/face_colours_test.cpp
+  arap/texture_test.cpp
   arap/diagnostics_test.cpp
   arap/generate_test.cpp
   arap/real_meshes_test.cpp
@@ -82,11 +83,11 @@ if(ARAP_TSAN_TESTS AND NOT ARAP_SANITIZE)
   add_executable(arap_worker_tests_tsan engine/worker_test.cpp arap/thread_pool_test.cpp
                  ${PROJECT_SOURCE_DIR}/engine/src/editor/solver_worker.cpp ${arap_core_sources})
   target_include_directories(arap_worker_tests_tsan PRIVATE ${PROJECT_SOURCE_DIR}/arap/include ${PROJECT_SOURCE_DIR}/arap/src
-                             ${PROJECT_SOURCE_DIR}/engine/include)
+                             ${PROJECT_SOURCE_DIR}/engine/include /usr/include/stb)
   target_compile_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread -g -O1 ${ARAP_KERNEL_OPTIONS})
   target_link_options(arap_worker_tests_tsan PRIVATE -fsanitize=thread)
   target_link_libraries(arap_worker_tests_tsan PRIVATE Eigen3::Eigen tinyobjloader::tinyobjloader_double fmt::fmt
-                        nlohmann_json::nlohmann_json metis Threads::Threads GTest::gtest_main)
+                        nlohmann_json::nlohmann_json metis Threads::Threads ${STB_LIBRARY} GTest::gtest_main)
   add_test(NAME tsan.worker COMMAND arap_worker_tests_tsan)
   set_tests_properties(tsan.worker PROPERTIES ENVIRONMENT "TSAN_OPTIONS=halt_on_error=1 second_deadlock_stack=1" TIMEOUT 600)
 endif()

@@ -6,6 +6,7 @@
 // and written by every writer; so are face colours (OFF's after a face's indices, PLY's face red green blue),
 // which OFF and PLY write and OBJ cannot hold.
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -55,6 +56,15 @@ struct SourceFile {
   Colours face_colours;           // and its face colours (a row a triangle), where that format holds them
 };
 
+// An image a mesh's texture coordinates index: RGBA8, rows from the top as the file stores them.
+struct TextureImage {
+  std::string path;  // as the material names it, from the mesh file's folder
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;
+};
+// A triangle's corners' texture coordinates, u0 v0 u1 v1 u2 v2 (v up: 0 at the image's bottom row).
+using CornerUvs = Eigen::Matrix<float, Eigen::Dynamic, 6, Eigen::RowMajor>;
+
 struct LoadedMesh {
   Mesh mesh;
   LoadReport report;
@@ -65,6 +75,10 @@ struct LoadedMesh {
   // A row a triangle (each of a polygon's triangles takes its colour), read on the same scales; no rows where
   // the file has none.
   Colours face_colours;
+  // An OBJ's texture (the map_Kd of the materials of the most faces) and a row a triangle of texture
+  // coordinates (NaN for a triangle without them), where load_mesh could read the image; else null, no rows.
+  std::shared_ptr<const TextureImage> texture;
+  CornerUvs corner_uvs;
 };
 
 LoadedMesh load_mesh(const std::filesystem::path& path);

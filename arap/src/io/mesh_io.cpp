@@ -104,7 +104,19 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}), path);
+  LoadedMesh loaded = parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}), path);
+  if (loaded.texture != nullptr) {
+    auto image = std::make_shared<TextureImage>(*loaded.texture);
+    if (const std::string why = io::read_texture(path.parent_path() / image->path, *image); !why.empty()) {
+      loaded.report.warnings.push_back(
+          fmt::format("{}: texture {} cannot be read ({}): the faces are drawn in their material colours", name, image->path, why));
+      loaded.texture = nullptr;
+      loaded.corner_uvs.resize(0, 6);
+    } else {
+      loaded.texture = std::move(image);
+    }
+  }
+  return loaded;
 }
 
 namespace {

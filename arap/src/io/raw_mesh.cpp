@@ -98,6 +98,7 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
 
   std::vector<int> tris;
   std::vector<std::size_t> polygon_of;  // each triangle's polygon, for its colour
+  std::vector<float> uvs;                // each triangle's corners' texture coordinates, where there are some
   tris.reserve(raw.polygon_indices.size() * 3);
   for (std::size_t p = 0; p < raw.polygon_starts.size(); ++p) {
     const std::size_t begin = raw.polygon_starts[p];
@@ -110,6 +111,8 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
       }
       tris.insert(tris.end(), {a, b, c});
       polygon_of.push_back(p);
+      if (raw.corner_uv.empty()) continue;
+      for (const std::size_t corner : {begin, k, k + 1}) uvs.insert(uvs.end(), {raw.corner_uv[2 * corner], raw.corner_uv[2 * corner + 1]});
     }
   }
   std::size_t polygons = 0;
@@ -129,6 +132,11 @@ LoadedMesh finish_mesh(RawMesh raw, const std::string& name) {
     out.face_colours.resize(static_cast<Eigen::Index>(polygon_of.size()), 3);
     for (std::size_t t = 0; t < polygon_of.size(); ++t)
       out.face_colours.row(static_cast<Eigen::Index>(t)) = polygon_colours.row(static_cast<Eigen::Index>(polygon_of[t]));
+  }
+  if (!uvs.empty()) {
+    out.corner_uvs = Eigen::Map<const CornerUvs>(uvs.data(), static_cast<Eigen::Index>(uvs.size() / 6), 6);
+    for (Eigen::Index t = 0; t < out.corner_uvs.rows(); ++t)  // a triangle is textured whole or not at all
+      if (!out.corner_uvs.row(t).allFinite()) out.corner_uvs.row(t).setConstant(std::nanf(""));
   }
   Mesh& mesh = out.mesh;
   mesh.positions = Eigen::Map<const Positions>(raw.xyz.data(), static_cast<Eigen::Index>(n), 3);

@@ -3,6 +3,7 @@
 // already checked against the vertex count.
 #include <array>
 #include <cstddef>
+#include <filesystem>
 #include <functional>
 #include <optional>
 #include <string>
@@ -25,6 +26,8 @@ struct RawMesh {
   // Face colours the same way, 3 a polygon (each of its triangles takes them), with their own range.
   std::vector<float> face_rgb;
   float face_colour_range = 0;
+  // Texture coordinates, u v a polygon corner (parallel to polygon_indices; NaN for none), or none.
+  std::vector<float> corner_uv;
   std::size_t welded_vertices = 0;
   std::vector<FileExtra> extras;  // what the reader skipped (finish_mesh adds the polygons)
 
@@ -54,6 +57,10 @@ void require_room(long long count, std::size_t min_bytes, std::size_t bytes_left
 using MaterialLibraryReader = std::function<std::optional<std::string>(const std::string& library)>;
 // `libraries`: where given, each face takes the diffuse colour (Kd) of its material (usemtl) as its face colour.
 LoadedMesh read_obj(const std::string& bytes, const std::string& name, const MaterialLibraryReader& libraries = {});
+// The largest texture side arap reads: Vulkan guarantees 4096, lavapipe and desktop GPUs give 16384.
+inline constexpr int max_texture_side = 16384;
+// Decodes an image file into `image` (RGBA8); returns why it cannot, or an empty string.
+std::string read_texture(const std::filesystem::path& file, TextureImage& image);
 LoadedMesh read_off(const std::string& bytes, const std::string& name);
 LoadedMesh read_ply(const std::string& bytes, const std::string& name);
 LoadedMesh read_stl(const std::string& bytes, const std::string& name);

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <filesystem>
+#include <limits>
 #include <map>
 #include <optional>
 #include <sstream>
@@ -30,8 +32,8 @@ const char* ignored_statement(std::string_view key) {
   };
   static constexpr const char* free_form = "free-form curves and surfaces";
   static constexpr const char* display = "display and render attributes";
-  static constexpr std::array<Kind, 35> kinds = {{
-      {"vt", "texture coordinates"}, {"vn", "normals"}, {"vp", "parameter-space vertices"}, {"l", "lines"},
+  static constexpr std::array<Kind, 34> kinds = {{
+      {"vn", "normals"}, {"vp", "parameter-space vertices"}, {"l", "lines"},
       {"p", "points"}, {"g", "groups"}, {"o", "objects"}, {"s", "smoothing groups"}, {"mtllib", "material libraries"},
       {"usemtl", "material assignments"}, {"cstype", free_form}, {"deg", free_form}, {"bmat", free_form},
       {"step", free_form}, {"curv", free_form}, {"curv2", free_form}, {"surf", free_form}, {"parm", free_form},
@@ -52,7 +54,27 @@ struct StrictPass {
   std::vector<std::string> libraries;  // the names mtllib gives
   std::vector<std::string> materials;  // the names usemtl gives, in order of first use
   std::vector<int> face_material;      // of each face, an index into `materials`, or -1 for none
+  // Texture coordinates (u v, 2 a vt) and each face corner's, in order (0-based, -1 for none), unless the
+  // first problem with them (`uv_problem`) turned them off: a mesh loads without its texture rather than not at all.
+  std::vector<float> uv;
+  std::vector<int> corner_uv;
+  std::string uv_problem;
 };
+
+// A corner's texture coordinate index ("v/vt" or "v/vt/vn"), 0-based, -1 where it names none, or -2 where it
+// is not an index of the `count` read so far (a forward one is checked at the end).
+long long corner_texture(std::string_view token, long long count) {
+  const std::size_t first = token.find('/');
+  if (first == std::string_view::npos) return -1;
+  const std::string_view rest = token.substr(first + 1);
+  const std::string_view digits = rest.substr(0, rest.find('/'));
+  if (digits.empty()) return -1;
+  long long index = 0;
+  if (TextLines::to_integer(digits, index) != TextLines::Parse::ok || index == 0 || (index < 0 && -index > count) ||
+      index > std::numeric_limits<int>::max())
+    return -2;
+  return index < 0 ? count + index : index - 1;
+}
 
 // A statement's argument, the rest of its line without the surrounding blanks (a name may hold spaces).
 std::string_view argument(std::string_view rest) {
@@ -72,6 +94,7 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
   std::vector<Pending> forward;  // positive indices beyond the vertices read so far (checked at the end)
   std::string_view token;
   int material = -1;
+  std::size_t corners_seen = 0;
   while (in.next_line()) {
     const std::string_view key = in.expect_token("a statement");
     if (key == "v") {
@@ -87,10 +110,30 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
         in.fail(fmt::format("vertex {} has {} values (expected x y z, x y z w, or x y z r g b)", v + 1, count));
       out.xyz.insert(out.xyz.end(), values, values + 3);
       add_colour(out.rgb, static_cast<std::size_t>(v), count >= 6 ? values + 3 : nullptr);
+    } else if (key == "vt") {
+      const std::size_t vt = out.uv.size() / 2 + 1;
+      float uv[2] = {0, 0};
+      int count = 0;
+      for (double value = 0; in.next_token(token); ++count)
+        if (count >= 3 || TextLines::to_double(token, value) != TextLines::Parse::ok || !std::isfinite(value))
+          count = 4;
+        else if (count < 2)
+          uv[count] = static_cast<float>(value);
+      if ((count < 1 || count > 3) && out.uv_problem.empty())
+        out.uv_problem = fmt::format("line {}: texture coordinate {} is not 1 to 3 numbers", in.line_number(), vt);
+      out.uv.insert(out.uv.end(), uv, uv + 2);
+      add_extra(out.extras, "texture coordinates", 1);
     } else if (key == "f") {
       const long long nv = static_cast<long long>(out.xyz.size() / 3);
       int corners = 0;
       while (in.next_token(token)) {
+        const long long uv = corner_texture(token, static_cast<long long>(out.uv.size() / 2));
+        if (uv == -2 && out.uv_problem.empty())
+          out.uv_problem = fmt::format("line {}: corner {} names no texture coordinate the file has", in.line_number(), corners + 1);
+        // Recorded from the first corner that names one (a mesh without texture coordinates keeps none).
+        if (uv != -1 && out.corner_uv.size() < corners_seen) out.corner_uv.resize(corners_seen, -1);
+        if (!out.corner_uv.empty() || uv != -1) out.corner_uv.push_back(static_cast<int>(uv));
+        ++corners_seen;
         // "v", "v/vt", "v//vn" or "v/vt/vn": the vertex index is what arap reads.
         const std::string_view head = token.substr(0, token.find('/'));
         const long long index = in.parse_integer(head, [&] { return fmt::format("vertex index of corner {}", corners + 1); });
@@ -123,6 +166,11 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
       throw Error(
           fmt::format("{}: line {}: vertex index {} is out of range (the file has {} vertices)", name, p.line, p.index, total));
   if (out.xyz.empty() && out.faces == 0 && in.line_number() == 0) throw Error(fmt::format("{}: the file is empty", name));
+  const auto beyond = [&](int uv) { return uv >= static_cast<int>(out.uv.size() / 2); };
+  if (out.uv_problem.empty() && std::any_of(out.corner_uv.begin(), out.corner_uv.end(), beyond))
+    out.uv_problem = "a face corner names a texture coordinate beyond the file's last";
+  if (!out.corner_uv.empty()) out.corner_uv.resize(corners_seen, -1);
+  if (!out.uv_problem.empty()) out.uv.clear(), out.corner_uv.clear();
   return out;
 }
 
@@ -130,21 +178,56 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
 
 namespace {
 
-// The diffuse colour (Kd, on 0..1) of each material of an OBJ's material libraries, by name.
-using MaterialColours = std::map<std::string, std::array<double, 3>, std::less<>>;
+// What arap draws of a material of an OBJ's libraries: its diffuse colour (Kd, on 0..1) and texture (map_Kd).
+struct Material {
+  std::optional<std::array<double, 3>> colour;
+  std::string texture;  // the image's path from the OBJ's folder, or empty
+};
+using Materials = std::map<std::string, Material, std::less<>>;
 
-// The colours of the materials an MTL file defines (newmtl, then Kd r g b); everything else is skipped.
-void read_material_colours(std::string_view mtl, MaterialColours& out) {
-  std::string current;
-  bool named = false;
+// The image a map_Kd names: the rest of its line after the options (-o u v w, -clamp on, ...), whose
+// arguments are words or up to three numbers; a name may hold blanks, and an exporter on Windows writes \.
+std::string texture_name(std::string_view rest) {
+  rest = argument(rest);
+  const auto word = [&] {
+    const std::size_t blank = std::min(rest.find_first_of(" \t"), rest.size());
+    const std::string_view w = rest.substr(0, blank);
+    rest = argument(rest.substr(blank));
+    return w;
+  };
+  while (rest.starts_with('-')) {
+    const std::string_view option = word();
+    if (option == "-o" || option == "-s" || option == "-t") {
+      double number = 0;
+      for (int k = 0; k < 3 && !rest.empty(); ++k) {
+        const std::size_t blank = std::min(rest.find_first_of(" \t"), rest.size());
+        if (TextLines::to_double(rest.substr(0, blank), number) != TextLines::Parse::ok) break;
+        word();
+      }
+    } else {
+      word();  // -blendu on, -clamp on, -bm 1, -imfchan r, -texres 512, -type sphere, -mm base gain (its second is a number)
+      if (option == "-mm") word();
+    }
+  }
+  std::string name(rest);
+  std::replace(name.begin(), name.end(), '\\', '/');
+  return name;
+}
+
+// The materials an MTL file defines (newmtl, then Kd r g b and map_Kd); everything else is skipped. `folder`:
+// the library's, from the OBJ's, which its texture names start from.
+void read_materials(std::string_view mtl, const std::filesystem::path& folder, Materials& out) {
+  Material* current = nullptr;
+  const auto statement = [](std::string_view line, std::string_view key) {
+    return line.starts_with(key) && line.size() > key.size() && (line[key.size()] == ' ' || line[key.size()] == '\t');
+  };
   while (!mtl.empty()) {
     const std::size_t end = std::min(mtl.find('\n'), mtl.size());
     std::string_view line = argument(mtl.substr(0, end));
     mtl.remove_prefix(std::min(end + 1, mtl.size()));
-    if (line.starts_with("newmtl") && (line.size() == 6 || line[6] == ' ' || line[6] == '\t')) {
-      current = std::string(argument(line.substr(6)));
-      named = true;
-    } else if (named && line.starts_with("Kd") && line.size() > 2 && (line[2] == ' ' || line[2] == '\t')) {
+    if (line == "newmtl" || statement(line, "newmtl")) {
+      current = &out[std::string(argument(line.substr(6)))];
+    } else if (current != nullptr && statement(line, "Kd")) {
       // Three numbers on 0..1 (a spectral or CIE XYZ Kd is not a colour arap reads).
       std::array<double, 3> kd{};
       std::string_view rest = line.substr(2);
@@ -157,7 +240,10 @@ void read_material_colours(std::string_view mtl, MaterialColours& out) {
           break;
         rest.remove_prefix(blank);
       }
-      if (read == 3) out[current] = kd;
+      if (read == 3) current->colour = kd;
+    } else if (current != nullptr && statement(line, "map_Kd")) {
+      const std::string image = texture_name(line.substr(6));
+      if (!image.empty()) current->texture = (folder / image).lexically_normal().generic_string();
     }
   }
 }
@@ -198,22 +284,56 @@ LoadedMesh read_obj(const std::string& bytes, const std::string& name, const Mat
   if (raw.polygon_starts.size() != strict.faces)
     throw Error(
         fmt::format("{}: tinyobjloader read {} faces where the file has {}", name, raw.polygon_starts.size(), strict.faces));
-  // The faces' material colours, where a library gave any of the materials used one.
-  MaterialColours materials;
+  // The faces' materials: their colours, and the one texture arap draws.
+  Materials materials;
   for (const std::string& library : strict.libraries)
-    if (const std::optional<std::string> mtl = libraries ? libraries(library) : std::nullopt) read_material_colours(*mtl, materials);
-  std::vector<const std::array<double, 3>*> kd(strict.materials.size(), nullptr);
+    if (const std::optional<std::string> mtl = libraries ? libraries(library) : std::nullopt)
+      read_materials(*mtl, std::filesystem::path(library).parent_path(), materials);
+  std::vector<const Material*> used(strict.materials.size(), nullptr);
   bool coloured = false;
-  for (std::size_t m = 0; m < kd.size(); ++m)
-    if (const auto it = materials.find(strict.materials[m]); it != materials.end()) kd[m] = &it->second, coloured = true;
+  for (std::size_t m = 0; m < used.size(); ++m)
+    if (const auto it = materials.find(strict.materials[m]); it != materials.end())
+      used[m] = &it->second, coloured |= it->second.colour.has_value();
+  const auto material_of = [&](std::size_t f) {
+    const int m = strict.face_material[f];
+    return m >= 0 ? used[static_cast<std::size_t>(m)] : nullptr;
+  };
   if (coloured) {
     raw.face_colour_range = 1;
     for (std::size_t f = 0; f < strict.face_material.size(); ++f) {
-      const int m = strict.face_material[f];
-      add_colour(raw.face_rgb, f, m >= 0 && kd[static_cast<std::size_t>(m)] != nullptr ? kd[static_cast<std::size_t>(m)]->data() : nullptr);
+      const Material* m = material_of(f);
+      add_colour(raw.face_rgb, f, m != nullptr && m->colour ? m->colour->data() : nullptr);
     }
   }
-  return finish_mesh(std::move(raw), name);
+  // The texture of the most faces (a renderer binds one); the others' faces keep their material colours.
+  std::map<std::string_view, std::size_t> faces_of;
+  for (std::size_t f = 0; f < strict.face_material.size() && !strict.corner_uv.empty(); ++f)
+    if (const Material* m = material_of(f); m != nullptr && !m->texture.empty()) ++faces_of[m->texture];
+  const auto most = std::max_element(faces_of.begin(), faces_of.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::vector<std::string> warnings;
+  if (!strict.uv_problem.empty() && std::any_of(materials.begin(), materials.end(), [](const auto& m) { return !m.second.texture.empty(); }))
+    warnings.push_back(fmt::format("{}: {}: the mesh is drawn without its texture", name, strict.uv_problem));
+  std::shared_ptr<TextureImage> texture;
+  if (most != faces_of.end()) {
+    texture = std::make_shared<TextureImage>();
+    texture->path = std::string(most->first);
+    if (faces_of.size() > 1)
+      warnings.push_back(fmt::format("{}: its materials use {} textures; arap draws one, {} (the most faces'), and the "
+                                     "other faces in their material colours", name, faces_of.size(), texture->path));
+    raw.corner_uv.assign(2 * raw.polygon_indices.size(), std::nanf(""));
+    for (std::size_t f = 0; f < raw.polygon_starts.size(); ++f) {
+      const Material* m = material_of(f);
+      if (m == nullptr || m->texture != texture->path) continue;
+      const std::size_t end = f + 1 < raw.polygon_starts.size() ? raw.polygon_starts[f + 1] : raw.polygon_indices.size();
+      for (std::size_t c = raw.polygon_starts[f]; c < end; ++c)
+        if (const int uv = strict.corner_uv[c]; uv >= 0)
+          std::copy_n(strict.uv.begin() + 2 * uv, 2, raw.corner_uv.begin() + static_cast<std::ptrdiff_t>(2 * c));
+    }
+  }
+  LoadedMesh out = finish_mesh(std::move(raw), name);
+  if (texture != nullptr) out.texture = std::move(texture);
+  out.report.warnings.insert(out.report.warnings.end(), warnings.begin(), warnings.end());
+  return out;
 }
 
 namespace {
