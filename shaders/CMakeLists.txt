@@ -4,7 +4,7 @@ find_program(GLSLANG_VALIDATOR glslangValidator REQUIRED)
 
 set(ARAP_SHADERS normals.comp mesh.vert mesh.frag pick.comp pick_resolve.comp project.comp raster.comp raster_large.comp
                  raster_thin.comp
-                 tiles.comp shade.comp)
+                 tiles.comp shade.comp mesh_textured.vert mesh_textured.frag)
 set(ARAP_SHADER_HEADERS)
 foreach(shader ${ARAP_SHADERS})
   string(REPLACE "." "_" name ${shader})

@@ -1,7 +1,7 @@
 #version 450
 // The compute raster's shade pass, one invocation per pixel: the visibility buffer's triangle, its
 // perspective-correct barycentrics from the pixel's ray (ray_triangle.glsl), the interpolated normal,
-// position and state colour (over the triangle's face colour where there are some), the headlight, and
+// position and state colour (over the texture, or the triangle's face colour, where there are some), the headlight, and
 // the wireframe from the distance in pixels to the triangle's edges. Only the tiles a triangle touched are shaded (tiles.comp); the rest of the image is
 // filled with the background beforehand, which the pixels here that no triangle won keep. The result is
 // packed in the target's byte order and copied into its image. (A full-screen fragment pass doing the same cost 4x more on lavapipe:
@@ -20,11 +20,14 @@ layout(binding = SHADE_BINDING_COLOUR, r32ui) uniform writeonly uimageBuffer col
 layout(binding = SHADE_BINDING_TILE_LIST) uniform usamplerBuffer tile_list;    // r32ui
 layout(std430, binding = SHADE_BINDING_DISPATCH) readonly buffer Dispatch { DispatchArgs args; };
 layout(binding = SHADE_BINDING_FACE_COLOURS) uniform samplerBuffer face_colours;  // rgba8, by triangle
+layout(binding = SHADE_BINDING_UVS) uniform samplerBuffer uvs;                    // rg32f, 3 a triangle
+layout(binding = SHADE_BINDING_TEXTURE) uniform sampler2D surface_texture;
 layout(local_size_x = SHADE_TILE, local_size_y = SHADE_TILE) in;
 layout(push_constant) uniform Constants { ShadeConstants pc; };
 // A pipeline each: llvmpipe runs a branch's code even where every lane skips it.
 layout(constant_id = 0) const bool WIREFRAME = false;
 layout(constant_id = 1) const bool FACE_COLOURS = false;
+layout(constant_id = 2) const bool TEXTURE = false;
 
 vec3 position(uint v) { return texelFetch(positions, int(v)).xyz; }
 uint flag(uint v) { return texelFetch(flags, int(v)).x; }
@@ -48,15 +51,28 @@ void shade(uvec2 pixel) {
   float s = u.x + u.y + u.z;
   vec3 w = u / s;
   vec3 base = FACE_COLOURS ? texelFetch(face_colours, int(key.x)).rgb : pc.base_colour.rgb;
+  // Each barycentric is a ratio of functions affine in the pixel, u_i / sum: its gradient in pixels gives the
+  // texture's footprint (its mip level) and, for the wireframe, the distance in pixels to an edge.
+  vec3 gx = vec3(0.0), gy = vec3(0.0);
+  if (WIREFRAME || TEXTURE) {
+    vec3 ux = plane_u(h, pc.dx.xyz), uy = plane_u(h, pc.dy.xyz);
+    float sx = ux.x + ux.y + ux.z, sy = uy.x + uy.y + uy.z;
+    gx = (ux * s - u * sx) / (s * s);
+    gy = (uy * s - u * sy) / (s * s);
+  }
+  if (TEXTURE) {
+    int t = 3 * int(key.x);
+    vec2 t0 = texelFetch(uvs, t).xy, t1 = texelFetch(uvs, t + 1).xy, t2 = texelFetch(uvs, t + 2).xy;
+    if (!isnan(t0.x)) {
+      vec2 uv = w.x * t0 + w.y * t1 + w.z * t2;
+      vec2 du = gx.x * t0 + gx.y * t1 + gx.z * t2, dv = gy.x * t0 + gy.y * t1 + gy.z * t2;
+      base = textureGrad(surface_texture, image_uv(uv), vec2(du.x, -du.y), vec2(dv.x, -dv.y)).rgb;
+    }
+  }
   vec3 colour = w.x * state_colour(flag(i0), base) + w.y * state_colour(flag(i1), base) + w.z * state_colour(flag(i2), base);
   vec3 normal = w.x * normal_of(i0) + w.y * normal_of(i1) + w.z * normal_of(i2);
   colour = headlight(colour, normal, w.x * a + w.y * b + w.z * c, pc.eye.xyz, pc.key_light.xyz);
   if (WIREFRAME) {
-    // Each barycentric is a ratio of functions affine in the pixel, u_i / sum; its gradient in pixels
-    // turns it into a distance to the edge where it is zero.
-    vec3 ux = plane_u(h, pc.dx.xyz), uy = plane_u(h, pc.dy.xyz);
-    float sx = ux.x + ux.y + ux.z, sy = uy.x + uy.y + uy.z;
-    vec3 gx = (ux * s - u * sx) / (s * s), gy = (uy * s - u * sy) / (s * s);
     vec3 distance = abs(w) / max(sqrt(gx * gx + gy * gy), 1e-20);
     if (min(min(distance.x, distance.y), distance.z) < 0.5) colour = pc.wire_colour.rgb;
   }

@@ -30,3 +30,6 @@ vec3 headlight(vec3 colour, vec3 normal, vec3 position, vec3 eye, vec3 key) {
   specular *= specular;
   return colour * (0.22 + 0.78 * diffuse) + vec3(0.12) * specular;
 }
+
+// A texture coordinate as the renderer stores it (OBJ's v up) in Vulkan's image space (rows from the top).
+vec2 image_uv(vec2 uv) { return vec2(uv.x, 1.0 - uv.y); }

@@ -64,10 +64,22 @@ using uint = std::uint32_t;
 #define SHADE_BINDING_TILE_LIST 6
 #define SHADE_BINDING_DISPATCH 7
 #define SHADE_BINDING_FACE_COLOURS 8
-#define SHADE_BINDINGS 9
+#define SHADE_BINDING_UVS 9      // each triangle's corners' texture coordinates: 3 rg32f texels (NaN: untextured)
+#define SHADE_BINDING_TEXTURE 10  // the texture, a combined image sampler
+#define SHADE_BINDINGS 11
 // The hardware raster's one set: the face colours, which the fragment shader reads by gl_PrimitiveID.
 #define DRAW_BINDING_FACE_COLOURS 0
 #define DRAW_BINDINGS 1
+// mesh_textured.vert's set, one a frame: it draws each triangle's three corners apart (no index buffer), so
+// that they carry their own texture coordinates, reading the vertices from texel buffers.
+#define TEXTURED_BINDING_TRIANGLES 0
+#define TEXTURED_BINDING_POSITIONS 1
+#define TEXTURED_BINDING_NORMALS 2
+#define TEXTURED_BINDING_FLAGS 3
+#define TEXTURED_BINDING_FACE_COLOURS 4
+#define TEXTURED_BINDING_UVS 5
+#define TEXTURED_BINDING_TEXTURE 6
+#define TEXTURED_BINDINGS 7
 
 // Vertex inputs of mesh.vert: one vertex buffer binding per location.
 #define MESH_INPUT_POSITION 0

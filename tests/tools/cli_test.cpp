@@ -183,6 +183,8 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
     obj += fmt::format("f {0}/{0} {1}/{1} {2}/{2} {3}/{3}\n", 2 * k + 1, 2 * k + 2, 2 * k + 4, 2 * k + 3);
   const auto strip = arap::test::write_file("strip.obj", obj);
   arap::test::write_file("strip.mtl", "newmtl cloth\nKd 0.2 0.4 0.6\nmap_Kd cloth.png\n");
+  std::filesystem::copy_file(arap::test::source_dir() / "tests/data/quirks/texture.png", arap::test::scratch_dir() / "cloth.png",
+                             std::filesystem::copy_options::overwrite_existing);
   const auto constraints = arap::test::write_file(
       "strip.json", R"({"fixed": [0, 1, 2, 3], "handles": [{"vertex": 16, "position": [0, 7, 2]}, {"vertex": 17, "position": [1, 7, 2]}]})");
   const auto out = arap::test::scratch_dir() / "strip-posed.obj";
@@ -213,7 +215,10 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
                           "polygons of 4 or more corners 8\n"),
             std::string::npos)
       << info.out;
-  const auto extras = nlohmann::json::parse(run("info --json " + quoted(strip)).out)["extras"];
+  EXPECT_NE(info.out.find("texture             cloth.png (2x2), on 16 of the triangles\n"), std::string::npos) << info.out;
+  const nlohmann::json info_json = nlohmann::json::parse(run("info --json " + quoted(strip)).out);
+  EXPECT_EQ(info_json["texture"], nlohmann::json({{"path", "cloth.png"}, {"width", 2}, {"height", 2}, {"textured_triangles", 16}}));
+  const auto extras = info_json["extras"];
   ASSERT_EQ(extras.size(), 4u) << extras;
   EXPECT_EQ(extras[1]["what"], "texture coordinates");
   EXPECT_EQ(extras[1]["count"], 18);
@@ -224,6 +229,8 @@ TEST(Cli, DeformOutKeepsTheSourceFileTextureCoordinatesAndMaterials) {
       << converted.out;
   const Result plain = run("info " + quoted(arap::test::scratch_dir() / "strip.ply"));
   EXPECT_NE(plain.out.find("also holds          nothing else\n"), std::string::npos) << plain.out;
+  EXPECT_NE(plain.out.find("texture             none\n"), std::string::npos) << plain.out;
+  EXPECT_TRUE(nlohmann::json::parse(run("info --json " + quoted(arap::test::scratch_dir() / "strip.ply")).out)["texture"].is_null());
   EXPECT_NE(plain.out.find("face colours        1 distinct\n"), std::string::npos) << "the cloth's Kd: " << plain.out;
 }
 
@@ -492,7 +499,7 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileVertexColours) {
   }
   const Result none = run("render " + quoted(cactus_path) + " --colour file --out " + quoted(png));
   EXPECT_NE(none.code, 0);
-  EXPECT_NE(none.out.find("has no vertex or face colours: use --colour state"), std::string::npos) << none.out;
+  EXPECT_NE(none.out.find("has no vertex colours, face colours or texture: use --colour state"), std::string::npos) << none.out;
 
   EXPECT_NE(run("info " + quoted(coloured)).out.find("vertex colours      2 distinct\n"), std::string::npos);
   EXPECT_NE(run("info " + quoted(cactus_path)).out.find("vertex colours      none\n"), std::string::npos);

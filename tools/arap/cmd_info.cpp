@@ -38,6 +38,11 @@ std::size_t distinct_colours(const Colours& colours) {
   return seen.size();
 }
 
+// The triangles the texture covers: those with texture coordinates.
+Eigen::Index textured_triangles(const LoadedMesh& loaded) {
+  return (loaded.corner_uvs.col(0).array() == loaded.corner_uvs.col(0).array()).count();  // NaN is not itself
+}
+
 nlohmann::json to_json(const std::string& path, const LoadedMesh& loaded, const MeshStats& s) {
   const LoadReport& report = loaded.report;
   auto vec = [](const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
@@ -64,6 +69,11 @@ nlohmann::json to_json(const std::string& path, const LoadedMesh& loaded, const 
           {"mean_edge_length", s.mean_edge_length},
           {"distinct_vertex_colours", distinct_colours(loaded.colours)},
           {"distinct_face_colours", distinct_colours(loaded.face_colours)},
+          {"texture", loaded.texture == nullptr ? nlohmann::json(nullptr)
+                                                : nlohmann::json{{"path", loaded.texture->path},
+                                                                 {"width", loaded.texture->width},
+                                                                 {"height", loaded.texture->height},
+                                                                 {"textured_triangles", textured_triangles(loaded)}}},
           {"extras", extras_json(report.extras)}};
 }
 
@@ -88,7 +98,12 @@ void print_text(const std::string& path, const LoadedMesh& loaded, const MeshSta
                                                     : fmt::format("{} distinct", distinct_colours(loaded.colours)))
             << fmt::format("face colours        {}\n", loaded.face_colours.rows() == 0
                                                     ? std::string("none")
-                                                    : fmt::format("{} distinct", distinct_colours(loaded.face_colours)));
+                                                    : fmt::format("{} distinct", distinct_colours(loaded.face_colours)))
+            << fmt::format("texture             {}\n", loaded.texture == nullptr
+                                                    ? std::string("none")
+                                                    : fmt::format("{} ({}x{}), on {} of the triangles", loaded.texture->path,
+                                                                  loaded.texture->width, loaded.texture->height,
+                                                                  textured_triangles(loaded)));
   // What an export in the file's own format keeps and one in another format drops.
   std::cout << fmt::format("also holds          {}\n", report.extras.empty() ? "nothing else" : describe_extras(report.extras, true));
 }

@@ -88,10 +88,10 @@ void add_render(CLI::App& app) {
   add_up_option(*cmd, opts->up);
   cmd->add_flag("--wireframe", opts->wireframe, "Draw the edges over the surface");
   cmd->add_option("--colour", opts->colour,
-                  "state (one surface colour, and the fixed and handle colours), file (the mesh file's vertex or face colours "
-                  "under those; vertex colours over face colours), face (the face colours alone), auto (file where the file has colours, else state) or rigidity: each vertex's share of the ARAP "
+                  "state (one surface colour, and the fixed and handle colours), file (the mesh file's vertex colours, texture or face colours "
+                  "under those, in that order where it has several), face (the face colours alone), texture (an OBJ's texture alone), auto (file where the file has colours, else state) or rigidity: each vertex's share of the ARAP "
                   "energy of the --positions pose per rest area, in viridis from 0 (rigid), with a legend")
-      ->check(CLI::IsMember({"auto", "state", "file", "face", "rigidity"}));
+      ->check(CLI::IsMember({"auto", "state", "file", "face", "texture", "rigidity"}));
   cmd->add_option("--colour-max", opts->colour_max, "The rigidity at the top of the colour scale (default: the 99th percentile)")
       ->check(finite_number(true));
   add_raster_option(*cmd, opts->raster);
@@ -132,9 +132,12 @@ void add_render(CLI::App& app) {
     }
 
     const LoadedMesh loaded = load_reporting(opts->mesh);
-    const bool has_colours = loaded.colours.rows() > 0 || loaded.face_colours.rows() > 0;
+    const bool has_colours = loaded.colours.rows() > 0 || loaded.face_colours.rows() > 0 || loaded.texture != nullptr;
     if (opts->colour == "file" && !has_colours)
-      throw CLI::ValidationError("--colour", fmt::format("{} has no vertex or face colours: use --colour state", opts->mesh));
+      throw CLI::ValidationError("--colour",
+                                 fmt::format("{} has no vertex colours, face colours or texture: use --colour state", opts->mesh));
+    if (opts->colour == "texture" && loaded.texture == nullptr)
+      throw CLI::ValidationError("--colour", fmt::format("{} has no texture (an OBJ material's map_Kd): use --colour state", opts->mesh));
     if (opts->colour == "face" && loaded.face_colours.rows() == 0)
       throw CLI::ValidationError("--colour", fmt::format("{} has no face colours: use --colour state", opts->mesh));
     const bool file_colours = opts->colour == "file" || (opts->colour == "auto" && has_colours);
@@ -186,6 +189,9 @@ void add_render(CLI::App& app) {
     for (const HandleTarget& h : constraints.handles) state[static_cast<std::size_t>(h.vertex)] = VERTEX_HANDLE;
     if (file_colours) engine::colour_vertices(loaded.colours, state);
     renderer.set_face_colours(loaded.face_colours);
+    if (!renderer.set_texture(loaded.texture.get(), loaded.corner_uvs))
+      std::cerr << fmt::format("arap: {}'s texture is larger than {} draws ({} a side): drawn without it\n", opts->mesh,
+                               ctx.properties().deviceName, ctx.properties().limits.maxImageDimension2D);
 
     engine::DrawSettings draw;
     draw.raster = engine::choose_raster(opts->raster, ctx);
@@ -193,6 +199,7 @@ void add_render(CLI::App& app) {
     draw.look_through(camera, static_cast<double>(opts->width) / opts->height);
     draw.wireframe = opts->wireframe;
     draw.face_colours = file_colours || opts->colour == "face";
+    draw.texture = file_colours || opts->colour == "texture";
     if (draw.face_colours && draw.raster == engine::Raster::hardware && loaded.face_colours.rows() > 0 && !ctx.fragment_primitive_id())
       std::cerr << fmt::format("arap: {} has no geometryShader feature (gl_PrimitiveID): the hardware raster draws no face "
                                "colours; use --raster compute\n", ctx.properties().deviceName);

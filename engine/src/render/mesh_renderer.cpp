@@ -15,6 +15,8 @@
 #include "engine/vk/check.h"
 #include "engine/vk/pipeline.h"
 #include "mesh_faces_frag.spv.h"
+#include "mesh_textured_frag.spv.h"
+#include "mesh_textured_vert.spv.h"
 #include "mesh_frag.spv.h"
 #include "mesh_vert.spv.h"
 #include "normals_comp.spv.h"
@@ -35,27 +37,32 @@ namespace {
 // (texelFetch) for what the hot passes read, storage texel buffers (imageStore) for what they write,
 // storage buffers for atomics, indirect arguments and the passes that run once a frame.
 constexpr VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, texels = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER,
-                           image = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER;
+                           image = VK_DESCRIPTOR_TYPE_STORAGE_TEXEL_BUFFER, sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
 constexpr std::array<VkDescriptorType, NORMALS_BINDINGS> normals_types{texels, texels, texels, image};
 constexpr std::array<VkDescriptorType, PICK_BINDINGS> pick_types{storage, storage, storage};
 constexpr std::array<VkDescriptorType, RESOLVE_BINDINGS> resolve_types{storage, storage, storage, storage};
 constexpr std::array<VkDescriptorType, PROJECT_BINDINGS> project_types{texels, image, image};
 constexpr std::array<VkDescriptorType, RASTER_BINDINGS> raster_types{texels,  texels,  texels,  storage, storage,
                                                                      storage, storage, storage, texels};
-constexpr std::array<VkDescriptorType, SHADE_BINDINGS> shade_types{texels, texels, texels,  texels, texels,
-                                                                   image,  texels, storage, texels};
+constexpr std::array<VkDescriptorType, SHADE_BINDINGS> shade_types{texels,  texels, texels, texels, texels, image,
+                                                                   texels,  storage, texels, texels, sampled};
 constexpr std::array<VkDescriptorType, DRAW_BINDINGS> draw_types{texels};
+constexpr std::array<VkDescriptorType, TEXTURED_BINDINGS> textured_types{texels, texels, texels, texels, texels, texels, sampled};
 
-// One descriptor: a buffer for a storage-buffer binding, a view for a texel-buffer one.
+// One descriptor: a buffer for a storage-buffer binding, a view for a texel-buffer one, an image view and
+// a sampler for a sampled image.
 struct Binding {
   uint32_t index;  // a *_BINDING_* name of shared.h
   VkBuffer buffer;
   VkBufferView view = VK_NULL_HANDLE;
+  VkImageView image_view = VK_NULL_HANDLE;
+  VkSampler sampler = VK_NULL_HANDLE;
 };
 
 void write_set(VkDevice device, VkDescriptorSet set, std::span<const VkDescriptorType> types,
                std::initializer_list<Binding> bindings) {
   std::vector<VkDescriptorBufferInfo> infos(bindings.size());
+  std::vector<VkDescriptorImageInfo> images(bindings.size());
   std::vector<VkWriteDescriptorSet> writes;
   for (std::size_t i = 0; i < bindings.size(); ++i) {
     const Binding& b = bindings.begin()[i];
@@ -65,8 +72,11 @@ void write_set(VkDevice device, VkDescriptorSet set, std::span<const VkDescripto
     w.descriptorCount = 1;
     w.descriptorType = types[b.index];
     infos[i] = {b.buffer, 0, VK_WHOLE_SIZE};
+    images[i] = {b.sampler, b.image_view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL};
     if (w.descriptorType == storage)
       w.pBufferInfo = &infos[i];
+    else if (w.descriptorType == sampled)
+      w.pImageInfo = &images[i];
     else
       w.pTexelBufferView = &b.view;
     writes.push_back(w);
@@ -76,7 +86,7 @@ void write_set(VkDevice device, VkDescriptorSet set, std::span<const VkDescripto
 
 // The pool for `sets` of each layout.
 vk::DescriptorPool make_pool(VkDevice device, std::initializer_list<std::pair<std::span<const VkDescriptorType>, uint32_t>> sets) {
-  std::vector<VkDescriptorPoolSize> sizes{{storage, 0}, {texels, 0}, {image, 0}};
+  std::vector<VkDescriptorPoolSize> sizes{{storage, 0}, {texels, 0}, {image, 0}, {sampled, 0}};
   uint32_t count = 0;
   for (const auto& [types, n] : sets) {
     count += n;
@@ -100,6 +110,18 @@ void require_texel_formats(const vk::Context& ctx, std::size_t elements) {
     throw std::runtime_error("the mesh needs texel buffers of " + std::to_string(elements) + " elements, more than " +
                              std::string(ctx.properties().deviceName) + "'s texel buffer limit of " +
                              std::to_string(ctx.properties().limits.maxTexelBufferElements));
+}
+
+// Trilinear, repeating (texture coordinates outside 0..1 tile the image, as OBJ's do).
+vk::Sampler make_sampler(VkDevice device) {
+  VkSamplerCreateInfo info{VK_STRUCTURE_TYPE_SAMPLER_CREATE_INFO};
+  info.magFilter = info.minFilter = VK_FILTER_LINEAR;
+  info.mipmapMode = VK_SAMPLER_MIPMAP_MODE_LINEAR;
+  info.addressModeU = info.addressModeV = info.addressModeW = VK_SAMPLER_ADDRESS_MODE_REPEAT;
+  info.maxLod = VK_LOD_CLAMP_NONE;
+  VkSampler sampler;
+  VK_CHECK(vkCreateSampler(device, &info, nullptr, &sampler));
+  return {device, sampler};
 }
 
 VkDescriptorSet allocate_set(VkDevice device, VkDescriptorPool pool, VkDescriptorSetLayout layout) {
@@ -166,11 +188,13 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   raster_layout_ = vk::make_layout(device, raster_types, VK_SHADER_STAGE_COMPUTE_BIT);
   shade_layout_ = vk::make_layout(device, shade_types, VK_SHADER_STAGE_COMPUTE_BIT);
   draw_set_layout_ = vk::make_layout(device, draw_types, VK_SHADER_STAGE_FRAGMENT_BIT);
+  textured_set_layout_ = vk::make_layout(device, textured_types, VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
   pool_ = make_pool(device, {{normals_types, frames_in_flight},
                              {pick_types, frames_in_flight},
                              {resolve_types, frames_in_flight},
                              {project_types, frames_in_flight},
                              {shade_types, frames_in_flight},
+                             {textured_types, frames_in_flight},
                              {raster_types, 1},
                              {draw_types, 1}});
   screen_ = vk::Buffer(ctx, n * 16, read_write, false);
@@ -188,6 +212,13 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   face_texels_ = view(views_, face_colours_.handle(), VK_FORMAT_R8G8B8A8_UNORM);
   draw_set_ = allocate_set(device, pool_, draw_set_layout_);
   write_set(device, draw_set_, draw_types, {{DRAW_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
+  // No texture until set_texture: a white texel and no coordinates, so that every set is whole.
+  const std::uint8_t white[4] = {255, 255, 255, 255};
+  texture_ = vk::upload_texture(ctx, 1, 1, white);
+  sampler_ = make_sampler(device);
+  uvs_ = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+  std::fill_n(uvs_.as<float>(), 2, std::nanf(""));
+  uv_texels_ = vk::make_buffer_view(device, uvs_.handle(), VK_FORMAT_R32G32_SFLOAT);
   const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
                      screen_texels = view(views_, screen_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
                      clip_texels = view(views_, clip_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -208,6 +239,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
     fr.resolve_set = allocate_set(device, pool_, resolve_layout_);
     fr.project_set = allocate_set(device, pool_, project_layout_);
     fr.shade_set = allocate_set(device, pool_, shade_layout_);
+    fr.textured_set = allocate_set(device, pool_, textured_set_layout_);
     write_set(device, fr.project_set, project_types,
               {{PROJECT_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
                {PROJECT_BINDING_SCREEN, screen_.handle(), screen_texels},
@@ -231,6 +263,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   triangle_texels_ = triangle_texels;
   screen_texels_ = screen_texels;
   clip_texels_ = clip_texels;
+  write_texture_sets();
 
   normals_pipeline_layout_ =
       vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
@@ -244,6 +277,8 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
 
   draw_layout_ = vk::make_pipeline_layout(device, draw_set_layout_, sizeof(gpu::DrawConstants),
                                           VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
+  textured_layout_ = vk::make_pipeline_layout(device, textured_set_layout_, sizeof(gpu::DrawConstants),
+                                              VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT);
   render_pass_ = render_pass;
   fill_pipeline_ = make_draw_pipeline(false, false);
   wire_pipeline_ = make_draw_pipeline(true, false);
@@ -260,8 +295,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
       vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_large_comp_spv, sizeof raster_large_comp_spv);
   thin_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_thin_comp_spv, sizeof raster_thin_comp_spv);
   tiles_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, tiles_comp_spv, sizeof tiles_comp_spv);
-  shade_pipelines_[0] = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {0, 0});
-  shade_pipelines_[1] = vk::make_compute_pipeline(device, shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {1, 0});
+  make_shade_pipelines();
   queries_ = vk::make_timestamp_pool(device, QUERIES_PER_FRAME * frames_in_flight);
 }
 
@@ -309,7 +343,36 @@ void MeshRenderer::resize_visibility(VkExtent2D extent) {
                {SHADE_BINDING_COLOUR, colour_.handle(), colour_texels},
                {SHADE_BINDING_TILE_LIST, tile_list_.handle(), tile_texels},
                {SHADE_BINDING_DISPATCH, shade_dispatch_.handle()},
-               {SHADE_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
+               {SHADE_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_},
+               {SHADE_BINDING_UVS, uvs_.handle(), uv_texels_},
+               {SHADE_BINDING_TEXTURE, VK_NULL_HANDLE, VK_NULL_HANDLE, texture_.view(), sampler_}});
+}
+
+void MeshRenderer::write_texture_sets() {
+  for (const Frame& fr : frames_) {
+    if (visibility_)  // else resize_visibility writes them whole
+      write_set(ctx_.device(), fr.shade_set, shade_types,
+                {{SHADE_BINDING_UVS, uvs_.handle(), uv_texels_},
+                 {SHADE_BINDING_TEXTURE, VK_NULL_HANDLE, VK_NULL_HANDLE, texture_.view(), sampler_}});
+    write_set(ctx_.device(), fr.textured_set, textured_types,
+              {{TEXTURED_BINDING_TRIANGLES, triangles_.handle(), triangle_texels_},
+               {TEXTURED_BINDING_POSITIONS, fr.positions.handle(), fr.positions_texels},
+               {TEXTURED_BINDING_NORMALS, fr.normals.handle(), fr.normals_texels},
+               {TEXTURED_BINDING_FLAGS, fr.flags.handle(), fr.flags_texels},
+               {TEXTURED_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_},
+               {TEXTURED_BINDING_UVS, uvs_.handle(), uv_texels_},
+               {TEXTURED_BINDING_TEXTURE, VK_NULL_HANDLE, VK_NULL_HANDLE, texture_.view(), sampler_}});
+  }
+}
+
+void MeshRenderer::make_shade_pipelines() {
+  // Those a draw can ask for now, each made once (each costs a compile on lavapipe).
+  for (uint32_t wire = 0; wire < 2; ++wire)
+    for (const uint32_t faces : {0u, has_face_colours_ ? 1u : 0u})
+      for (const uint32_t texture : {0u, has_texture_ ? 1u : 0u})
+        if (vk::Pipeline& p = shade_pipelines_[wire + 2 * faces + 4 * texture]; !p)
+          p = vk::make_compute_pipeline(ctx_.device(), shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv,
+                                        {wire, faces, texture});
 }
 
 vk::Pipeline MeshRenderer::make_draw_pipeline(bool wire, bool faces) const {
@@ -347,14 +410,47 @@ bool MeshRenderer::set_face_colours(const arap::Colours& colours) {
   for (Eigen::Index f = 0; f < colours.rows(); ++f)
     packed[f] = glm::packUnorm4x8(glm::vec4(colours(f, 0), colours(f, 1), colours(f, 2), 1.0f));
   has_face_colours_ = colours.rows() > 0;
-  // The passes that read them, made the first time a mesh has some (each costs a compile on lavapipe). The
-  // hardware raster's needs gl_PrimitiveID, which made llvmpipe's draw about 1.5 times slower: a mesh without
-  // face colours never uses it (docs/PERFORMANCE.md, session 34).
-  for (uint32_t wire = 0; wire < 2 && has_face_colours_; ++wire)
-    if (!shade_pipelines_[2 + wire])
-      shade_pipelines_[2 + wire] =
-          vk::make_compute_pipeline(ctx_.device(), shade_pipeline_layout_, shade_comp_spv, sizeof shade_comp_spv, {wire, 1});
+  // The passes that read them, made the first time a mesh has some. The hardware raster's needs
+  // gl_PrimitiveID, which made llvmpipe's draw about 1.5 times slower: a mesh without face colours never uses
+  // it (docs/PERFORMANCE.md, session 34).
+  make_shade_pipelines();
   if (has_face_colours_ && ctx_.fragment_primitive_id() && !fill_faces_pipeline_) fill_faces_pipeline_ = make_draw_pipeline(false, true);
+  return true;
+}
+
+bool MeshRenderer::set_texture(const arap::TextureImage* image, const arap::CornerUvs& uvs) {
+  const bool textured = image != nullptr && image->width > 0 && image->height > 0;
+  if (textured && (uvs.rows() != triangle_count_ || image->rgba.size() != 4 * std::size_t(image->width) * std::size_t(image->height)))
+    return false;
+  const uint32_t side = ctx_.properties().limits.maxImageDimension2D;
+  if (textured && (static_cast<uint32_t>(image->width) > side || static_cast<uint32_t>(image->height) > side)) return false;
+  vkDeviceWaitIdle(ctx_.device());  // rare (a mesh opened): a frame in flight may be reading them
+  const std::uint8_t white[4] = {255, 255, 255, 255};
+  texture_ = textured ? vk::upload_texture(ctx_, image->width, image->height, image->rgba.data())
+                      : vk::upload_texture(ctx_, 1, 1, white);
+  const std::size_t corners = textured ? 3 * static_cast<std::size_t>(triangle_count_) : 1;
+  uv_texels_.reset();
+  uvs_ = vk::Buffer(ctx_, corners * 8, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
+  if (textured)
+    std::copy_n(uvs.data(), 6 * static_cast<std::size_t>(triangle_count_), uvs_.as<float>());
+  else
+    std::fill_n(uvs_.as<float>(), 2, std::nanf(""));
+  uv_texels_ = vk::make_buffer_view(ctx_.device(), uvs_.handle(), VK_FORMAT_R32G32_SFLOAT);
+  has_texture_ = textured;
+  write_texture_sets();
+  make_shade_pipelines();
+  if (has_texture_ && !textured_pipeline_) {
+    VkDevice device = ctx_.device();
+    const vk::ShaderModule vert = vk::make_shader(device, mesh_textured_vert_spv, sizeof mesh_textured_vert_spv);
+    const vk::ShaderModule frag = vk::make_shader(device, mesh_textured_frag_spv, sizeof mesh_textured_frag_spv);
+    vk::GraphicsPipelineDesc desc;
+    desc.render_pass = render_pass_;
+    desc.layout = textured_layout_;
+    desc.vertex = vert;
+    desc.fragment = frag;
+    desc.depth_bias = true;  // as the filled draw: the wireframe's lines win over it
+    textured_pipeline_ = vk::make_graphics_pipeline(device, desc);
+  }
   return true;
 }
 
@@ -396,7 +492,8 @@ void MeshRenderer::record_compute(VkCommandBuffer cmd, int f, const DrawSettings
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, q + QUERY_NORMALS_END);
   vk::buffer_barrier(
       cmd, fr.normals.handle(), compute_write,
-      {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+      {VK_PIPELINE_STAGE_VERTEX_INPUT_BIT | VK_PIPELINE_STAGE_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT |
+           VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
        VK_ACCESS_VERTEX_ATTRIBUTE_READ_BIT | VK_ACCESS_SHADER_READ_BIT});
   vkCmdWriteTimestamp(cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, q + QUERY_RASTER_BEGIN);
   if (compute) {
@@ -536,8 +633,9 @@ void MeshRenderer::record_fill(VkCommandBuffer cmd, int f, const DrawSettings& s
                   glm::packUnorm4x8(glm::vec4(pc.bgra ? glm::vec3(bg.b, bg.g, bg.r) : bg, 1.0f)));
   vk::buffer_barrier(cmd, colour_.handle(), {VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
                      {VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT});
-  const bool faces = s.face_colours && has_face_colours_;
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, shade_pipelines_[(s.wireframe ? 1 : 0) + (faces ? 2 : 0)]);
+  const bool faces = s.face_colours && has_face_colours_, texture = s.texture && has_texture_;
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE,
+                    shade_pipelines_[(s.wireframe ? 1 : 0) + (faces ? 2 : 0) + (texture ? 4 : 0)]);
   vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, shade_pipeline_layout_, 0, 1, &fr.shade_set, 0, nullptr);
   vkCmdPushConstants(cmd, shade_pipeline_layout_, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof pc, &pc);
   vkCmdDispatchIndirect(cmd, shade_dispatch_.handle(), 0);
@@ -569,10 +667,19 @@ void MeshRenderer::record_draw(VkCommandBuffer cmd, int f, const DrawSettings& s
   const bool faces = s.face_colours && has_face_colours_ && fill_faces_pipeline_;
   pc.face_colours = faces ? 1u : 0u;
   const VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, faces ? fill_faces_pipeline_ : fill_pipeline_);
-  vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, draw_layout_, 0, 1, &draw_set_, 0, nullptr);
-  vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
-  vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
+  if (s.texture && has_texture_) {
+    // Each corner apart, with its own coordinates; the face colours come flat from the vertex shader.
+    pc.face_colours = s.face_colours && has_face_colours_ ? 1u : 0u;
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, textured_pipeline_);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, textured_layout_, 0, 1, &fr.textured_set, 0, nullptr);
+    vkCmdPushConstants(cmd, textured_layout_, stages, 0, sizeof pc, &pc);
+    vkCmdDraw(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0);
+  } else {
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, faces ? fill_faces_pipeline_ : fill_pipeline_);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, draw_layout_, 0, 1, &draw_set_, 0, nullptr);
+    vkCmdPushConstants(cmd, draw_layout_, stages, 0, sizeof pc, &pc);
+    vkCmdDrawIndexed(cmd, static_cast<uint32_t>(3 * triangle_count_), 1, 0, 0, 0);
+  }
   if (s.wireframe) {
     pc.base_colour = glm::vec4(s.wire_colour, 0.0f);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, wire_pipeline_);

@@ -1,10 +1,11 @@
 #include "engine/vk/resources.h"
 
-#include "engine/vk/owned.h"
-
+#include <algorithm>
 #include <cstring>
 
+#include "engine/vk/barrier.h"
 #include "engine/vk/check.h"
+#include "engine/vk/owned.h"
 
 namespace engine::vk {
 
@@ -66,13 +67,14 @@ void Buffer::reset() {
   device_ = VK_NULL_HANDLE;
 }
 
-Image::Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect)
-    : device_(ctx.device()), format_(format), extent_(extent) {
+Image::Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+             uint32_t mips)
+    : device_(ctx.device()), format_(format), extent_(extent), mips_(mips) {
   VkImageCreateInfo info{VK_STRUCTURE_TYPE_IMAGE_CREATE_INFO};
   info.imageType = VK_IMAGE_TYPE_2D;
   info.format = format;
   info.extent = {extent.width, extent.height, 1};
-  info.mipLevels = 1;
+  info.mipLevels = mips;
   info.arrayLayers = 1;
   info.samples = VK_SAMPLE_COUNT_1_BIT;
   info.tiling = VK_IMAGE_TILING_OPTIMAL;
@@ -89,7 +91,7 @@ Image::Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsag
     view.image = image_;
     view.viewType = VK_IMAGE_VIEW_TYPE_2D;
     view.format = format;
-    view.subresourceRange = {aspect, 0, 1, 0, 1};
+    view.subresourceRange = {aspect, 0, mips, 0, 1};
     VK_CHECK(vkCreateImageView(device_, &view, nullptr, &view_));
     ++live_objects();
   } catch (...) {
@@ -107,6 +109,7 @@ Image& Image::operator=(Image&& o) noexcept {
     memory_ = std::exchange(o.memory_, VK_NULL_HANDLE);
     format_ = o.format_;
     extent_ = o.extent_;
+    mips_ = o.mips_;
   }
   return *this;
 }
@@ -132,6 +135,53 @@ Buffer upload_buffer(const Context& ctx, const void* data, VkDeviceSize size, Vk
       vkCmdCopyBuffer(cmd, staging.handle(), target.handle(), 1, &region);
     });
   return target;
+}
+
+Image upload_texture(const Context& ctx, int width, int height, const std::uint8_t* rgba) {
+  constexpr VkFormat format = VK_FORMAT_R8G8B8A8_UNORM;
+  VkFormatProperties props;
+  vkGetPhysicalDeviceFormatProperties(ctx.physical_device(), format, &props);
+  constexpr VkFormatFeatureFlags blit =
+      VK_FORMAT_FEATURE_BLIT_SRC_BIT | VK_FORMAT_FEATURE_BLIT_DST_BIT | VK_FORMAT_FEATURE_SAMPLED_IMAGE_FILTER_LINEAR_BIT;
+  const bool chain = (props.optimalTilingFeatures & blit) == blit;
+  uint32_t mips = 1;
+  while (chain && (std::max(width, height) >> mips) > 0) ++mips;
+  const VkDeviceSize size = VkDeviceSize{4} * static_cast<VkDeviceSize>(width) * static_cast<VkDeviceSize>(height);
+  Buffer staging(ctx, size, VK_BUFFER_USAGE_TRANSFER_SRC_BIT, true);
+  std::memcpy(staging.mapped(), rgba, size);
+  Image image(ctx, {static_cast<uint32_t>(width), static_cast<uint32_t>(height)}, format,
+              VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT,
+              VK_IMAGE_ASPECT_COLOR_BIT, mips);
+  constexpr Scope none{VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, 0}, write{VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT},
+                  read{VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_READ_BIT},
+                  shaders{VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, VK_ACCESS_SHADER_READ_BIT};
+  constexpr VkImageAspectFlags colour = VK_IMAGE_ASPECT_COLOR_BIT;
+  ctx.immediate_submit([&](VkCommandBuffer cmd) {
+    image_barrier(cmd, image.handle(), colour, VK_IMAGE_LAYOUT_UNDEFINED, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, none, write, 0, mips);
+    VkBufferImageCopy region{};
+    region.imageSubresource = {colour, 0, 0, 1};
+    region.imageExtent = {static_cast<uint32_t>(width), static_cast<uint32_t>(height), 1};
+    vkCmdCopyBufferToImage(cmd, staging.handle(), image.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
+    // Each level from the one above, halved with a linear filter.
+    int32_t w = width, h = height;
+    for (uint32_t level = 1; level < mips; ++level) {
+      image_barrier(cmd, image.handle(), colour, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, write,
+                    read, level - 1);
+      VkImageBlit b{};
+      b.srcSubresource = {colour, level - 1, 0, 1};
+      b.srcOffsets[1] = {w, h, 1};
+      w = std::max(w / 2, 1), h = std::max(h / 2, 1);
+      b.dstSubresource = {colour, level, 0, 1};
+      b.dstOffsets[1] = {w, h, 1};
+      vkCmdBlitImage(cmd, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, image.handle(), VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                     1, &b, VK_FILTER_LINEAR);
+      image_barrier(cmd, image.handle(), colour, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, read,
+                    shaders, level - 1);
+    }
+    image_barrier(cmd, image.handle(), colour, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, write,
+                  shaders, mips - 1);
+  });
+  return image;
 }
 
 }  // namespace engine::vk

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "arap/mesh.h"
+#include "arap/mesh_io.h"
 #include "engine/render/camera.h"
 #include "engine/render/render_frame.h"
 #include "engine/render/target.h"
@@ -50,6 +51,9 @@ struct DrawSettings {
   // The surface takes each triangle's colour (MeshRenderer::set_face_colours) instead of `colour`; the
   // vertices' state colours still draw over it. The hardware raster needs fragment_primitive_id().
   bool face_colours = false;
+  // The surface takes the texture (MeshRenderer::set_texture) where a triangle has texture coordinates,
+  // over the face colours; the state colours still draw over it.
+  bool texture = false;
 
   void look_through(const Camera& camera, double aspect) {
     view_projection = camera.view_projection(aspect);
@@ -97,6 +101,11 @@ class MeshRenderer {
   // another count. Waits for the device.
   bool set_face_colours(const arap::Colours& colours);
   bool has_face_colours() const { return has_face_colours_; }
+  // The texture and each triangle's corners' coordinates (a row a triangle, NaN for one without), or none
+  // (null); false, changing nothing, for another triangle count or an image larger than the device draws.
+  // Waits for the device.
+  bool set_texture(const arap::TextureImage* image, const arap::CornerUvs& uvs);
+  bool has_texture() const { return has_texture_; }
   const vk::Buffer& normals(int f) const { return frames_[static_cast<std::size_t>(f)].normals; }
 
   // Outside a render pass: normals from frame f's positions and, for the compute raster, the visibility
@@ -134,7 +143,7 @@ class MeshRenderer {
     bool normals_valid = false;
     bool computed = false;  // the last frame recorded here used the compute raster
     VkDescriptorSet normals_set = VK_NULL_HANDLE, pick_set = VK_NULL_HANDLE, resolve_set = VK_NULL_HANDLE,
-                    project_set = VK_NULL_HANDLE, shade_set = VK_NULL_HANDLE;
+                    project_set = VK_NULL_HANDLE, shade_set = VK_NULL_HANDLE, textured_set = VK_NULL_HANDLE;
     VkBufferView positions_texels = VK_NULL_HANDLE, flags_texels = VK_NULL_HANDLE, normals_texels = VK_NULL_HANDLE;  // views_ own them
   };
   void resize_visibility(VkExtent2D extent);
@@ -144,12 +153,19 @@ class MeshRenderer {
   void record_resolve(VkCommandBuffer cmd, const Frame& fr, const Ray& ray) const;
   // The hardware raster's pipeline: filled or the wireframe's lines; with the face colours (mesh_faces.frag).
   vk::Pipeline make_draw_pipeline(bool wire, bool faces) const;
+  // The texture's bindings in every set that reads it (and the textured draw's sets whole).
+  void write_texture_sets();
+  void make_shade_pipelines();
 
   const vk::Context& ctx_;
   RenderFrame frame_;
   int vertex_count_, triangle_count_;
   vk::Buffer triangles_, offsets_, fans_;
   vk::Buffer face_colours_;  // rgba8 a triangle, host-visible (set_face_colours)
+  vk::Buffer uvs_;           // rg32f, 3 a triangle, host-visible (set_texture)
+  vk::BufferView uv_texels_;
+  vk::Image texture_;
+  vk::Sampler sampler_;
   std::array<Frame, frames_in_flight> frames_;
   // The compute raster's buffers, shared by the frames in flight (each frame's first barrier orders its
   // writes after the previous frame's reads): per vertex, per pixel, and the deferred triangles.
@@ -162,18 +178,19 @@ class MeshRenderer {
   uint32_t large_threshold_ = 1024;  // measured: docs/PERFORMANCE.md
   VkDescriptorSet raster_set_ = VK_NULL_HANDLE, draw_set_ = VK_NULL_HANDLE;
   VkBufferView face_texels_ = VK_NULL_HANDLE;
-  bool has_face_colours_ = false;
+  bool has_face_colours_ = false, has_texture_ = false;
   // Declared in creation order: members are destroyed in reverse, pipelines before their layouts.
   vk::DescriptorPool pool_;
   vk::DescriptorSetLayout normals_layout_, pick_layout_, resolve_layout_, project_layout_, raster_layout_, shade_layout_,
-      draw_set_layout_;
-  vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_,
+      draw_set_layout_, textured_set_layout_;
+  vk::PipelineLayout normals_pipeline_layout_, pick_pipeline_layout_, resolve_pipeline_layout_, draw_layout_, textured_layout_,
       project_pipeline_layout_, raster_pipeline_layout_, shade_pipeline_layout_;
   vk::Pipeline normals_pipeline_, pick_pipeline_, resolve_pipeline_, fill_pipeline_, wire_pipeline_,
       project_pipeline_, raster_pipeline_, large_pipeline_, thin_pipeline_, tiles_pipeline_;
-  // shade.comp's specialisations: [wireframe + 2 face colours] (the last two made by set_face_colours).
-  std::array<vk::Pipeline, 4> shade_pipelines_;
+  // shade.comp's specialisations: [wireframe + 2 face colours + 4 texture] (made as a mesh needs them).
+  std::array<vk::Pipeline, 8> shade_pipelines_;
   vk::Pipeline fill_faces_pipeline_;  // made by set_face_colours where the device allows it
+  vk::Pipeline textured_pipeline_;    // made by set_texture
   VkRenderPass render_pass_ = VK_NULL_HANDLE;
   vk::QueryPool queries_;  // QUERIES_PER_FRAME timestamps per frame (shared.h)
 };

@@ -61,6 +61,7 @@ using RenderPass = Owned<VkRenderPass, vkDestroyRenderPass>;
 using Framebuffer = Owned<VkFramebuffer, vkDestroyFramebuffer>;
 using ImageView = Owned<VkImageView, vkDestroyImageView>;
 using BufferView = Owned<VkBufferView, vkDestroyBufferView>;
+using Sampler = Owned<VkSampler, vkDestroySampler>;
 using Fence = Owned<VkFence, vkDestroyFence>;
 using Semaphore = Owned<VkSemaphore, vkDestroySemaphore>;
 using Swapchain = Owned<VkSwapchainKHR, vkDestroySwapchainKHR>;

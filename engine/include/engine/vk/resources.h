@@ -4,6 +4,7 @@
 #include <vulkan/vulkan.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <utility>
 
 #include "engine/vk/context.h"
@@ -42,7 +43,9 @@ class Buffer {
 class Image {
  public:
   Image() = default;
-  Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect);
+  // `mips` levels, the view seeing them all.
+  Image(const Context& ctx, VkExtent2D extent, VkFormat format, VkImageUsageFlags usage, VkImageAspectFlags aspect,
+        uint32_t mips = 1);
   ~Image() { reset(); }
   Image(Image&& o) noexcept { *this = std::move(o); }
   Image& operator=(Image&& o) noexcept;
@@ -53,6 +56,7 @@ class Image {
   VkImageView view() const { return view_; }
   VkFormat format() const { return format_; }
   VkExtent2D extent() const { return extent_; }
+  uint32_t mips() const { return mips_; }
   void reset();
 
  private:
@@ -62,9 +66,14 @@ class Image {
   VkDeviceMemory memory_ = VK_NULL_HANDLE;
   VkFormat format_ = VK_FORMAT_UNDEFINED;
   VkExtent2D extent_{};
+  uint32_t mips_ = 1;
 };
 
 // A buffer filled from host data through a staging copy (device-local when the device has such memory).
 Buffer upload_buffer(const Context& ctx, const void* data, VkDeviceSize size, VkBufferUsageFlags usage);
+
+// A sampled RGBA8 image of `width` x `height` pixels (rows from the top), with its mip chain where the device
+// can blit the format linearly, left in SHADER_READ_ONLY_OPTIMAL.
+Image upload_texture(const Context& ctx, int width, int height, const std::uint8_t* rgba);
 
 }  // namespace engine::vk
