@@ -445,6 +445,109 @@ TEST_P(Rasters, TimestampsArePositive) {
   else EXPECT_EQ(t.raster_ms, 0.0);
 }
 
+// A unit square facing the camera, textured with the quirks' 2x2 image (rows from the top: red, blue / lime,
+// red): where each quadrant's centre lands, the texel the OBJ convention (v up) puts there, in both rasters.
+// Triangle B, the upper left, can take coordinates shifted by half the image across: corners of one vertex
+// with different coordinates (a seam), which an indexed draw of per-vertex attributes could not show.
+TEST_P(Rasters, ATextureShowsItsTexelsTheRightWayUpAndCornersKeepTheirOwnCoordinates) {
+  arap::Mesh square;
+  square.positions.resize(4, 3);
+  square.positions << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  square.triangles.resize(2, 3);
+  square.triangles << 0, 1, 2, 0, 2, 3;
+  const arap::LoadedMesh quirks = arap::load_mesh(arap::test::source_dir() / "tests/data/quirks/uv-normals-groups-materials.obj");
+  ASSERT_NE(quirks.texture, nullptr);
+  const int w = 120, h = 120;
+  Camera camera;
+  camera.target = {0.5, 0.5, 0};
+  camera.eye = {0.5, 0.5, 2.5};
+  camera.up = {0, 1, 0};
+  camera.fov_y_degrees = 30;
+  fit_clip_planes(camera, {0, 0, 0}, {1, 1, 0});
+  // The pixel of square point (x, y): the camera looks straight at the centre.
+  const double half = 2.5 * std::tan(M_PI / 12);
+  const auto pixel = [&](double x, double y) {
+    return std::pair<int, int>{static_cast<int>((0.5 + (x - 0.5) / (2 * half)) * w), static_cast<int>((0.5 - (y - 0.5) / (2 * half)) * h)};
+  };
+  Scene& s = scene(square, w, h);
+  for (const bool shifted : {false, true}) {
+    arap::CornerUvs uvs(2, 6);
+    uvs << 0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 1;
+    if (shifted) uvs.row(1) += Eigen::Matrix<float, 1, 6>(0.5f, 0, 0.5f, 0, 0.5f, 0);
+    ASSERT_TRUE(s.renderer.set_texture(quirks.texture.get(), uvs));
+    for (const bool wireframe : {false, true}) {
+      DrawSettings draw;
+      draw.raster = GetParam();
+      draw.extent = s.target.extent();
+      draw.look_through(camera, 1.0);
+      draw.wireframe = wireframe;
+      draw.texture = true;
+      s.target.render(mesh_frame(s.renderer, draw), {1, 1, 1});
+      const std::vector<uint8_t>& image = s.target.pixels();
+      // The dominant channel near each quadrant's centre (off the diagonal, which the wireframe draws): 0
+      // red, 1 green, 2 blue; the filter mixes in a tenth of the neighbouring texels.
+      const auto channel = [&](double x, double y) {
+        const auto [px, py] = pixel(x, y);
+        const uint8_t* p = &image[4 * (static_cast<std::size_t>(py) * w + static_cast<std::size_t>(px))];
+        const int best = static_cast<int>(std::max_element(p, p + 3) - p);
+        for (int k = 0; k < 3; ++k) {
+          if (k != best && p[k] > 90) return -1;  // a mixture, not one texel
+        }
+        return p[best] > 180 ? best : -1;
+      };
+      const std::string what = std::string(shifted ? "shifted" : "plain") + (wireframe ? ", wireframe" : "");
+      EXPECT_EQ(channel(0.25, 0.75), shifted ? 2 : 0) << what << ": top left, in B";
+      EXPECT_EQ(channel(0.8, 0.7), 2) << what << ": top right, in A (x > y)";
+      EXPECT_EQ(channel(0.3, 0.2), 1) << what << ": bottom left, in A";
+      EXPECT_EQ(channel(0.75, 0.25), 0) << what << ": bottom right, in A";
+    }
+  }
+  // Without the texture in the settings, one surface colour; with none set, the same.
+  DrawSettings plain;
+  plain.raster = GetParam();
+  plain.extent = s.target.extent();
+  plain.look_through(camera, 1.0);
+  for (const bool set : {true, false}) {
+    if (!set) {
+      ASSERT_TRUE(s.renderer.set_texture(nullptr, {}));
+    }
+    plain.texture = !set;
+    s.target.render(mesh_frame(s.renderer, plain), {1, 1, 1});
+    const auto [px, py] = pixel(0.75, 0.75);
+    const uint8_t* p = &s.target.pixels()[4 * (static_cast<std::size_t>(py) * w + static_cast<std::size_t>(px))];
+    EXPECT_LT(std::abs(int(p[0]) - int(p[2])), 20) << "grey, not blue";
+  }
+  // A checker of one-pixel red and blue squares, 256 across, drawn about 60 pixels across: the mip chain (and,
+  // in the compute raster, the coordinates' gradients) average it to purple rather than alias it.
+  arap::TextureImage checker;
+  checker.width = checker.height = 256;
+  checker.rgba.resize(4 * 256 * 256);
+  for (int y = 0; y < 256; ++y)
+    for (int x = 0; x < 256; ++x) {
+      std::uint8_t* t = &checker.rgba[4 * static_cast<std::size_t>(256 * y + x)];
+      t[0] = (x + y) % 2 ? 255 : 0, t[1] = 0, t[2] = (x + y) % 2 ? 0 : 255, t[3] = 255;
+    }
+  arap::CornerUvs whole(2, 6);
+  whole << 0, 0, 1, 0, 1, 1, 0, 0, 1, 1, 0, 1;
+  ASSERT_TRUE(s.renderer.set_texture(&checker, whole));
+  plain.texture = true;
+  s.target.render(mesh_frame(s.renderer, plain), {1, 1, 1});
+  int purple = 0, samples = 0;
+  for (double y = 0.1; y < 0.95; y += 0.1)
+    for (double x = 0.05; x < 0.95; x += 0.1, ++samples) {
+      const auto [px, py] = pixel(x, y);
+      const uint8_t* p = &s.target.pixels()[4 * (static_cast<std::size_t>(py) * w + static_cast<std::size_t>(px))];
+      purple += std::abs(int(p[0]) - int(p[2])) < 40 && p[0] > 60;
+    }
+  EXPECT_GE(purple, samples - 2) << "of " << samples;
+  // Coordinates for another mesh, or an image larger than the device draws, are refused.
+  EXPECT_FALSE(s.renderer.set_texture(quirks.texture.get(), arap::CornerUvs(3, 6)));
+  arap::TextureImage wide = *quirks.texture;
+  wide.width = static_cast<int>(ctx().properties().limits.maxImageDimension2D) + 1;
+  wide.rgba.resize(4 * static_cast<std::size_t>(wide.width) * 2);
+  EXPECT_FALSE(s.renderer.set_texture(&wide, arap::CornerUvs::Zero(2, 6)));
+}
+
 INSTANTIATE_TEST_SUITE_P(Both, Rasters, ::testing::ValuesIn(rasters),
                          [](const ::testing::TestParamInfo<Raster>& info) { return std::string(to_string(info.param)); });
 
