@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the test suites: temporary files, the source tree, the real meshes.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -67,6 +68,28 @@ inline std::filesystem::path cactus_red_left_blue_right(const std::string& name,
   }
   const auto path = scratch_dir() / name;
   save_mesh(path, cactus, vertex_colours, faces);
+  return path;
+}
+
+// The cactus textured red on the left and blue on the right of the same middle: an OBJ whose texture
+// coordinate u runs with x over 0.1..0.9 of an 8x1 image (cactus-texture.ppm: four red texels, then four
+// blue), with the material's Kd green, the face colour a raster without the texture would draw. Written to the
+// scratch folder as `name` (an .obj) with its NAME.mtl and the image.
+inline std::filesystem::path cactus_textured_red_left_blue_right(const std::string& name) {
+  const Mesh cactus = load_mesh(source_dir() / "assets/cactus.obj").mesh;
+  const double lo = cactus.positions.col(0).minCoeff(), hi = cactus.positions.col(0).maxCoeff();
+  std::string obj = fmt::format("mtllib {}.mtl\n", std::filesystem::path(name).stem().string());
+  for (int v = 0; v < cactus.vertex_count(); ++v)
+    obj += fmt::format("v {} {} {}\nvt {} 0.5\n", cactus.positions(v, 0), cactus.positions(v, 1), cactus.positions(v, 2),
+                       0.1 + 0.8 * (cactus.positions(v, 0) - lo) / (hi - lo));
+  obj += "usemtl skin\n";
+  for (int f = 0; f < cactus.triangle_count(); ++f)
+    obj += fmt::format("f {0}/{0} {1}/{1} {2}/{2}\n", cactus.triangles(f, 0) + 1, cactus.triangles(f, 1) + 1, cactus.triangles(f, 2) + 1);
+  const auto path = write_file(name, obj);
+  write_file(std::filesystem::path(name).stem().string() + ".mtl", "newmtl skin\nKd 0.1 1 0.1\nmap_Kd cactus-texture.ppm\n");
+  std::string ppm = "P6\n8 1\n255\n";
+  for (int k = 0; k < 8; ++k) ppm += k < 4 ? std::string("\xff\x10\x10", 3) : std::string("\x10\x20\xff", 3);
+  write_file("cactus-texture.ppm", ppm);
   return path;
 }
 

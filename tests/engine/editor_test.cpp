@@ -723,6 +723,29 @@ TEST(Editor, PShowsTheProfilerPanelAndTabOrAScreenshotWithoutThePanelsLeavesThem
   EXPECT_GT(shares[3].mesh, 0.5);
 }
 
+// The medians over a screenshot's mesh pixels (brighter than the background) of red / blue left of the
+// middle column and blue / red right of it.
+std::pair<double, double> red_blue_sides(const std::string& png) {
+  int w = 0, h = 0, ch = 0;
+  unsigned char* shot = stbi_load(png.c_str(), &w, &h, &ch, 3);
+  EXPECT_NE(shot, nullptr) << png;
+  if (shot == nullptr) return {0.0, 0.0};
+  std::vector<double> left, right;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const unsigned char* p = shot + 3 * (y * w + x);
+      if (std::max({p[0], p[1], p[2]}) < 90) continue;
+      if (x < w / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
+      if (x > w / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
+    }
+  stbi_image_free(shot);
+  EXPECT_GT(left.size(), 300u) << png;
+  EXPECT_GT(right.size(), 300u) << png;
+  for (auto* v : {&left, &right})
+    if (!v->empty()) std::nth_element(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2), v->end());
+  return {left.empty() ? 0.0 : left[left.size() / 2], right.empty() ? 0.0 : right[right.size() / 2]};
+}
+
 TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
   // The editor's first view is render's default, which puts the box's centre at the middle column.
   const auto mesh = arap::test::cactus_red_left_blue_right("editor-faces.off");
@@ -733,32 +756,27 @@ TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
                                       {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/faces-off.png"}},
                                       {{"frame", 13}, {"type", "quit"}}};
   ASSERT_EQ(run_editor(events, "editor-faces", mesh.string()), 0);
-  // The medians over the mesh's pixels (brighter than the background) of red / blue left of the middle
-  // column and blue / red right of it.
-  const auto sides = [&](const std::string& png) {
-    int w = 0, h = 0, ch = 0;
-    unsigned char* shot = stbi_load(png.c_str(), &w, &h, &ch, 3);
-    EXPECT_NE(shot, nullptr) << png;
-    if (shot == nullptr) return std::pair{0.0, 0.0};
-    std::vector<double> left, right;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
-        const unsigned char* p = shot + 3 * (y * w + x);
-        if (std::max({p[0], p[1], p[2]}) < 90) continue;
-        if (x < w / 2 - 4) left.push_back((p[0] + 1.0) / (p[2] + 1.0));
-        if (x > w / 2 + 4) right.push_back((p[2] + 1.0) / (p[0] + 1.0));
-      }
-    stbi_image_free(shot);
-    EXPECT_GT(left.size(), 300u) << png;
-    EXPECT_GT(right.size(), 300u) << png;
-    for (auto* v : {&left, &right})
-      if (!v->empty()) std::nth_element(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(v->size() / 2), v->end());
-    return std::pair{left.empty() ? 0.0 : left[left.size() / 2], right.empty() ? 0.0 : right[right.size() / 2]};
-  };
-  const auto [left, right] = sides(dir + "/faces-on.png");
+  const auto [left, right] = red_blue_sides(dir + "/faces-on.png");
   EXPECT_GT(left, 3.0) << "red on the left";
   EXPECT_GT(right, 3.0) << "blue on the right";
-  const auto [grey_left, grey_right] = sides(dir + "/faces-off.png");
+  const auto [grey_left, grey_right] = red_blue_sides(dir + "/faces-off.png");
+  EXPECT_NEAR(grey_left, 1.0, 0.3) << "V: the surface's grey";
+  EXPECT_NEAR(grey_right, 1.0, 0.3);
+}
+
+TEST(Editor, DrawsAFilesTextureAndVHidesIt) {
+  const auto mesh = arap::test::cactus_textured_red_left_blue_right("editor-textured.obj");
+  const std::string dir = arap::test::scratch_dir().string();
+  const std::vector<Events> events = {{{"frame", 3}, {"type", "key"}, {"key", "Tab"}},
+                                      {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/texture-on.png"}},
+                                      {{"frame", 8}, {"type", "key"}, {"key", "V"}},
+                                      {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/texture-off.png"}},
+                                      {{"frame", 13}, {"type", "quit"}}};
+  ASSERT_EQ(run_editor(events, "editor-textured", mesh.string()), 0);
+  const auto [left, right] = red_blue_sides(dir + "/texture-on.png");
+  EXPECT_GT(left, 3.0) << "red on the left";
+  EXPECT_GT(right, 3.0) << "blue on the right";
+  const auto [grey_left, grey_right] = red_blue_sides(dir + "/texture-off.png");
   EXPECT_NEAR(grey_left, 1.0, 0.3) << "V: the surface's grey";
   EXPECT_NEAR(grey_right, 1.0, 0.3);
 }

@@ -569,6 +569,30 @@ TEST(Cli, RenderInfoAndConvertShowAndKeepTheFileFaceColours) {
   EXPECT_NE(run("info " + quoted(obj)).out.find("face colours        2 distinct\n"), std::string::npos);
 }
 
+// The cactus textured red left of the middle and blue right of it (its material's Kd green): render draws
+// the texture by default, with --colour file or texture, in both rasters; state draws the grey; face the Kd.
+TEST(Cli, RenderAndInfoShowTheFileTexture) {
+  const auto textured = arap::test::cactus_textured_red_left_blue_right("cactus-textured.obj");
+  const auto png = arap::test::scratch_dir() / "cactus-textured.png";
+  for (const char* raster : {" --raster compute", " --raster hardware"}) {
+    for (const char* colour : {"", " --colour file", " --colour texture"}) {
+      const auto [left, right] = red_blue_sides(quoted(textured) + raster + colour, png);
+      EXPECT_GT(left, 3.0) << raster << colour << ": red on the left";
+      EXPECT_GT(right, 3.0) << raster << colour << ": blue on the right";
+    }
+    for (const char* colour : {" --colour state", " --colour face"}) {
+      const auto [left, right] = red_blue_sides(quoted(textured) + raster + colour, png);
+      EXPECT_NEAR(left, 1.0, 0.3) << raster << colour << ": grey or green, neither red nor blue";
+      EXPECT_NEAR(right, 1.0, 0.3) << raster << colour;
+    }
+  }
+  const Result none = run("render " + quoted(arap::test::source_dir() / "assets/cactus.obj") + " --colour texture --out " + quoted(png));
+  EXPECT_NE(none.code, 0);
+  EXPECT_NE(none.out.find("has no texture (an OBJ material's map_Kd): use --colour state"), std::string::npos) << none.out;
+  const Result info = run("info " + quoted(textured));
+  EXPECT_NE(info.out.find("texture             cactus-texture.ppm (8x1), on 3532 of the triangles\n"), std::string::npos) << info.out;
+}
+
 TEST(Cli, RenderDrawsThePoseWithItsConstraintColours) {
   // Deform the bar, then draw the posed mesh with its constraints: the fixed vertices show blue and the
   // handles orange at the pixels where the test's own camera model puts their posed positions.

@@ -45,6 +45,15 @@ struct LoadReport {
 // "texture coordinates 1768, normals 1768" (with the counts) or "texture coordinates and normals" (without).
 std::string describe_extras(const std::vector<FileExtra>& extras, bool counts);
 
+// An image a mesh's texture coordinates index: RGBA8, rows from the top as the file stores them.
+struct TextureImage {
+  std::string path;  // as the material names it, from the mesh file's folder
+  int width = 0, height = 0;
+  std::vector<std::uint8_t> rgba;
+};
+// A triangle's corners' texture coordinates, u0 v0 u1 v1 u2 v2 (v up: 0 at the image's bottom row).
+using CornerUvs = Eigen::Matrix<float, Eigen::Dynamic, 6, Eigen::RowMajor>;
+
 // The bytes a mesh was read from (OBJ, OFF and PLY), kept so that a pose can be written into a copy of the
 // file with everything else it holds.
 struct SourceFile {
@@ -54,16 +63,9 @@ struct SourceFile {
   std::vector<FileExtra> extras;  // the reader's LoadReport::extras, for the messages of an export
   Colours colours;                // the mesh's vertex colours, which a pose written in another format keeps
   Colours face_colours;           // and its face colours (a row a triangle), where that format holds them
+  std::shared_ptr<const TextureImage> texture;  // and its texture with its coordinates (LoadedMesh's), for the editor
+  CornerUvs corner_uvs;
 };
-
-// An image a mesh's texture coordinates index: RGBA8, rows from the top as the file stores them.
-struct TextureImage {
-  std::string path;  // as the material names it, from the mesh file's folder
-  int width = 0, height = 0;
-  std::vector<std::uint8_t> rgba;
-};
-// A triangle's corners' texture coordinates, u0 v0 u1 v1 u2 v2 (v up: 0 at the image's bottom row).
-using CornerUvs = Eigen::Matrix<float, Eigen::Dynamic, 6, Eigen::RowMajor>;
 
 struct LoadedMesh {
   Mesh mesh;

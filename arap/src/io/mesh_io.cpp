@@ -81,9 +81,22 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source, const fs::path& pat
   if (source->format == MeshFormat::obj && !path.empty()) libraries = material_libraries(path, warnings);
   LoadedMesh loaded = parse(source->bytes, source->format, source->name, libraries);
   loaded.report.warnings.insert(loaded.report.warnings.end(), warnings.begin(), warnings.end());
+  if (loaded.texture != nullptr) {  // named by a material: the image, beside the file
+    auto image = std::make_shared<TextureImage>(*loaded.texture);
+    loaded.texture = nullptr;
+    if (const std::string why = io::read_texture(path.parent_path() / image->path, *image); !why.empty()) {
+      loaded.report.warnings.push_back(fmt::format("{}: texture {} cannot be read ({}): the faces are drawn in their material colours",
+                                                   source->name, image->path, why));
+      loaded.corner_uvs.resize(0, 6);
+    } else {
+      loaded.texture = std::move(image);
+    }
+  }
   source->extras = loaded.report.extras;
   source->colours = loaded.colours;
   source->face_colours = loaded.face_colours;
+  source->texture = loaded.texture;
+  source->corner_uvs = loaded.corner_uvs;
   if (source->format != MeshFormat::stl) loaded.source = std::move(source);
   return loaded;
 }
@@ -91,7 +104,7 @@ LoadedMesh parse_keeping(std::shared_ptr<SourceFile> source, const fs::path& pat
 }  // namespace
 
 LoadedMesh parse_mesh(const std::string& bytes, MeshFormat format, const std::string& name) {
-  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}, {}, {}}));
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, bytes, name, {}, {}, {}, {}, {}}));
 }
 
 LoadedMesh load_mesh(const fs::path& path) {
@@ -104,19 +117,7 @@ LoadedMesh load_mesh(const fs::path& path) {
   std::ostringstream buffer;
   buffer << file.rdbuf();
   if (file.bad()) throw Error(fmt::format("{}: read error: {}", name, std::strerror(errno)));
-  LoadedMesh loaded = parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}}), path);
-  if (loaded.texture != nullptr) {
-    auto image = std::make_shared<TextureImage>(*loaded.texture);
-    if (const std::string why = io::read_texture(path.parent_path() / image->path, *image); !why.empty()) {
-      loaded.report.warnings.push_back(
-          fmt::format("{}: texture {} cannot be read ({}): the faces are drawn in their material colours", name, image->path, why));
-      loaded.texture = nullptr;
-      loaded.corner_uvs.resize(0, 6);
-    } else {
-      loaded.texture = std::move(image);
-    }
-  }
-  return loaded;
+  return parse_keeping(std::make_shared<SourceFile>(SourceFile{format, std::move(buffer).str(), name, {}, {}, {}, {}, {}}), path);
 }
 
 namespace {

@@ -289,6 +289,7 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     next.path = path;
     next.renderer = std::make_unique<MeshRenderer>(*ctx_, target_->render_pass(), mesh);
     next.renderer->set_face_colours(loaded.face_colours);
+    const bool textured = next.renderer->set_texture(loaded.texture.get(), loaded.corner_uvs);
     next.editor = std::make_unique<Editor>(mesh, [this](double x, double y) { return pick(x, y); });
     next.editor->set_source(loaded.source);
     next.editor->set_solver_options(session_.editor ? session_.editor->solver_options() : options_.solver);
@@ -303,12 +304,17 @@ void App::install(const arap::LoadedMesh& loaded, const std::string& name, const
     malloc_trim(0);
 #endif
     const Editor& ed = *session_.editor;
-    message_ = fmt::format("opened {} ({} vertices, {} triangles{})", name, mesh.vertex_count(), mesh.triangle_count(),
-                           ed.has_vertex_colours() && ed.has_face_colours() ? ", vertex and face colours"
-                           : ed.has_vertex_colours()                        ? ", vertex colours"
-                           : ed.has_face_colours()                          ? ", face colours"
-                                                                            : "");
+    std::vector<std::string> colours;
+    if (ed.has_vertex_colours()) colours.emplace_back("vertex colours");
+    if (ed.has_face_colours()) colours.emplace_back("face colours");
+    if (ed.has_texture()) colours.push_back(fmt::format("a {}x{} texture", loaded.texture->width, loaded.texture->height));
+    std::string listed;
+    for (std::size_t k = 0; k < colours.size(); ++k) listed += (k == 0 ? ", " : k + 1 == colours.size() ? " and " : ", ") + colours[k];
+    message_ = fmt::format("opened {} ({} vertices, {} triangles{})", name, mesh.vertex_count(), mesh.triangle_count(), listed);
     error_.clear();
+    if (!textured)
+      error_ = fmt::format("{}'s texture ({}x{}) is larger than {} draws ({} a side): drawn without it", name, loaded.texture->width,
+                           loaded.texture->height, ctx_->properties().deviceName, ctx_->properties().limits.maxImageDimension2D);
   }
 }
 
@@ -1058,6 +1064,7 @@ void App::loop() {
     draw.raster = raster_;
     draw.wireframe = ed.wireframe;
     draw.face_colours = ed.face_colours_shown();
+    draw.texture = ed.texture_shown();
     double record_ms = 0;  // the recorder's callbacks; the rest of draw_frame is submit, wait and present
     FrameRecorder recorder;
     recorder.before_pass = [&](VkCommandBuffer c, int f) {

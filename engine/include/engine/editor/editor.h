@@ -178,15 +178,19 @@ class Editor {
   // A fixed top of the colour scale, or 0 for the 99th percentile of the shown pose.
   void set_rigidity_scale(double top);
   double rigidity_scale_fixed() const { return rigidity_fixed_; }
-  // The file's colours (key V): its vertex colours on the free vertices, over its face colours on the
-  // surface (the renderer's DrawSettings::face_colours); on from the start where the file has either. The
-  // heat map, while on, takes their place.
+  // The file's colours (key V): its vertex colours on the free vertices, over its texture and its face colours
+  // on the surface (the renderer's DrawSettings::texture and face_colours); on from the start where the file
+  // has any. The heat map, while on, takes their place.
   bool has_vertex_colours() const { return source_ != nullptr && source_->colours.rows() == mesh_.vertex_count(); }
   bool has_face_colours() const { return source_ != nullptr && source_->face_colours.rows() == mesh_.triangle_count(); }
-  bool has_file_colours() const { return has_vertex_colours() || has_face_colours(); }
+  bool has_texture() const {
+    return source_ != nullptr && source_->texture != nullptr && source_->corner_uvs.rows() == mesh_.triangle_count();
+  }
+  bool has_file_colours() const { return has_vertex_colours() || has_face_colours() || has_texture(); }
   void set_file_colours(bool on);
   bool file_colours() const { return file_colours_; }
   bool face_colours_shown() const { return file_colours_ && has_face_colours() && !rigidity_map_; }
+  bool texture_shown() const { return file_colours_ && has_texture() && !rigidity_map_; }
   // Symmetric editing (key M): painting also paints each vertex's mirror images across the plane through the
   // rest mesh's centre normal to the world axis across which it is most symmetric (the view's right axis where
   // that pairs every vertex), and a mouse drag or turn of a group moves its vertices beyond the plane from the
