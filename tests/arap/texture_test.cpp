@@ -64,7 +64,8 @@ TEST(Texture, TheQuirksObjReadsItsCornersCoordinatesAndItsMaterialsImage) {
 }
 
 // A quad and a pentagon fan into triangles whose corners keep their own coordinates; a degenerate triangle
-// of the pentagon is dropped with its coordinates; map_Kd's options are skipped, a name with blanks and a
+// of the pentagon is dropped with its coordinates; a face before them names none, and one after them names
+// them at only two corners (neither is textured); map_Kd's options are skipped, a name with blanks and a
 // Windows path are read, from the library's folder; relative vt indices count back.
 TEST(Texture, PolygonsFanWithTheirCornersAndMapKdOptionsAreSkipped) {
   const fs::path dir = folder_with(
@@ -72,7 +73,7 @@ TEST(Texture, PolygonsFanWithTheirCornersAndMapKdOptionsAreSkipped) {
       {{"fan.obj",
         "mtllib lib/fan.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 3 1 0\n"
         "vt 0 0\nvt 0.5 0\nvt 0.5 0.5\nvt 0 0.5\nvt 0.25 0.75 0\n"
-        "usemtl skin\nf 1/1 2/2 3/3 4/4\nf 2/-4 5/-3 6/-2 7/-1\n"},
+        "usemtl skin\nf 1 2 4\nf 1/1 2/2 3/3 4/4\nf 2/-4 5/-3 6/-2 7/-1\nf 1/1 3 4/4\n"},
        {"lib/fan.mtl", "newmtl skin\r\nKd 0.8 0.8 0.8\r\nmap_Kd -s 1 1 1 -o 0.5 0.5 -clamp on -mm 0 1 maps\\my skin.png\r\n"}},
       {"lib/maps/my skin.png"});
   const LoadedMesh m = load_mesh(dir / "fan.obj");
@@ -81,19 +82,22 @@ TEST(Texture, PolygonsFanWithTheirCornersAndMapKdOptionsAreSkipped) {
   ASSERT_NE(m.texture, nullptr);
   EXPECT_EQ(m.texture->path, "lib/maps/my skin.png");
   EXPECT_EQ(m.texture->width, 2);
-  ASSERT_EQ(m.mesh.triangle_count(), 3);  // the quad's two, and the pentagon's (2 5 6) dropped for (2 6 7)
-  ASSERT_EQ(m.corner_uvs.rows(), 3);
+  // The first face, the quad's two, the pentagon's (2 5 6) dropped for (2 6 7), and the last face.
+  ASSERT_EQ(m.mesh.triangle_count(), 5);
+  ASSERT_EQ(m.corner_uvs.rows(), 5);
   Eigen::Matrix<float, 1, 6> a, b, c;
   a << 0, 0, 0.5f, 0, 0.5f, 0.5f;
   b << 0, 0, 0.5f, 0.5f, 0, 0.5f;
   c << 0.5f, 0, 0, 0.5f, 0.25f, 0.75f;  // corners 2/2 6/4 7/5
-  EXPECT_EQ(m.corner_uvs.row(0), a);
-  EXPECT_EQ(m.corner_uvs.row(1), b);
-  EXPECT_EQ(m.mesh.triangles.row(2), Eigen::RowVector3i(1, 5, 6));
-  EXPECT_EQ(m.corner_uvs.row(2), c);
+  EXPECT_TRUE(row_is_nan(m.corner_uvs, 0));
+  EXPECT_EQ(m.corner_uvs.row(1), a);
+  EXPECT_EQ(m.corner_uvs.row(2), b);
+  EXPECT_EQ(m.mesh.triangles.row(3), Eigen::RowVector3i(1, 5, 6));
+  EXPECT_EQ(m.corner_uvs.row(3), c);
+  EXPECT_TRUE(row_is_nan(m.corner_uvs, 4));
   // The material's Kd stays its faces' colour, for a raster without the texture.
-  ASSERT_EQ(m.face_colours.rows(), 3);
-  EXPECT_FLOAT_EQ(m.face_colours(2, 0), 0.8f);
+  ASSERT_EQ(m.face_colours.rows(), 5);
+  EXPECT_FLOAT_EQ(m.face_colours(3, 0), 0.8f);
 }
 
 TEST(Texture, OfTwoTexturesTheMostFacesOneIsDrawnAndTheOthersFacesKeepTheirColours) {
@@ -134,6 +138,8 @@ TEST(Texture, AMissingImageOrBadCoordinatesLoadTheMeshWithoutItAndSayWhy) {
        "texture t.png cannot be read (missing): the faces are drawn in their material colours"},
       {"bad-vt", obj_head + "vt 0 0\nvt 1 zero\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3\n", true,
        "line 6: texture coordinate 2 is not 1 to 3 numbers: the mesh is drawn without its texture"},
+      {"no-values", obj_head + "vt\nvt 1 0\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3\n", true,
+       "line 5: texture coordinate 1 is not 1 to 3 numbers: the mesh is drawn without its texture"},
       {"four-values", obj_head + "vt 0 0 0 0\nvt 1 0\nvt 0 1\nusemtl t\nf 1/1 2/2 3/3\n", true,
        "line 5: texture coordinate 1 is not 1 to 3 numbers: the mesh is drawn without its texture"},
       {"back-too-far", obj_head + "vt 0 0\nusemtl t\nf 1/1 2/-2 3/1\n", true,

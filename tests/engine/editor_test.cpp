@@ -746,39 +746,30 @@ std::pair<double, double> red_blue_sides(const std::string& png) {
   return {left.empty() ? 0.0 : left[left.size() / 2], right.empty() ? 0.0 : right[right.size() / 2]};
 }
 
-TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
-  // The editor's first view is render's default, which puts the box's centre at the middle column.
-  const auto mesh = arap::test::cactus_red_left_blue_right("editor-faces.off");
+// The editor opens `mesh` (red on the left of the middle, blue on the right) with the file's colours on, and
+// V turns them off. The editor's first view is render's default, which puts the box's centre at the middle column.
+void expect_red_and_blue_until_v(const std::filesystem::path& mesh, const std::string& name) {
   const std::string dir = arap::test::scratch_dir().string();
   const std::vector<Events> events = {{{"frame", 3}, {"type", "key"}, {"key", "Tab"}},
-                                      {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/faces-on.png"}},
+                                      {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/" + name + "-on.png"}},
                                       {{"frame", 8}, {"type", "key"}, {"key", "V"}},
-                                      {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/faces-off.png"}},
+                                      {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/" + name + "-off.png"}},
                                       {{"frame", 13}, {"type", "quit"}}};
-  ASSERT_EQ(run_editor(events, "editor-faces", mesh.string()), 0);
-  const auto [left, right] = red_blue_sides(dir + "/faces-on.png");
+  ASSERT_EQ(run_editor(events, name, mesh.string()), 0);
+  const auto [left, right] = red_blue_sides(dir + "/" + name + "-on.png");
   EXPECT_GT(left, 3.0) << "red on the left";
   EXPECT_GT(right, 3.0) << "blue on the right";
-  const auto [grey_left, grey_right] = red_blue_sides(dir + "/faces-off.png");
+  const auto [grey_left, grey_right] = red_blue_sides(dir + "/" + name + "-off.png");
   EXPECT_NEAR(grey_left, 1.0, 0.3) << "V: the surface's grey";
   EXPECT_NEAR(grey_right, 1.0, 0.3);
 }
 
+TEST(Editor, DrawsAFilesFaceColoursAndVHidesThem) {
+  expect_red_and_blue_until_v(arap::test::cactus_red_left_blue_right("editor-faces.off"), "editor-faces");
+}
+
 TEST(Editor, DrawsAFilesTextureAndVHidesIt) {
-  const auto mesh = arap::test::cactus_textured_red_left_blue_right("editor-textured.obj");
-  const std::string dir = arap::test::scratch_dir().string();
-  const std::vector<Events> events = {{{"frame", 3}, {"type", "key"}, {"key", "Tab"}},
-                                      {{"frame", 6}, {"type", "screenshot"}, {"path", dir + "/texture-on.png"}},
-                                      {{"frame", 8}, {"type", "key"}, {"key", "V"}},
-                                      {{"frame", 11}, {"type", "screenshot"}, {"path", dir + "/texture-off.png"}},
-                                      {{"frame", 13}, {"type", "quit"}}};
-  ASSERT_EQ(run_editor(events, "editor-textured", mesh.string()), 0);
-  const auto [left, right] = red_blue_sides(dir + "/texture-on.png");
-  EXPECT_GT(left, 3.0) << "red on the left";
-  EXPECT_GT(right, 3.0) << "blue on the right";
-  const auto [grey_left, grey_right] = red_blue_sides(dir + "/texture-off.png");
-  EXPECT_NEAR(grey_left, 1.0, 0.3) << "V: the surface's grey";
-  EXPECT_NEAR(grey_right, 1.0, 0.3);
+  expect_red_and_blue_until_v(arap::test::cactus_textured_red_left_blue_right("editor-textured.obj"), "editor-textured");
 }
 
 TEST(Editor, ProfileRunsInAWindowToo) {

@@ -5,11 +5,14 @@
 #include <vector>
 
 #include "arap/mesh.h"
+#include "arap/mesh_io.h"
 
 namespace arap::cli {
 
-// A path, or NAME[.subK] for assets/external/NAME.off midpoint-subdivided K times.
-Mesh resolve_mesh(const std::string& spec);
+// A path, or NAME[.subK] for assets/external/NAME.off midpoint-subdivided K times (with its colours; a
+// subdivided mesh has no texture).
+LoadedMesh resolve_loaded(const std::string& spec);
+Mesh resolve_mesh(const std::string& spec);  // resolve_loaded's mesh
 
 // The bench protocol's constraints: fixed, the 5% of the vertices with the lowest y; handles, the 2% with
 // the highest y, their targets moved by 0.25 x the bounding-box diagonal in x. Other shares, and `flipped`

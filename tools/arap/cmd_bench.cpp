@@ -32,8 +32,10 @@ const std::vector<std::string> default_meshes = {
 }  // namespace
 
 // A path, or NAME[.subK] for assets/external/NAME.off subdivided K times.
-Mesh resolve_mesh(const std::string& spec) {
-  if (fs::exists(spec)) return load_reporting(spec).mesh;
+Mesh resolve_mesh(const std::string& spec) { return resolve_loaded(spec).mesh; }
+
+LoadedMesh resolve_loaded(const std::string& spec) {
+  if (fs::exists(spec)) return load_reporting(spec);
   std::string name = spec;
   int levels = 0;
   if (const auto dot = name.rfind(".sub"); dot != std::string::npos) {
@@ -42,9 +44,9 @@ Mesh resolve_mesh(const std::string& spec) {
   }
   const fs::path path = fs::path(ARAP_SOURCE_DIR) / "assets/external" / (name + ".off");
   if (!fs::exists(path)) throw Error(fmt::format("{}: no such file, and no {} (run tools/fetch-meshes)", spec, path.string()));
-  Mesh mesh = load_reporting(path.string()).mesh;
-  for (int k = 0; k < levels; ++k) mesh = subdivide_midpoint(mesh);
-  return mesh;
+  LoadedMesh loaded = load_reporting(path.string());
+  for (int k = 0; k < levels; ++k) loaded.mesh = subdivide_midpoint(loaded.mesh, &loaded.colours, &loaded.face_colours);
+  return loaded;
 }
 
 namespace {

@@ -20,14 +20,15 @@ namespace arap::cli {
 
 nlohmann::json bench_render(const std::string& spec, int width, int height, int frames, bool wireframe,
                             const std::vector<std::string>& rasters, const std::string& camera_text) {
-  const Mesh mesh = resolve_mesh(spec);
+  const LoadedMesh loaded = resolve_loaded(spec);
+  const Mesh& mesh = loaded.mesh;
   const engine::Camera camera = camera_option(camera_text, mesh);
   engine::vk::Context ctx(engine::vk::ContextOptions{});
   engine::OffscreenTarget target(ctx, static_cast<uint32_t>(width), static_cast<uint32_t>(height));
   engine::MeshRenderer renderer(ctx, target.render_pass(), mesh);
-  // A file's face colours are drawn (their cost is the shade pass's own specialisation's).
-  const Colours faces = std::filesystem::exists(spec) ? load_mesh(spec).face_colours : Colours();
-  renderer.set_face_colours(faces);
+  // A file's face colours and texture are drawn (their cost is that of the passes' own specialisations).
+  const bool faces = renderer.set_face_colours(loaded.face_colours) && loaded.face_colours.rows() > 0;
+  const bool texture = renderer.set_texture(loaded.texture.get(), loaded.corner_uvs) && loaded.texture != nullptr;
   // The rasters take turns frame by frame, so that the machine's noise (shared, and it drifts by 2x within
   // minutes) falls on all of them alike.
   struct Run {
@@ -41,7 +42,8 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
     r.draw.extent = target.extent();
     r.draw.look_through(camera, static_cast<double>(width) / height);
     r.draw.wireframe = wireframe;
-    r.draw.face_colours = faces.rows() > 0;
+    r.draw.face_colours = faces;
+    r.draw.texture = texture;
     runs.push_back(r);
   }
   for (int frame = -5; frame < frames; ++frame)  // five warm-up frames
@@ -77,7 +79,8 @@ nlohmann::json bench_render(const std::string& spec, int width, int height, int 
                     {"frames", frames},
                     {"raster", engine::to_string(r.draw.raster)},
                     {"wireframe", wireframe},
-                    {"face_colours", faces.rows() > 0},
+                    {"face_colours", faces},
+                    {"texture", texture},
                     {"camera", camera_text.empty() ? "default" : camera_text},
                     {"device", ctx.properties().deviceName},
                     {"frame_ms", {{"p50", wall.p50}, {"p95", wall.p95}}},

@@ -174,10 +174,6 @@ StrictPass check_obj(const std::string& bytes, const std::string& name) {
   return out;
 }
 
-}  // namespace
-
-namespace {
-
 // What arap draws of a material of an OBJ's libraries: its diffuse colour (Kd, on 0..1) and texture (map_Kd).
 struct Material {
   std::optional<std::array<double, 3>> colour;
