@@ -422,8 +422,11 @@ bool MeshRenderer::set_texture(const arap::TextureImage* image, const arap::Corn
   const bool textured = image != nullptr && image->width > 0 && image->height > 0;
   if (textured && (uvs.rows() != triangle_count_ || image->rgba.size() != 4 * std::size_t(image->width) * std::size_t(image->height)))
     return false;
-  const uint32_t side = ctx_.properties().limits.maxImageDimension2D;
-  if (textured && (static_cast<uint32_t>(image->width) > side || static_cast<uint32_t>(image->height) > side)) return false;
+  const VkPhysicalDeviceLimits& limits = ctx_.properties().limits;
+  if (textured && (static_cast<uint32_t>(image->width) > limits.maxImageDimension2D ||
+                   static_cast<uint32_t>(image->height) > limits.maxImageDimension2D ||
+                   3 * static_cast<std::size_t>(triangle_count_) > limits.maxTexelBufferElements))  // a texel a corner
+    return false;
   vkDeviceWaitIdle(ctx_.device());  // rare (a mesh opened): a frame in flight may be reading them
   const std::uint8_t white[4] = {255, 255, 255, 255};
   texture_ = textured ? vk::upload_texture(ctx_, image->width, image->height, image->rgba.data())

@@ -102,7 +102,8 @@ class MeshRenderer {
   bool set_face_colours(const arap::Colours& colours);
   bool has_face_colours() const { return has_face_colours_; }
   // The texture and each triangle's corners' coordinates (a row a triangle, NaN for one without), or none
-  // (null); false, changing nothing, for another triangle count or an image larger than the device draws.
+  // (null); false, changing nothing, for another triangle count, or an image (or a coordinate buffer) larger
+  // than the device draws.
   // Waits for the device.
   bool set_texture(const arap::TextureImage* image, const arap::CornerUvs& uvs);
   bool has_texture() const { return has_texture_; }
