@@ -1,6 +1,6 @@
-// Face colours: OFF's after a face's indices and PLY's face red green blue, each triangle of a polygon
-// taking its colour; what the OFF and PLY writers put back, and what a pose in another format, a
-// conversion's subdivision and an OBJ (which cannot hold them) do with them.
+// Face colours: OFF's after a face's indices, PLY's face red green blue and an OBJ's materials, each triangle
+// of a polygon taking its colour; what the writers put back (an OBJ as a material per colour), and what a
+// pose in another format and a conversion's subdivision do with them.
 #include <gtest/gtest.h>
 #include <fmt/format.h>
 

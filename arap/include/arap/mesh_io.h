@@ -3,8 +3,9 @@
 // it), and poses written into a copy of the file they came from. Readers are strict: anything malformed throws arap::Error naming the file, the line or byte
 // offset, and the problem. Degenerate faces are dropped and counted; unreferenced vertices are kept.
 // Vertex colours are read too (OBJ "v x y z r g b", OFF's C, PLY's red green blue), shown by the renderer
-// and written by every writer; so are face colours (OFF's after a face's indices, PLY's face red green blue),
-// which OFF and PLY write and OBJ cannot hold.
+// and written by every writer; so are face colours (OFF's after a face's indices, PLY's face red green blue,
+// an OBJ's materials' Kd), which every writer writes (OBJ as materials), and an OBJ's texture (map_Kd and the
+// corners' vt), which is read to be drawn and not written.
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
