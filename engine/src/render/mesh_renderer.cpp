@@ -212,13 +212,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   face_texels_ = view(views_, face_colours_.handle(), VK_FORMAT_R8G8B8A8_UNORM);
   draw_set_ = allocate_set(device, pool_, draw_set_layout_);
   write_set(device, draw_set_, draw_types, {{DRAW_BINDING_FACE_COLOURS, face_colours_.handle(), face_texels_}});
-  // No texture until set_texture: a white texel and no coordinates, so that every set is whole.
-  const std::uint8_t white[4] = {255, 255, 255, 255};
-  texture_ = vk::upload_texture(ctx, 1, 1, white);
   sampler_ = make_sampler(device);
-  uvs_ = vk::Buffer(ctx, 8, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, true);
-  std::fill_n(uvs_.as<float>(), 2, std::nanf(""));
-  uv_texels_ = vk::make_buffer_view(device, uvs_.handle(), VK_FORMAT_R32G32_SFLOAT);
   const VkBufferView triangle_texels = view(views_, triangles_.handle(), VK_FORMAT_R32G32B32_UINT),
                      screen_texels = view(views_, screen_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT),
                      clip_texels = view(views_, clip_.handle(), VK_FORMAT_R32G32B32A32_SFLOAT);
@@ -263,7 +257,6 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
   triangle_texels_ = triangle_texels;
   screen_texels_ = screen_texels;
   clip_texels_ = clip_texels;
-  write_texture_sets();
 
   normals_pipeline_layout_ =
       vk::make_pipeline_layout(device, normals_layout_, sizeof(gpu::NormalsConstants), VK_SHADER_STAGE_COMPUTE_BIT);
@@ -295,7 +288,7 @@ MeshRenderer::MeshRenderer(const vk::Context& ctx, VkRenderPass render_pass, con
       vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_large_comp_spv, sizeof raster_large_comp_spv);
   thin_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, raster_thin_comp_spv, sizeof raster_thin_comp_spv);
   tiles_pipeline_ = vk::make_compute_pipeline(device, raster_pipeline_layout_, tiles_comp_spv, sizeof tiles_comp_spv);
-  make_shade_pipelines();
+  set_texture(nullptr, {});  // none yet: a white texel and no coordinates, so that every set is whole
   queries_ = vk::make_timestamp_pool(device, QUERIES_PER_FRAME * frames_in_flight);
 }
 
